@@ -1,0 +1,136 @@
+"""Projection of a guess onto the configuration space (assembly).
+
+Levenberg–Marquardt on the nondimensional loop residual, stepping with Pinocchio's
+``integrate`` so that joints whose configuration space is not a vector space (continuous
+joints, free flyers) stay on their manifolds. Joints can be *held*: their velocity columns
+are removed from the step, so they keep the value the user gave.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .constraints import kinematics
+from .exceptions import NotAssembled
+from .mechanism import Mechanism
+
+#: Default closure tolerance: norm of the nondimensional residual (lengths / L).
+CLOSURE_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class AssemblyResult:
+    """Outcome of :func:`assemble`.
+
+    Attributes:
+        q: The configuration reached, shape ``(nq,)``.
+        residual: Norm of the physical loop residual there [m, rad].
+        scaled_residual: Norm of the nondimensional residual (lengths divided by ``L``).
+        iterations: Iterations used.
+        held: Joints kept at their given values.
+    """
+
+    q: np.ndarray
+    residual: float
+    scaled_residual: float
+    iterations: int
+    held: tuple[str, ...] = ()
+
+    def is_closed(self, tol: float = CLOSURE_TOL) -> bool:
+        """Whether the loops close to ``tol`` (nondimensional residual norm)."""
+        return self.scaled_residual <= tol
+
+
+def closure_residual(mech: Mechanism, q: np.ndarray) -> tuple[float, float]:
+    """``(physical, nondimensional)`` norms of the loop residual at ``q``."""
+    r = kinematics(mech, q).residual
+    return float(np.linalg.norm(r)), float(np.linalg.norm(r * mech.r_scale))
+
+
+def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
+             tol: float = 1e-13, max_iter: int = 200) -> AssemblyResult:
+    """Close the loops starting from ``q0`` with the joints in ``hold`` fixed.
+
+    Args:
+        mech: The mechanism.
+        q0: Starting guess, shape ``(nq,)``.
+        hold: Joint names kept at their values in ``q0``.
+        tol: Stop when the nondimensional residual norm is below this.
+        max_iter: Iteration limit.
+
+    Returns:
+        The result; check :meth:`AssemblyResult.is_closed`.
+    """
+    held = tuple(hold)
+    free = np.ones(mech.nv, dtype=bool)
+    for name in held:
+        j = mech.joint(name)
+        free[j.idx_v:j.idx_v + j.nv] = False
+    rs, vs = mech.r_scale, mech.v_scale
+    q = mech.normalize(q0)
+
+    def evaluate(qq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = kinematics(mech, qq)
+        return k.residual * rs, (k.H * rs[:, None] / vs[None, :])[:, free]
+
+    r, J = evaluate(q)
+    cost = float(r @ r)
+    lam = 1e-3
+    it = 0
+    for it in range(1, max_iter + 1):  # noqa: B007
+        if np.sqrt(cost) <= tol or not free.any():
+            break
+        g = J.T @ r
+        A = J.T @ J
+        improved = False
+        for _ in range(30):
+            step = -np.linalg.solve(A + lam * (np.diag(np.diag(A)) + 1e-9 * np.eye(len(g))), g)
+            dv = np.zeros(mech.nv)
+            dv[free] = step / vs[free]
+            q_new = mech.integrate(q, dv)
+            r_new, J_new = evaluate(q_new)
+            c_new = float(r_new @ r_new)
+            if c_new < cost:
+                q, r, J, cost = q_new, r_new, J_new, c_new
+                lam = max(lam / 10.0, 1e-12)
+                improved = True
+                break
+            lam *= 10.0
+        if not improved:
+            break
+    phys = float(np.linalg.norm(r / rs))
+    return AssemblyResult(q=q, residual=phys, scaled_residual=float(np.sqrt(cost)),
+                          iterations=it, held=held)
+
+
+def assemble_request(mech: Mechanism, values: Mapping[str, Any], where: str, *,
+                     guess: Mapping[str, Any] | None = None,
+                     tol: float = CLOSURE_TOL) -> AssemblyResult:
+    """Assemble a user request.
+
+    A request naming only some joints (e.g. the actuated ones) holds them at the values
+    given and solves for the others, starting from ``guess`` (else the spec's nominal pose):
+    that is how an assembly mode is picked. A request naming every joint is projected onto
+    the loops from there with no joint held (nearest closed configuration).
+
+    Raises:
+        ConfigurationError: Bad joint names or values.
+        NotAssembled: The loops cannot close at the request (with the residual reached).
+    """
+    base = mech.nominal()
+    if guess:
+        base = mech.q_from_values(guess, f"{where} (guess)", require_all=False, base=base)
+    q0 = mech.q_from_values(values, where, require_all=False, base=base)
+    full = all(name in values for name in mech.joint_names)
+    res = assemble(mech, q0, hold=() if full else list(values))
+    if not res.is_closed(tol):
+        held = ", ".join(f"{k}={v}" for k, v in values.items())
+        hint = ("the loops cannot close near this configuration" if full else
+                f"the loops cannot close with {held} held (try other values, or a --guess "
+                "for the other joints)")
+        raise NotAssembled(res.residual, tol * mech.length_scale, hint)
+    return res

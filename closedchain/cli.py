@@ -1,0 +1,152 @@
+"""The ``closedchain`` command line: a thin layer over the Python API.
+
+Every :class:`~closedchain.exceptions.ClosedChainError` becomes one message on stderr and
+exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .assembly import CLOSURE_TOL, assemble_request
+from .classify import DEFAULT_TOL, classify, generic_ranks
+from .exceptions import ClosedChainError, ConfigurationError
+from .mechanism import load
+from .report import classification_text, info_text
+from .summary import describe
+
+
+def _positive_tol(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (0 < x < 1) or not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1, got {text}")
+    return x
+
+
+def parse_values(text: str, option: str) -> dict[str, Any]:
+    """Parse a ``--q``-style argument: a JSON object, or ``@file.json``.
+
+    Raises:
+        ConfigurationError: Not readable, not JSON, or not an object.
+    """
+    where = option
+    if text.startswith("@"):
+        path = Path(text[1:])
+        where = f"{option} {path}"
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigurationError(where, f"cannot read file: {exc.strerror}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigurationError(where, f"not valid JSON ({exc.msg} at char {exc.pos}); expected "
+                                        'an object like {"j1": 0.5, "j5": 1.2}') from None
+    if not isinstance(data, dict):
+        raise ConfigurationError(where, f"must be a JSON object {{joint: value}}, got "
+                                        f"{type(data).__name__}")
+    return data
+
+
+def _dump(obj: Any) -> str:
+    return json.dumps(obj, indent=2, allow_nan=False)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    mech = load(args.spec)
+    info = describe(mech, generic_ranks(mech, tol=args.tol))
+    print(_dump(info.to_json()) if args.json else info_text(info))
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    mech = load(args.spec)
+    values = parse_values(args.q, "--q")
+    extra: dict[str, Any] = {}
+    if args.assemble:
+        guess = parse_values(args.guess, "--guess") if args.guess else None
+        res = assemble_request(mech, values, "--q", guess=guess, tol=args.closure_tol)
+        q = res.q
+        extra["assembly"] = {"held": list(res.held), "iterations": res.iterations}
+    else:
+        if args.guess:
+            raise ConfigurationError("--guess", "only makes sense with --assemble")
+        q = mech.q_from_values(values, "--q", require_all=True)
+    generic = generic_ranks(mech, tol=args.tol)
+    c = classify(mech, q, generic, tol=args.tol, closure_tol=args.closure_tol)
+    if args.json:
+        out = c.to_json()
+        out.update(extra)
+        out["tol"] = args.tol
+        out["length_scale"] = mech.length_scale
+        print(_dump(out))
+    else:
+        print(classification_text(c))
+        if args.assemble:
+            held = ", ".join(extra["assembly"]["held"]) or "none"
+            print(f"  (assembled from the request; held: {held})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="closedchain",
+        description="Find and classify the singularities of closed kinematic chains "
+                    "(Park & Kim) from a URDF and a loop-closure spec.")
+    p.add_argument("--version", action="version", version=f"closedchain {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    tol_help = (f"relative singular-value tolerance for rank decisions (default {DEFAULT_TOL:g})")
+    pi = sub.add_parser("info", help="joints, loops, generic ranks, mobility and actuation",
+                        description="Describe a mechanism: joints, loops, generic constraint "
+                                    "rank, mobility, actuation and end-effector outputs.")
+    pi.add_argument("spec", help="mechanism spec (TOML)")
+    pi.add_argument("--json", action="store_true", help="print one JSON object")
+    pi.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    pi.set_defaults(func=cmd_info)
+
+    pa = sub.add_parser("analyze", help="classify the singularity of one configuration",
+                        description="Classify one configuration (Park–Kim taxonomy).")
+    pa.add_argument("spec", help="mechanism spec (TOML)")
+    pa.add_argument("--q", required=True, metavar="JSON",
+                    help='joint values {"joint": value} [rad, m], or @file.json')
+    pa.add_argument("--assemble", action="store_true",
+                    help="project the request onto the loops, holding the joints given")
+    pa.add_argument("--guess", metavar="JSON",
+                    help="with --assemble: starting values for the joints not held "
+                         "(picks the assembly mode)")
+    pa.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    pa.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
+                    help="loop residual accepted as closed, relative to the length scale "
+                         f"(default {CLOSURE_TOL:g})")
+    pa.add_argument("--json", action="store_true", help="print one JSON object")
+    pa.set_defaults(func=cmd_analyze)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``closedchain`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ClosedChainError as exc:
+        print(f"closedchain: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("closedchain: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

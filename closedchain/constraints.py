@@ -1,0 +1,162 @@
+"""Loop-closure equations, the constraint Jacobian H and the end-effector Jacobian J_e.
+
+Residuals and Jacobians are built from Pinocchio's frame placements and frame Jacobians
+(``computeJointJacobians`` + ``getFrameJacobian``), so each Jacobian is the exact derivative
+of its own residual along Pinocchio's ``integrate`` (tested against finite differences).
+For a loop joining frames A and B:
+
+* ``point``: r = p_A - p_B (world) [m];  H = J_A,lin - J_B,lin (LOCAL_WORLD_ALIGNED).
+* ``weld``:  r = log6(A⁻¹B) [m, rad];  H = Jlog6(A⁻¹B) (J_B - Ad(B⁻¹A) J_A) (LOCAL).
+* ``revolute``: point rows plus r = (x_A·z_B, y_A·z_B), whose rates are
+  (ω_A - ω_B)·(x_A × z_B) and (ω_A - ω_B)·(y_A × z_B): z axes aligned (5 equations).
+
+Rows that vanish identically (e.g. the z row of a planar mechanism) are kept: ranks are
+always compared with the *generic* rank measured on the mechanism's own configuration space.
+
+Scaled ("nondimensional") versions divide lengths by the mechanism's characteristic length
+(see :mod:`closedchain.mechanism`): ``H̃ = diag(r_scale) H diag(1/v_scale)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .mechanism import Mechanism
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_LOCAL = pin.LOCAL
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Loop residual and Jacobians at one configuration (or a batch: leading axis N).
+
+    Attributes:
+        residual: Loop residual, shape ``(nr,)`` [m, rad].
+        H: Loop-constraint Jacobian, shape ``(nr, nv)``.
+        J_e: End-effector Jacobian restricted to the spec's outputs, shape ``(n_out, nv)``
+            (``(0, nv)`` without an end effector).
+    """
+
+    residual: np.ndarray
+    H: np.ndarray
+    J_e: np.ndarray
+
+
+def _compute(mech: Mechanism, q: np.ndarray, r: np.ndarray, H: np.ndarray,
+             Je: np.ndarray) -> None:
+    """Fill ``r``, ``H`` and ``Je`` (physical units) at ``q``."""
+    model, data = mech.model, mech._data
+    pin.computeJointJacobians(model, data, q)
+    for lp in mech.loops:
+        a, b = lp.frame_ids
+        oMa = pin.updateFramePlacement(model, data, a)
+        oMb = pin.updateFramePlacement(model, data, b)
+        rows = lp.rows
+        if lp.type == "weld":
+            Ja = pin.getFrameJacobian(model, data, a, _LOCAL)
+            Jb = pin.getFrameJacobian(model, data, b, _LOCAL)
+            aMb = oMa.actInv(oMb)
+            r[rows] = pin.log6(aMb).vector
+            H[rows] = pin.Jlog6(aMb) @ (Jb - aMb.toActionMatrixInverse() @ Ja)
+            continue
+        Ja = pin.getFrameJacobian(model, data, a, _LWA)
+        Jb = pin.getFrameJacobian(model, data, b, _LWA)
+        s = rows.start
+        r[s:s + 3] = oMa.translation - oMb.translation
+        H[s:s + 3] = Ja[:3] - Jb[:3]
+        if lp.type == "revolute":
+            Ra, zb = oMa.rotation, oMb.rotation[:, 2]
+            dw = Ja[3:] - Jb[3:]
+            r[s + 3] = Ra[:, 0] @ zb
+            r[s + 4] = Ra[:, 1] @ zb
+            H[s + 3] = np.cross(Ra[:, 0], zb) @ dw
+            H[s + 4] = np.cross(Ra[:, 1], zb) @ dw
+    if mech.ee_frame_id is not None:
+        J = pin.getFrameJacobian(model, data, mech.ee_frame_id, _LWA)
+        Je[:] = J[mech.ee_rows]
+
+
+def kinematics(mech: Mechanism, q: np.ndarray) -> Kinematics:
+    """Loop residual, H and J_e at ``q`` in physical units.
+
+    Args:
+        mech: The mechanism.
+        q: Configuration, shape ``(nq,)``.
+    """
+    r = np.zeros(mech.nr)
+    H = np.zeros((mech.nr, mech.nv))
+    Je = np.zeros((len(mech.ee_rows), mech.nv))
+    _compute(mech, np.asarray(q, dtype=float), r, H, Je)
+    return Kinematics(r, H, Je)
+
+
+def kinematics_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = False) -> Kinematics:
+    """Residuals and Jacobians at each row of ``Q`` (shape ``(N, nq)``).
+
+    Args:
+        mech: The mechanism.
+        Q: Configurations.
+        scaled: Return nondimensional quantities (lengths divided by ``L``).
+
+    Returns:
+        Arrays with a leading axis of size N.
+    """
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    n = Q.shape[0]
+    r = np.zeros((n, mech.nr))
+    H = np.zeros((n, mech.nr, mech.nv))
+    Je = np.zeros((n, len(mech.ee_rows), mech.nv))
+    for i in range(n):
+        _compute(mech, Q[i], r[i], H[i], Je[i])
+    if scaled:
+        r *= mech.r_scale
+        H *= mech.r_scale[:, None] / mech.v_scale[None, :]
+        Je *= mech.out_scale[:, None] / mech.v_scale[None, :]
+    return Kinematics(r, H, Je)
+
+
+def scaled(mech: Mechanism, k: Kinematics) -> Kinematics:
+    """The nondimensional version of physical-unit kinematics ``k`` (single or batched)."""
+    return Kinematics(
+        k.residual * mech.r_scale,
+        k.H * mech.r_scale[:, None] / mech.v_scale[None, :],
+        k.J_e * mech.out_scale[:, None] / mech.v_scale[None, :],
+    )
+
+
+def residual(mech: Mechanism, q: np.ndarray) -> np.ndarray:
+    """Loop residual at ``q`` [m, rad]."""
+    return kinematics(mech, q).residual
+
+
+def constraint_jacobian(mech: Mechanism, q: np.ndarray) -> np.ndarray:
+    """Loop-constraint Jacobian H(q), shape ``(nr, nv)``: ``H v`` is the residual's rate."""
+    return kinematics(mech, q).H
+
+
+def end_effector_jacobian(mech: Mechanism, q: np.ndarray) -> np.ndarray:
+    """End-effector Jacobian J_e(q) restricted to the spec's outputs, shape ``(n_out, nv)``."""
+    return kinematics(mech, q).J_e
+
+
+def ee_output(mech: Mechanism, q: np.ndarray) -> np.ndarray:
+    """End-effector position [m] for the outputs x, y, z it has (rotational outputs have no
+    position and are reported as NaN)."""
+    fid = mech.ee_frame_id
+    if fid is None:
+        return np.zeros(0)
+    pin.forwardKinematics(mech.model, mech._data, q)
+    oMf = pin.updateFramePlacement(mech.model, mech._data, fid)
+    p = np.full(6, np.nan)
+    p[:3] = oMf.translation
+    return p[mech.ee_rows]
+
+
+def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
+    """Orthonormal basis of the null space of ``H`` given its rank (columns)."""
+    _, _, vt = np.linalg.svd(H, full_matrices=True)
+    return vt[rank:].T.copy()

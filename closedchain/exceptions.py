@@ -1,0 +1,138 @@
+"""Errors raised by closedchain.
+
+Every user mistake raises a subclass of :class:`ClosedChainError`. The exceptions carry
+the data needed to act on them (the file, the key, the valid choices) and their ``str``
+is a one-line message that the command-line interface prints before exiting with code 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+def _choices(names: Sequence[str], limit: int = 12) -> str:
+    names = list(names)
+    shown = ", ".join(repr(n) for n in names[:limit])
+    if len(names) > limit:
+        shown += f", ... ({len(names) - limit} more)"
+    return shown or "(none)"
+
+
+class ClosedChainError(Exception):
+    """Root of every error closedchain raises on bad input or an impossible request."""
+
+
+class SpecError(ClosedChainError):
+    """The mechanism spec (TOML) is malformed or inconsistent.
+
+    Attributes:
+        file: Path of the spec file.
+        key: Dotted key at fault (e.g. ``loops[0].frames``), or ``None`` for the whole file.
+        reason: What is wrong.
+    """
+
+    def __init__(self, file: str, key: str | None, reason: str) -> None:
+        self.file = str(file)
+        self.key = key
+        self.reason = reason
+        where = f"{self.file}: {key}" if key else self.file
+        super().__init__(f"{where}: {reason}")
+
+
+class URDFError(ClosedChainError):
+    """The URDF cannot be read or parsed.
+
+    Attributes:
+        file: Path of the URDF file.
+        reason: What is wrong.
+    """
+
+    def __init__(self, file: str, reason: str) -> None:
+        self.file = str(file)
+        self.reason = reason
+        super().__init__(f"{self.file}: {reason}")
+
+
+class FrameNotFound(SpecError):
+    """A loop or end-effector names a frame the URDF does not have.
+
+    Attributes:
+        name: The unknown frame name.
+        frames: The link / frame names that do exist.
+    """
+
+    def __init__(self, file: str, key: str, name: str, frames: Sequence[str]) -> None:
+        self.name = name
+        self.frames = list(frames)
+        super().__init__(file, key, f"no link or frame named {name!r}; known: {_choices(frames)}")
+
+
+class JointNotFound(ClosedChainError):
+    """A joint name is not in the model.
+
+    Attributes:
+        name: The unknown joint name.
+        joints: The model's joint names.
+        where: Where the name came from (a spec key or a command-line option).
+    """
+
+    def __init__(self, name: str, joints: Sequence[str], where: str) -> None:
+        self.name = name
+        self.joints = list(joints)
+        self.where = where
+        super().__init__(f"{where}: no joint named {name!r}; joints: {_choices(joints, 30)}")
+
+
+class ConfigurationError(ClosedChainError):
+    """A configuration given by the user is malformed (not JSON, missing joints, NaN, ...).
+
+    Attributes:
+        where: Where the configuration came from (``--q``, a file, ...).
+        reason: What is wrong.
+    """
+
+    def __init__(self, where: str, reason: str) -> None:
+        self.where = where
+        self.reason = reason
+        super().__init__(f"{where}: {reason}")
+
+
+class NotAssembled(ClosedChainError):
+    """A configuration does not satisfy the loop-closure equations.
+
+    Attributes:
+        residual: Norm of the loop residual reached [m and rad].
+        tolerance: The tolerance it had to meet.
+        hint: A suggestion for the user.
+    """
+
+    def __init__(self, residual: float, tolerance: float, hint: str = "") -> None:
+        self.residual = float(residual)
+        self.tolerance = float(tolerance)
+        msg = (
+            f"configuration is not on the loops: residual {self.residual:.3g} [m, rad] "
+            f"> tolerance {self.tolerance:.3g}"
+        )
+        if hint:
+            msg += f"; {hint}"
+        super().__init__(msg)
+
+
+class CannotAssemble(ClosedChainError):
+    """The mechanism could not be assembled at all (no sampled configuration closes).
+
+    Attributes:
+        name: Mechanism name.
+        attempts: How many starting guesses were tried.
+        best_residual: The smallest loop residual reached.
+    """
+
+    def __init__(self, name: str, attempts: int, best_residual: float) -> None:
+        self.name = name
+        self.attempts = attempts
+        self.best_residual = float(best_residual)
+        super().__init__(
+            f"mechanism {name!r} cannot be assembled: none of {attempts} starting guesses "
+            f"closed the loops (best residual {self.best_residual:.3g}); check the link "
+            "lengths and the loop frames"
+        )

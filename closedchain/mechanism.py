@@ -1,0 +1,447 @@
+"""The mechanism: a Pinocchio model of the URDF tree plus its resolved loop closures.
+
+Units. Joint-space tangent vectors follow Pinocchio (``nv`` entries: [rad/s] for revolute
+joints, [m/s] for prismatic ones). Rank decisions need one consistent scale, so closedchain
+works internally in *nondimensional* coordinates: every length is divided by a
+characteristic length ``L`` of the mechanism (paper §2: there is no natural length scale on
+SE(3); the singular set does not depend on the choice, but the size of singular values does).
+``L`` is built from link lengths only -- distances between consecutive joint origins, from a
+joint to the loop and end-effector frames it carries, and between the joints attached to the
+base -- so it is unchanged by a rigid transform of the base, by joint zero offsets and by
+where a loop is cut, and it scales with the mechanism. ``length_scale`` in the spec
+overrides it.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import ConfigurationError, FrameNotFound, JointNotFound, SpecError, URDFError
+from .spec import MechanismSpec, load_spec
+
+_KINDS = {
+    "JointModelRX": "revolute", "JointModelRY": "revolute", "JointModelRZ": "revolute",
+    "JointModelRevoluteUnaligned": "revolute",
+    "JointModelRUBX": "continuous", "JointModelRUBY": "continuous", "JointModelRUBZ": "continuous",
+    "JointModelRevoluteUnboundedUnaligned": "continuous",
+    "JointModelPX": "prismatic", "JointModelPY": "prismatic", "JointModelPZ": "prismatic",
+    "JointModelPrismaticUnaligned": "prismatic",
+    "JointModelFreeFlyer": "free", "JointModelSpherical": "spherical",
+    "JointModelSphericalZYX": "spherical", "JointModelPlanar": "planar",
+    "JointModelTranslation": "translation",
+}
+# For each joint kind, which tangent components are lengths (scaled by 1/L).
+_LINEAR_DOFS = {
+    "prismatic": (True,), "free": (True, True, True, False, False, False),
+    "planar": (True, True, False), "translation": (True, True, True),
+}
+_OUTPUT_ROWS = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One joint of the tree, in Pinocchio's configuration order.
+
+    Attributes:
+        name: URDF joint name.
+        id: Pinocchio joint index.
+        kind: ``revolute``, ``continuous``, ``prismatic``, ``free``, ``spherical``, ``planar``...
+        idx_q: First index in the configuration vector ``q`` (length ``nq``).
+        nq: Number of configuration entries.
+        idx_v: First index in a tangent vector (length ``nv``).
+        nv: Degrees of freedom.
+        lower: Lower position limit [rad or m] (``-inf`` where unlimited; 1-DoF joints only).
+        upper: Upper position limit [rad or m].
+        actuated: Whether the spec lists it as actuated.
+    """
+
+    name: str
+    id: int
+    kind: str
+    idx_q: int
+    nq: int
+    idx_v: int
+    nv: int
+    lower: float
+    upper: float
+    actuated: bool
+
+    @property
+    def is_angle(self) -> bool:
+        """True for 1-DoF rotational joints (values in [rad], compared modulo 2π)."""
+        return self.kind in ("revolute", "continuous")
+
+    @property
+    def limited(self) -> bool:
+        """True when the joint has finite limits narrower than a full turn (or any, if linear)."""
+        if not (math.isfinite(self.lower) and math.isfinite(self.upper)):
+            return False
+        return not (self.is_angle and self.upper - self.lower >= 2 * math.pi - 1e-9)
+
+
+@dataclass(frozen=True)
+class Loop:
+    """A resolved loop closure.
+
+    Attributes:
+        name: Loop name.
+        type: ``point``, ``weld`` or ``revolute``.
+        frames: The two frame names.
+        frame_ids: Their Pinocchio frame indices.
+        rows: Slice of this loop's equations in the stacked residual.
+    """
+
+    name: str
+    type: str
+    frames: tuple[str, str]
+    frame_ids: tuple[int, int]
+    rows: slice
+
+
+def _check_urdf(path: Path) -> ET.Element:
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise URDFError(str(path), f"not valid XML: {exc}") from None
+    except OSError as exc:
+        raise URDFError(str(path), f"cannot read: {exc}") from None
+    if root.tag != "robot":
+        raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    mimics = [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
+    if mimics:
+        raise URDFError(
+            str(path),
+            f"mimic joints are not supported (joints {', '.join(mimics)}); "
+            "remove the <mimic> tags or fix those joints",
+        )
+    return root
+
+
+class Mechanism:
+    """A closed chain: the URDF tree as a Pinocchio model plus loop closures.
+
+    The Pinocchio ``model`` is owned here; functions in :mod:`closedchain.constraints`,
+    :mod:`closedchain.assembly` and :mod:`closedchain.classify` take the mechanism and a
+    configuration. A private ``pin.Data`` workspace is kept for speed, so one instance must
+    not be used from several threads at once (processes are fine).
+
+    Args:
+        spec: A validated spec.
+
+    Raises:
+        URDFError: The URDF cannot be parsed.
+        SpecError: A name in the spec does not fit the URDF.
+    """
+
+    def __init__(self, spec: MechanismSpec) -> None:
+        self.spec = spec
+        self.name = spec.name
+        _check_urdf(spec.urdf_path)
+        try:
+            if spec.base == "free":
+                model = pin.buildModelFromUrdf(str(spec.urdf_path), pin.JointModelFreeFlyer())
+            else:
+                model = pin.buildModelFromUrdf(str(spec.urdf_path))
+        except (RuntimeError, ValueError) as exc:
+            raise URDFError(str(spec.urdf_path), f"Pinocchio cannot build a model: {exc}") from None
+        self.model: pin.Model = model
+        self._data = model.createData()
+        f = spec.source
+
+        names = list(model.names)[1:]
+        for i, a in enumerate(spec.actuated):
+            if a not in names:
+                raise JointNotFound(a, names, f"{f}: actuation.joints[{i}]")
+        joints = []
+        for jid in range(1, model.njoints):
+            jm = model.joints[jid]
+            kind = _KINDS.get(jm.shortname(), jm.shortname())
+            lo, hi = -math.inf, math.inf
+            if kind in ("revolute", "prismatic"):
+                lo = float(model.lowerPositionLimit[jm.idx_q])
+                hi = float(model.upperPositionLimit[jm.idx_q])
+                if lo >= hi or abs(lo) > 1e10 or abs(hi) > 1e10:
+                    lo, hi = -math.inf, math.inf
+            joints.append(JointInfo(
+                name=model.names[jid], id=jid, kind=kind, idx_q=jm.idx_q, nq=jm.nq,
+                idx_v=jm.idx_v, nv=jm.nv, lower=lo, upper=hi,
+                actuated=model.names[jid] in spec.actuated,
+            ))
+        self.joints: tuple[JointInfo, ...] = tuple(joints)
+        self._joint_by_name = {j.name: j for j in joints}
+
+        body_frames = [fr.name for fr in model.frames if fr.type == pin.BODY]
+        other_frames = [fr.name for fr in model.frames if fr.type != pin.BODY]
+        known = body_frames + [n for n in other_frames if n not in body_frames]
+
+        def frame_id(name: str, key: str) -> int:
+            if model.existFrame(name, pin.BODY):
+                return int(model.getFrameId(name, pin.BODY))
+            if model.existFrame(name):
+                return int(model.getFrameId(name))
+            raise FrameNotFound(f, key, name, known)
+
+        loops = []
+        row = 0
+        for i, ls in enumerate(spec.loops):
+            ids = (frame_id(ls.frames[0], f"loops[{i}].frames"),
+                   frame_id(ls.frames[1], f"loops[{i}].frames"))
+            pa, pb = (model.frames[k].parentJoint for k in ids)
+            if pa == pb:
+                body = model.names[pa] if pa else "the base (universe)"
+                raise SpecError(
+                    f, f"loops[{i}].frames",
+                    f"{ls.frames[0]!r} and {ls.frames[1]!r} are on the same rigid body "
+                    f"(both move with {body}); a loop must join two different bodies",
+                )
+            loops.append(Loop(ls.name, ls.type, ls.frames, ids, slice(row, row + ls.equations)))
+            row += ls.equations
+        self.loops: tuple[Loop, ...] = tuple(loops)
+        self.nr = row
+
+        self.ee_frame_id: int | None = None
+        self.ee_rows: np.ndarray = np.zeros(0, dtype=int)
+        self.outputs: tuple[str, ...] = ()
+        if spec.end_effector is not None:
+            self.ee_frame_id = frame_id(spec.end_effector.frame, "end_effector.frame")
+            self.outputs = spec.end_effector.outputs
+            self.ee_rows = np.array([_OUTPUT_ROWS[o] for o in self.outputs], dtype=int)
+
+        act_v = [j.idx_v + k for j in joints if j.actuated for k in range(j.nv)]
+        self.actuated_v = np.array(sorted(act_v), dtype=int)
+
+        self.length_scale = spec.length_scale or self._characteristic_length()
+        L = self.length_scale
+        vs = np.ones(model.nv)
+        for j in joints:
+            for k, lin in enumerate(_LINEAR_DOFS.get(j.kind, ())):
+                if lin:
+                    vs[j.idx_v + k] = 1.0 / L
+        #: Tangent scaling: scaled velocity = v_scale * physical velocity.
+        self.v_scale = vs
+        rs = np.ones(self.nr)
+        for lp in loops:
+            rs[lp.rows.start:lp.rows.start + 3] = 1.0 / L  # position (or log6 linear) rows
+        #: Residual scaling: scaled residual = r_scale * physical residual.
+        self.r_scale = rs
+        #: Output scaling (positions / L, angular rates unchanged).
+        self.out_scale = np.where(self.ee_rows < 3, 1.0 / L, 1.0)
+        self._nominal = self.q_from_values(spec.nominal, f"{f}: nominal", require_all=False,
+                                           base=pin.neutral(model))
+
+    # ------------------------------------------------------------------ sizes and names
+    @property
+    def nq(self) -> int:
+        """Size of a configuration vector."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Number of joint degrees of freedom (size of a tangent vector)."""
+        return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names in configuration order."""
+        return [j.name for j in self.joints]
+
+    @property
+    def actuated(self) -> tuple[str, ...]:
+        """Actuated joint names, as in the spec."""
+        return self.spec.actuated
+
+    @property
+    def n_actuated(self) -> int:
+        """Number of actuated degrees of freedom."""
+        return len(self.actuated_v)
+
+    def joint(self, name: str) -> JointInfo:
+        """Look up a joint by name.
+
+        Raises:
+            JointNotFound: With the list of joint names.
+        """
+        try:
+            return self._joint_by_name[name]
+        except KeyError:
+            raise JointNotFound(name, self.joint_names, "joint") from None
+
+    def velocity_labels(self) -> list[str]:
+        """A label per tangent component: the joint name, suffixed ``[k]`` for multi-DoF joints."""
+        out = []
+        for j in self.joints:
+            out += [j.name] if j.nv == 1 else [f"{j.name}[{k}]" for k in range(j.nv)]
+        return out
+
+    # ------------------------------------------------------------------ configurations
+    def neutral(self) -> np.ndarray:
+        """Pinocchio's neutral configuration (all joints at zero)."""
+        return pin.neutral(self.model)
+
+    def nominal(self) -> np.ndarray:
+        """The spec's nominal configuration (``[nominal]``; neutral for joints not listed).
+
+        It is not assembled: pass it to :func:`closedchain.assembly.assemble`.
+        """
+        return self._nominal.copy()
+
+    def q_from_values(self, values: Mapping[str, Any], where: str, *, require_all: bool = True,
+                      base: np.ndarray | None = None) -> np.ndarray:
+        """Build a configuration vector from joint values by name.
+
+        Args:
+            values: ``{joint: value}``; a number [rad or m] for 1-DoF joints, a list of the
+                joint's ``nq`` Pinocchio coordinates for others (free flyer:
+                ``[x, y, z, qx, qy, qz, qw]``).
+            where: Origin of the values, for error messages.
+            require_all: Refuse values that miss a joint.
+            base: Configuration supplying the joints not given (default: neutral).
+
+        Raises:
+            ConfigurationError: Unknown or missing joints, wrong sizes, NaN or inf.
+        """
+        q = (base if base is not None else self.neutral()).copy()
+        if not isinstance(values, Mapping):
+            raise ConfigurationError(where, f"must be a JSON object {{joint: value}}, got "
+                                            f"{type(values).__name__}")
+        for name, val in values.items():
+            if name not in self._joint_by_name:
+                raise ConfigurationError(
+                    where, f"unknown joint {name!r}; joints: {', '.join(self.joint_names)}")
+            j = self._joint_by_name[name]
+            arr = np.atleast_1d(np.asarray(val, dtype=object))
+            try:
+                arr = arr.astype(float)
+            except (TypeError, ValueError):
+                raise ConfigurationError(where, f"joint {name!r}: not a number: {val!r}") from None
+            if not np.all(np.isfinite(arr)):
+                raise ConfigurationError(where, f"joint {name!r}: value must be finite, got {val!r}")
+            if j.nq == 1 or (j.kind == "continuous" and arr.size == 1):
+                if arr.size != 1:
+                    raise ConfigurationError(where, f"joint {name!r} takes one number, got {val!r}")
+                x = float(arr[0])
+                if j.kind == "continuous":
+                    q[j.idx_q:j.idx_q + 2] = (math.cos(x), math.sin(x))
+                else:
+                    q[j.idx_q] = x
+            else:
+                if arr.size != j.nq:
+                    raise ConfigurationError(
+                        where, f"joint {name!r} ({j.kind}) takes {j.nq} numbers, got {arr.size}")
+                q[j.idx_q:j.idx_q + j.nq] = arr
+        if require_all:
+            missing = [n for n in self.joint_names if n not in values]
+            if missing:
+                raise ConfigurationError(
+                    where, f"missing joints {', '.join(missing)} (give every joint, or use "
+                           "--assemble to solve for the missing ones)")
+        return self.normalize(q)
+
+    def q_to_values(self, q: np.ndarray) -> dict[str, Any]:
+        """Joint values by name (inverse of :meth:`q_from_values`); angles in (-π, π] for
+        continuous joints."""
+        out: dict[str, Any] = {}
+        for j in self.joints:
+            seg = q[j.idx_q:j.idx_q + j.nq]
+            if j.kind == "continuous":
+                out[j.name] = float(math.atan2(seg[1], seg[0]))
+            elif j.nq == 1:
+                out[j.name] = float(seg[0])
+            else:
+                out[j.name] = [float(x) for x in seg]
+        return out
+
+    def normalize(self, q: np.ndarray) -> np.ndarray:
+        """Project ``q`` onto the joints' configuration manifolds (unit quaternions, unit
+        complex numbers)."""
+        return pin.normalize(self.model, np.asarray(q, dtype=float))
+
+    def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``q ⊕ v`` on the joints' Lie groups (Pinocchio's ``integrate``; ``v`` physical)."""
+        return pin.integrate(self.model, q, v)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Tangent vector ``v`` with ``q0 ⊕ v = q1`` (physical units)."""
+        return pin.difference(self.model, q0, q1)
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A random configuration within the joint limits, not assembled.
+
+        Unlimited angles are uniform in (-π, π], unlimited lengths uniform in ±2L, multi-DoF
+        joints are moved from neutral by a normal random tangent vector.
+        """
+        L = self.length_scale
+        q = self.neutral()
+        v = np.zeros(self.nv)
+        for j in self.joints:
+            if j.nv != 1:
+                v[j.idx_v:j.idx_v + j.nv] = rng.normal(size=j.nv) * np.where(
+                    np.array(_LINEAR_DOFS.get(j.kind, (False,) * j.nv)), L, 1.0)
+                continue
+            if j.limited:
+                x = rng.uniform(j.lower, j.upper)
+            elif j.is_angle:
+                x = rng.uniform(-math.pi, math.pi)
+            else:
+                x = rng.uniform(-2 * L, 2 * L)
+            v[j.idx_v] = x
+        return pin.integrate(self.model, q, v)
+
+    # ------------------------------------------------------------------ geometry
+    def _characteristic_length(self) -> float:
+        m = self.model
+        lengths: list[float] = []
+        root_pts = []
+        for jid in range(1, m.njoints):
+            t = np.asarray(m.jointPlacements[jid].translation)
+            if m.parents[jid] == 0:
+                root_pts.append(t)
+            else:
+                lengths.append(float(np.linalg.norm(t)))
+        for k in range(len(root_pts)):
+            for i in range(k):
+                lengths.append(float(np.linalg.norm(root_pts[k] - root_pts[i])))
+        fids = [fid for lp in self.loops for fid in lp.frame_ids]
+        if self.ee_frame_id is not None:
+            fids.append(self.ee_frame_id)
+        for fid in fids:
+            fr = m.frames[fid]
+            if fr.parentJoint != 0:
+                lengths.append(float(np.linalg.norm(fr.placement.translation)))
+        lengths = [x for x in lengths if x > 1e-9]
+        return float(np.mean(lengths)) if lengths else 1.0
+
+
+def load(path: str | Path) -> Mechanism:
+    """Load a mechanism from its spec file.
+
+    Args:
+        path: The spec (TOML).
+
+    Raises:
+        SpecError: Bad spec.
+        URDFError: Bad URDF.
+    """
+    return Mechanism(load_spec(path))
+
+
+def values_to_tangent(mech: Mechanism, v: np.ndarray) -> dict[str, Any]:
+    """A tangent vector (physical units) as ``{joint: component(s)}``."""
+    out: dict[str, Any] = {}
+    for j in mech.joints:
+        seg = v[j.idx_v:j.idx_v + j.nv]
+        out[j.name] = float(seg[0]) if j.nv == 1 else [float(x) for x in seg]
+    return out
+
+
+def frames_of(mech: Mechanism) -> Sequence[str]:
+    """All frame names of the model (links first)."""
+    return [fr.name for fr in mech.model.frames]

@@ -1,0 +1,104 @@
+"""Human-readable text for ``info`` and ``analyze`` (the JSON comes from the dataclasses)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .classify import Classification
+from .summary import MechanismInfo
+
+
+def _fmt(x: float | None, spec: str = ".3g") -> str:
+    return "—" if x is None else format(x, spec)
+
+
+def _values(d: dict[str, Any], spec: str = "+.4f") -> str:
+    parts = []
+    for k, v in d.items():
+        if isinstance(v, list):
+            parts.append(f"{k}=[{', '.join(format(x, '.4g') for x in v)}]")
+        else:
+            parts.append(f"{k}={format(v, spec)}")
+    return "  ".join(parts)
+
+
+def info_text(info: MechanismInfo) -> str:
+    """The ``closedchain info`` report."""
+    lines = [f"{info.mechanism}" + (f" — {info.description}" if info.description else ""),
+             f"  spec {info.spec}", f"  urdf {info.urdf}",
+             f"  nq = {info.nq}, nv = {info.nv}, length scale L = {info.length_scale:.4g} m", "",
+             "  joints (configuration order):"]
+    for j in info.joints:
+        lim = ""
+        if j.lower is not None and j.upper is not None:
+            lim = f"  limits [{j.lower:.4g}, {j.upper:.4g}]"
+        act = "  actuated" if j.actuated else ""
+        lines.append(f"    {j.name:<20} {j.kind:<11}{act}{lim}")
+    lines += ["", "  loops:"]
+    for lp in info.loops:
+        lines.append(f"    {lp.name:<20} {lp.type:<9} {lp.frames[0]} = {lp.frames[1]}  "
+                     f"({lp.equations} equations)")
+    lines += ["",
+              f"  loop equations {info.equations}, generic constraint rank {info.constraint_rank}"
+              f" (measured on {info.samples['assembled']} assembled samples)",
+              f"  mobility m = {info.mobility}",
+              f"  actuators: {', '.join(info.actuated) or '(none)'} — {info.n_actuated} DoF, "
+              f"{info.actuation}"]
+    if info.end_effector:
+        ee = info.end_effector
+        lines.append(f"  end effector: {ee['frame']}, outputs {', '.join(ee['outputs'])}, "
+                     f"generic rank {ee['rank_generic']}")
+    else:
+        lines.append("  end effector: (none)")
+    for w in info.warnings:
+        lines.append(f"  warning: {w}")
+    return "\n".join(lines)
+
+
+def classification_text(c: Classification) -> str:
+    """The ``closedchain analyze`` report."""
+    lines = [f"{c.mechanism} at {_values(c.q)}", f"  loop residual {c.residual:.2g}, "
+             f"mobility {c.mobility}"]
+    if c.singular:
+        kinds = []
+        for t in c.types:
+            label = t.replace("_", "-")
+            if t == "actuator" and c.actuator_singularity:
+                label += f" ({c.actuator_singularity})"
+            kinds.append(label)
+        head = "  SINGULAR: " + ", ".join(kinds)
+        if c.gosselin_angeles:
+            head += f"; Gosselin–Angeles type {c.gosselin_angeles}"
+        lines.append(head)
+    else:
+        lines.append("  regular (no singularity)")
+    r, s = c.ranks, c.sigma_min
+    lines.append("  matrix                 rank  generic  σmin/σmax")
+    rows = [("constraint H", r.constraint, r.constraint_generic, s.constraint),
+            ("actuator S_a·T", r.actuator, r.tangent_dimension, s.actuator)]
+    if r.end_effector is not None:
+        rows.append(("end effector J_e·T", r.end_effector, r.end_effector_generic,
+                     s.end_effector))
+    for name, rk, gen, sig in rows:
+        flag = "   < lost rank" if (gen is not None and rk < gen) else ""
+        lines.append(f"  {name:<20} {rk:>6} {gen if gen is not None else '—':>8}  "
+                     f"{_fmt(sig, '.2e'):>9}{flag}")
+    mp = c.manipulability
+    if r.end_effector is not None:
+        why = ""
+        if "actuator" in c.types or "configuration_space" in c.types:
+            why = "  (undefined: G = (S_a T)ᵀ(S_a T) is not invertible)"
+        elif "end_effector" in c.types:
+            why = "  (condition number infinite)"
+        lines.append(f"  manipulability: condition number {_fmt(mp.condition_number)}, volume "
+                     f"{_fmt(mp.volume)}{why}")
+    if c.self_motion:
+        lines.append(f"  self-motion with actuators locked: {_values(c.self_motion, '+.3f')}")
+    elif c.degeneracy and c.actuator_singularity == "nondegenerate":
+        lines.append("  locked actuators: no finite self-motion (the mechanism is a structure "
+                     "here; actuator forces can break it apart)")
+    for d in c.lost_output_directions:
+        lines.append(f"  lost output direction: {_values(d, '+.3f')}")
+    for n in c.notes:
+        lines.append(f"  note: {n}")
+    return "\n".join(lines)

@@ -1,0 +1,308 @@
+"""Reading and validating mechanism specs (TOML).
+
+A spec names a URDF and says which frames close which loops, which joints are actuated and
+where the end effector is. The keys below are a public contract::
+
+    name = "five_bar"
+    urdf = "five_bar.urdf"             # relative to the spec, or "example-robot-data:<name>"
+    [[loops]]
+    name = "closure"
+    frames = ["left_tip", "right_tip"] # two link (or Pinocchio frame) names
+    type = "point"                     # "point" (3 eq.), "weld" (6 eq.), "revolute" (5 eq.)
+    [actuation]
+    joints = ["j1", "j5"]
+    [end_effector]                     # optional
+    frame = "left_tip"
+    outputs = ["x", "y"]               # subset of x y z rx ry rz; default all six
+
+Extensions (all optional): ``description``, ``base = "fixed" | "free"`` (a free-flyer root
+joint), ``length_scale`` [m] (the characteristic length used to make ranks unit-free, see
+:mod:`closedchain.mechanism`), and a ``[nominal]`` table of joint values giving the nominal
+pose / assembly mode.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from .exceptions import SpecError
+
+LoopType = Literal["point", "weld", "revolute"]
+LOOP_EQUATIONS: dict[str, int] = {"point": 3, "weld": 6, "revolute": 5}
+OUTPUTS: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
+ERD_PREFIX = "example-robot-data:"
+
+_TOP_KEYS = {
+    "name", "urdf", "loops", "actuation", "end_effector", "description", "base",
+    "length_scale", "nominal",
+}
+_LOOP_KEYS = {"name", "frames", "type"}
+_EE_KEYS = {"frame", "outputs"}
+_ACT_KEYS = {"joints"}
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """One loop closure: a cut of the closed chain between two frames.
+
+    Attributes:
+        name: Loop name (unique in the spec).
+        frames: The two frames that the closure joins.
+        type: ``"point"``, ``"weld"`` or ``"revolute"``.
+    """
+
+    name: str
+    frames: tuple[str, str]
+    type: LoopType
+
+    @property
+    def equations(self) -> int:
+        """Number of scalar loop equations this closure contributes."""
+        return LOOP_EQUATIONS[self.type]
+
+
+@dataclass(frozen=True)
+class EndEffectorSpec:
+    """The output frame and which of its motions count as outputs.
+
+    Attributes:
+        frame: Frame name.
+        outputs: Subset of ``x y z`` (world position [m]) and ``rx ry rz`` (world angular
+            velocity [rad/s]) in the order given.
+    """
+
+    frame: str
+    outputs: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class MechanismSpec:
+    """A validated mechanism spec. Use :func:`load_spec` to build one from a TOML file.
+
+    Attributes:
+        name: Mechanism name.
+        source: Path of the TOML file (or ``"<dict>"``).
+        urdf: The ``urdf`` value as written.
+        urdf_path: The resolved URDF path.
+        package_dirs: Folders used to resolve ``package://`` mesh URIs.
+        loops: Loop closures.
+        actuated: Actuated joint names.
+        end_effector: Output frame spec, or ``None``.
+        base: ``"fixed"`` or ``"free"`` (free-flyer root joint).
+        length_scale: Characteristic length [m], or ``None`` to derive it from the model.
+        nominal: Nominal joint values by name [rad or m]; a list for multi-DoF joints.
+        description: Free text.
+    """
+
+    name: str
+    source: str
+    urdf: str
+    urdf_path: Path
+    package_dirs: tuple[Path, ...]
+    loops: tuple[LoopSpec, ...]
+    actuated: tuple[str, ...]
+    end_effector: EndEffectorSpec | None = None
+    base: Literal["fixed", "free"] = "fixed"
+    length_scale: float | None = None
+    nominal: Mapping[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+
+def example_robot_data_dir() -> Path:
+    """Folder of the robots shipped by the installed ``example-robot-data`` distribution.
+
+    The PyPI wheel (6.x) ships only data, under ``share/example-robot-data/robots``.
+
+    Raises:
+        FileNotFoundError: The distribution is not installed or holds no robots folder.
+    """
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise FileNotFoundError("the example-robot-data package is not installed") from exc
+    for f in dist.files or ():
+        parts = Path(str(f)).parts
+        if "robots" in parts and parts[-1].endswith(".urdf"):
+            i = parts.index("robots")
+            return Path(str(dist.locate_file(Path(*parts[: i + 1])))).resolve()
+    raise FileNotFoundError("example-robot-data holds no robots/ folder")
+
+
+def resolve_example_robot(name: str) -> tuple[Path, Path]:
+    """Resolve ``<name>`` of ``example-robot-data:<name>`` to ``(urdf_path, package_dir)``.
+
+    ``name`` is either a path below the ``robots`` folder (``panda_description/urdf/panda.urdf``)
+    or the stem of a URDF shipped there (``panda``, ``solo12``, ``talos_reduced``).
+
+    Raises:
+        FileNotFoundError: With the list of available names.
+    """
+    root = example_robot_data_dir()
+    if "/" in name:
+        p = root / name
+        if p.is_file():
+            return p, root
+        raise FileNotFoundError(f"no file {name!r} under {root}")
+    hits = sorted(root.glob(f"*/*/{name}.urdf"))
+    if len(hits) >= 1:
+        return hits[0], root
+    names = sorted({p.stem for p in root.glob("*/*/*.urdf")})
+    raise FileNotFoundError(
+        f"example-robot-data has no robot {name!r}; available: {', '.join(names)}"
+    )
+
+
+def _check_keys(file: str, table: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    for k in table:
+        if k not in allowed:
+            key = f"{where}.{k}" if where else k
+            raise SpecError(file, key, f"unknown key; valid keys: {', '.join(sorted(allowed))}")
+
+
+def _str(file: str, table: Mapping[str, Any], key: str, where: str, required: bool = True) -> str:
+    full = f"{where}.{key}" if where else key
+    if key not in table:
+        if required:
+            raise SpecError(file, full, "missing (required)")
+        return ""
+    v = table[key]
+    if not isinstance(v, str) or not v.strip():
+        raise SpecError(file, full, f"must be a non-empty string, got {v!r}")
+    return v
+
+
+def _str_list(file: str, v: Any, key: str) -> tuple[str, ...]:
+    if not isinstance(v, list) or not all(isinstance(s, str) and s for s in v):
+        raise SpecError(file, key, f"must be a list of names, got {v!r}")
+    if len(set(v)) != len(v):
+        raise SpecError(file, key, f"lists a name twice: {v!r}")
+    return tuple(v)
+
+
+def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
+                   base_dir: Path | None = None) -> MechanismSpec:
+    """Validate a parsed spec table.
+
+    Args:
+        data: The parsed TOML.
+        source: Name used in error messages.
+        base_dir: Folder that relative ``urdf`` paths are resolved against.
+
+    Raises:
+        SpecError: Naming the file and key at fault.
+    """
+    f = source
+    base_dir = base_dir or Path.cwd()
+    _check_keys(f, data, _TOP_KEYS, "")
+    name = _str(f, data, "name", "")
+    urdf = _str(f, data, "urdf", "")
+    if urdf.startswith(ERD_PREFIX):
+        try:
+            urdf_path, pkg = resolve_example_robot(urdf[len(ERD_PREFIX):])
+        except FileNotFoundError as exc:
+            raise SpecError(f, "urdf", str(exc)) from None
+        package_dirs: tuple[Path, ...] = (pkg,)
+    else:
+        urdf_path = (base_dir / urdf).resolve()
+        if not urdf_path.is_file():
+            raise SpecError(f, "urdf", f"URDF file not found: {urdf_path}")
+        package_dirs = (urdf_path.parent, urdf_path.parent.parent)
+
+    raw_loops = data.get("loops", [])
+    if not isinstance(raw_loops, list) or not all(isinstance(t, dict) for t in raw_loops):
+        raise SpecError(f, "loops", "must be an array of tables ([[loops]])")
+    loops: list[LoopSpec] = []
+    for i, t in enumerate(raw_loops):
+        w = f"loops[{i}]"
+        _check_keys(f, t, _LOOP_KEYS, w)
+        lname = _str(f, t, "name", w, required=False) or f"loop{i}"
+        if "frames" not in t:
+            raise SpecError(f, f"{w}.frames", "missing (required)")
+        frames = _str_list(f, t["frames"], f"{w}.frames")
+        if len(frames) != 2:
+            raise SpecError(f, f"{w}.frames", f"must name exactly two frames, got {list(frames)}")
+        ltype = t.get("type", "point")
+        if ltype not in LOOP_EQUATIONS:
+            raise SpecError(f, f"{w}.type",
+                            f"unknown loop type {ltype!r}; valid: {', '.join(LOOP_EQUATIONS)}")
+        if any(lp.name == lname for lp in loops):
+            raise SpecError(f, f"{w}.name", f"loop name {lname!r} used twice")
+        loops.append(LoopSpec(lname, (frames[0], frames[1]), ltype))
+
+    act = data.get("actuation", {})
+    if not isinstance(act, dict):
+        raise SpecError(f, "actuation", "must be a table with a 'joints' list")
+    _check_keys(f, act, _ACT_KEYS, "actuation")
+    actuated = _str_list(f, act.get("joints", []), "actuation.joints")
+
+    ee = None
+    if "end_effector" in data:
+        t = data["end_effector"]
+        if not isinstance(t, dict):
+            raise SpecError(f, "end_effector", "must be a table")
+        _check_keys(f, t, _EE_KEYS, "end_effector")
+        frame = _str(f, t, "frame", "end_effector")
+        outputs = _str_list(f, t.get("outputs", list(OUTPUTS)), "end_effector.outputs")
+        for o in outputs:
+            if o not in OUTPUTS:
+                raise SpecError(f, "end_effector.outputs",
+                                f"unknown output {o!r}; valid: {', '.join(OUTPUTS)}")
+        if not outputs:
+            raise SpecError(f, "end_effector.outputs", "must list at least one output")
+        ee = EndEffectorSpec(frame, outputs)
+
+    base = data.get("base", "fixed")
+    if base not in ("fixed", "free"):
+        raise SpecError(f, "base", f"must be 'fixed' or 'free', got {base!r}")
+
+    length_scale = data.get("length_scale")
+    if length_scale is not None and (
+        isinstance(length_scale, bool) or not isinstance(length_scale, int | float)
+        or not math.isfinite(length_scale) or length_scale <= 0
+    ):
+        raise SpecError(f, "length_scale", f"must be a positive number [m], got {length_scale!r}")
+
+    nominal = data.get("nominal", {})
+    if not isinstance(nominal, dict):
+        raise SpecError(f, "nominal", "must be a table of joint values")
+    for k, v in nominal.items():
+        vals = v if isinstance(v, list) else [v]
+        if not all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+                   for x in vals):
+            raise SpecError(f, f"nominal.{k}", f"must be a finite number (or list), got {v!r}")
+
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise SpecError(f, "description", "must be a string")
+
+    return MechanismSpec(
+        name=name, source=f, urdf=urdf, urdf_path=urdf_path, package_dirs=package_dirs,
+        loops=tuple(loops), actuated=actuated, end_effector=ee, base=base,
+        length_scale=None if length_scale is None else float(length_scale),
+        nominal=dict(nominal), description=description,
+    )
+
+
+def load_spec(path: str | Path) -> MechanismSpec:
+    """Read and validate a mechanism spec file.
+
+    Args:
+        path: The TOML file.
+
+    Raises:
+        SpecError: The file is missing, not TOML, or a key is wrong.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError(str(p), None, "spec file not found")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError(str(p), None, f"not valid TOML: {exc}") from None
+    return spec_from_dict(data, source=str(p), base_dir=p.resolve().parent)

@@ -1,0 +1,216 @@
+"""Independent geometry of the shipped planar linkages (no closedchain code).
+
+Configurations are built from joint *positions* chosen by construction (links collinear,
+elbows coincident, ...) and converted to joint angles with atan2, for both five-bar cut
+formulations. Used by the tests as analytic truth.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# The shipped five-bar: A=(0,0) [j1], E=(1.25,0) [j5]; |AB|=0.75, |BP|=|PD|=1, |DE|=1.5.
+L1, L2, L3, L4, BASE = 0.75, 1.0, 1.0, 1.5, 1.25
+A = np.array([0.0, 0.0])
+E = np.array([BASE, 0.0])
+
+
+def ang(v: np.ndarray) -> float:
+    return math.atan2(v[1], v[0])
+
+
+def wrap(x: float) -> float:
+    return (x + math.pi) % (2 * math.pi) - math.pi
+
+
+def circle_intersections(c1, r1, c2, r2):
+    """Both intersection points of two circles (raises if none)."""
+    c1, c2 = np.asarray(c1, float), np.asarray(c2, float)
+    d = np.linalg.norm(c2 - c1)
+    a = (r1**2 - r2**2 + d**2) / (2 * d)
+    h2 = r1**2 - a**2
+    if h2 < -1e-12:
+        raise ValueError("circles do not intersect")
+    h = math.sqrt(max(h2, 0.0))
+    u = (c2 - c1) / d
+    p = c1 + a * u
+    n = np.array([-u[1], u[0]])
+    return p + h * n, p - h * n
+
+
+def five_bar_point_q(B, P, D) -> dict[str, float]:
+    """Joint angles of the point-cut five-bar (joints j1, j2, j5, j4) from positions."""
+    B, P, D = map(np.asarray, (B, P, D))
+    return {
+        "j1": wrap(ang(B - A)),
+        "j2": wrap(ang(P - B) - ang(B - A)),
+        "j5": wrap(ang(D - E)),
+        "j4": wrap(ang(P - D) - ang(D - E)),
+    }
+
+
+def five_bar_weld_q(B, P, D) -> dict[str, float]:
+    """Joint angles of the weld-cut five-bar (serial chain j1..j5 back to the ground)."""
+    B, P, D = map(np.asarray, (B, P, D))
+    return {
+        "j1": wrap(ang(B - A)),
+        "j2": wrap(ang(P - B) - ang(B - A)),
+        "j3": wrap(ang(D - P) - ang(P - B)),
+        "j4": wrap(ang(E - D) - ang(D - P)),
+        "j5": wrap(ang(A - E) - ang(E - D)),
+    }
+
+
+def check_five_bar(B, P, D, tol=1e-12) -> None:
+    """Assert the positions satisfy the link lengths (guards the test data itself)."""
+    B, P, D = map(np.asarray, (B, P, D))
+    for x, y, length in ((A, B, L1), (B, P, L2), (P, D, L3), (D, E, L4)):
+        assert abs(np.linalg.norm(y - x) - length) < tol
+
+
+def _solve_folded_stretched() -> float:
+    """Angle a of the left crank with the left leg folded and the inner links stretched:
+    D = (L1 - L2 - L3)(cos a, sin a) must lie on the right leg's circle |D - E| = L4."""
+    rho = L1 - L2 - L3
+    # |rho u - E|^2 = L4^2  ->  rho^2 - 2 rho BASE cos a + BASE^2 = L4^2
+    c = (rho**2 + BASE**2 - L4**2) / (2 * rho * BASE)
+    return math.acos(c)
+
+
+def five_bar_cases() -> dict[str, tuple]:
+    """Named configurations (B, P, D) with their expected classification
+    (types, actuator_singularity, gosselin_angeles)."""
+    cases: dict[str, tuple] = {}
+    # inner links collinear (B, P, D aligned, P between): nondegenerate actuator singularity
+    B = L1 * np.array([math.cos(2.0), math.sin(2.0)])
+    D = circle_intersections(E, L4, B, L2 + L3)[0]
+    P = B + L2 * (D - B) / np.linalg.norm(D - B)
+    cases["inner_collinear"] = ((B, P, D), ("actuator",), "nondegenerate", "II")
+    # elbows coincident (B = D, equal inner links): degenerate actuator singularity
+    B = circle_intersections(A, L1, E, L4)[0]
+    P = B + L2 * np.array([math.cos(1.0), math.sin(1.0)])
+    cases["elbows_coincident"] = ((B, P, B.copy()), ("actuator",), "degenerate", "II")
+    # left leg stretched (A, B, P aligned): end-effector singularity
+    a = 1.2
+    P = (L1 + L2) * np.array([math.cos(a), math.sin(a)])
+    B = L1 * np.array([math.cos(a), math.sin(a)])
+    D = circle_intersections(E, L4, P, L3)[1]
+    cases["left_leg_stretched"] = ((B, P, D), ("end_effector",), None, "I")
+    # right leg folded (P between... D folded back over E-D): end-effector singularity
+    b = 2.2
+    D = E + L4 * np.array([math.cos(b), math.sin(b)])
+    P = D - L3 * np.array([math.cos(b), math.sin(b)])
+    B = circle_intersections(A, L1, P, L2)[0]
+    cases["right_leg_folded"] = ((B, P, D), ("end_effector",), None, "I")
+    # both at once: left leg folded (P between A and B's mirror) and inner links stretched
+    a = _solve_folded_stretched()
+    u = np.array([math.cos(a), math.sin(a)])
+    B, P, D = L1 * u, (L1 - L2) * u, (L1 - L2 - L3) * u
+    cases["folded_and_inner_stretched"] = ((B, P, D), ("actuator", "end_effector"),
+                                           "nondegenerate", "III")
+    # both at once, degenerate: elbows coincident and the left leg stretched
+    B = circle_intersections(A, L1, E, L4)[0]
+    P = B + L2 * B / np.linalg.norm(B)
+    cases["coincident_and_stretched"] = ((B, P, B.copy()), ("actuator", "end_effector"),
+                                         "degenerate", "III")
+    # all joints collinear on the x axis: configuration-space singularity
+    B, P, D = np.array([L1, 0.0]), np.array([L1 + L2, 0.0]), np.array([L1 + L2 + L3, 0.0])
+    cases["all_collinear"] = ((B, P, D), ("configuration_space", "actuator", "end_effector"),
+                              None, None)
+    # a regular configuration
+    B = L1 * np.array([math.cos(2.0), math.sin(2.0)])
+    P = circle_intersections(B, L2, E, L3 + L4 - 0.4)[0]
+    D = circle_intersections(E, L4, P, L3)[0]
+    cases["regular"] = ((B, P, D), (), None, None)
+    for (b, p, d), *_ in cases.values():
+        check_five_bar(b, p, d)
+    return cases
+
+
+# ---------------------------------------------------------------- four-bar
+def four_bar_phi(theta: float, g: float, a: float, b: float, c: float) -> tuple[float, float]:
+    """Both rocker angles φ for crank angle θ (lecture, Exercise 2.25):
+    α cos φ + β sin φ = γ with α = 2gc − 2ac cos θ, β = −2ac sin θ,
+    γ = b² − a² − g² − c² + 2ag cos θ;  φ = atan2(β, α) ± acos(γ / √(α² + β²))."""
+    alpha = 2 * g * c - 2 * a * c * math.cos(theta)
+    beta = -2 * a * c * math.sin(theta)
+    gamma = b**2 - a**2 - g**2 - c**2 + 2 * a * g * math.cos(theta)
+    base = math.atan2(beta, alpha)
+    d = math.acos(max(-1.0, min(1.0, gamma / math.hypot(alpha, beta))))
+    return wrap(base + d), wrap(base - d)
+
+
+def four_bar_q(theta: float, phi: float, g: float, a: float) -> dict[str, float]:
+    """Joint values (j1 crank, j2 coupler relative to crank, j3 rocker) from θ, φ."""
+    B = np.array([a * math.cos(theta), a * math.sin(theta)])
+    return {"j1": wrap(theta), "j2": wrap(ang(_rocker_tip(phi, g, a) - B) - theta), "j3": wrap(phi)}
+
+
+_FOUR_BAR_C = {}
+
+
+def _rocker_tip(phi: float, g: float, a: float) -> np.ndarray:
+    c = _FOUR_BAR_C[(g, a)]
+    return np.array([g + c * math.cos(phi), c * math.sin(phi)])
+
+
+CRANK_ROCKER = {"g": 1.0, "a": 0.4, "b": 1.0, "c": 0.8}
+PARALLELOGRAM = {"g": 1.0, "a": 0.5, "b": 1.0, "c": 0.5}
+for _d in (CRANK_ROCKER, PARALLELOGRAM):
+    _FOUR_BAR_C[(_d["g"], _d["a"])] = _d["c"]
+
+
+def four_bar_crank_coupler_aligned(g, a, b, c, stretched: bool) -> tuple[float, float]:
+    """(θ, φ) with crank and coupler collinear: |C| = a + b (stretched) or |b − a| (folded).
+    There the rocker angle is extremal: an end-effector singularity for the rocker output."""
+    r = a + b if stretched else abs(b - a)
+    C = circle_intersections((0.0, 0.0), r, (g, 0.0), c)[0]
+    # stretched: B on the ray to C; folded: B on the opposite ray when b > a
+    theta = ang(C) if (stretched or b < a) else ang(-C)
+    return wrap(theta), wrap(ang(C - np.array([g, 0.0])))
+
+
+# ---------------------------------------------------------------- slider-crank
+SLIDER = {"r": 0.5, "l": 1.2, "e": 0.2}
+
+
+def slider_dead_centres() -> list[dict[str, float]]:
+    """Crank and rod collinear (slider at its extreme positions): x = √((l ± r)² − e²)."""
+    r, l, e = SLIDER["r"], SLIDER["l"], SLIDER["e"]
+    out = []
+    for ext in (l + r, l - r):
+        x = math.sqrt(ext**2 - e**2)
+        C = np.array([x, e])
+        u = C / np.linalg.norm(C)
+        theta = ang(u) if ext == l + r else ang(-u)
+        Bp = r * np.array([math.cos(theta), math.sin(theta)])
+        out.append({"j1": theta, "j2": wrap(ang(C - Bp) - theta), "slider": x})
+    return out
+
+
+def write_pose_files() -> None:
+    """Write models/five_bar/poses/<case>.json (joint values of the point-cut five-bar at
+    each analytic case) for the README's tour. ``python tests/geometry.py`` refreshes them;
+    a test checks they are current."""
+    import json
+    from pathlib import Path
+
+    out = Path(__file__).resolve().parent.parent / "models" / "five_bar" / "poses"
+    out.mkdir(exist_ok=True)
+    for name, text in pose_files().items():
+        (out / f"{name}.json").write_text(text)
+    print(f"wrote {len(pose_files())} poses to {out}")
+    del json
+
+
+def pose_files() -> dict[str, str]:
+    import json
+
+    return {name: json.dumps(five_bar_point_q(*pos), indent=1) + "\n"
+            for name, (pos, *_rest) in five_bar_cases().items()}
+
+
+if __name__ == "__main__":
+    write_pose_files()

@@ -1,0 +1,220 @@
+"""The Park–Kim classification against analytic truth built from geometry."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import geometry as G
+import numpy as np
+import pytest
+from conftest import MODELS
+
+import closedchain as cc
+
+FIVE_BAR = MODELS / "five_bar" / "five_bar.toml"
+FIVE_BAR_WELD = MODELS / "five_bar" / "five_bar_weld.toml"
+FORMULATIONS = [(FIVE_BAR, G.five_bar_point_q), (FIVE_BAR_WELD, G.five_bar_weld_q)]
+
+
+@pytest.fixture(scope="module")
+def five_bars():
+    out = {}
+    for spec, fn in FORMULATIONS:
+        mech = cc.load(spec)
+        out[spec.stem] = (mech, cc.generic_ranks(mech), fn)
+    return out
+
+
+def test_generic_ranks_are_measured_not_counted(five_bars):
+    mech, g, _ = five_bars["five_bar"]
+    assert (mech.nr, g.constraint, g.mobility) == (3, 2, 2)  # z row identically zero
+    mech, g, _ = five_bars["five_bar_weld"]
+    assert (mech.nr, g.constraint, g.mobility) == (6, 3, 2)  # only x, y, rz rows count
+    assert g.actuator == 2 and g.end_effector == 2
+
+
+@pytest.mark.parametrize("case", list(G.five_bar_cases()))
+@pytest.mark.parametrize("form", ["five_bar", "five_bar_weld"])
+def test_five_bar_analytic_cases(five_bars, form, case):
+    mech, g, to_q = five_bars[form]
+    pos, types, kind, ga = G.five_bar_cases()[case]
+    c = cc.classify(mech, mech.q_from_values(to_q(*pos), "test"), g)
+    assert c.types == types
+    assert c.actuator_singularity == kind
+    assert c.gosselin_angeles == ga
+    assert c.singular == bool(types)
+    if "end_effector" in types and "configuration_space" not in types:
+        assert len(c.lost_output_directions) == 1
+        assert c.manipulability.volume == 0.0 or "actuator" in types
+
+
+def test_five_bar_self_motion_rotates_the_inner_links(five_bars):
+    """With the elbows coincident the inner links spin about the common elbow: in the
+    point-cut form the relative joints j2 and j4 move at equal rates, j1 and j5 stay."""
+    mech, g, to_q = five_bars["five_bar"]
+    pos, *_ = G.five_bar_cases()["elbows_coincident"]
+    c = cc.classify(mech, mech.q_from_values(to_q(*pos), "t"), g)
+    sm = c.self_motion
+    assert abs(sm["j1"]) < 1e-9 and abs(sm["j5"]) < 1e-9
+    assert abs(abs(sm["j2"]) - 1 / math.sqrt(2)) < 1e-9
+    assert abs(abs(sm["j4"]) - 1 / math.sqrt(2)) < 1e-9
+    assert c.degeneracy["traced"] >= 0.05 - 1e-9
+
+
+def test_lost_direction_is_along_the_stretched_leg(five_bars):
+    mech, g, to_q = five_bars["five_bar"]
+    (B, P, D), *_ = G.five_bar_cases()["left_leg_stretched"]
+    c = cc.classify(mech, mech.q_from_values(to_q(B, P, D), "t"), g)
+    (d,) = c.lost_output_directions
+    u = P / np.linalg.norm(P)  # the leg's direction from A: P cannot move along it
+    assert abs(abs(d["x"] * u[0] + d["y"] * u[1]) - 1) < 1e-9
+
+
+def test_random_regular_five_bar_configurations(five_bars):
+    """Random assembled poses away from every analytic singular set are regular."""
+    mech, g, to_q = five_bars["five_bar"]
+    rng = np.random.default_rng(7)
+    checked = 0
+    while checked < 20:
+        a, b = rng.uniform(-math.pi, math.pi, 2)
+        B = G.L1 * np.array([math.cos(a), math.sin(a)])
+        D = G.E + G.L4 * np.array([math.cos(b), math.sin(b)])
+        try:
+            P = G.circle_intersections(B, G.L2, D, G.L3)[rng.integers(2)]
+        except ValueError:
+            continue
+        # distance from the analytic conditions: legs / inner links collinear
+        def sin_angle(u, v):
+            return abs(u[0] * v[1] - u[1] * v[0]) / (np.linalg.norm(u) * np.linalg.norm(v))
+        if min(sin_angle(B - G.A, P - B), sin_angle(D - G.E, P - D),
+               sin_angle(P - B, D - P)) < 0.05:
+            continue
+        c = cc.classify(mech, mech.q_from_values(to_q(B, P, D), "t"), g)
+        assert c.types == ()
+        assert c.manipulability.volume > 0 and c.manipulability.condition_number >= 1
+        checked += 1
+
+
+def test_manipulability_matches_independent_actuator_coordinates(five_bars):
+    """Coordinate invariance (paper eqs. 3-4): with u = (θ1, θ5) as coordinates, G = I and
+    the proper values are those of J_u J_uᵀ, J_u = ∂P/∂u computed here from the closed-form
+    forward kinematics (circle intersection) by finite differences."""
+    mech, g, to_q = five_bars["five_bar"]
+    L = mech.length_scale
+
+    def P_of(t1, t5, up=True):
+        B = G.L1 * np.array([math.cos(t1), math.sin(t1)])
+        D = G.E + G.L4 * np.array([math.cos(t5), math.sin(t5)])
+        p1, p2 = G.circle_intersections(B, G.L2, D, G.L3)
+        return (p1 if up else p2), B, D
+
+    for t1, t5 in ((1.7392, 1.3191), (1.5, 1.8), (2.0, 2.4)):
+        P, B, D = P_of(t1, t5)
+        eps = 1e-6
+        Ju = np.column_stack([(P_of(t1 + eps, t5)[0] - P_of(t1 - eps, t5)[0]) / (2 * eps),
+                              (P_of(t1, t5 + eps)[0] - P_of(t1, t5 - eps)[0]) / (2 * eps)]) / L
+        lam = np.sort(np.linalg.eigvalsh(Ju @ Ju.T))[::-1]
+        c = cc.classify(mech, mech.q_from_values(to_q(B, P, D), "t"), g)
+        assert c.manipulability.volume == pytest.approx(math.sqrt(lam.prod()), rel=1e-6)
+        assert c.manipulability.condition_number == pytest.approx(lam[0] / lam[1], rel=1e-6)
+
+
+def test_four_bar_assembly_matches_closed_form():
+    """Lecture Exercise 2.25: φ = atan2(β, α) ± acos(γ/√(α²+β²)), both branches."""
+    for spec, d in ((MODELS / "four_bar" / "crank_rocker.toml", G.CRANK_ROCKER),
+                    (MODELS / "four_bar" / "parallelogram.toml", G.PARALLELOGRAM)):
+        mech = cc.load(spec)
+        for theta in np.linspace(-3.0, 3.0, 12):  # avoids θ = 0, a bifurcation point
+            for phi in G.four_bar_phi(theta, d["g"], d["a"], d["b"], d["c"]):
+                guess = G.four_bar_q(theta, phi + 0.05, d["g"], d["a"])
+                res = cc.assemble_request(mech, {"j1": float(theta)}, "t",
+                                          guess={k: v for k, v in guess.items() if k != "j1"})
+                got = mech.q_to_values(res.q)
+                assert got["j1"] == pytest.approx(theta, abs=1e-12)
+                assert G.wrap(got["j3"] - phi) == pytest.approx(0.0, abs=1e-8)
+
+
+@pytest.mark.parametrize("stretched", [True, False])
+def test_crank_rocker_limit_positions_are_end_effector_singular(stretched):
+    mech = cc.load(MODELS / "four_bar" / "crank_rocker.toml")
+    g = cc.generic_ranks(mech)
+    d = G.CRANK_ROCKER
+    th, ph = G.four_bar_crank_coupler_aligned(d["g"], d["a"], d["b"], d["c"], stretched)
+    c = cc.classify(mech, mech.q_from_values(G.four_bar_q(th, ph, d["g"], d["a"]), "t"), g)
+    assert c.types == ("end_effector",) and c.gosselin_angeles == "I"
+    # and nearby (crank moved by 0.05 rad) it is regular
+    res = cc.assemble_request(mech, {"j1": th + 0.05}, "t",
+                              guess={"j3": ph, "j2": mech.q_to_values(
+                                  mech.q_from_values(G.four_bar_q(th, ph, d["g"], d["a"]),
+                                                     "t"))["j2"]})
+    assert cc.classify(mech, res.q, g).types == ()
+
+
+@pytest.mark.parametrize("theta", [0.0, math.pi])
+def test_parallelogram_bifurcation_points(theta):
+    mech = cc.load(MODELS / "four_bar" / "parallelogram.toml")
+    g = cc.generic_ranks(mech)
+    d = G.PARALLELOGRAM
+    c = cc.classify(mech, mech.q_from_values(G.four_bar_q(theta, theta, d["g"], d["a"]), "t"), g)
+    assert c.types == ("configuration_space", "actuator")
+    assert c.actuator_singularity is None and c.gosselin_angeles is None
+    assert c.ranks.constraint == 1 and c.ranks.tangent_dimension == 2
+    assert any("null(H)" in n for n in c.notes)
+
+
+def test_slider_crank_dead_centres():
+    mech = cc.load(MODELS / "slider_crank" / "slider_crank.toml")
+    g = cc.generic_ranks(mech)
+    for v in G.slider_dead_centres():
+        c = cc.classify(mech, mech.q_from_values(v, "t"), g)
+        assert c.types == ("end_effector",) and c.gosselin_angeles == "I"
+
+
+def test_redundant_actuation_removes_the_actuator_singularity(tmp_path):
+    """Actuating a third joint of the five-bar (redundant): the inner-links-collinear pose
+    is no longer an actuator singularity; actuating only one is under-actuated."""
+    text = FIVE_BAR.read_text()
+    (tmp_path / "five_bar.urdf").write_text((MODELS / "five_bar" / "five_bar.urdf").read_text())
+    pos, *_ = G.five_bar_cases()["inner_collinear"]
+    for joints, expect_types, actuation in ((["j1", "j5", "j2"], (), "redundant"),
+                                            (["j1"], None, "under-actuated")):
+        spec = tmp_path / "s.toml"
+        spec.write_text(text.replace('joints = ["j1", "j5"]', f"joints = {json.dumps(joints)}"))
+        mech = cc.load(spec)
+        g = cc.generic_ranks(mech)
+        assert g.actuation(mech.n_actuated) == actuation
+        c = cc.classify(mech, mech.q_from_values(G.five_bar_point_q(*pos), "t"), g)
+        if expect_types is not None:
+            assert c.types == expect_types and c.manipulability.volume > 0
+        else:
+            assert "actuator" not in c.types  # one actuator can always move on its own here
+            assert c.gosselin_angeles is None
+
+
+def test_tangent_space_is_the_null_space_of_H(five_bars):
+    mech, g, _ = five_bars["five_bar_weld"]
+    res = cc.assemble(mech, mech.nominal(), hold=mech.actuated)
+    T = cc.tangent_space(mech, res.q, g)
+    assert T.shape == (5, 2)
+    np.testing.assert_allclose(cc.constraint_jacobian(mech, res.q) @ T, 0, atol=1e-12)
+    # a motion along T keeps the loops closed to second order
+    v = T @ np.array([0.3, -0.4])
+    for h in (1e-3, 1e-4):
+        r = np.linalg.norm(cc.residual(mech, mech.integrate(res.q, h * v)))
+        assert r < 10 * h**2
+
+
+def test_batch_equals_single(five_bars):
+    mech, g, to_q = five_bars["five_bar"]
+    Q = np.array([mech.q_from_values(to_q(*pos), "t") for pos, *_ in
+                  G.five_bar_cases().values()])
+    batch = cc.classify_batch(mech, Q, g)
+    for q, b in zip(Q, batch, strict=True):
+        assert cc.classify(mech, q, g) == b
+
+
+def test_pose_files_are_current():
+    for name, text in G.pose_files().items():
+        assert (MODELS / "five_bar" / "poses" / f"{name}.json").read_text() == text, (
+            "run: python tests/geometry.py")
