@@ -11,8 +11,8 @@ J_e the end-effector Jacobian restricted to the spec's outputs (all nondimension
   rank [H; S_a] < nv, i.e. rank(S_a T) < dim T, for n_a ≥ m (redundant actuation unchanged;
   at a C-space singularity dim null(H) > m, so it is always an actuator singularity too, as
   the lecture notes say). With fewer actuators than m it flags actuators that cannot be moved
-  independently (rank(S_a T) < n_a). *Degenerate* when the locked mechanism keeps a finite self-motion,
-  decided by :mod:`closedchain.degeneracy` (not by the paper's Hessian test, see there).
+  independently (rank(S_a T) < n_a). *Degenerate* when the locked mechanism keeps a finite
+  self-motion, decided by :mod:`closedchain.degeneracy` (not by the paper's Hessian test).
 * **end-effector singularity** (case 3): rank(J_e T) below its generic rank.
 * **manipulability** (eqs. 3–4): proper values λ of J G⁻¹ Jᵀ with J = J_e T; condition number
   λ₁/λₙ and volume (λ₁⋯λₙ)^½, n the generic end-effector rank. Defined where G is
@@ -25,7 +25,8 @@ J_e the end-effector Jacobian restricted to the spec's outputs (all nondimension
 Rank decisions count singular values above ``tol`` times the matrix's *scale* (one tolerance,
 default :data:`DEFAULT_TOL`). The scale must not shrink with the matrix, or a rank-one matrix
 could never lose rank: for H it is σ₁(H); for S_a T it is 1 (T is orthonormal and S_a a
-selection, so σ ≤ 1); for J_e T it is σ₁(J_e), the end-effector Jacobian of the open tree. Generic ranks are measured on the mechanism's own configuration space by
+selection, so σ ≤ 1); for J_e T it is σ₁(J_e), the end-effector Jacobian of the open tree.
+Generic ranks are measured on the mechanism's own configuration space by
 :func:`generic_ranks`, never assumed from equation counts (planar mechanisms written in 3-D
 have identically zero loop equations).
 
@@ -282,7 +283,7 @@ def classify_batch(mech: Mechanism, Q: np.ndarray, generic: GenericRanks, *,
                            f"configuration #{i} of the batch")
     _, sH, vtH = np.linalg.svd(k.H, full_matrices=True)
     rankH = _rank(sH, tol)
-    rg, m = generic.constraint, generic.mobility
+    rg = generic.constraint
     sig_c = _rel(sH, rg)
     out: list[Classification | None] = [None] * N
     for rank in np.unique(rankH):

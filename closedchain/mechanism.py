@@ -323,7 +323,8 @@ class Mechanism:
             except (TypeError, ValueError):
                 raise ConfigurationError(where, f"joint {name!r}: not a number: {val!r}") from None
             if not np.all(np.isfinite(arr)):
-                raise ConfigurationError(where, f"joint {name!r}: value must be finite, got {val!r}")
+                raise ConfigurationError(where,
+                                         f"joint {name!r}: value must be finite, got {val!r}")
             if j.nq == 1 or (j.kind == "continuous" and arr.size == 1):
                 if arr.size != 1:
                     raise ConfigurationError(where, f"joint {name!r} takes one number, got {val!r}")

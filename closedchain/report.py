@@ -13,8 +13,12 @@ def _fmt(x: float | None, spec: str = ".3g") -> str:
 
 
 def _values(d: dict[str, Any], spec: str = "+.4f") -> str:
+    def clean(x: float) -> float:  # no "-0.000" for round-off
+        return 0.0 if abs(float(format(x, spec))) == 0 else x
+
     parts = []
     for k, v in d.items():
+        v = [clean(x) for x in v] if isinstance(v, list) else clean(v)
         if isinstance(v, list):
             parts.append(f"{k}=[{', '.join(format(x, '.4g') for x in v)}]")
         else:
@@ -73,7 +77,7 @@ def classification_text(c: Classification) -> str:
     else:
         lines.append("  regular (no singularity)")
     r, s = c.ranks, c.sigma_min
-    lines.append("  matrix                 rank  generic  σmin/σmax")
+    lines.append("  matrix                 rank expected  σmin/scale")
     rows = [("constraint H", r.constraint, r.constraint_generic, s.constraint),
             ("actuator S_a·T", r.actuator, r.tangent_dimension, s.actuator)]
     if r.end_effector is not None:

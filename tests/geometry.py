@@ -178,13 +178,13 @@ SLIDER = {"r": 0.5, "l": 1.2, "e": 0.2}
 
 def slider_dead_centres() -> list[dict[str, float]]:
     """Crank and rod collinear (slider at its extreme positions): x = √((l ± r)² − e²)."""
-    r, l, e = SLIDER["r"], SLIDER["l"], SLIDER["e"]
+    r, rod, e = SLIDER["r"], SLIDER["l"], SLIDER["e"]
     out = []
-    for ext in (l + r, l - r):
+    for ext in (rod + r, rod - r):
         x = math.sqrt(ext**2 - e**2)
         C = np.array([x, e])
         u = C / np.linalg.norm(C)
-        theta = ang(u) if ext == l + r else ang(-u)
+        theta = ang(u) if ext == rod + r else ang(-u)
         Bp = r * np.array([math.cos(theta), math.sin(theta)])
         out.append({"j1": theta, "j2": wrap(ang(C - Bp) - theta), "slider": x})
     return out
