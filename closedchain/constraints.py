@@ -119,6 +119,37 @@ def kinematics_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = False) ->
     return Kinematics(r, H, Je)
 
 
+def scaled_residual(mech: Mechanism, q: np.ndarray) -> np.ndarray:
+    """Nondimensional loop residual at one configuration, without any Jacobian (cheap)."""
+    model, data = mech.model, mech._data
+    pin.forwardKinematics(model, data, q)
+    r = np.empty(mech.nr)
+    for lp in mech.loops:
+        a, b = lp.frame_ids
+        oMa = pin.updateFramePlacement(model, data, a)
+        oMb = pin.updateFramePlacement(model, data, b)
+        s = lp.rows.start
+        if lp.type == "weld":
+            r[lp.rows] = pin.log6(oMa.actInv(oMb)).vector
+            continue
+        r[s:s + 3] = oMa.translation - oMb.translation
+        if lp.type == "revolute":
+            zb = oMb.rotation[:, 2]
+            r[s + 3] = oMa.rotation[:, 0] @ zb
+            r[s + 4] = oMa.rotation[:, 1] @ zb
+    return r * mech.r_scale
+
+
+def scaled_single(mech: Mechanism, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nondimensional (residual, H, J_e) at one configuration, with little overhead."""
+    r = np.zeros(mech.nr)
+    H = np.zeros((mech.nr, mech.nv))
+    Je = np.zeros((len(mech.ee_rows), mech.nv))
+    _compute(mech, q, r, H, Je)
+    inv = 1.0 / mech.v_scale
+    return r * mech.r_scale, H * mech.r_scale[:, None] * inv, Je * mech.out_scale[:, None] * inv
+
+
 def scaled(mech: Mechanism, k: Kinematics) -> Kinematics:
     """The nondimensional version of physical-unit kinematics ``k`` (single or batched)."""
     return Kinematics(

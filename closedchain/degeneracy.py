@@ -110,25 +110,29 @@ def _trace(mech: Mechanism, q0: np.ndarray, t0: np.ndarray, step: float, distanc
 
 def _candidate_directions(Q: np.ndarray, rng: np.random.Generator, thresh: float
                           ) -> list[np.ndarray]:
-    """Unit α with ‖Σ α_i α_j Q_ij‖ ≈ 0 (Q: k×k×p symmetric), by sampling + refinement."""
-    from scipy.optimize import least_squares
-
+    """Unit α with ‖Σ α_i α_j Q_ij‖ ≈ 0 (Q: k×k×p symmetric), by sampling + refinement
+    (Gauss–Newton on the sphere: minimise ‖q(α)‖² with α ← α/‖α‖ after each step)."""
     k = Q.shape[0]
 
-    def f(a: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.einsum("i,j,ijp->p", a, a, Q), [a @ a - 1.0]])
+    def q(a: np.ndarray) -> np.ndarray:
+        return np.einsum("i,j,ijp->p", a, a, Q)
 
     starts = [np.eye(k)[i] for i in range(k)] + list(rng.normal(size=(64 * k, k)))
-    vals = [np.linalg.norm(np.einsum("i,j,ijp->p", a, a, Q)) / (a @ a) for a in starts]
+    starts = [a / np.linalg.norm(a) for a in starts]
+    vals = [np.linalg.norm(q(a)) for a in starts]
     out: list[np.ndarray] = []
     for i in np.argsort(vals)[: 4 * k]:
-        a = starts[i] / np.linalg.norm(starts[i])
-        sol = least_squares(f, a, xtol=1e-14, ftol=1e-14, gtol=1e-14).x
-        sol /= np.linalg.norm(sol)
-        if np.linalg.norm(np.einsum("i,j,ijp->p", sol, sol, Q)) <= thresh and not any(
-            abs(abs(sol @ o) - 1) < 1e-6 for o in out
-        ):
-            out.append(sol)
+        a = starts[i]
+        for _ in range(50):
+            J = 2 * np.einsum("j,ijp->pi", a, Q)  # ∂q/∂α
+            J = J - np.outer(J @ a, a)  # tangent to the sphere
+            step = np.linalg.lstsq(J, -q(a), rcond=None)[0]
+            a = a + step
+            a /= np.linalg.norm(a)
+            if np.linalg.norm(step) < 1e-14:
+                break
+        if np.linalg.norm(q(a)) <= thresh and not any(abs(abs(a @ o) - 1) < 1e-6 for o in out):
+            out.append(a)
     return out
 
 

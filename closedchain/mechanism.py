@@ -373,6 +373,55 @@ class Mechanism:
         """Tangent vector ``v`` with ``q0 ⊕ v = q1`` (physical units)."""
         return pin.difference(self.model, q0, q1)
 
+    def distance(self, q0: np.ndarray, q1: np.ndarray) -> float:
+        """Nondimensional joint-space distance (angles modulo 2π, lengths divided by L)."""
+        d = self.difference(q0, q1) * self.v_scale
+        for j in self.joints:
+            if j.kind == "revolute":
+                d[j.idx_v] = (d[j.idx_v] + math.pi) % (2 * math.pi) - math.pi
+        return float(np.linalg.norm(d))
+
+    def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """:meth:`distance` from ``q`` to each row of ``Q``, vectorised where every joint has
+        one degree of freedom."""
+        Q = np.atleast_2d(Q)
+        if len(Q) == 0:
+            return np.zeros(0)
+        if not self._scalar_joints:
+            return np.array([self.distance(q, x) for x in Q])
+        d = self.coordinates(Q) - self.coordinates(q[None])
+        d[:, self._angle_cols] = (d[:, self._angle_cols] + math.pi) % (2 * math.pi) - math.pi
+        return np.linalg.norm(d * self.v_scale, axis=1)
+
+    def coordinates(self, Q: np.ndarray) -> np.ndarray:
+        """Joint values (angles [rad], lengths [m]) for rows of ``Q``, one column per joint;
+        only for mechanisms whose joints all have one degree of freedom."""
+        Q = np.atleast_2d(Q)
+        out = np.empty((len(Q), len(self.joints)))
+        for c, j in enumerate(self.joints):
+            if j.kind == "continuous":
+                out[:, c] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q])
+            else:
+                out[:, c] = Q[:, j.idx_q]
+        return out
+
+    @property
+    def _scalar_joints(self) -> bool:
+        return all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous") for j in self.joints)
+
+    @property
+    def _angle_cols(self) -> np.ndarray:
+        return np.array([i for i, j in enumerate(self.joints) if j.is_angle], dtype=int)
+
+    def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether every limited 1-DoF joint is within its limits (± margin)."""
+        for j in self.joints:
+            if j.limited and j.nq == 1:
+                x = q[j.idx_q]
+                if x < j.lower - margin or x > j.upper + margin:
+                    return False
+        return True
+
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A random configuration within the joint limits, not assembled.
 

@@ -214,3 +214,67 @@ def pose_files() -> dict[str, str]:
 
 if __name__ == "__main__":
     write_pose_files()
+
+
+# ---------------------------------------------------------------- five-bar loci (for scan)
+def five_bar_positions(q: dict[str, float]):
+    """Joint positions (B, P, D) of the point-cut five-bar from its joint values."""
+    u = lambda a: np.array([math.cos(a), math.sin(a)])  # noqa: E731
+    B = L1 * u(q["j1"])
+    P = B + L2 * u(q["j1"] + q["j2"])
+    D = E + L4 * u(q["j5"])
+    return B, P, D
+
+
+def five_bar_conditions(q: dict[str, float]) -> dict[str, float]:
+    """How far q is from each analytic singular condition (0 on the locus)."""
+    B, P, D = five_bar_positions(q)
+    def cross(a, b):
+        return float(a[0] * b[1] - a[1] * b[0])
+    return {
+        "inner_collinear": abs(cross(P - B, D - P)),           # actuator
+        "left_leg": abs(math.sin(q["j2"])),                    # end effector
+        "right_leg": abs(math.sin(q["j4"])),                   # end effector
+        "all_collinear": max(abs(B[1]), abs(P[1]), abs(D[1])),  # configuration space
+        "elbows": float(np.linalg.norm(B - D)),                # degenerate actuator
+    }
+
+
+def five_bar_loci(n: int = 24) -> dict[str, list[dict[str, float]]]:
+    """Analytic singular loci of the shipped five-bar, each sampled at up to n points
+    per connected piece (joint values of the point-cut form)."""
+    u = lambda a: np.array([math.cos(a), math.sin(a)])  # noqa: E731
+    loci: dict[str, list] = {"inner_stretched": [], "elbows_coincident": [],
+                             "left_stretched": [], "left_folded": [],
+                             "right_stretched": [], "right_folded": []}
+    for a in np.linspace(-math.pi, math.pi, 4 * n, endpoint=False):
+        B = L1 * u(a)
+        try:  # inner links stretched: |B - D| = L2 + L3
+            for D in circle_intersections(E, L4, B, L2 + L3):
+                P = B + L2 * (D - B) / np.linalg.norm(D - B)
+                loci["inner_stretched"].append(five_bar_point_q(B, P, D))
+        except ValueError:
+            pass
+        for name, r in (("left_stretched", L1 + L2), ("left_folded", L1 - L2)):
+            P = r * u(a)
+            Bl = L1 * u(a)
+            try:
+                for D in circle_intersections(E, L4, P, L3):
+                    loci[name].append(five_bar_point_q(Bl, P, D))
+            except ValueError:
+                pass
+        for name, r in (("right_stretched", L4 + L3), ("right_folded", L4 - L3)):
+            D = E + L4 * u(a)
+            P = E + r * u(a)
+            try:
+                for Bx in circle_intersections(G_A, L1, P, L2):
+                    loci[name].append(five_bar_point_q(Bx, P, D))
+            except ValueError:
+                pass
+    for Bc in circle_intersections(A, L1, E, L4):
+        for phi in np.linspace(-math.pi, math.pi, n, endpoint=False):
+            loci["elbows_coincident"].append(five_bar_point_q(Bc, Bc + L2 * u(phi), Bc.copy()))
+    return loci
+
+
+G_A = A

@@ -1,0 +1,243 @@
+"""Pseudo-arclength continuation of one-dimensional solution sets.
+
+A *system* has unknowns z (a configuration, possibly with extra vector unknowns), a residual
+F(z) with Jacobian J(z) whose null space is one-dimensional along the curve, and a retraction
+z ⊕ dz that keeps configurations on their Lie groups. The tracer steps along the tangent
+(predictor), projects back with Gauss–Newton on [F(z); tᵀ(z ⊖ z_pred)] = 0 (corrector), and
+finds the next tangent from the bordered system [J; t_prevᵀ] t = [0; 1], which passes
+through simple bifurcation points without switching branch. Step length is measured in the
+nondimensional joint-space part of z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .constraints import scaled_residual, scaled_single
+from .mechanism import Mechanism
+
+
+class System(Protocol):
+    """What :func:`trace` needs from a system of equations."""
+
+    n: int  #: tangent dimension of the unknowns
+    cheap_jacobian: bool  #: a Jacobian costs about a residual (use full Newton, not chord)
+
+    def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residual F(z) and Jacobian J(z) (columns: tangent coordinates)."""
+        ...
+
+    def residual(self, z: np.ndarray) -> np.ndarray:
+        """F(z) alone (cheaper than :meth:`evaluate`)."""
+        ...
+
+    def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
+        """z ⊕ dz."""
+        ...
+
+    def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
+        """Tangent dz with z0 ⊕ dz = z1."""
+        ...
+
+    def q_part(self, dz: np.ndarray) -> np.ndarray:
+        """Nondimensional joint-space part of a tangent (measures step lengths)."""
+        ...
+
+    def config(self, z: np.ndarray) -> np.ndarray:
+        """The configuration part of z."""
+        ...
+
+
+@dataclass
+class Curve:
+    """A traced curve: samples in order, whether it closed, and why it ended.
+
+    Attributes:
+        points: Samples z (rows).
+        tangents: Unit tangents at the samples.
+        closed: The curve came back to its start.
+        end: ``"closed"``, ``"limit"`` (left the joint limits), ``"failed"`` (the corrector
+            did not converge: an end point, cusp or junction), ``"stationary"`` (the joint
+            part stopped moving) or ``"length"`` (hit the sample limit).
+    """
+
+    points: list[np.ndarray] = field(default_factory=list)
+    tangents: list[np.ndarray] = field(default_factory=list)
+    closed: bool = False
+    end: str = ""
+
+
+def newton(system: System, z: np.ndarray, *, extra: tuple[np.ndarray, np.ndarray] | None = None,
+           tol: float = 1e-12, max_iter: int = 12, J0: np.ndarray | None = None
+           ) -> tuple[np.ndarray, float, bool]:
+    """Gauss–Newton on F(z) = 0, optionally with one extra row tᵀ(z ⊖ z_ref) = 0.
+
+    With ``J0`` (a Jacobian of F near z) the chord method is used: J0 is factorised once and
+    only residuals are evaluated; it falls back to full Newton if convergence stalls.
+
+    Returns:
+        (z, residual norm, converged)
+    """
+    def full(zz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        F, J = system.evaluate(zz)
+        if extra is not None:
+            F = np.concatenate([F, [extra[0] @ system.diff(extra[1], zz)]])
+            J = np.vstack([J, extra[0][None]])
+        return F, J
+
+    def res(zz: np.ndarray) -> np.ndarray:
+        F = system.residual(zz)
+        if extra is not None:
+            F = np.concatenate([F, [extra[0] @ system.diff(extra[1], zz)]])
+        return F
+
+    pinv = None
+    if J0 is not None:
+        A = J0 if extra is None else np.vstack([J0, extra[0][None]])
+        pinv = np.linalg.pinv(A)
+        F = res(z)
+    else:
+        F, J = full(z)
+        pinv = np.linalg.pinv(J)
+    nrm = float(np.linalg.norm(F))
+    for _ in range(max_iter):
+        if nrm <= tol:
+            return z, nrm, True
+        dz = -(pinv @ F)
+        if not np.all(np.isfinite(dz)):
+            return z, nrm, False
+        z_new = system.retract(z, dz)
+        F_new = res(z_new)
+        n_new = float(np.linalg.norm(F_new))
+        if n_new > 0.25 * nrm and n_new > tol:  # slow: refresh the Jacobian
+            F_new, J = full(z_new)
+            pinv = np.linalg.pinv(J)
+            n_new = float(np.linalg.norm(F_new))
+        z, F, nrm = z_new, F_new, n_new
+    return z, nrm, nrm <= tol
+
+
+def tangent(system: System, z: np.ndarray, t_prev: np.ndarray | None = None,
+            J: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangent of the solution curve at z (oriented along ``t_prev`` when given)."""
+    if J is None:
+        J = system.evaluate(z)[1]
+    if t_prev is None:
+        t = np.linalg.svd(J, full_matrices=True)[2][-1]
+    else:
+        A = np.vstack([J, t_prev[None]])
+        b = np.zeros(A.shape[0])
+        b[-1] = 1.0
+        t = np.linalg.lstsq(A, b, rcond=None)[0]
+    return t / np.linalg.norm(t)
+
+
+def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_points: int = 20000,
+          in_limits=None, tol: float = 1e-12) -> Curve:
+    """Trace the solution curve through z0 along t0.
+
+    Per step: one Jacobian (at the accepted point, giving the tangent and the chord matrix of
+    the next corrector) and a few residual evaluations.
+
+    Args:
+        system: The equations.
+        z0: A solution.
+        t0: Initial direction (tangent coordinates).
+        h: Step length (nondimensional joint space).
+        max_points: Sample limit.
+        in_limits: Optional predicate on configurations; the curve ends where it fails.
+        tol: Corrector tolerance on the residual norm.
+    """
+    curve = Curve()
+    J = system.evaluate(z0)[1]
+    z, t = z0, tangent(system, z0, t0, J)
+    curve.points.append(z)
+    curve.tangents.append(t)
+    travelled = 0.0
+    step = h
+    while len(curve.points) < max_points:
+        tq = np.linalg.norm(system.q_part(t))
+        if tq < 1e-9:
+            curve.end = "stationary"
+            return curve
+        zp = system.retract(z, (step / tq) * t)
+        zn, _, ok = newton(system, zp, extra=(t, zp), tol=tol,
+                           J0=None if system.cheap_jacobian else J)
+        if ok:
+            d = np.linalg.norm(system.q_part(system.diff(z, zn)))
+            ok = d < 2.5 * step  # no jump to another branch
+        if not ok:
+            if step > h / 64:
+                step /= 2
+                continue
+            curve.end = "failed"
+            return curve
+        if in_limits is not None and not in_limits(system.config(zn)):
+            curve.end = "limit"
+            return curve
+        J = system.evaluate(zn)[1]
+        tn = tangent(system, zn, t, J)
+        travelled += float(np.linalg.norm(system.q_part(system.diff(z, zn))))
+        z, t = zn, tn
+        # closed: back near the start, moving the same way
+        if travelled > 3 * h:
+            back = np.linalg.norm(system.q_part(system.diff(z0, z)))
+            if back < 0.75 * h and float(system.q_part(t) @ system.q_part(t0)) > 0:
+                curve.closed = True
+                curve.end = "closed"
+                return curve
+        curve.points.append(z)
+        curve.tangents.append(t)
+        step = min(h, step * 2)
+    curve.end = "length"
+    return curve
+
+
+class LoopSystem:
+    """The loop equations with some joint coordinates held: unknowns are the free ones.
+
+    Args:
+        mech: The mechanism.
+        held_v: Tangent indices kept fixed (a slice of the C-space).
+    """
+
+    cheap_jacobian = True
+
+    def __init__(self, mech: Mechanism, held_v: np.ndarray | None = None) -> None:
+        self.mech = mech
+        free = np.ones(mech.nv, dtype=bool)
+        if held_v is not None and len(held_v):
+            free[np.asarray(held_v)] = False
+        self.free = free
+        self.n = int(free.sum())
+        self._vs = mech.v_scale
+
+    def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r, H, _ = scaled_single(self.mech, z)
+        return r, H[:, self.free]
+
+    def residual(self, z: np.ndarray) -> np.ndarray:
+        return scaled_residual(self.mech, z)
+
+    def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
+        v = np.zeros(self.mech.nv)
+        v[self.free] = dz / self._vs[self.free]
+        return self.mech.integrate(z, v)
+
+    def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
+        return (self.mech.difference(z0, z1) * self._vs)[self.free]
+
+    def q_part(self, dz: np.ndarray) -> np.ndarray:
+        return dz
+
+    def config(self, z: np.ndarray) -> np.ndarray:
+        return z
+
+    def full_tangent(self, dz: np.ndarray) -> np.ndarray:
+        """Embed a free-coordinate tangent into the full (nondimensional) tangent space."""
+        v = np.zeros(self.mech.nv)
+        v[self.free] = dz
+        return v

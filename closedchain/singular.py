@@ -1,0 +1,223 @@
+"""Singular sets as solutions of extended systems (refinement and tracing).
+
+Each singularity type is the rank loss of a matrix built on the tangent space null(H):
+
+* ``actuator``: [H; S_a] w = 0 has a solution w ≠ 0 (n_a ≥ m), or, under-actuated,
+  S_aᵀ u ∈ row(H) for some u ≠ 0;
+* ``end_effector``: [H; J_e] w = 0 (as many outputs as generic rank r_e = m), or
+  J_eᵀ u ∈ row(H) (r_e = n_out < m);
+* ``configuration_space``: Hᵀ P μ = 0 for some unit μ, with P a fixed basis of H's generic
+  row space (this ignores rows that vanish identically, as in planar mechanisms).
+
+Together with the loop equations these are Moore–Spence-type extended systems: regular at
+simple singular points, so Gauss–Newton converges quadratically onto the singular set, and
+for mobility 2 their solution sets are the singular curves, traced by
+:mod:`closedchain.continuation`. Derivatives of H w (and J_e w) with respect to q are central
+differences of the exact Jacobians (error O(ε²) with ε = 1e-6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .classify import GenericRanks
+from .constraints import kinematics_batch, scaled_single
+from .mechanism import Mechanism
+
+FD_EPS = 1e-6
+
+
+class ExtendedSystem:
+    """Loop equations plus a rank-loss condition; unknowns z = (q, y).
+
+    Its Jacobian needs 2·nv + 1 kinematics evaluations, so the tracer uses chord steps.
+
+    Args:
+        mech: The mechanism.
+        kind: ``"actuator"``, ``"end_effector"`` or ``"configuration_space"``.
+        generic: Generic ranks (decides the right- or left-null form).
+        P: Generic row-space basis of H (nr × r_H), needed for the left forms.
+    """
+
+    def __init__(self, mech: Mechanism, kind: str, generic: GenericRanks,
+                 P: np.ndarray | None = None) -> None:
+        self.mech, self.kind = mech, kind
+        m = generic.mobility
+        na, nout = len(mech.actuated_v), len(mech.outputs)
+        self.nv = mech.nv
+        self.cheap_jacobian = False
+        if kind == "actuator":
+            self.form = "right" if na >= m else "left"
+            self.nm = na
+        elif kind == "end_effector":
+            re = generic.end_effector or 0
+            self.form = "right" if re == m else "left"
+            self.nm = nout
+        elif kind == "configuration_space":
+            self.form = "cspace"
+            self.nm = 0
+        else:
+            raise ValueError(kind)
+        if self.form in ("left", "cspace"):
+            if P is None:
+                raise ValueError("P (row-space basis) is required for this form")
+            self.P = P
+            self.ny = (self.nm if self.form == "left" else 0) + P.shape[1]
+        else:
+            self.P = None
+            self.ny = self.nv
+        self.n = self.nv + self.ny
+        self._vs = mech.v_scale
+        self._S = np.zeros((na, mech.nv))
+        self._S[np.arange(na), mech.actuated_v] = 1.0
+
+    # ------------------------------------------------------------------ pieces
+    def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        k = kinematics_batch(self.mech, Q, scaled=True)
+        if self.kind == "actuator":
+            M = np.broadcast_to(self._S, (Q.shape[0], *self._S.shape))
+        elif self.kind == "end_effector":
+            M = k.J_e
+        else:
+            M = np.zeros((Q.shape[0], 0, self.nv))
+        return k.residual, k.H, M
+
+    def _cond(self, H: np.ndarray, M: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The rank-loss residual (without the normalisation)."""
+        if self.form == "right":
+            return np.concatenate([H @ y, M @ y])
+        if self.form == "left":
+            u, mu = y[: self.nm], y[self.nm:]
+            return M.T @ u - H.T @ (self.P @ mu)
+        return H.T @ (self.P @ y)
+
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        nq = self.mech.nq
+        return z[:nq], z[nq:]
+
+    def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q, y = self.split(z)
+        nv = self.nv
+        # the configuration and 2·nv finite-difference neighbours in one batch
+        Q = [q]
+        for i in range(nv):
+            e = np.zeros(nv)
+            e[i] = FD_EPS / self._vs[i]
+            Q += [self.mech.integrate(q, e), self.mech.integrate(q, -e)]
+        r, H, M = self._mats(np.array(Q))
+        c0 = self._cond(H[0], M[0], y)
+        dc_dq = np.empty((len(c0), nv))
+        for i in range(nv):
+            dc_dq[:, i] = (self._cond(H[1 + 2 * i], M[1 + 2 * i], y)
+                           - self._cond(H[2 + 2 * i], M[2 + 2 * i], y)) / (2 * FD_EPS)
+        if self.form == "right":
+            dc_dy = np.vstack([H[0], M[0]])
+            norm_y = y
+        elif self.form == "left":
+            dc_dy = np.hstack([M[0].T, -H[0].T @ self.P])
+            norm_y = np.concatenate([y[: self.nm], np.zeros(self.ny - self.nm)])
+        else:
+            dc_dy = H[0].T @ self.P
+            norm_y = y
+        F = np.concatenate([r[0], c0, [0.5 * (norm_y @ norm_y - 1.0)]])
+        J = np.vstack([
+            np.hstack([H[0], np.zeros((len(r[0]), self.ny))]),
+            np.hstack([dc_dq, dc_dy]),
+            np.concatenate([np.zeros(nv), norm_y])[None],
+        ])
+        return F, J
+
+    def residual(self, z: np.ndarray) -> np.ndarray:
+        q, y = self.split(z)
+        r, H, Je = scaled_single(self.mech, q)
+        M = self._S if self.kind == "actuator" else (Je if self.kind == "end_effector" else
+                                                      np.zeros((0, self.nv)))
+        c = self._cond(H, M, y)
+        r = r[None]
+        if self.form == "left":
+            ny = y[: self.nm]
+        else:
+            ny = y
+        return np.concatenate([r[0], c, [0.5 * (ny @ ny - 1.0)]])
+
+    def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
+        q, y = self.split(z)
+        qn = self.mech.integrate(q, dz[: self.nv] / self._vs)
+        return np.concatenate([qn, y + dz[self.nv:]])
+
+    def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
+        q0, y0 = self.split(z0)
+        q1, y1 = self.split(z1)
+        return np.concatenate([self.mech.difference(q0, q1) * self._vs, y1 - y0])
+
+    def q_part(self, dz: np.ndarray) -> np.ndarray:
+        return dz[: self.nv]
+
+    def config(self, z: np.ndarray) -> np.ndarray:
+        return self.split(z)[0]
+
+    # ------------------------------------------------------------------ start values
+    def start(self, q: np.ndarray) -> np.ndarray:
+        """z = (q, y) with y the best rank-loss vector at q (smallest singular vector)."""
+        _, H, M = self._mats(q[None])
+        H, M = H[0], M[0]
+        if self.form == "right":
+            y = np.linalg.svd(np.vstack([H, M]))[2][-1]
+        elif self.form == "left":
+            A = np.hstack([M.T, -H.T @ self.P])
+            y = np.linalg.svd(A)[2][-1]
+            nu = np.linalg.norm(y[: self.nm])
+            y = y / nu if nu > 1e-12 else y
+        else:
+            y = np.linalg.svd(H.T @ self.P)[2][-1]
+        return np.concatenate([q, y])
+
+
+def row_space(H: np.ndarray, rank: int) -> np.ndarray:
+    """Basis (columns) of the span of H's top ``rank`` left singular vectors."""
+    return np.linalg.svd(H)[0][:, :rank]
+
+
+def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: float = 1e-6,
+                 seed: int = 0) -> list[np.ndarray]:
+    """Directions (nondimensional, unit) of the C-space branches through a singular point.
+
+    A curve q(t) = q ⊕ (t v + ½t² w) stays on the loops to second order only if
+    H v = 0 and r''[v, v] ∈ range(H); on null(H) this is a quadratic condition, solved on
+    the unit sphere (for a simple bifurcation of a mobility-1 chain: two lines, four rays).
+    """
+    from .degeneracy import _candidate_directions
+
+    k = kinematics_batch(mech, q[None], scaled=True)
+    U, s, vt = np.linalg.svd(k.H[0], full_matrices=True)
+    rank = int(np.sum(s > tol * s[0]))
+    N = vt[rank:].T
+    if N.shape[1] <= generic.mobility:
+        return []
+    Uperp = U[:, rank:]
+    # the generic left null space (rows that vanish identically) carries no condition
+    P = row_space(k.H[0], generic.constraint)
+    Uperp = Uperp - P @ (P.T @ Uperp)
+    Uperp = Uperp[:, np.linalg.norm(Uperp, axis=0) > 0.5]
+
+    def second(v: np.ndarray, eps: float = 1e-5) -> np.ndarray:
+        dv = v / mech.v_scale * eps
+        kk = kinematics_batch(mech, np.stack([mech.integrate(q, dv), mech.integrate(q, -dv)]),
+                              scaled=True)
+        return Uperp.T @ ((kk.H[0] - kk.H[1]) @ v / (2 * eps))
+
+    d = N.shape[1]
+    Qm = np.zeros((d, d, Uperp.shape[1]))
+    for i in range(d):
+        for j in range(i, d):
+            if i == j:
+                Qm[i, i] = second(N[:, i])
+            else:
+                Qm[i, j] = Qm[j, i] = 0.25 * (second(N[:, i] + N[:, j])
+                                              - second(N[:, i] - N[:, j]))
+    alphas = _candidate_directions(Qm, np.random.default_rng(seed), 1e-6)
+    out = []
+    for a in alphas:
+        v = N @ a
+        out += [v, -v]
+    return out

@@ -1,0 +1,139 @@
+"""``scan`` against analytic truth: every singular locus found, no false singularities."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import geometry as G
+import numpy as np
+import pytest
+from conftest import MODELS
+
+import closedchain as cc
+from closedchain.scan import scan, write_results
+
+
+@pytest.fixture(scope="module")
+def five_bar_scan():
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    return mech, scan(mech)
+
+
+def test_four_bar_parallelogram_bifurcations():
+    """Lecture Fig. 7.5: both branches traced, exactly the two bifurcation points (all links
+    collinear: θ = φ = 0 and θ = φ = π), nothing else."""
+    mech = cc.load(MODELS / "four_bar" / "parallelogram.toml")
+    r = scan(mech)
+    assert r.cover.branches == 2 and r.cover.method == "continuation"
+    assert r.singular_branches == ()
+    got = sorted(round(abs(p.classification.q["j1"]), 9) for p in r.singular_points)
+    assert got == [0.0, round(math.pi, 9)]
+    for p in r.singular_points:
+        c = p.classification
+        assert c.types == ("configuration_space", "actuator")
+        assert abs(math.sin(c.q["j1"])) < 1e-9 and abs(math.sin(c.q["j3"])) < 1e-9
+    # both branches: the parallelogram (φ = θ) and the anti-parallelogram
+    coords = mech.coordinates(r.cover.q)
+    phi_minus_theta = np.abs(np.angle(np.exp(1j * (coords[:, 2] - coords[:, 0]))))
+    assert (phi_minus_theta < 1e-6).sum() > 100 and (phi_minus_theta > 0.1).sum() > 100
+
+
+def test_four_bar_crank_rocker_limit_positions():
+    mech = cc.load(MODELS / "four_bar" / "crank_rocker.toml")
+    r = scan(mech)
+    assert r.cover.branches == 2  # the two assembly modes
+    d = G.CRANK_ROCKER
+    expected = []
+    for stretched in (True, False):
+        th, ph = G.four_bar_crank_coupler_aligned(d["g"], d["a"], d["b"], d["c"], stretched)
+        expected += [(th, ph), (-th, -ph)]  # and the mirror assembly mode
+    got = [(p.classification.q["j1"], p.classification.q["j3"]) for p in r.singular_points]
+    assert all(p.classification.types == ("end_effector",) for p in r.singular_points)
+    assert len(got) == 4
+    for th, ph in expected:
+        assert min(abs(G.wrap(th - a)) + abs(G.wrap(ph - b)) for a, b in got) < 1e-8
+
+
+def test_slider_crank_dead_centres():
+    mech = cc.load(MODELS / "slider_crank" / "slider_crank.toml")
+    r = scan(mech)
+    xs = sorted(round(p.classification.q["slider"], 9) for p in r.singular_points)
+    e, rr, rod = G.SLIDER["e"], G.SLIDER["r"], G.SLIDER["l"]
+    xe = [math.sqrt((rod + rr) ** 2 - e**2), math.sqrt((rod - rr) ** 2 - e**2)]
+    assert xs == sorted(round(x, 9) for x in (*xe, *(-x for x in xe)))
+    assert all(p.classification.types == ("end_effector",) for p in r.singular_points)
+
+
+CONDITION_OF = {"actuator": ("inner_collinear",), "end_effector": ("left_leg", "right_leg"),
+                "configuration_space": ("all_collinear",)}
+
+
+def test_five_bar_no_false_singularities(five_bar_scan):
+    """Every scan point and branch sample satisfies an analytic condition of its type."""
+    _mech, r = five_bar_scan
+    samples = [(p.classification.types, p.classification.q) for p in r.singular_points]
+    samples += [((b.traced,), q) for b in r.singular_branches for q in b.configurations]
+    assert len(samples) > 200
+    for types, q in samples:
+        cond = G.five_bar_conditions(q)
+        for t in types:
+            assert min(cond[c] for c in CONDITION_OF[t]) < 1e-8, (t, q, cond)
+
+
+@pytest.mark.parametrize("locus,kind", [
+    ("inner_stretched", "actuator"), ("elbows_coincident", "actuator"),
+    ("left_stretched", "end_effector"), ("left_folded", "end_effector"),
+    ("right_stretched", "end_effector"), ("right_folded", "end_effector"),
+])
+def test_five_bar_every_locus_found(five_bar_scan, locus, kind):
+    """Each analytic locus, sampled at ≥ 20 points: the scan's singular curve of that type
+    passes within 1e-6 of every sample (foot of the perpendicular on the traced curve)."""
+    mech, r = five_bar_scan
+    pts = G.five_bar_loci()[locus]
+    assert len(pts) >= 20
+    branches = [b for b in r.singular_branches if b.traced == kind]
+    for v in pts[:: max(1, len(pts) // 24)]:
+        q = mech.q_from_values(v, "analytic")
+        b = min(branches, key=lambda b: mech.distances(q, b.q).min())
+        assert mech.distances(q, b.q).min() < 2 * r.cover.step  # sampled near it
+        foot = r.nearest_on_branch(mech, b, q)
+        assert mech.distance(q, foot) < 1e-6
+
+
+def test_five_bar_configuration_space_point(five_bar_scan):
+    _mech, r = five_bar_scan
+    cs = [p for p in r.singular_points if "configuration_space" in p.classification.types]
+    assert len(cs) == 1  # the only all-collinear arrangement these lengths allow
+    assert G.five_bar_conditions(cs[0].classification.q)["all_collinear"] < 1e-9
+
+
+def test_five_bar_branch_subtypes(five_bar_scan):
+    _mech, r = five_bar_scan
+    subs = sorted(b.actuator_singularity for b in r.singular_branches if b.traced == "actuator")
+    assert subs.count("degenerate") == 2  # the two self-motion circles
+    assert "nondegenerate" in subs
+
+
+def test_point_and_weld_cut_agree(five_bar_scan):
+    """The weld formulation finds the same singular sets (compared through positions)."""
+    _mech, r = five_bar_scan
+    weld = cc.load(MODELS / "five_bar" / "five_bar_weld.toml")
+    rw = scan(weld)
+    def sig(res):
+        return sorted((b.traced, b.actuator_singularity, b.closed) for b in res.singular_branches)
+    assert sig(r) == sig(rw)
+    assert sorted(p.classification.types for p in r.singular_points) == sorted(
+        p.classification.types for p in rw.singular_points)
+
+
+def test_same_seed_same_json(tmp_path):
+    mech = cc.load(MODELS / "four_bar" / "crank_rocker.toml")
+    a = write_results(scan(mech, seed=3), mech, tmp_path / "a")[-1].read_text()
+    b = write_results(scan(mech, seed=3), mech, tmp_path / "b")[-1].read_text()
+    assert a == b
+    d = json.loads(a)
+    assert d["mechanism"] == "four_bar_crank_rocker" and d["mobility"] == 1
+    assert d["cover"]["method"] == "continuation" and d["cover"]["branches"] == 2
+    for p in d["singular_points"]:
+        assert {"q", "types", "actuator_singularity", "gosselin_angeles"} <= set(p)
