@@ -17,7 +17,7 @@ from typing import Any
 from . import __version__
 from .assembly import CLOSURE_TOL, assemble_request
 from .classify import DEFAULT_TOL, classify, generic_ranks
-from .exceptions import ClosedChainError, ConfigurationError
+from .exceptions import ClosedChainError, ConfigurationError, JointNotFound
 from .mechanism import load
 from .report import classification_text, info_text
 from .summary import describe
@@ -98,6 +98,43 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_scan(args: argparse.Namespace) -> int:
+    from .scan import prepare_output, scan, summary_text, write_results
+    from .viz.plots import default_axes, plot_all
+
+    mech = load(args.spec)
+    axes = None
+    if args.axes:
+        axes = [a.strip() for a in args.axes.split(",") if a.strip()]
+        if len(axes) not in (2, 3):
+            raise ConfigurationError("--axes", f"give two or three joint names, got {args.axes!r}")
+        for a in axes:
+            if a not in mech.joint_names:
+                raise JointNotFound(a, mech.joint_names, "--axes")
+    out = prepare_output(Path(args.out or f"scan-{mech.name}"))
+    generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
+    result = scan(mech, generic, resolution=args.resolution, seed=args.seed,
+                  limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet)
+    files = write_results(result, mech, out, lambda d: plot_all(
+        mech, result, d, axes or default_axes(mech, result.mobility)))
+    if args.json:
+        print((out / "scan.json").read_text(), end="")
+    else:
+        print(summary_text(result, mech))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def _resolution(text: str) -> int:
+    try:
+        x = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 8 <= x <= 100000:
+        raise argparse.ArgumentTypeError(f"must be between 8 and 100000, got {x}")
+    return x
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="closedchain",
@@ -131,6 +168,25 @@ def build_parser() -> argparse.ArgumentParser:
                          f"(default {CLOSURE_TOL:g})")
     pa.add_argument("--json", action="store_true", help="print one JSON object")
     pa.set_defaults(func=cmd_analyze)
+
+    ps = sub.add_parser("scan", help="map the C-space and find every singular set",
+                        description="Trace the whole configuration space (every assembly "
+                                    "branch), locate and refine every singular configuration, "
+                                    "and draw the C-space pictures.")
+    ps.add_argument("spec", help="mechanism spec (TOML)")
+    ps.add_argument("--out", metavar="DIR", help="results folder (default: scan-<name>)")
+    ps.add_argument("--resolution", type=_resolution, metavar="R",
+                    help="continuation steps per full turn (default 256 for mobility 1, "
+                         "48 slices and steps for mobility 2)")
+    ps.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    ps.add_argument("--axes", metavar="J1,J2[,J3]",
+                    help="joints for the C-space picture (default: actuated and passive)")
+    ps.add_argument("--ignore-limits", action="store_true",
+                    help="ignore the URDF joint limits")
+    ps.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    ps.add_argument("--quiet", action="store_true", help="no progress bar")
+    ps.add_argument("--json", action="store_true", help="print scan.json to stdout")
+    ps.set_defaults(func=cmd_scan)
     return p
 
 

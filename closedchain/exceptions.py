@@ -136,3 +136,30 @@ class CannotAssemble(ClosedChainError):
             f"closed the loops (best residual {self.best_residual:.3g}); check the link "
             "lengths and the loop frames"
         )
+
+
+class StructureError(ClosedChainError):
+    """The mechanism has mobility 0: there is no configuration space to map.
+
+    Attributes:
+        name: Mechanism name.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        super().__init__(f"mechanism {name!r} has mobility 0 (it is a structure): "
+                         "there is nothing to scan")
+
+
+class OutputError(ClosedChainError):
+    """An output folder or file cannot be written.
+
+    Attributes:
+        path: The path at fault.
+        reason: Why.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")

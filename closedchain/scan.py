@@ -31,7 +31,7 @@ import sys
 import tempfile
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,21 +41,13 @@ from .assembly import assemble
 from .classify import DEFAULT_TOL, Classification, GenericRanks, classify_batch, generic_ranks
 from .constraints import kinematics_batch
 from .continuation import Curve, LoopSystem, newton, tangent, trace
-from .exceptions import ClosedChainError
+from .exceptions import OutputError, StructureError
 from .mechanism import Mechanism
 from .singular import ExtendedSystem, row_space, tangent_cone
 
 KINDS = ("configuration_space", "actuator", "end_effector")
 #: σ below this (relative) at a local minimum along a curve is worth refining.
 MINIMUM_THRESHOLD = 0.08
-
-
-class StructureError(ClosedChainError):
-    """The mechanism has mobility 0: there is no configuration space to map."""
-
-    def __init__(self, name: str) -> None:
-        super().__init__(f"mechanism {name!r} has mobility 0 (it is a structure): "
-                         "there is nothing to scan")
 
 
 @dataclass(frozen=True)
@@ -246,7 +238,22 @@ def _sigmas(mech: Mechanism, generic: GenericRanks, Q: np.ndarray, T: np.ndarray
         out["end_effector"] = sE[:, re - 1] / np.maximum(scale, 1e-300)
         if B.shape[1] == B.shape[2] == re:
             out["end_effector_det"] = np.linalg.det(B)
+        if len(mech.actuated_v) >= m:
+            out["manipulability"] = _volumes(T[:, mech.actuated_v, :], B, re)
     return out
+
+
+def _volumes(A: np.ndarray, B: np.ndarray, re: int) -> np.ndarray:
+    """Manipulability volume (λ₁⋯λ_re)^½ of J G⁻¹ Jᵀ (paper eq. 4) per sample; NaN where G is
+    not invertible."""
+    G = np.swapaxes(A, 1, 2) @ A
+    ok = np.linalg.svd(A, compute_uv=False)[:, -1] > 1e-9
+    vol = np.full(len(A), np.nan)
+    if ok.any():
+        Mq = B[ok] @ np.linalg.solve(G[ok], np.swapaxes(B[ok], 1, 2))
+        lam = np.clip(np.sort(np.linalg.eigvalsh(Mq), axis=1)[:, ::-1][:, :re], 0, None)
+        vol[ok] = np.sqrt(np.prod(lam, axis=1))
+    return vol
 
 
 def _candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[int, bool]
@@ -577,8 +584,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
               for p in points if kind in p.classification.types]
         ds += [_min_distance(mech, nominal, b.q) for b in branches if kind in b.types]
         nearest[kind] = min(ds) if ds else None
-    cover = Cover(method, Q, np.array(cov.curve), {k: v for k, v in sig.items()
-                                                   if k in KINDS}, cov.n_curves, h, slice_joint)
+    cover = Cover(method, Q, np.array(cov.curve),
+                  {k: v for k, v in sig.items() if k in (*KINDS, "manipulability")},
+                  cov.n_curves, h, slice_joint)
     return ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                       nearest, {"resolution": R, "seed": seed, "limits": limits, "tol": tol}, P)
 
@@ -606,20 +614,45 @@ def _branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarray, c
 
 
 # ---------------------------------------------------------------------------- output
-def write_results(result: ScanResult, mech: Mechanism, out: Path) -> list[Path]:
-    """Write ``cover.csv`` and ``scan.json`` (last, atomically) into ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
+def prepare_output(out: Path) -> Path:
+    """Create ``out`` and check it is writable, before any work is done.
+
+    Raises:
+        OutputError: It cannot be created or written.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test.", delete=True)
+        probe.close()
+    except OSError as exc:
+        raise OutputError(str(out), f"cannot write the results here: {exc.strerror or exc}"
+                          ) from None
+    return out
+
+
+def write_results(result: ScanResult, mech: Mechanism, out: Path,
+                  plots: Callable[[Path], list[Path]] | None = None) -> list[Path]:
+    """Write ``cover.csv``, the pictures (``plots(out)``) and ``scan.json`` into ``out``.
+
+    ``scan.json`` is written last and atomically, so a folder holding one is complete; a
+    stale ``scan.json`` from an earlier run is removed first.
+    """
+    prepare_output(out)
+    (out / "scan.json").unlink(missing_ok=True)
     written = []
     buf = io.StringIO()
     w = csv.writer(buf)
     names = mech.joint_names
     kinds = [k for k in KINDS if k in result.cover.sigma]
-    w.writerow(["curve", *names, *[f"sigma_{k}" for k in kinds]])
+    extra = ["manipulability"] if "manipulability" in result.cover.sigma else []
+    w.writerow(["curve", *names, *[f"sigma_{k}" for k in kinds], *extra])
     for i, q in enumerate(result.cover.q):
         vals = mech.q_to_values(q)
         w.writerow([int(result.cover.curve[i]), *[_csv(vals[n]) for n in names],
-                    *[f"{result.cover.sigma[k][i]:.6g}" for k in kinds]])
+                    *[f"{result.cover.sigma[k][i]:.6g}" for k in (*kinds, *extra)]])
     written.append(_atomic_write(out / "cover.csv", buf.getvalue()))
+    if plots is not None:
+        written += plots(out)
     text = json.dumps(result.to_json(mech), indent=1, allow_nan=False)
     written.append(_atomic_write(out / "scan.json", text + "\n"))
     return written
@@ -634,6 +667,9 @@ def _atomic_write(path: Path, text: str) -> Path:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -668,6 +704,5 @@ def summary_text(result: ScanResult, mech: Mechanism) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Cover", "ScanResult", "SingularBranch", "SingularPoint", "StructureError", "scan",
-           "summary_text", "write_results"]
-_ = asdict  # re-exported helpers stay importable
+__all__ = ["Cover", "ScanResult", "SingularBranch", "SingularPoint", "StructureError",
+           "prepare_output", "scan", "summary_text", "write_results"]

@@ -33,9 +33,11 @@ def console_blocks() -> list[tuple[str, list[str]]]:
 
 @pytest.mark.parametrize("cmd,expect", console_blocks(), ids=lambda x: x if isinstance(x, str)
                          else "")
-def test_readme_console_commands(monkeypatch, capsys, cmd, expect):
+def test_readme_console_commands(monkeypatch, capsys, tmp_path, cmd, expect):
     monkeypatch.chdir(ROOT)
     argv = shlex.split(cmd)
+    if "--out" in argv:  # keep the work tree clean
+        argv[argv.index("--out") + 1] = str(tmp_path / "out")
     assert argv[0] == "closedchain"
     assert main(argv[1:]) == 0
     got = capsys.readouterr().out.splitlines()
@@ -47,7 +49,7 @@ def test_readme_setup_commands_match_ci():
     ci = (ROOT / ".ci" / "run").read_text()
     assert '.venv/bin/pip install ".[test]" && .venv/bin/python -m pytest' in README
     assert '.venv/bin/pip install --quiet ".[test]"' in ci and ".venv/bin/python -m pytest" in ci
-    assert ".venv/bin/closedchain analyze models/five_bar/five_bar.toml" in README
+    assert ".venv/bin/closedchain scan models/five_bar/five_bar.toml" in README
 
 
 def test_readme_python_snippet_runs(monkeypatch):

@@ -1,0 +1,1 @@
+"""Pictures of a mechanism and its singularities: matplotlib plots of scan results."""

@@ -1,0 +1,260 @@
+"""PNG pictures of a scan (matplotlib, no display needed).
+
+* ``cspace.png`` -- the C-space projected onto two or three joints (lecture Fig. 7.5 for the
+  four-bar, the paper's Fig. 2 x1–x2–x5 view for the five-bar), singular sets coloured by type;
+* ``actuator_space.png`` -- the image of the C-space in the actuated coordinates with the
+  actuator singularities: what a designer uses to pick a singularity-free working region;
+* ``workspace.png`` -- the outputs reached (or, with one output, the input–output curve) with
+  the end-effector singularities;
+* ``manipulability.png`` -- the manipulability volume (paper eq. 4) over the same picture.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pinocchio as pin
+from matplotlib.colors import LogNorm
+
+from ..mechanism import Mechanism
+from ..scan import ScanResult
+
+STYLE = {
+    "configuration_space": dict(color="#d62728", label="configuration-space"),
+    "actuator/nondegenerate": dict(color="#ff7f0e", label="actuator (nondegenerate)"),
+    "actuator/degenerate": dict(color="#9467bd", label="actuator (degenerate: self-motion)"),
+    "actuator": dict(color="#ff7f0e", label="actuator"),
+    "end_effector": dict(color="#1f77b4", label="end-effector"),
+}
+COVER = dict(s=2, color="0.75", alpha=0.6, linewidths=0, label="C-space (cover samples)")
+
+
+def default_axes(mech: Mechanism, mobility: int) -> list[str]:
+    """Two joints for mobility 1 (actuated, last passive), three otherwise (a1, p1, a2)."""
+    act = [j.name for j in mech.joints if j.actuated and j.nv == 1]
+    pas = [j.name for j in mech.joints if not j.actuated and j.nv == 1]
+    if mobility == 1:
+        axes = (act[:1] + pas[-1:]) if act and pas else (act + pas)[:2]
+    else:
+        axes = (act[:1] + pas[:1] + act[1:2]) if len(act) >= 2 and pas else (act + pas)[:3]
+    return axes
+
+
+def _unit(mech: Mechanism, name: str) -> str:
+    return "rad" if mech.joint(name).is_angle else "m"
+
+
+def _split(X: np.ndarray, periodic: Sequence[bool]) -> list[np.ndarray]:
+    """Cut a polyline where a periodic coordinate wraps (no line across the plot)."""
+    if len(X) < 2:
+        return [X]
+    jump = np.zeros(len(X) - 1, dtype=bool)
+    for c, per in enumerate(periodic):
+        if per:
+            jump |= np.abs(np.diff(X[:, c])) > math.pi
+    cuts = np.nonzero(jump)[0] + 1
+    return np.split(X, cuts)
+
+
+def _key(types: Sequence[str], sub: str | None, traced: str | None = None) -> str:
+    if "configuration_space" in types:
+        return "configuration_space"
+    t = traced or (types[0] if types else "actuator")
+    if t == "actuator" and sub:
+        return f"actuator/{sub}"
+    return t
+
+
+def _singular_sets(mech: Mechanism, result: ScanResult, cols):
+    """(style key, coordinates, is_point) for every singular branch and point."""
+    out = []
+    for b in result.singular_branches:
+        out.append((_key(b.types, b.actuator_singularity, b.traced), cols(b.q), False))
+    for p in result.singular_points:
+        c = p.classification
+        q = mech.q_from_values(c.q, "plot")
+        out.append((_key(c.types, c.actuator_singularity), cols(q[None]), True))
+    return out
+
+
+def _draw(ax, sets, periodic, three_d: bool) -> None:
+    seen = set()
+    for key, X, is_point in sets:
+        st = dict(STYLE[key])
+        label = st.pop("label")
+        label = label if key not in seen else None
+        seen.add(key)
+        extent = np.ptp(X, axis=0).max() if len(X) else 0.0
+        if is_point or extent < 1e-6:  # a point, or a curve that projects to one
+            ax.scatter(*X[:1].T, marker="o" if is_point else "X", s=60 if is_point else 110,
+                       edgecolors="k", zorder=5, label=label, **st)
+            continue
+        for seg in _split(X, periodic):
+            ax.plot(*seg.T, lw=2.2, zorder=4, label=label, **st)
+            label = None
+
+
+def _finish(fig, ax, title: str, path: Path) -> Path:
+    ax.set_title(title, fontsize=11)
+    handles, _ = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(loc="best", fontsize=8, markerscale=1.5, framealpha=0.85)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_cspace(mech: Mechanism, result: ScanResult, axes: Sequence[str], path: Path) -> Path:
+    """The C-space projected onto ``axes`` (2 or 3 joint names)."""
+    idx = [mech.joint_names.index(a) for a in axes]
+    periodic = [mech.joint(a).is_angle for a in axes]
+
+    def cols(Q: np.ndarray) -> np.ndarray:
+        return mech.coordinates(Q)[:, idx]
+
+    three = len(axes) == 3
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d") if three else fig.add_subplot()
+    ax.scatter(*cols(result.cover.q).T, **COVER)
+    _draw(ax, _singular_sets(mech, result, cols), periodic, three)
+    ax.set_xlabel(f"{axes[0]} [{_unit(mech, axes[0])}]")
+    ax.set_ylabel(f"{axes[1]} [{_unit(mech, axes[1])}]")
+    if three:
+        ax.set_zlabel(f"{axes[2]} [{_unit(mech, axes[2])}]")
+    return _finish(fig, ax, f"{mech.name}: configuration space projected onto "
+                            f"{'–'.join(axes)}\n({len(result.cover.q)} "
+                            f"samples on {result.cover.branches} traced curves)", path)
+
+
+def plot_actuator_space(mech: Mechanism, result: ScanResult, path: Path) -> Path | None:
+    """The image of the C-space in the actuated coordinates, with actuator singularities."""
+    act = [j.name for j in mech.joints if j.actuated and j.nv == 1]
+    if not act:
+        return None
+    idx = [mech.joint_names.index(a) for a in act[:2]]
+    fig, ax = plt.subplots(figsize=(7, 6))
+    if len(act) == 1:
+        # one actuator: each traced curve covers an interval of it; show them as strips
+        X = mech.coordinates(result.cover.q)[:, idx[0]]
+        ax.scatter(X, result.cover.curve, **COVER)
+
+        def on_branch(Q: np.ndarray) -> np.ndarray:
+            # each singular configuration sits on the traced curve nearest to it
+            ids = [result.cover.curve[int(np.argmin(mech.distances(q, result.cover.q)))]
+                   for q in Q]
+            return np.column_stack([mech.coordinates(Q)[:, idx[0]], ids])
+        _draw(ax, _singular_sets(mech, result, on_branch), [mech.joint(act[0]).is_angle, False],
+              False)
+        ax.set_yticks(range(result.cover.branches))
+        ax.set_ylabel("traced C-space curve (assembly branch)")
+        ax.set_xlabel(f"{act[0]} [{_unit(mech, act[0])}]")
+        title = f"{mech.name}: actuator space ({act[0]}) reached by each branch"
+    else:
+        def cols(Q: np.ndarray) -> np.ndarray:
+            return mech.coordinates(Q)[:, idx]
+        ax.scatter(*cols(result.cover.q).T, **COVER)
+        sets = [s for s in _singular_sets(mech, result, cols)
+                if s[0].startswith("actuator") or s[0] == "configuration_space"]
+        _draw(ax, sets, [mech.joint(a).is_angle for a in act[:2]], False)
+        ax.set_xlabel(f"{act[0]} [{_unit(mech, act[0])}]")
+        ax.set_ylabel(f"{act[1]} [{_unit(mech, act[1])}]")
+        title = (f"{mech.name}: image of the C-space in the actuated joints\n"
+                 "(singularity-free working regions lie between the curves)")
+    ax.set_aspect("auto")
+    return _finish(fig, ax, title, path)
+
+
+def output_coordinates(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """The end effector's outputs as coordinates: position [m] for x y z, and the frame's
+    roll / pitch / yaw [rad] (ZYX) for rx ry rz."""
+    data = mech.model.createData()
+    out = np.empty((len(Q), len(mech.outputs)))
+    for i, q in enumerate(np.atleast_2d(Q)):
+        pin.forwardKinematics(mech.model, data, q)
+        M = pin.updateFramePlacement(mech.model, data, mech.ee_frame_id)
+        rpy = pin.rpy.matrixToRpy(M.rotation)
+        vals = {"x": M.translation[0], "y": M.translation[1], "z": M.translation[2],
+                "rx": rpy[0], "ry": rpy[1], "rz": rpy[2]}
+        out[i] = [vals[o] for o in mech.outputs]
+    return out
+
+
+def _output_axes(mech: Mechanism):
+    """(column function, labels, periodic flags) for the workspace pictures."""
+    act = [j.name for j in mech.joints if j.actuated and j.nv == 1]
+    unit = {"x": "m", "y": "m", "z": "m", "rx": "rad", "ry": "rad", "rz": "rad"}
+    if len(mech.outputs) == 1 and act:
+        a = mech.joint_names.index(act[0])
+
+        def cols(Q: np.ndarray) -> np.ndarray:
+            return np.column_stack([mech.coordinates(Q)[:, a], output_coordinates(mech, Q)])
+        labels = [f"{act[0]} [{_unit(mech, act[0])}] (input)",
+                  f"output {mech.outputs[0]} [{unit[mech.outputs[0]]}]"]
+        periodic = [mech.joint(act[0]).is_angle, mech.outputs[0].startswith("r")]
+        return cols, labels, periodic, "input–output curve"
+
+    def cols2(Q: np.ndarray) -> np.ndarray:
+        return output_coordinates(mech, Q)[:, :2]
+    outs = mech.outputs[:2]
+    return (cols2, [f"{o} [{unit[o]}]" for o in outs], [o.startswith("r") for o in outs],
+            "output workspace")
+
+
+def plot_workspace(mech: Mechanism, result: ScanResult, path: Path) -> Path | None:
+    """Outputs reached, with end-effector singularities."""
+    if mech.ee_frame_id is None:
+        return None
+    cols, labels, periodic, what = _output_axes(mech)
+    fig, ax = plt.subplots(figsize=(7, 6))
+    ax.scatter(*cols(result.cover.q).T, **COVER)
+    sets = [s for s in _singular_sets(mech, result, cols)]
+    _draw(ax, sets, periodic, False)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    if len(mech.outputs) >= 2 and not any(periodic):
+        ax.set_aspect("equal", adjustable="datalim")
+    return _finish(fig, ax, f"{mech.name}: {what} of {mech.spec.end_effector.frame} "
+                            "with singular sets", path)
+
+
+def plot_manipulability(mech: Mechanism, result: ScanResult, path: Path) -> Path | None:
+    """Manipulability volume (paper eq. 4, nondimensional) over the output picture."""
+    vol = result.cover.sigma.get("manipulability")
+    if vol is None or mech.ee_frame_id is None:
+        return None
+    cols, labels, periodic, what = _output_axes(mech)
+    X = cols(result.cover.q)
+    ok = np.isfinite(vol) & (vol > 0)
+    fig, ax = plt.subplots(figsize=(7.5, 6))
+    if ok.any():
+        sc = ax.scatter(*X[ok].T, c=vol[ok], s=6, cmap="viridis",
+                        norm=LogNorm(vmin=max(vol[ok].min(), vol[ok].max() * 1e-4),
+                                     vmax=vol[ok].max()), linewidths=0)
+        fig.colorbar(sc, ax=ax, label="manipulability volume (λ₁⋯λₙ)^½ [nondimensional]")
+    if (~ok).any():
+        ax.scatter(*X[~ok].T, s=6, color="k", label="undefined (actuator singular)")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    if len(mech.outputs) >= 2 and not any(periodic):
+        ax.set_aspect("equal", adjustable="datalim")
+    return _finish(fig, ax, f"{mech.name}: manipulability over the {what}\n"
+                            "(→ 0 at end-effector, → ∞ at actuator singularities)", path)
+
+
+def plot_all(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[str] | None = None
+             ) -> list[Path]:
+    """Write every picture that applies; returns the files written."""
+    axes = list(axes) if axes else default_axes(mech, result.mobility)
+    files = [plot_cspace(mech, result, axes, out / "cspace.png"),
+             plot_actuator_space(mech, result, out / "actuator_space.png"),
+             plot_workspace(mech, result, out / "workspace.png"),
+             plot_manipulability(mech, result, out / "manipulability.png")]
+    return [f for f in files if f is not None]

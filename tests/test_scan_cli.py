@@ -1,0 +1,105 @@
+"""``closedchain scan`` end to end: files, JSON, pictures, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import MODELS
+
+from closedchain.cli import main
+
+FOUR_BAR = MODELS / "four_bar" / "parallelogram.toml"
+
+
+def test_scan_writes_everything(tmp_path, capsys):
+    out = tmp_path / "res"
+    assert main(["scan", str(FOUR_BAR), "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "configuration-space    2 points" in text and "2 traced curves" in text
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["actuator_space.png", "cover.csv", "cspace.png", "manipulability.png",
+                     "scan.json", "workspace.png"]
+    for png in out.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    d = json.loads((out / "scan.json").read_text())
+    assert d["cover"] == {"configurations": d["cover"]["configurations"], "branches": 2,
+                          "method": "continuation", "step": d["cover"]["step"]}
+    assert len(d["singular_points"]) == 2 and d["singular_branches"] == []
+    header = (out / "cover.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["curve", "j1", "j2", "j3"]
+    assert {"sigma_configuration_space", "sigma_actuator", "sigma_end_effector"} <= set(header)
+
+
+def test_scan_json_stdout_and_axes(tmp_path, capsys):
+    assert main(["scan", str(FOUR_BAR), "--out", str(tmp_path), "--json", "--axes", "j1,j2",
+                 "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["mechanism"] == "four_bar_parallelogram"
+
+
+def test_five_bar_scan_json_branches(tmp_path, capsys):
+    assert main(["scan", str(MODELS / "five_bar" / "five_bar.toml"), "--out", str(tmp_path),
+                 "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["mobility"] == 2
+    for b in d["singular_branches"]:
+        assert {"types", "actuator_singularity", "gosselin_angeles", "configurations"} <= set(b)
+        assert len(b["configurations"]) >= 20
+    assert d["counts"]["actuator"]["branches"] == 3
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--axes", "j1,j9"], "--axes: no joint named 'j9'"),
+    (["--axes", "j1"], "--axes: give two or three joint names"),
+])
+def test_scan_bad_axes(tmp_path, capsys, argv, needle):
+    code = main(["scan", str(FOUR_BAR), "--out", str(tmp_path / "o"), *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and not (tmp_path / "o").exists()
+
+
+def test_scan_unwritable_out(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    code = main(["scan", str(FOUR_BAR), "--out", str(blocker / "res"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot write the results here" in err and str(blocker) in err
+
+
+def write_spec(tmp_path, urdf: str, extra: str = "") -> str:
+    (tmp_path / "m.urdf").write_text(urdf)
+    (tmp_path / "m.toml").write_text(
+        'name = "m"\nurdf = "m.urdf"\n[[loops]]\nname = "c"\nframes = ["a_tip", "b_tip"]\n'
+        'type = "point"\n[actuation]\njoints = ["ja"]\n' + extra)
+    return str(tmp_path / "m.toml")
+
+
+def two_links(la: float, lb: float, base: float, jb_kind: str = "continuous") -> str:
+    """Two links pinned to the ground at distance ``base`` whose tips must meet."""
+    return (
+        '<robot name="m"><link name="base"/><link name="a"/><link name="a_tip"/>'
+        '<link name="b"/><link name="b_tip"/>'
+        '<joint name="ja" type="continuous"><parent link="base"/><child link="a"/>'
+        '<origin xyz="0 0 0"/><axis xyz="0 0 1"/></joint>'
+        f'<joint name="ta" type="fixed"><parent link="a"/><child link="a_tip"/>'
+        f'<origin xyz="{la} 0 0"/></joint>'
+        f'<joint name="jb" type="{jb_kind}"><parent link="base"/><child link="b"/>'
+        f'<origin xyz="{base} 0 0"/><axis xyz="0 0 1"/></joint>'
+        f'<joint name="tb" type="fixed"><parent link="b"/><child link="b_tip"/>'
+        f'<origin xyz="{lb} 0 0"/></joint></robot>')
+
+
+def test_scan_mobility_zero_is_refused(tmp_path, capsys):
+    """Two links pinned at both ends meeting at a point: a triangle, a structure."""
+    spec = write_spec(tmp_path, two_links(1.0, 1.0, 1.5))
+    code = main(["scan", spec, "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "mobility 0" in err and not (tmp_path / "o" / "scan.json").exists()
+
+
+def test_scan_cannot_assemble_anywhere(tmp_path, capsys):
+    spec = write_spec(tmp_path, two_links(0.3, 0.3, 2.0))
+    code = main(["scan", spec, "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "cannot be assembled" in err
