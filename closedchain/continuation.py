@@ -228,7 +228,7 @@ class LoopSystem:
         return self.mech.integrate(z, v)
 
     def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
-        return (self.mech.difference(z0, z1) * self._vs)[self.free]
+        return (self.mech.wrapped_difference(z0, z1) * self._vs)[self.free]
 
     def q_part(self, dz: np.ndarray) -> np.ndarray:
         return dz

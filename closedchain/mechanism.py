@@ -373,13 +373,17 @@ class Mechanism:
         """Tangent vector ``v`` with ``q0 ⊕ v = q1`` (physical units)."""
         return pin.difference(self.model, q0, q1)
 
+    def wrapped_difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """:meth:`difference` with revolute angles taken modulo 2π (into [-π, π)), so that
+        configurations one turn apart are the same physical configuration."""
+        d = self.difference(q0, q1)
+        if len(self._revolute_v):
+            d[self._revolute_v] = (d[self._revolute_v] + math.pi) % (2 * math.pi) - math.pi
+        return d
+
     def distance(self, q0: np.ndarray, q1: np.ndarray) -> float:
         """Nondimensional joint-space distance (angles modulo 2π, lengths divided by L)."""
-        d = self.difference(q0, q1) * self.v_scale
-        for j in self.joints:
-            if j.kind == "revolute":
-                d[j.idx_v] = (d[j.idx_v] + math.pi) % (2 * math.pi) - math.pi
-        return float(np.linalg.norm(d))
+        return float(np.linalg.norm(self.wrapped_difference(q0, q1) * self.v_scale))
 
     def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:
         """:meth:`distance` from ``q`` to each row of ``Q``, vectorised where every joint has
@@ -408,6 +412,10 @@ class Mechanism:
     @property
     def _scalar_joints(self) -> bool:
         return all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous") for j in self.joints)
+
+    @property
+    def _revolute_v(self) -> np.ndarray:
+        return np.array([j.idx_v for j in self.joints if j.kind == "revolute"], dtype=int)
 
     @property
     def _angle_cols(self) -> np.ndarray:

@@ -339,8 +339,9 @@ def _add_curve(cov: _Cover, mech: Mechanism, sysm: LoopSystem, curve: Curve,
 
 
 def _seeds(mech: Mechanism, rng: np.random.Generator, n: int, hold: dict[int, float] | None,
-           extra: list[np.ndarray] = ()) -> list[np.ndarray]:
-    """Assembled configurations from random guesses (with the held joints set)."""
+           extra: list[np.ndarray] = (), limits: Callable | None = None) -> list[np.ndarray]:
+    """Assembled configurations from random guesses (with the held joints set), inside the
+    joint limits when ``limits`` is given."""
     out = []
     held_names = []
     for g in [*extra, *[mech.random_configuration(rng) for _ in range(n)]]:
@@ -351,7 +352,7 @@ def _seeds(mech: Mechanism, rng: np.random.Generator, n: int, hold: dict[int, fl
                 g = _set_joint(mech, g, j.name, val)
                 held_names = [mech.joints[i].name for i in hold]
         res = assemble(mech, g, hold=held_names, max_iter=60)
-        if res.is_closed():
+        if res.is_closed() and (limits is None or limits(res.q)):
             out.append(res.q)
     return out
 
@@ -377,7 +378,7 @@ def _cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generat
     cov = _Cover(mech)
     sysm = LoopSystem(mech)
     start = [assemble(mech, mech.nominal(), hold=mech.actuated).q]
-    pending = _seeds(mech, rng, seeds, None, start)
+    pending = _seeds(mech, rng, seeds, None, start, limits)
     while pending:
         q = pending.pop(0)
         if cov.near(q, 1.5 * h):
@@ -404,7 +405,7 @@ def _cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generat
     for c in grid:
         since = len(cov.q)
         extra = [_set_joint(mech, q, slice_joint.name, float(c)) for q in carry]
-        found = _seeds(mech, rng, seeds, {slice_joint.id - 1: float(c)}, extra)
+        found = _seeds(mech, rng, seeds, {slice_joint.id - 1: float(c)}, extra, limits)
         new_carry = []
         for q in found:
             if cov.near(q, 1.5 * h, since):
@@ -519,7 +520,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         method = "continuation"
     else:
         cov = _Cover(mech)
-        Q = _seeds(mech, rng, 10 * R, None, [mech.nominal()])
+        Q = _seeds(mech, rng, 10 * R, None, [mech.nominal()], lim)
         for q in Q:
             cov.add(np.array([q]), np.zeros((1, mech.nv, m)), False)
         method, slice_joint = "sampling", None

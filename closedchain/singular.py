@@ -148,7 +148,7 @@ class ExtendedSystem:
     def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
         q0, y0 = self.split(z0)
         q1, y1 = self.split(z1)
-        return np.concatenate([self.mech.difference(q0, q1) * self._vs, y1 - y0])
+        return np.concatenate([self.mech.wrapped_difference(q0, q1) * self._vs, y1 - y0])
 
     def q_part(self, dz: np.ndarray) -> np.ndarray:
         return dz[: self.nv]

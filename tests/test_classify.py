@@ -218,3 +218,24 @@ def test_pose_files_are_current():
     for name, text in G.pose_files().items():
         assert (MODELS / "five_bar" / "poses" / f"{name}.json").read_text() == text, (
             "run: python tests/geometry.py")
+
+
+def test_random_regular_four_bar_and_slider_crank():
+    """Random assembled poses whose links are far from collinear are regular."""
+    rng = np.random.default_rng(11)
+    for spec in (MODELS / "four_bar" / "crank_rocker.toml",
+                 MODELS / "slider_crank" / "slider_crank.toml"):
+        mech = cc.load(spec)
+        g = cc.generic_ranks(mech)
+        checked = 0
+        while checked < 15:
+            res = cc.assemble(mech, mech.random_configuration(rng))
+            if not res.is_closed():
+                continue
+            v = mech.q_to_values(res.q)
+            # j2 is the crank–coupler (crank–rod) angle: collinear when sin j2 = 0
+            if abs(math.sin(v["j2"])) < 0.1:
+                continue
+            c = cc.classify(mech, res.q, g)
+            assert c.types == (), (spec.stem, v, c.types)
+            checked += 1

@@ -137,3 +137,59 @@ def test_same_seed_same_json(tmp_path):
     assert d["cover"]["method"] == "continuation" and d["cover"]["branches"] == 2
     for p in d["singular_points"]:
         assert {"q", "types", "actuator_singularity", "gosselin_angeles"} <= set(p)
+
+
+def limited_four_bar(tmp_path):
+    """The crank-rocker with its crank limited to [-1, 1] rad (a revolute joint)."""
+    urdf = (MODELS / "four_bar" / "crank_rocker.urdf").read_text().replace(
+        '<joint name="j1" type="continuous">', '<joint name="j1" type="revolute">', 1)
+    urdf = urdf.replace('<child link="crank"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+                        '    <axis xyz="0 0 1"/>',
+                        '<child link="crank"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+                        '    <axis xyz="0 0 1"/>\n    <limit lower="-1.0" upper="1.0" '
+                        'effort="1" velocity="1"/>')
+    assert 'lower="-1.0"' in urdf
+    (tmp_path / "crank_rocker.urdf").write_text(urdf)
+    (tmp_path / "s.toml").write_text((MODELS / "four_bar" / "crank_rocker.toml").read_text())
+    return cc.load(tmp_path / "s.toml")
+
+
+def test_joint_limits_are_respected_or_ignored(tmp_path):
+    mech = limited_four_bar(tmp_path)
+    assert mech.joint("j1").limited
+    r = scan(mech)
+    j1 = mech.coordinates(r.cover.q)[:, 0]
+    assert j1.min() >= -1.0 - 1e-9 and j1.max() <= 1.0 + 1e-9
+    assert j1.min() < -0.9 and j1.max() > 0.9  # traced up to the limits
+    # of the four limit positions (j1 = ±0.594, ±2.214) the two at ±0.594 are inside
+    assert sorted(round(p.classification.q["j1"], 3) for p in r.singular_points) == \
+        [-0.594, 0.594]
+    free = scan(mech, limits=False)
+    assert np.abs(mech.coordinates(free.cover.q)[:, 0]).max() > 3.0
+    assert len(free.singular_points) == 4  # all four limit positions, as for the continuous j1
+
+
+def test_mobility_three_is_sampled_and_says_so(tmp_path):
+    """A closed planar 6R (mobility 3): the cover is sampled and labelled as such."""
+    u = MODELS / "five_bar" / "five_bar.urdf"
+    text = u.read_text()
+    # insert an extra revolute joint in the right leg: j4 -> j4b -> tip
+    text = text.replace('<joint name="right_tip_fixed" type="fixed">\n    <parent link="r2"/>',
+                        '<joint name="j6" type="continuous">\n    <parent link="r2"/>\n'
+                        '    <child link="r3"/>\n    <origin xyz="0.5 0 0" rpy="0 0 0"/>\n'
+                        '    <axis xyz="0 0 1"/>\n  </joint>\n'
+                        '  <joint name="right_tip_fixed" type="fixed">\n    <parent link="r3"/>')
+    text = text.replace('<link name="right_tip"/>', '<link name="right_tip"/>\n  '
+                        '<link name="r3"/>')
+    text = text.replace('<origin xyz="1.0 0 0" rpy="0 0 0"/>\n  </joint>\n</robot>',
+                        '<origin xyz="0.5 0 0" rpy="0 0 0"/>\n  </joint>\n</robot>')
+    (tmp_path / "five_bar.urdf").write_text(text)
+    spec = (MODELS / "five_bar" / "five_bar.toml").read_text()
+    (tmp_path / "s.toml").write_text(spec.replace('joints = ["j1", "j5"]',
+                                                  'joints = ["j1", "j5", "j6"]'))
+    mech = cc.load(tmp_path / "s.toml")
+    r = scan(mech, resolution=16)
+    assert r.mobility == 3 and r.cover.method == "sampling"
+    assert "sampled" in r.cover.to_json()["note"] and len(r.cover.q) > 50
+    for p in r.singular_points:
+        assert p.classification.singular
