@@ -125,6 +125,100 @@ def cmd_scan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _flagged_from_scan(mech, path: Path, limit: int) -> tuple[list, list[str]]:
+    """Configurations and labels of the flagged poses in a scan.json of ``mech``."""
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigurationError(f"--from {path}", f"cannot read: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigurationError(f"--from {path}", f"not valid JSON ({exc.msg} at line "
+                                                   f"{exc.lineno})") from None
+    if not isinstance(d, dict) or "singular_points" not in d or "singular_branches" not in d:
+        raise ConfigurationError(f"--from {path}", "not a closedchain scan.json (no "
+                                                   "singular_points / singular_branches)")
+    if d.get("mechanism") != mech.name or d.get("joints", mech.joint_names) != mech.joint_names:
+        raise ConfigurationError(
+            f"--from {path}", f"is a scan of {d.get('mechanism')!r}, not of {mech.name!r}")
+    entries = [(p["q"], "point") for p in d["singular_points"]]
+    for b in d["singular_branches"]:
+        cfg = b.get("configurations") or []
+        if cfg:
+            entries.append((cfg[len(cfg) // 2], "branch"))
+    qs, labels = [], []
+    for i, (vals, what) in enumerate(entries[:limit]):
+        qs.append(mech.q_from_values(vals, f"--from {path}: entry {i}"))
+        labels.append(what)
+    if not qs:
+        raise ConfigurationError(f"--from {path}", "the scan found no singular configuration "
+                                                   "to show")
+    return qs, labels
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    import signal
+    import time
+
+    from .assembly import assemble
+    from .classify import classify_batch
+    from .viz import meshcat_view as mv
+    from .viz import server as srv
+
+    mech = load(args.spec)
+    if args.q and args.from_scan:
+        raise ConfigurationError("--q", "give either --q or --from, not both")
+    generic = generic_ranks(mech, tol=args.tol)
+    if args.q:
+        values = parse_values(args.q, "--q")
+        if args.assemble:
+            qs = [assemble_request(mech, values, "--q").q]
+        else:
+            qs = [mech.q_from_values(values, "--q", require_all=True)]
+        kinds = ["request"]
+    elif args.from_scan:
+        qs, kinds = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
+    else:
+        qs, kinds = [assemble(mech, mech.nominal(), hold=mech.actuated).q], ["nominal"]
+    import numpy as np
+
+    cls = classify_batch(mech, np.array(qs), generic, tol=args.tol)
+    labels = [f"{mv.describe(c)} [{k}]" for c, k in zip(cls, kinds, strict=True)]
+    poses = mv.pose_scenes(mech, qs, cls, labels)
+    for p in poses:
+        print(f"  {p.label}")
+    if args.html:
+        out = Path(args.html)
+        if not out.parent.is_dir():
+            raise ConfigurationError("--html", f"folder does not exist: {out.parent}")
+        mv.export_html(mech, poses, out)
+        print(f"wrote {out} (self-contained: open it in any browser, no server needed)")
+        return 0
+    port = args.port
+    if not srv.port_free(port):
+        new = srv.free_port(port + 1)
+        print(f"closedchain: port {port} is in use; using {new} instead", file=sys.stderr)
+        port = new
+    server = srv.start(port)
+    stop = {"now": False}
+
+    def on_signal(signum, frame):
+        stop["now"] = True
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        vis = mv.connect(server.zmq_url)
+        mv.render(vis, mech, poses)
+        print(f"meshcat viewer: {server.web_url}  (Ctrl-C to stop)", flush=True)
+        while not stop["now"] and server.process.poll() is None:
+            time.sleep(0.1)
+    finally:
+        server.stop()
+        for s, h in old.items():
+            signal.signal(s, h)
+    print("viewer stopped")
+    return 0
+
+
 def _resolution(text: str) -> int:
     try:
         x = int(text)
@@ -187,6 +281,25 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--quiet", action="store_true", help="no progress bar")
     ps.add_argument("--json", action="store_true", help="print scan.json to stdout")
     ps.set_defaults(func=cmd_scan)
+
+    pv = sub.add_parser("view", help="show the mechanism and flagged poses in meshcat",
+                        description="Render the mechanism at a configuration, at the nominal "
+                                    "pose, or at the singular poses of a scan, in meshcat: "
+                                    "live (server on 127.0.0.1) or as a static HTML file.")
+    pv.add_argument("spec", help="mechanism spec (TOML)")
+    pv.add_argument("--q", metavar="JSON", help='a configuration {"joint": value}, or @file')
+    pv.add_argument("--assemble", action="store_true",
+                    help="with --q: solve for the joints not given")
+    pv.add_argument("--from", dest="from_scan", metavar="SCAN_JSON",
+                    help="show the singular points and branches of a scan.json")
+    pv.add_argument("--max-poses", type=int, default=24, help="at most this many poses")
+    pv.add_argument("--html", metavar="OUT.html",
+                    help="write a self-contained static HTML file instead of serving")
+    pv.add_argument("--port", type=int, default=7000,
+                    help="web port of the live viewer on 127.0.0.1 (default 7000; the next "
+                         "free one if taken)")
+    pv.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    pv.set_defaults(func=cmd_view)
     return p
 
 

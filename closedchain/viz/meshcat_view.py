@@ -1,0 +1,245 @@
+"""Render pose scenes in meshcat: live (a server on 127.0.0.1) or as a static HTML file.
+
+Each pose is a folder ``closedchain/<NN label>`` that meshcat's scene tree lets you toggle;
+only the first is visible at start. A degenerate actuator singularity's self-motion plays as
+an animation (actuators locked). The static export is meshcat's own (the viewer's JavaScript
+and the scene inlined), with a legend added to the page.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..classify import Classification, GenericRanks, classify_batch, generic_ranks
+from ..mechanism import Mechanism
+from . import server as srv
+from .scene import (
+    COLORS,
+    LABELS,
+    Node,
+    PoseScene,
+    placements,
+    plane_normal,
+    pose_scene,
+    visual_model,
+    world_pose,
+)
+
+ROOT = "closedchain"
+
+
+def _geometry(node: Node):
+    """(meshcat geometry, extra transform) for a node; None if it cannot be drawn."""
+    import meshcat.geometry as mg
+
+    if node.shape == "cylinder":
+        return mg.Cylinder(node.size[0], node.size[1]), np.eye(4)
+    if node.shape == "cone":
+        return mg.Cylinder(node.size[0], radiusTop=0.0, radiusBottom=node.size[1]), np.eye(4)
+    if node.shape == "sphere":
+        return mg.Sphere(node.size[0]), np.eye(4)
+    if node.shape == "box":
+        return mg.Box(list(node.size)), np.eye(4)
+    go = node.geometry
+    path = str(getattr(go, "meshPath", "") or "")
+    scale = np.diag([*np.asarray(go.meshScale, dtype=float), 1.0])
+    loaders = {".stl": mg.StlMeshGeometry, ".dae": mg.DaeMeshGeometry, ".obj": mg.ObjMeshGeometry}
+    ext = Path(path).suffix.lower()
+    if path and ext in loaders and Path(path).is_file():
+        return loaders[ext].from_file(path), scale
+    import warnings
+
+    from pinocchio.visualize.meshcat_visualizer import loadPrimitive
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        obj = loadPrimitive(go)
+    if obj is None:
+        return None
+    extra = obj.intrinsic_transform() if hasattr(obj, "intrinsic_transform") else np.eye(4)
+    return obj, extra
+
+
+def _name(label: str) -> str:
+    return re.sub(r"[/\\]", "-", label)
+
+
+def render(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
+    """Draw ``poses`` into a meshcat Visualizer (replacing what closedchain drew before)."""
+    import meshcat.animation as ma
+    import meshcat.geometry as mg
+
+    vis[ROOT].delete()
+    extras: dict[tuple[str, str], np.ndarray] = {}
+    for k, pose in enumerate(poses):
+        folder = vis[f"{ROOT}/{_name(pose.label)}"]
+        oMi = placements(mech, pose.q)
+        for node in pose.nodes:
+            g = _geometry(node)
+            if g is None:
+                continue
+            geom, extra = g
+            mat = mg.MeshPhongMaterial(color=node.color, opacity=node.opacity,
+                                       transparent=node.opacity < 1.0)
+            folder[node.path].set_object(geom, mat)
+            folder[node.path].set_transform(world_pose(node, oMi) @ extra)
+            extras[(pose.label, node.path)] = extra
+        if k > 0:
+            folder.set_property("visible", False)
+    moving = [p for p in poses if p.motion]
+    if moving:
+        anim = ma.Animation(default_framerate=30)
+        n = max(len(p.motion) for p in moving)
+        for f in range(n):
+            with anim.at_frame(vis, f) as frame:
+                for p in moving:
+                    oMi = placements(mech, p.motion[f % len(p.motion)])
+                    for node in p.nodes:
+                        if node.path.startswith("cues/"):
+                            continue
+                        frame[f"{ROOT}/{_name(p.label)}/{node.path}"].set_transform(
+                            world_pose(node, oMi) @ extras.get((p.label, node.path), np.eye(4)))
+        vis.set_animation(anim, play=True, repetitions=100000)
+    frame_camera(vis, mech, poses)
+
+
+def frame_camera(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
+    """Aim the camera so the mechanism fills the view; a planar mechanism is seen from the
+    normal of its plane (meshcat's default camera sees a planar linkage edge-on)."""
+    pts = []
+    for p in poses:
+        for qm in (p.q, *p.motion[:: max(1, len(p.motion) // 12)]):
+            oMi = placements(mech, qm)
+            pts += [world_pose(nd, oMi)[:3, 3] for nd in p.nodes]
+    P = np.array(pts)
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    center = 0.5 * (lo + hi)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.2 * mech.length_scale)
+    joint_pts = np.array([M.translation for p in poses for M in placements(mech, p.q)])
+    n = plane_normal(joint_pts)
+    d = n if n is not None else np.array([1.0, -1.0, 0.8]) / np.linalg.norm([1, -1, 0.8])
+    if n is not None:  # a slight tilt keeps the orbit controls' up vector defined
+        up = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.array([1.0, 0, 0])
+        d = n - 0.02 * up
+        d /= np.linalg.norm(d)
+    # Orbit controls look at the world origin and the camera's far plane is 100 units, so
+    # the mechanism is moved to the origin and scaled to unit size instead of moving the
+    # camera: the root node carries x ↦ (x − center) / radius.
+    M = np.eye(4)
+    M[:3, :3] /= radius
+    M[:3, 3] = -center / radius
+    vis[ROOT].set_transform(M)
+    dist = 1.0 / math.tan(math.radians(75) / 2) * 1.3  # margin for the legend
+    # the camera's position lives in meshcat's y-up "rotated" frame: (x, z, -y) of the world
+    pos = d * dist
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [float(pos[0]), float(pos[2]), float(-pos[1])])
+
+
+def pose_scenes(mech: Mechanism, configurations: Sequence[np.ndarray],
+                classifications: Sequence[Classification | None] | None = None,
+                labels: Sequence[str] | None = None) -> list[PoseScene]:
+    """Pose scenes with singularity cues; labels default to the classification."""
+    geom = visual_model(mech)
+    classifications = classifications or [None] * len(configurations)
+    out = []
+    for i, (q, c) in enumerate(zip(configurations, classifications, strict=True)):
+        label = labels[i] if labels else describe(c)
+        out.append(pose_scene(mech, np.asarray(q), f"{i:02d} {label}", c, geom=geom))
+    return out
+
+
+def describe(c: Classification | None) -> str:
+    """A short label: ``regular``, ``actuator (degenerate)``, ``end-effector``..."""
+    if c is None or not c.singular:
+        return "regular"
+    parts = []
+    for t in c.types:
+        s = t.replace("_", "-")
+        if t == "actuator" and c.actuator_singularity:
+            s += f" ({c.actuator_singularity})"
+        parts.append(s)
+    return " + ".join(parts)
+
+
+def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray, *,
+         classify: bool = True, generic: GenericRanks | None = None, vis=None,
+         labels: Sequence[str] | None = None):
+    """Draw configurations of ``mechanism`` in meshcat, with their singularity cues.
+
+    From a notebook: ``vis = closedchain.viz.show(mech, [q]); vis.jupyter_cell()``.
+
+    Args:
+        mechanism: The mechanism.
+        configurations: One configuration or a sequence of them (assembled).
+        classify: Classify them (singularity colours, arrows, self-motion animation).
+        generic: Generic ranks (measured if needed and not given).
+        vis: An existing ``meshcat.Visualizer``; a new one (own server) otherwise.
+        labels: Folder labels (default: the classification).
+
+    Returns:
+        The meshcat Visualizer.
+    """
+    import meshcat
+
+    Q = np.atleast_2d(np.asarray(configurations, dtype=float))
+    cls = None
+    if classify:
+        generic = generic or generic_ranks(mechanism)
+        cls = classify_batch(mechanism, Q, generic)
+    if vis is None:
+        vis = meshcat.Visualizer()
+    render(vis, mechanism, pose_scenes(mechanism, list(Q), cls, labels))
+    return vis
+
+
+def legend_html(poses: Sequence[PoseScene]) -> str:
+    """A legend box (colour keys and the poses in the file)."""
+    keys = ["actuated_joint", "loop", "end_effector_frame", "motion"]
+    keys = sorted({p.kind for p in poses if p.kind}, key=list(COLORS).index) + keys
+    rows = "".join(
+        f'<div><span style="display:inline-block;width:12px;height:12px;margin-right:6px;'
+        f'background:#{COLORS[k]:06x}"></span>{html.escape(LABELS.get(k, k))}</div>'
+        for k in keys)
+    items = "".join(f"<li>{html.escape(p.label)}</li>" for p in poses)
+    return (
+        '<div id="closedchain-legend" style="position:absolute;left:8px;top:8px;'
+        "background:rgba(255,255,255,0.85);padding:6px 8px;font:11px sans-serif;"
+        'border-radius:4px;max-width:34%;z-index:10">'
+        f"<b>closedchain</b>{rows}<div style='margin-top:6px'>poses (toggle in the scene tree "
+        f"under <i>closedchain</i>; the first is shown):</div><ol style='margin:2px 0 0 18px;"
+        f"padding:0'>{items}</ol></div>")
+
+
+def connect(zmq_url: str):
+    """A meshcat Visualizer talking to a running server (without meshcat's own print)."""
+    import contextlib
+    import io
+
+    import meshcat
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        return meshcat.Visualizer(zmq_url=zmq_url)
+
+
+def export_html(mech: Mechanism, poses: Sequence[PoseScene], path: Path) -> Path:
+    """Write a self-contained static HTML file (opens offline, no server needed)."""
+    server = srv.start(srv.free_port(7500))
+    try:
+        vis = connect(server.zmq_url)
+        render(vis, mech, poses)
+        page = vis.static_html()
+    finally:
+        server.stop()
+    page = page.replace("<title>MeshCat</title>",
+                        f"<title>closedchain: {html.escape(mech.name)}</title>")
+    page = page.replace("</body>", legend_html(poses) + "</body>", 1)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(page, encoding="utf-8")
+    tmp.replace(path)
+    return path
