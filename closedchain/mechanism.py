@@ -115,14 +115,17 @@ def _check_urdf(path: Path) -> ET.Element:
         raise URDFError(str(path), f"cannot read: {exc}") from None
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
-    mimics = [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
-    if mimics:
-        raise URDFError(
-            str(path),
-            f"mimic joints are not supported (joints {', '.join(mimics)}); "
-            "remove the <mimic> tags or fix those joints",
-        )
     return root
+
+
+def mimic_joints(root: ET.Element) -> dict[str, str]:
+    """``{mimic joint: joint it follows}`` from a URDF's ``<mimic>`` tags."""
+    out = {}
+    for j in root.iter("joint"):
+        m = j.find("mimic")
+        if m is not None:
+            out[j.get("name", "?")] = m.get("joint", "?")
+    return out
 
 
 class Mechanism:
@@ -144,25 +147,35 @@ class Mechanism:
     def __init__(self, spec: MechanismSpec) -> None:
         self.spec = spec
         self.name = spec.name
-        _check_urdf(spec.urdf_path)
+        #: Mimic joints (Pinocchio's mimic support: no coordinates of their own, their motion
+        #: follows the joint they mimic in every Jacobian) -> the joint they follow.
+        self.mimics = mimic_joints(_check_urdf(spec.urdf_path))
+        mimic = bool(self.mimics)
         try:
             if spec.base == "free":
-                model = pin.buildModelFromUrdf(str(spec.urdf_path), pin.JointModelFreeFlyer())
+                model = pin.buildModelFromUrdf(str(spec.urdf_path), pin.JointModelFreeFlyer(),
+                                               mimic)
             else:
-                model = pin.buildModelFromUrdf(str(spec.urdf_path))
+                model = pin.buildModelFromUrdf(str(spec.urdf_path), mimic)
         except (RuntimeError, ValueError) as exc:
             raise URDFError(str(spec.urdf_path), f"Pinocchio cannot build a model: {exc}") from None
         self.model: pin.Model = model
         self._data = model.createData()
         f = spec.source
 
-        names = list(model.names)[1:]
+        names = [n for n in list(model.names)[1:] if n not in self.mimics]
         for i, a in enumerate(spec.actuated):
+            if a in self.mimics:
+                raise SpecError(f, f"actuation.joints[{i}]",
+                                f"{a!r} is a mimic joint (it follows {self.mimics[a]!r}); "
+                                "actuate the joint it follows")
             if a not in names:
                 raise JointNotFound(a, names, f"{f}: actuation.joints[{i}]")
         joints = []
         for jid in range(1, model.njoints):
             jm = model.joints[jid]
+            if jm.nv == 0:  # a mimic joint: no coordinates of its own
+                continue
             kind = _KINDS.get(jm.shortname(), jm.shortname())
             lo, hi = -math.inf, math.inf
             if kind in ("revolute", "prismatic"):
@@ -313,6 +326,10 @@ class Mechanism:
             raise ConfigurationError(where, f"must be a JSON object {{joint: value}}, got "
                                             f"{type(values).__name__}")
         for name, val in values.items():
+            if name in self.mimics:
+                raise ConfigurationError(
+                    where, f"joint {name!r} mimics {self.mimics[name]!r}: its value follows "
+                           "that joint and cannot be set")
             if name not in self._joint_by_name:
                 raise ConfigurationError(
                     where, f"unknown joint {name!r}; joints: {', '.join(self.joint_names)}")

@@ -207,7 +207,8 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
             urdf_path, pkg = resolve_example_robot(urdf[len(ERD_PREFIX):])
         except FileNotFoundError as exc:
             raise SpecError(f, "urdf", str(exc)) from None
-        package_dirs: tuple[Path, ...] = (pkg,)
+        # meshes are "package://example-robot-data/robots/...": the package folder's parent
+        package_dirs: tuple[Path, ...] = (pkg.parent.parent, pkg)
     else:
         urdf_path = (base_dir / urdf).resolve()
         if not urdf_path.is_file():

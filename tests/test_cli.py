@@ -134,7 +134,7 @@ def test_missing_spec_and_bad_urdf(tmp_path, capsys):
                          ("<model/>", "expected <robot>"),
                          ("<robot name='x'><link name='a'/><link name='b'/><joint name='j' "
                           "type='revolute'><parent link='a'/><child link='b'/><mimic "
-                          "joint='k'/></joint></robot>", "mimic joints are not supported")):
+                          "joint='k'/></joint></robot>", "Pinocchio cannot build a model")):
         spec = bad_spec(tmp_path, GOOD)
         (tmp_path / "five_bar.urdf").write_text(urdf)
         code, _, err = run(capsys, "info", spec)

@@ -104,3 +104,20 @@ def test_revolute_loop_aligns_z_axes(spatial):
         mech.model, data, b)
     np.testing.assert_allclose(Ma.translation, Mb.translation, atol=1e-9)
     assert abs(abs(Ma.rotation[:, 2] @ Mb.rotation[:, 2]) - 1) < 1e-9
+
+
+def test_mimic_joints_follow_their_joint(tmp_path):
+    """Panda's second finger mimics the first: no coordinate of its own, and the Jacobians
+    (finite differences through the mimicked joint) account for it."""
+    (tmp_path / "p.toml").write_text(
+        'name = "p"\nurdf = "example-robot-data:panda"\n[[loops]]\nname = "fingers"\n'
+        'frames = ["panda_leftfinger", "panda_link0"]\ntype = "point"\n'
+        '[end_effector]\nframe = "panda_rightfinger"\noutputs = ["x", "y", "z"]\n')
+    mech = cc.load(tmp_path / "p.toml")
+    assert mech.mimics == {"panda_finger_joint2": "panda_finger_joint1"}
+    assert "panda_finger_joint2" not in mech.joint_names and mech.nv == 8
+    rng = np.random.default_rng(0)
+    q = mech.random_configuration(rng)
+    np.testing.assert_allclose(cc.kinematics(mech, q).J_e, fd_ee_jacobian(mech, q), atol=1e-7)
+    with pytest.raises(cc.ConfigurationError, match="mimics 'panda_finger_joint1'"):
+        mech.q_from_values({"panda_finger_joint2": 0.01}, "--q", require_all=False)

@@ -276,3 +276,21 @@ def test_view_bad_input(tmp_path, capsys):
                  "--html", str(tmp_path / "o.html")]) == 2
     assert "not on the loops" in capsys.readouterr().err
     assert not (tmp_path / "o.html").exists()
+
+
+def test_real_robot_meshes_from_example_robot_data(tmp_path):
+    """Panda's package:// meshes resolve from the installed example-robot-data and load."""
+    (tmp_path / "p.toml").write_text(
+        'name = "panda_loop"\nurdf = "example-robot-data:panda"\n[[loops]]\nname = "w"\n'
+        'frames = ["panda_link7", "panda_link0"]\ntype = "weld"\n')
+    mech = cc.load(tmp_path / "p.toml")
+    gm = mv.visual_model(mech)
+    assert gm is not None and gm.ngeoms >= 8
+    ps = pose_scene(mech, mech.neutral(), "t", geom=gm)
+    meshes = [n for n in ps.nodes if n.shape == "urdf"]
+    assert len(meshes) == gm.ngeoms
+    loaded = [mv._geometry(n) for n in meshes]
+    assert sum(g is not None for g in loaded) == len(meshes)
+    import meshcat.geometry as mg
+
+    assert all(isinstance(g[0], mg.MeshGeometry) for g in loaded)  # the .dae files themselves
