@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -219,6 +221,66 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fmt_params(p: dict[str, float]) -> str:
+    return "  ".join(f"{k}={v:.4g}" for k, v in p.items())
+
+
+def _fmt_metrics(m: dict[str, Any], keys: Sequence[str]) -> str:
+    out = []
+    for k in keys:
+        v = m.get(k)
+        out.append(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}")
+    return "  ".join(out)
+
+
+SHOWN_METRICS = ("free_fraction", "manipulability_mean", "singular_sets", "grashof")
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import parse_param, sweep
+    from .viz.sweep_plots import plot_sweep
+
+    if args.samples is not None and args.grid:
+        raise ConfigurationError("--samples", "give either --grid or --samples, not both")
+    ranges = [parse_param(t) for t in args.param]
+    if not ranges:
+        raise ConfigurationError("--param", "give at least one --param NAME=LO:HI:N")
+    t0 = time.perf_counter()
+    res = sweep(args.spec, ranges, samples=args.samples, seed=args.seed, metric=args.metric,
+                workers=args.workers, scheduler=args.scheduler, out=args.out,
+                resolution=args.resolution, progress=not args.quiet)
+    dt = time.perf_counter() - t0
+    ok = sum(r["status"] == "ok" for r in res.records)
+    print(f"{len(res.records)} designs in {args.out} ({res.new} run now in {dt:.1f} s, "
+          f"{len(res.records) - res.new} already stored); {ok} ok, "
+          f"{len(res.records) - ok} failed")
+    best = res.ranked(10)
+    if best:
+        print(f"best by {args.metric}:")
+        keys = [args.metric] + [k for k in SHOWN_METRICS if k != args.metric]
+        for i, r in enumerate(best, 1):
+            print(f"  {i:>2}. {_fmt_params(r['params'])}   {_fmt_metrics(r['metrics'], keys)}")
+    files = plot_sweep(res.records, Path(args.out), args.metric, [r.name for r in ranges
+                                                                    if r.n > 1 or args.samples])
+    if files:
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def cmd_sweep_results(args: argparse.Namespace) -> int:
+    from .sweep import read_results
+
+    records = read_results(args.dir)
+    if args.json:
+        print(_dump(records))
+        return 0
+    for r in records:
+        tail = _fmt_metrics(r["metrics"], SHOWN_METRICS) if r["status"] == "ok" else \
+            f"error: {r['error']}"
+        print(f"{_fmt_params(r['params'])}   {r['status']}   {tail}")
+    return 0
+
+
 def _resolution(text: str) -> int:
     try:
         x = int(text)
@@ -300,6 +362,33 @@ def build_parser() -> argparse.ArgumentParser:
                          "free one if taken)")
     pv.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pv.set_defaults(func=cmd_view)
+
+    pw = sub.add_parser("sweep", help="vary link lengths and rank the designs",
+                        description="Scan every design of a parameter sweep (local process "
+                                    "pool or Dask), store each result at once in "
+                                    "DIR/sweep.sqlite (resumable), rank and plot.")
+    pw.add_argument("spec", help="mechanism spec (TOML) with a [parameters] table")
+    pw.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:N",
+                    help="a swept parameter (repeat for several)")
+    pw.add_argument("--grid", action="store_true", help="every combination (the default)")
+    pw.add_argument("--samples", type=int, metavar="N", help="N random designs instead")
+    pw.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    pw.add_argument("--metric", default="free_fraction",
+                    help="metric to rank by (default free_fraction)")
+    pw.add_argument("--workers", type=int, help="processes (default: number of cores)")
+    pw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="Dask scheduler: tcp://host:port, or local-cluster")
+    pw.add_argument("--resolution", type=_resolution, metavar="R",
+                    help="scan resolution per design")
+    pw.add_argument("--out", required=True, metavar="DIR", help="results folder")
+    pw.add_argument("--quiet", action="store_true", help="no progress bar")
+    pw.set_defaults(func=cmd_sweep)
+
+    pr = sub.add_parser("sweep-results", help="print the records of a sweep",
+                        description="Print one record per design of a sweep folder.")
+    pr.add_argument("dir", help="sweep results folder")
+    pr.add_argument("--json", action="store_true", help="a JSON list")
+    pr.set_defaults(func=cmd_sweep_results)
     return p
 
 
@@ -313,8 +402,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"closedchain: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("closedchain: interrupted", file=sys.stderr)
+        print("closedchain: interrupted (finished results are kept)", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. piped into head: stop quietly
+        sys.stdout = open(os.devnull, "w")  # silences the flush at exit
+        return 0
 
 
 if __name__ == "__main__":

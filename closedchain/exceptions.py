@@ -163,3 +163,21 @@ class OutputError(ClosedChainError):
         self.path = str(path)
         self.reason = reason
         super().__init__(f"{self.path}: {reason}")
+
+
+class ParameterError(ClosedChainError):
+    """A design parameter is unknown, malformed or out of its bounds.
+
+    Attributes:
+        name: The parameter (or the ``--param`` text).
+        reason: What is wrong.
+    """
+
+    def __init__(self, name: str, reason: str) -> None:
+        self.name = name
+        self.reason = reason
+        super().__init__(f"parameter {name!r}: {reason}")
+
+
+class SweepError(ClosedChainError):
+    """A sweep cannot run: unreachable scheduler, a store of another sweep, ..."""

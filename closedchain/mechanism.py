@@ -228,11 +228,93 @@ class Mechanism:
             self.outputs = spec.end_effector.outputs
             self.ee_rows = np.array([_OUTPUT_ROWS[o] for o in self.outputs], dtype=int)
 
+        self._targets = self._resolve_parameters(frame_id)
+        #: Current values of the design parameters, read from the model (the URDF is the
+        #: truth on load; :meth:`set_parameters` changes them).
+        self.parameters: dict[str, float] = {p.name: self._get_placement(p.name)
+                                             for p in spec.parameters}
+
         act_v = [j.idx_v + k for j in joints if j.actuated for k in range(j.nv)]
         self.actuated_v = np.array(sorted(act_v), dtype=int)
 
-        self.length_scale = spec.length_scale or self._characteristic_length()
+        self._update_scales()
+        self._nominal = self.q_from_values(spec.nominal, f"{f}: nominal", require_all=False,
+                                           base=pin.neutral(model))
+
+    # ------------------------------------------------------------------ design parameters
+    def _resolve_parameters(self, frame_id) -> dict[str, list[tuple[str, int, int]]]:
+        model, f = self.model, self.spec.source
+        out: dict[str, list[tuple[str, int, int]]] = {}
+        for p in self.spec.parameters:
+            lst = []
+            for i, t in enumerate(p.targets):
+                key = f"parameters.{p.name}.set[{i}]"
+                if t.kind == "joint":
+                    if t.name not in self.joint_names:
+                        raise JointNotFound(t.name, self.joint_names, f"{f}: {key}")
+                    lst.append(("joint", int(model.getJointId(t.name)), t.axis))
+                else:
+                    fid = frame_id(t.name, key)
+                    lst.append(("frame", fid, t.axis))
+                    # a link from a fixed joint has a FIXED_JOINT frame placed like it
+                    fr = model.frames[fid]
+                    if fr.type == pin.BODY and fr.parentFrame < len(model.frames):
+                        pf = model.frames[fr.parentFrame]
+                        if pf.type == pin.FIXED_JOINT and pf.parentJoint == fr.parentJoint:
+                            lst.append(("frame", int(fr.parentFrame), t.axis))
+            out[p.name] = lst
+        return out
+
+    def _get_placement(self, name: str) -> float:
+        kind, idx, axis = self._targets[name][0]
+        M = self.model.jointPlacements[idx] if kind == "joint" else self.model.frames[idx].placement
+        return float(M.translation[axis])
+
+    def _set_placements(self, values: Mapping[str, float]) -> None:
+        model = self.model
+        for name, value in values.items():
+            for kind, idx, axis in self._targets[name]:
+                if kind == "joint":
+                    M = model.jointPlacements[idx]
+                    t = M.translation.copy()
+                    t[axis] = value
+                    M.translation = t
+                    model.jointPlacements[idx] = M
+                else:
+                    fr = model.frames[idx]
+                    M = fr.placement
+                    t = M.translation.copy()
+                    t[axis] = value
+                    M.translation = t
+                    fr.placement = M
+                    model.frames[idx] = fr
+            self.parameters[name] = float(value)
+
+    def set_parameters(self, values: Mapping[str, float]) -> None:
+        """Change design parameters in place (the Pinocchio model's placements; no URDF is
+        re-read) and update the length scale. Values are checked against min/max.
+
+        Raises:
+            ParameterError: Unknown name or value out of bounds.
+        """
+        from .exceptions import ParameterError
+
+        specs = {p.name: p for p in self.spec.parameters}
+        for name, v in values.items():
+            if name not in specs:
+                raise ParameterError(name, f"unknown parameter; parameters: "
+                                           f"{', '.join(specs) or '(none in the spec)'}")
+            p = specs[name]
+            if not math.isfinite(v) or (p.min is not None and v < p.min) or (
+                    p.max is not None and v > p.max):
+                raise ParameterError(name, f"value {v} outside [{p.min}, {p.max}]")
+        self._set_placements(values)
+        self._update_scales()
+
+    def _update_scales(self) -> None:
+        self.length_scale = self.spec.length_scale or self._characteristic_length()
         L = self.length_scale
+        model, joints, loops = self.model, self.joints, self.loops
         vs = np.ones(model.nv)
         for j in joints:
             for k, lin in enumerate(_LINEAR_DOFS.get(j.kind, ())):
@@ -247,8 +329,6 @@ class Mechanism:
         self.r_scale = rs
         #: Output scaling (positions / L, angular rates unchanged).
         self.out_scale = np.where(self.ee_rows < 3, 1.0 / L, 1.0)
-        self._nominal = self.q_from_values(spec.nominal, f"{f}: nominal", require_all=False,
-                                           base=pin.neutral(model))
 
     # ------------------------------------------------------------------ sizes and names
     @property

@@ -54,6 +54,13 @@ def info_text(info: MechanismInfo) -> str:
                      f"generic rank {ee['rank_generic']}")
     else:
         lines.append("  end effector: (none)")
+    if info.parameters:
+        lines.append("  design parameters [m]:")
+        for p in info.parameters:
+            b = ""
+            if p["min"] is not None or p["max"] is not None:
+                b = f"  bounds [{p['min']}, {p['max']}]"
+            lines.append(f"    {p['name']:<12} {p['value']:<8.4g} sets {', '.join(p['sets'])}{b}")
     for w in info.warnings:
         lines.append(f"  warning: {w}")
     return "\n".join(lines)

@@ -99,6 +99,7 @@ class Cover:
     branches: int
     step: float
     slice_joint: str | None = None
+    closed: dict[int, bool] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {"configurations": len(self.q), "branches": self.branches,
@@ -587,7 +588,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         nearest[kind] = min(ds) if ds else None
     cover = Cover(method, Q, np.array(cov.curve),
                   {k: v for k, v in sig.items() if k in (*KINDS, "manipulability")},
-                  cov.n_curves, h, slice_joint)
+                  cov.n_curves, h, slice_joint, dict(cov.closed))
     return ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                       nearest, {"resolution": R, "seed": seed, "limits": limits, "tol": tol}, P)
 

@@ -15,7 +15,8 @@ where the end effector is. The keys below are a public contract::
     frame = "left_tip"
     outputs = ["x", "y"]               # subset of x y z rx ry rz; default all six
 
-Extensions (all optional): ``description``, ``base = "fixed" | "free"`` (a free-flyer root
+Extensions (all optional): ``[parameters]`` (design parameters for sweeps),
+``description``, ``base = "fixed" | "free"`` (a free-flyer root
 joint), ``length_scale`` [m] (the characteristic length used to make ranks unit-free, see
 :mod:`closedchain.mechanism`), and a ``[nominal]`` table of joint values giving the nominal
 pose / assembly mode.
@@ -40,8 +41,9 @@ ERD_PREFIX = "example-robot-data:"
 
 _TOP_KEYS = {
     "name", "urdf", "loops", "actuation", "end_effector", "description", "base",
-    "length_scale", "nominal",
+    "length_scale", "nominal", "parameters",
 }
+_PARAM_KEYS = {"default", "set", "min", "max", "description"}
 _LOOP_KEYS = {"name", "frames", "type"}
 _EE_KEYS = {"frame", "outputs"}
 _ACT_KEYS = {"joints"}
@@ -82,6 +84,42 @@ class EndEffectorSpec:
 
 
 @dataclass(frozen=True)
+class ParameterTarget:
+    """One placement a design parameter sets: a joint's or a frame's origin coordinate.
+
+    Attributes:
+        kind: ``"joint"`` (the joint's placement in its parent) or ``"frame"`` (the frame's
+            placement in its parent joint).
+        name: Joint or frame name.
+        axis: 0, 1, 2 for the origin's x, y, z.
+    """
+
+    kind: str
+    name: str
+    axis: int
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """A design parameter [m]: ``L2 = { default = 1.0, set = [{ frame = "tip", origin = "x" }] }``.
+
+    Attributes:
+        name: Parameter name.
+        default: The nominal value (the URDF's should agree; a sweep gives the parameters it
+            does not vary this value).
+        targets: Placements it sets (all move together).
+        min: Lower bound (or ``None``).
+        max: Upper bound (or ``None``).
+    """
+
+    name: str
+    default: float
+    targets: tuple[ParameterTarget, ...]
+    min: float | None = None
+    max: float | None = None
+
+
+@dataclass(frozen=True)
 class MechanismSpec:
     """A validated mechanism spec. Use :func:`load_spec` to build one from a TOML file.
 
@@ -112,6 +150,7 @@ class MechanismSpec:
     length_scale: float | None = None
     nominal: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    parameters: tuple[ParameterSpec, ...] = ()
 
 
 def example_robot_data_dir() -> Path:
@@ -281,13 +320,59 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     description = data.get("description", "")
     if not isinstance(description, str):
         raise SpecError(f, "description", "must be a string")
+    parameters = _parameters(f, data.get("parameters", {}))
 
     return MechanismSpec(
         name=name, source=f, urdf=urdf, urdf_path=urdf_path, package_dirs=package_dirs,
         loops=tuple(loops), actuated=actuated, end_effector=ee, base=base,
         length_scale=None if length_scale is None else float(length_scale),
-        nominal=dict(nominal), description=description,
+        nominal=dict(nominal), description=description, parameters=parameters,
     )
+
+
+def _number(f: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise SpecError(f, key, f"must be a finite number [m], got {v!r}")
+    return float(v)
+
+
+def _parameters(f: str, table: Any) -> tuple[ParameterSpec, ...]:
+    if not isinstance(table, dict):
+        raise SpecError(f, "parameters", "must be a table of parameters")
+    out = []
+    for name, t in table.items():
+        w = f"parameters.{name}"
+        if not isinstance(t, dict):
+            raise SpecError(f, w, "must be a table { default = ..., set = [...] }")
+        _check_keys(f, t, _PARAM_KEYS, w)
+        if "default" not in t:
+            raise SpecError(f, f"{w}.default", "missing (required)")
+        default = _number(f, f"{w}.default", t["default"])
+        lo = _number(f, f"{w}.min", t["min"]) if "min" in t else None
+        hi = _number(f, f"{w}.max", t["max"]) if "max" in t else None
+        if lo is not None and hi is not None and lo > hi:
+            raise SpecError(f, w, f"min {lo} > max {hi}")
+        if (lo is not None and default < lo) or (hi is not None and default > hi):
+            raise SpecError(f, f"{w}.default", f"{default} is outside [min, max]")
+        sets = t.get("set")
+        if not isinstance(sets, list) or not sets:
+            raise SpecError(f, f"{w}.set", "must be a non-empty list of "
+                                           '{ joint = "...", origin = "x" } or { frame = ... }')
+        targets = []
+        for i, st in enumerate(sets):
+            k = f"{w}.set[{i}]"
+            if not isinstance(st, dict):
+                raise SpecError(f, k, "must be a table")
+            _check_keys(f, st, {"joint", "frame", "origin"}, k)
+            kinds = [x for x in ("joint", "frame") if x in st]
+            if len(kinds) != 1:
+                raise SpecError(f, k, "give exactly one of joint = ... or frame = ...")
+            axis = st.get("origin")
+            if axis not in ("x", "y", "z"):
+                raise SpecError(f, f"{k}.origin", f"must be one of x, y, z, got {axis!r}")
+            targets.append(ParameterTarget(kinds[0], _str(f, st, kinds[0], k), "xyz".index(axis)))
+        out.append(ParameterSpec(name, default, tuple(targets), lo, hi))
+    return tuple(out)
 
 
 def load_spec(path: str | Path) -> MechanismSpec:

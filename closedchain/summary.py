@@ -78,6 +78,7 @@ class MechanismInfo:
     length_scale: float
     samples: dict[str, int]
     warnings: tuple[str, ...]
+    parameters: tuple[dict[str, Any], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -106,6 +107,11 @@ def describe(mech: Mechanism, generic: GenericRanks) -> MechanismInfo:
         warnings.append(f"the actuated joints never control the mechanism: generic rank of "
                         f"S_a T is {generic.actuator} < {min(na, m)} (every configuration is an "
                         "actuator singularity); choose other actuated joints")
+    for p in mech.spec.parameters:
+        if abs(mech.parameters[p.name] - p.default) > 1e-9 * max(1.0, abs(p.default)):
+            warnings.append(f"parameter {p.name}: the URDF has {mech.parameters[p.name]:.6g}, "
+                            f"the spec's default is {p.default:.6g} (sweeps use the default "
+                            "for parameters they do not vary)")
     ee = None
     if mech.ee_frame_id is not None and mech.spec.end_effector is not None:
         ee = {"frame": mech.spec.end_effector.frame, "outputs": list(mech.outputs),
@@ -121,4 +127,9 @@ def describe(mech: Mechanism, generic: GenericRanks) -> MechanismInfo:
         actuator_rank=generic.actuator, end_effector=ee, length_scale=mech.length_scale,
         samples={"tried": generic.samples, "assembled": generic.assembled},
         warnings=tuple(warnings),
+        parameters=tuple(
+            {"name": p.name, "value": mech.parameters[p.name], "default": p.default,
+             "min": p.min, "max": p.max,
+             "sets": [f"{t.kind} {t.name} origin {'xyz'[t.axis]}" for t in p.targets]}
+            for p in mech.spec.parameters),
     )

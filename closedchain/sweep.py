@@ -1,0 +1,403 @@
+"""Design sweeps: vary a mechanism's dimensions, scan each design, rank them.
+
+Execution: a local process pool by default (``workers``, default the number of cores), or
+Dask (``scheduler="tcp://host:port"`` or ``"local-cluster"``; ``pip install
+closedchain[distributed]``). Each worker process loads the mechanism once and changes its
+Pinocchio placements per design (no URDF re-parse).
+
+Nothing is lost: every finished design is appended to ``DIR/sweep.sqlite`` at once (SQLite:
+in the standard library, one transaction per row, readable while the sweep runs, and rows
+are looked up by design for resuming -- a Parquet file would need rewriting to append). An
+interrupted sweep loses at most the designs in flight; running the same command again skips
+the stored ones. A design that fails is stored with its error and the sweep goes on. A
+store made by a different sweep is refused, never mixed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import sqlite3
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
+from .spec import load_spec
+
+STORE = "sweep.sqlite"
+
+
+@dataclass(frozen=True)
+class Range:
+    """A swept parameter: ``n`` values from ``lo`` to ``hi`` [m]."""
+
+    name: str
+    lo: float
+    hi: float
+    n: int
+
+    def values(self) -> np.ndarray:
+        return np.linspace(self.lo, self.hi, self.n)
+
+
+def parse_param(text: str) -> Range:
+    """Parse ``NAME=LO:HI:N`` (or ``NAME=VALUE``).
+
+    Raises:
+        ParameterError: Malformed.
+    """
+    name, sep, rest = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise ParameterError(text, "expected NAME=LO:HI:N (e.g. L2=0.5:1.5:21)")
+    parts = rest.split(":")
+    try:
+        if len(parts) == 1:
+            v = float(parts[0])
+            return Range(name, v, v, 1)
+        if len(parts) != 3:
+            raise ValueError
+        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ParameterError(name, f"expected LO:HI:N with numbers and a whole N, got "
+                                   f"{rest!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or n < 1:
+        raise ParameterError(name, f"need finite bounds and N >= 1, got {rest!r}")
+    if lo > hi:
+        raise ParameterError(name, f"range {lo}:{hi} has min > max")
+    return Range(name, lo, hi, n)
+
+
+def check_ranges(spec_path: str | Path, ranges: Sequence[Range]) -> None:
+    """Refuse unknown parameters and ranges outside the spec's min/max."""
+    spec = load_spec(spec_path)
+    known = {p.name: p for p in spec.parameters}
+    for r in ranges:
+        if r.name not in known:
+            listed = ", ".join(known) or "(none: add a [parameters] table)"
+            raise ParameterError(r.name, f"not a parameter of {spec.source}; parameters: "
+                                         f"{listed}")
+        p = known[r.name]
+        if (p.min is not None and r.lo < p.min) or (p.max is not None and r.hi > p.max):
+            raise ParameterError(r.name, f"range {r.lo}:{r.hi} is outside the spec's bounds "
+                                         f"[{p.min}, {p.max}]")
+    if len({r.name for r in ranges}) != len(ranges):
+        raise ParameterError(ranges[0].name, "a parameter is given twice")
+
+
+def grid(ranges: Sequence[Range]) -> list[dict[str, float]]:
+    """Every combination (Cartesian product), in order."""
+    return [dict(zip([r.name for r in ranges], map(float, vals), strict=True))
+            for vals in itertools.product(*[r.values() for r in ranges])]
+
+
+def random_designs(ranges: Sequence[Range], n: int, seed: int) -> list[dict[str, float]]:
+    """``n`` designs drawn uniformly in the ranges."""
+    rng = np.random.default_rng(seed)
+    return [{r.name: float(rng.uniform(r.lo, r.hi)) for r in ranges} for _ in range(n)]
+
+
+def design_key(params: dict[str, float]) -> str:
+    """Canonical key of a design (exact float values)."""
+    return json.dumps({k: float(params[k]).hex() for k in sorted(params)}, sort_keys=True)
+
+
+# ---------------------------------------------------------------------------- store
+class Store:
+    """The SQLite results store of one sweep."""
+
+    def __init__(self, folder: Path, signature: dict[str, Any] | None) -> None:
+        self.path = folder / STORE
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(self.path, timeout=30)
+        except (OSError, sqlite3.Error) as exc:
+            raise OutputError(str(folder), f"cannot hold the results store: {exc}") from None
+        with self.db:
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.db.execute(
+                "CREATE TABLE IF NOT EXISTS designs (key TEXT PRIMARY KEY, seq INTEGER, "
+                "params TEXT, status TEXT, error TEXT, metrics TEXT, seconds REAL)")
+        if signature is not None:
+            row = self.db.execute("SELECT value FROM meta WHERE key='signature'").fetchone()
+            text = json.dumps(signature, sort_keys=True)
+            if row is None:
+                with self.db:
+                    self.db.execute("INSERT INTO meta VALUES ('signature', ?)", (text,))
+            elif row[0] != text:
+                old = json.loads(row[0])
+                diff = sorted(k for k in set(old) | set(signature)
+                              if old.get(k) != signature.get(k))
+                raise SweepError(f"{folder}: holds the store of a different sweep (differs in "
+                                 f"{', '.join(diff)}); use another --out, or delete {self.path}")
+
+    def done(self) -> set[str]:
+        return {r[0] for r in self.db.execute("SELECT key FROM designs")}
+
+    def add(self, rec: dict[str, Any]) -> None:
+        with self.db:  # one transaction per design: on disk when this returns
+            self.db.execute("INSERT OR IGNORE INTO designs VALUES (?, ?, ?, ?, ?, ?, ?)", (
+                rec["key"], rec["seq"], json.dumps(rec["params"]), rec["status"], rec["error"],
+                json.dumps(rec["metrics"], allow_nan=False), rec["seconds"]))
+
+    def records(self) -> list[dict[str, Any]]:
+        rows = self.db.execute(
+            "SELECT params, status, error, metrics, seq FROM designs ORDER BY seq")
+        return [{"params": json.loads(p), "status": s, "error": e, "metrics": json.loads(m)}
+                for p, s, e, m, _ in rows]
+
+    def close(self) -> None:
+        self.db.close()
+
+
+def read_results(folder: str | Path) -> list[dict[str, Any]]:
+    """The records of a sweep: ``{"params", "status", "error", "metrics"}`` per design.
+
+    Raises:
+        SweepError: No store in the folder.
+    """
+    folder = Path(folder)
+    if not (folder / STORE).is_file():
+        raise SweepError(f"{folder}: no sweep results here (no {STORE})")
+    store = Store(folder, None)
+    try:
+        return store.records()
+    finally:
+        store.close()
+
+
+# ---------------------------------------------------------------------------- evaluation
+_CACHE: dict[str, Any] = {}
+
+
+def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str, Any],
+                    metric_fn: Callable | None = None) -> dict[str, Any]:
+    """Scan one design and compute its metrics (runs in a worker; the loaded mechanism is
+    cached per process and only its placements change)."""
+    from .classify import generic_ranks
+    from .mechanism import load
+    from .metrics import design_metrics
+    from .scan import scan
+
+    t0 = time.perf_counter()
+    mech = _CACHE.get(spec_path)
+    if mech is None:
+        mech = _CACHE[spec_path] = load(spec_path)
+    rec: dict[str, Any] = {"params": params, "status": "ok", "error": None, "metrics": {}}
+    try:
+        defaults = {p.name: p.default for p in mech.spec.parameters}
+        mech.set_parameters({**defaults, **params})
+        generic = generic_ranks(mech, seed=options["seed"])
+        result = scan(mech, generic, resolution=options.get("resolution"),
+                      seed=options["seed"])
+        rec["metrics"] = design_metrics(mech, generic, result)
+        if metric_fn is not None:
+            rec["metrics"].update(metric_fn(mech, result))
+    except ClosedChainError as exc:
+        rec.update(status="failed", error=str(exc))
+        rec["metrics"] = {"assembles": "cannot be assembled" not in str(exc)}
+    except Exception as exc:  # a crashed design is stored, the sweep goes on
+        rec.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+    rec["metrics"] = _clean(rec["metrics"])
+    rec["seconds"] = time.perf_counter() - t0
+    return rec
+
+
+def _clean(m: dict[str, Any]) -> dict[str, Any]:
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in m.items()}
+
+
+def _init_worker() -> None:
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+
+
+# ---------------------------------------------------------------------------- runners
+def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
+    attempts: dict[int, int] = {}
+    pending = list(todo)
+    while pending:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as pool:
+            futs = {pool.submit(evaluate_design, spec, p, options, metric_fn): (i, p)
+                    for i, p in pending}
+            pending = []
+            broken = False
+            not_done = set(futs)
+            try:
+                while not_done:
+                    done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        i, p = futs[f]
+                        try:
+                            on_result(i, f.result())
+                        except BrokenProcessPool:
+                            broken = True
+                            attempts[i] = attempts.get(i, 0) + 1
+                            if attempts[i] >= 2:
+                                on_result(i, {"params": p, "status": "failed", "metrics": {},
+                                              "error": "the worker process died on this design "
+                                                       "twice", "seconds": 0.0})
+                            else:
+                                pending.append((i, p))
+            except KeyboardInterrupt:
+                for f in not_done:
+                    f.cancel()
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            if broken:
+                print("closedchain: a worker process died; restarting the pool",
+                      file=sys.stderr)
+
+
+def _client(scheduler: str, workers: int):
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise SweepError("Dask is not installed: pip install 'closedchain[distributed]'"
+                         ) from None
+    if scheduler == "local-cluster":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        return Client(cluster), cluster
+    try:
+        return Client(scheduler, timeout="5s"), None
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SweepError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
+                         f"({exc})") from None
+
+
+def _run_dask(todo, spec, options, metric_fn, scheduler, workers, on_result) -> None:
+    from dask.distributed import as_completed
+
+    client, cluster = _client(scheduler, workers)
+    try:
+        futs = {client.submit(evaluate_design, spec, p, options, metric_fn, pure=False): (i, p)
+                for i, p in todo}
+        try:
+            for f in as_completed(futs):
+                i, p = futs[f]
+                try:
+                    rec = f.result()
+                except Exception as exc:  # e.g. a worker killed mid-design
+                    rec = {"params": p, "status": "failed", "metrics": {}, "seconds": 0.0,
+                           "error": f"{type(exc).__name__}: {exc}"}
+                on_result(i, rec)
+        except KeyboardInterrupt:
+            client.cancel(list(futs))
+            raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ---------------------------------------------------------------------------- API
+@dataclass(frozen=True)
+class SweepResult:
+    """Records of a finished (or resumed) sweep and where they are."""
+
+    folder: Path
+    records: list[dict[str, Any]]
+    metric: str
+    new: int
+
+    def ranked(self, n: int = 10) -> list[dict[str, Any]]:
+        """The best ``n`` successful designs by the metric (largest first)."""
+        ok = [r for r in self.records if r["status"] == "ok"
+              and isinstance(r["metrics"].get(self.metric), int | float)]
+        return sorted(ok, key=lambda r: -r["metrics"][self.metric])[:n]
+
+
+def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
+          designs: Iterable[dict[str, float]] | Callable[[], Iterable[dict[str, float]]]
+          | None = None, samples: int | None = None, seed: int = 0,
+          metric: str = "free_fraction", metric_fn: Callable | None = None,
+          workers: int | None = None, scheduler: str | None = None, out: str | Path,
+          resolution: int | None = None, progress: bool = True) -> SweepResult:
+    """Run a design sweep (see the module docstring).
+
+    Args:
+        spec: Mechanism spec with a ``[parameters]`` table.
+        params: Swept ranges (grid, or ``samples`` random designs in them).
+        designs: Instead of ranges: the designs themselves (dicts of parameter values), or a
+            callable returning them.
+        samples: Draw this many random designs in the ranges instead of the grid.
+        seed: Seed of the random designs and of each design's scan.
+        metric: Metric to rank by.
+        metric_fn: Extra metrics: ``f(mechanism, scan_result) -> dict`` (must be picklable,
+            i.e. a module-level function, for the local pool).
+        workers: Processes (default: the number of cores).
+        scheduler: ``None`` (local pool), ``"local-cluster"`` or a Dask address.
+        out: Results folder.
+        resolution: Scan resolution per design.
+        progress: Show a progress bar (on a terminal).
+    """
+    spec = str(Path(spec).resolve())
+    if designs is not None:
+        design_list = list(designs() if callable(designs) else designs)
+    else:
+        params = list(params or [])
+        check_ranges(spec, params)
+        design_list = random_designs(params, samples, seed) if samples else grid(params)
+    if not design_list:
+        raise ParameterError("designs", "no designs to run")
+    spec_obj = load_spec(spec)
+    names = {p.name for p in spec_obj.parameters}
+    for d in design_list:
+        for k in d:
+            if k not in names:
+                raise ParameterError(k, f"not a parameter of {spec}")
+    keys = [design_key(d) for d in design_list]
+    signature = {
+        "mechanism": spec_obj.name,
+        "spec_sha1": hashlib.sha1(Path(spec).read_bytes()).hexdigest(),
+        "urdf_sha1": hashlib.sha1(spec_obj.urdf_path.read_bytes()).hexdigest(),
+        "designs_sha1": hashlib.sha1("\n".join(keys).encode()).hexdigest(),
+        "resolution": resolution, "seed": seed,
+        "metric_fn": getattr(metric_fn, "__qualname__", None),
+    }
+    folder = Path(out)
+    store = Store(folder, signature)
+    done = store.done()
+    todo = [(i, d) for i, (d, k) in enumerate(zip(design_list, keys, strict=True))
+            if k not in done]
+    options = {"seed": seed, "resolution": resolution}
+    workers = workers or os.cpu_count() or 1
+    bar = None
+    if progress and todo and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), desc="sweep", unit="design", file=sys.stderr)
+
+    def on_result(i: int, rec: dict[str, Any]) -> None:
+        rec = {**rec, "key": keys[i], "seq": i}
+        store.add(rec)
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        if scheduler:
+            _run_dask(todo, spec, options, metric_fn, scheduler, workers, on_result)
+        else:
+            _run_local(todo, spec, options, metric_fn, workers, on_result)
+        records = store.records()
+    finally:
+        if bar is not None:
+            bar.close()
+        store.close()
+    return SweepResult(folder, records, metric, len(todo))
+
+
+sweep.read_results = read_results  # type: ignore[attr-defined]  # closedchain.sweep.read_results

@@ -1,0 +1,227 @@
+"""``sweep``: Grashof from the C-space against the inequality, equality with standalone
+scans, local pool = Dask, nothing lost when killed, bad input."""
+
+from __future__ import annotations
+
+import json
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import MODELS
+
+import closedchain as cc
+from closedchain.cli import main
+from closedchain.metrics import design_metrics
+from closedchain.scan import scan
+from closedchain.sweep import Range, grid, parse_param, read_results, sweep
+
+FOUR_BAR = MODELS / "four_bar" / "crank_rocker.toml"
+FIVE_BAR = MODELS / "five_bar" / "five_bar.toml"
+
+
+def grashof_by_inequality(ground: float, crank: float, coupler: float, rocker: float) -> str:
+    """The textbook classification from the link lengths (s + l vs p + q, shortest link)."""
+    links = {"ground": ground, "crank": crank, "coupler": coupler, "rocker": rocker}
+    vals = sorted(links.values())
+    s, l_ = vals[0], vals[-1]
+    p_q = vals[1] + vals[2]
+    if abs(s + l_ - p_q) < 1e-9:
+        return "change-point"
+    if s + l_ > p_q:
+        return "triple-rocker"
+    shortest = min(links, key=links.get)
+    return {"ground": "double-crank", "crank": "crank-rocker", "rocker": "rocker-crank",
+            "coupler": "double-rocker"}[shortest]
+
+
+def test_four_bar_grashof_matches_the_inequality(tmp_path):
+    ranges = [Range("crank", 0.2, 1.2, 6), Range("ground", 0.4, 1.2, 5),
+              Range("rocker", 0.5, 0.8, 2)]
+    res = sweep(FOUR_BAR, ranges, out=tmp_path, workers=2, progress=False)
+    assert len(res.records) == 60 and all(r["status"] == "ok" for r in res.records)
+    classes = set()
+    for r in res.records:
+        p = r["params"]
+        expect = grashof_by_inequality(p["ground"], p["crank"], 1.0, p["rocker"])
+        assert r["metrics"]["grashof"] == expect, (p, r["metrics"]["grashof"], expect)
+        classes.add(expect)
+    assert {"crank-rocker", "double-crank", "change-point", "triple-rocker"} <= classes
+
+
+def test_five_bar_sweep_equals_standalone_scans(tmp_path):
+    ranges = [Range("L2", 0.9, 1.1, 2), Range("base", 1.1, 1.3, 2)]
+    res = sweep(FIVE_BAR, ranges, out=tmp_path, workers=2, resolution=24, progress=False)
+    assert [r["status"] for r in res.records] == ["ok"] * 4
+    for r in res.records:
+        mech = cc.load(FIVE_BAR)
+        mech.set_parameters(r["params"])
+        g = cc.generic_ranks(mech, seed=0)
+        m = json.loads(json.dumps(design_metrics(mech, g, scan(mech, g, resolution=24))))
+        assert r["metrics"] == m
+
+
+def test_local_pool_and_dask_give_identical_stores(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    ranges = [Range("crank", 0.3, 0.9, 3), Range("ground", 0.6, 1.0, 2)]
+    local = sweep(FOUR_BAR, ranges, out=tmp_path / "local", workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        dask = sweep(FOUR_BAR, ranges, out=tmp_path / "dask", scheduler=cluster.scheduler_address,
+                     progress=False)
+    assert local.records == dask.records
+    assert read_results(tmp_path / "local") == read_results(tmp_path / "dask")
+
+
+def _count(store: Path) -> int:
+    try:
+        with sqlite3.connect(store, timeout=5) as db:
+            return db.execute("SELECT COUNT(*) FROM designs").fetchone()[0]
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_killed_sweep_resumes_to_the_same_store(tmp_path, sig):
+    args = [str(FOUR_BAR), "--param", "crank=0.2:1.0:5", "--param", "ground=0.5:1.1:4",
+            "--workers", "1", "--quiet"]
+    exe = Path(sys.executable).with_name("closedchain")
+    out = tmp_path / "killed"
+    p = subprocess.Popen([str(exe), "sweep", *args, "--out", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while _count(out / "sweep.sqlite") < 4 and time.time() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    p.send_signal(sig)
+    code = p.wait(timeout=60)
+    stored = _count(out / "sweep.sqlite")
+    assert 4 <= stored < 20, stored  # interrupted mid-way, finished designs kept
+    if sig == signal.SIGINT:
+        assert code == 130 and "finished results are kept" in p.stderr.read()
+    assert main(["sweep", *args, "--out", str(out)]) == 0  # resume
+    assert main(["sweep", *args, "--out", str(tmp_path / "whole")]) == 0
+    a, b = read_results(out), read_results(tmp_path / "whole")
+    assert a == b and len(a) == 20
+    assert len({json.dumps(r["params"], sort_keys=True) for r in a}) == 20  # no duplicates
+
+
+def user_metric(mech, result):
+    """A user's own metric (module level, so worker processes can unpickle it)."""
+    return {"cover_samples": len(result.cover.q), "L": mech.length_scale}
+
+
+def test_python_api_custom_designs_and_metric(tmp_path):
+    designs = lambda: [{"crank": 0.3}, {"crank": 0.5, "ground": 0.9}]  # noqa: E731
+    res = sweep(FOUR_BAR, designs=designs, metric_fn=user_metric, metric="cover_samples",
+                out=tmp_path, workers=1, progress=False)
+    assert [r["params"] for r in res.records] == [{"crank": 0.3}, {"crank": 0.5, "ground": 0.9}]
+    assert all(r["metrics"]["cover_samples"] > 100 for r in res.records)
+    assert res.ranked(1)[0]["metrics"]["cover_samples"] == max(
+        r["metrics"]["cover_samples"] for r in res.records)
+    assert cc.sweep.read_results(tmp_path) == res.records  # closedchain.sweep.read_results
+
+
+def test_failed_design_is_stored_and_the_sweep_goes_on(tmp_path):
+    """A crank longer than everything else can still assemble; a four-bar whose links cannot
+    close (ground 3 >> the rest) fails: stored with its error, the others run."""
+    res = sweep(FOUR_BAR, designs=[{"ground": 3.0}, {"ground": 1.0}], out=tmp_path,
+                workers=1, progress=False)
+    assert [r["status"] for r in res.records] == ["failed", "ok"]
+    assert "cannot be assembled" in res.records[0]["error"]
+    assert res.records[0]["metrics"]["assembles"] is False
+
+
+def test_sweep_results_cli(tmp_path, capsys):
+    sweep(FOUR_BAR, [Range("crank", 0.3, 0.5, 2)], out=tmp_path, workers=1, progress=False)
+    assert main(["sweep-results", str(tmp_path), "--json"]) == 0
+    recs = json.loads(capsys.readouterr().out)
+    assert [set(r) for r in recs] == [{"params", "status", "error", "metrics"}] * 2
+    assert main(["sweep-results", str(tmp_path)]) == 0
+    assert "crank=0.3" in capsys.readouterr().out
+
+
+def test_grid_and_parse():
+    assert parse_param("L2=0.5:1.5:3") == Range("L2", 0.5, 1.5, 3)
+    assert grid([Range("a", 0, 1, 2), Range("b", 5, 5, 1)]) == [{"a": 0.0, "b": 5.0},
+                                                                 {"a": 1.0, "b": 5.0}]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--param", "nope=0:1:3"], "parameter 'nope': not a parameter"),
+    (["--param", "crank=1:0.5:3"], "has min > max"),
+    (["--param", "crank=-1:0.5:3"], "outside the spec's bounds"),
+    (["--param", "crank=0.1:0.5"], "expected LO:HI:N"),
+    (["--param", "crank"], "expected NAME=LO:HI:N"),
+])
+def test_bad_params(tmp_path, capsys, argv, needle):
+    assert main(["sweep", str(FOUR_BAR), *argv, "--out", str(tmp_path / "o")]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_unreachable_scheduler_fails_fast(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t0 = time.time()
+    code = main(["sweep", str(FOUR_BAR), "--param", "crank=0.3:0.5:2", "--out",
+                 str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"])
+    assert code == 2 and time.time() - t0 < 30
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+
+
+def test_store_of_another_sweep_is_refused(tmp_path, capsys):
+    sweep(FOUR_BAR, [Range("crank", 0.3, 0.5, 2)], out=tmp_path, workers=1, progress=False)
+    assert main(["sweep", str(FOUR_BAR), "--param", "crank=0.3:0.6:2", "--out",
+                 str(tmp_path)]) == 2
+    assert "holds the store of a different sweep" in capsys.readouterr().err
+    assert len(read_results(tmp_path)) == 2
+
+
+def test_set_parameters_equals_a_regenerated_urdf(tmp_path):
+    """Changing placements in place gives the kinematics of the URDF written with those
+    lengths (by scripts/make_models.py, independently of closedchain)."""
+    sys.path.insert(0, str(MODELS.parent / "scripts"))
+    from make_models import five_bar_point
+
+    (tmp_path / "five_bar.urdf").write_text(
+        five_bar_point("five_bar", 0.7, 1.1, 0.9, 1.4, 1.3).text())
+    (tmp_path / "five_bar.toml").write_text(FIVE_BAR.read_text())
+    ref = cc.load(tmp_path / "five_bar.toml")
+    mech = cc.load(FIVE_BAR)
+    mech.set_parameters({"L1": 0.7, "L2": 1.1, "L3": 0.9, "L4": 1.4, "base": 1.3})
+    assert mech.parameters == ref.parameters
+    assert mech.length_scale == pytest.approx(ref.length_scale)
+    rng = __import__("numpy").random.default_rng(0)
+    for _ in range(5):
+        q = mech.random_configuration(rng)
+        a, b = cc.kinematics(mech, q), cc.kinematics(ref, q)
+        assert abs(a.residual - b.residual).max() < 1e-12 and abs(a.H - b.H).max() < 1e-12
+        assert abs(a.J_e - b.J_e).max() < 1e-12
+    with pytest.raises(cc.ClosedChainError, match="outside"):
+        mech.set_parameters({"L1": -1.0})
+    with pytest.raises(cc.ClosedChainError, match="unknown parameter"):
+        mech.set_parameters({"L9": 1.0})
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('L1 = { default = 1.0 }', "parameters.L1.set: must be a non-empty list"),
+    ('L1 = { default = 1.0, set = [{ joint = "j9", origin = "x" }] }', "no joint named 'j9'"),
+    ('L1 = { default = 1.0, set = [{ joint = "j2", origin = "w" }] }', "origin: must be one of"),
+    ('L1 = { default = 1.0, set = [{ frame = "nope", origin = "x" }] }', "no link or frame"),
+    ('L1 = { default = 1.0, min = 2.0, set = [{ joint = "j2", origin = "x" }] }',
+     "outside [min, max]"),
+])
+def test_bad_parameter_specs(tmp_path, capsys, text, needle):
+    shutil_copy = __import__("shutil").copy
+    shutil_copy(MODELS / "five_bar" / "five_bar.urdf", tmp_path / "five_bar.urdf")
+    s = FIVE_BAR.read_text()
+    s = s[: s.index("[parameters]")] + "[parameters]\n" + text + "\n\n" + s[s.index("[nominal]"):]
+    (tmp_path / "s.toml").write_text(s)
+    assert main(["info", str(tmp_path / "s.toml")]) == 2
+    assert needle in capsys.readouterr().err
