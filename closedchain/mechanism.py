@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import ConfigurationError, FrameNotFound, JointNotFound, SpecError, URDFError
-from .spec import MechanismSpec, load_spec
+from .spec import WORLD, MechanismSpec, load_spec
 
 _KINDS = {
     "JointModelRX": "revolute", "JointModelRY": "revolute", "JointModelRZ": "revolute",
@@ -118,13 +118,14 @@ def _check_urdf(path: Path) -> ET.Element:
     return root
 
 
-def mimic_joints(root: ET.Element) -> dict[str, str]:
-    """``{mimic joint: joint it follows}`` from a URDF's ``<mimic>`` tags."""
+def mimic_joints(root: ET.Element) -> dict[str, tuple[str, float, float]]:
+    """``{mimic joint: (joint it follows, multiplier, offset)}`` from ``<mimic>`` tags."""
     out = {}
     for j in root.iter("joint"):
         m = j.find("mimic")
         if m is not None:
-            out[j.get("name", "?")] = m.get("joint", "?")
+            out[j.get("name", "?")] = (m.get("joint", "?"), float(m.get("multiplier", 1.0)),
+                                       float(m.get("offset", 0.0)))
     return out
 
 
@@ -147,10 +148,23 @@ class Mechanism:
     def __init__(self, spec: MechanismSpec) -> None:
         self.spec = spec
         self.name = spec.name
+        f = spec.source
+        mimic_info = mimic_joints(_check_urdf(spec.urdf_path))
+        locked = dict(spec.locked)
+        for mj, (leader, mult, off) in mimic_info.items():
+            if leader in locked and mj not in locked:
+                locked[mj] = locked[leader] * mult + off  # a mimic joint is locked with it
+            elif mj in locked and leader not in locked:
+                raise SpecError(f, f"locked.{mj}", f"{mj!r} mimics {leader!r}: lock "
+                                                   f"{leader!r} instead")
         #: Mimic joints (Pinocchio's mimic support: no coordinates of their own, their motion
         #: follows the joint they mimic in every Jacobian) -> the joint they follow.
-        self.mimics = mimic_joints(_check_urdf(spec.urdf_path))
+        self.mimics = {mj: v[0] for mj, v in mimic_info.items() if mj not in locked}
         mimic = bool(self.mimics)
+        if mimic and locked:
+            raise SpecError(f, "locked", "Pinocchio 4.1 cannot lock joints of a model that "
+                                         f"keeps mimic joints ({', '.join(self.mimics)}); lock "
+                                         "the joints they follow too")
         try:
             if spec.base == "free":
                 model = pin.buildModelFromUrdf(str(spec.urdf_path), pin.JointModelFreeFlyer(),
@@ -159,12 +173,35 @@ class Mechanism:
                 model = pin.buildModelFromUrdf(str(spec.urdf_path), mimic)
         except (RuntimeError, ValueError) as exc:
             raise URDFError(str(spec.urdf_path), f"Pinocchio cannot build a model: {exc}") from None
+        if locked:
+            q_ref = pin.neutral(model)
+            ids = []
+            for name, val in locked.items():
+                if not model.existJointName(name):
+                    raise JointNotFound(name, list(model.names)[1:], f"{f}: locked.{name}")
+                jid = model.getJointId(name)
+                jm = model.joints[jid]
+                if jm.nq == 2:  # continuous
+                    q_ref[jm.idx_q:jm.idx_q + 2] = (math.cos(val), math.sin(val))
+                elif jm.nq == 1:
+                    q_ref[jm.idx_q] = val
+                else:
+                    raise SpecError(f, f"locked.{name}", "only 1-DoF joints can be locked")
+                ids.append(jid)
+            model = pin.buildReducedModel(model, ids, q_ref)
+        #: Joints locked by the spec (removed from the model) and their values.
+        self.locked = locked
         self.model: pin.Model = model
         self._data = model.createData()
-        f = spec.source
 
         names = [n for n in list(model.names)[1:] if n not in self.mimics]
-        for i, a in enumerate(spec.actuated):
+        if spec.actuated == ("*",):  # joints = "all": every joint but a free-flyer root
+            roots = {model.names[j] for j in range(1, model.njoints) if model.parents[j] == 0
+                     and model.joints[j].shortname() == "JointModelFreeFlyer"}
+            self._actuated = tuple(n for n in names if n not in roots)
+        else:
+            self._actuated = spec.actuated
+        for i, a in enumerate(self._actuated):
             if a in self.mimics:
                 raise SpecError(f, f"actuation.joints[{i}]",
                                 f"{a!r} is a mimic joint (it follows {self.mimics[a]!r}); "
@@ -186,7 +223,7 @@ class Mechanism:
             joints.append(JointInfo(
                 name=model.names[jid], id=jid, kind=kind, idx_q=jm.idx_q, nq=jm.nq,
                 idx_v=jm.idx_v, nv=jm.nv, lower=lo, upper=hi,
-                actuated=model.names[jid] in spec.actuated,
+                actuated=model.names[jid] in self._actuated,
             ))
         self.joints: tuple[JointInfo, ...] = tuple(joints)
         self._joint_by_name = {j.name: j for j in joints}
@@ -205,8 +242,12 @@ class Mechanism:
         loops = []
         row = 0
         for i, ls in enumerate(spec.loops):
-            ids = (frame_id(ls.frames[0], f"loops[{i}].frames"),
-                   frame_id(ls.frames[1], f"loops[{i}].frames"))
+            first = frame_id(ls.frames[0], f"loops[{i}].frames")
+            if ls.frames[1] == WORLD:
+                second = self._add_anchor(ls, first, f"loops[{i}].at")
+            else:
+                second = frame_id(ls.frames[1], f"loops[{i}].frames")
+            ids = (first, second)
             pa, pb = (model.frames[k].parentJoint for k in ids)
             if pa == pb:
                 body = model.names[pa] if pa else "the base (universe)"
@@ -240,6 +281,26 @@ class Mechanism:
         self._update_scales()
         self._nominal = self.q_from_values(spec.nominal, f"{f}: nominal", require_all=False,
                                            base=pin.neutral(model))
+
+    def _add_anchor(self, ls, first: int, key: str) -> int:
+        """A frame fixed to the world where the loop's first frame must be (an anchor)."""
+        model = self.model
+        if ls.at == "nominal":
+            q = self.q_from_values(self.spec.nominal, f"{self.spec.source}: nominal",
+                                   require_all=False, base=pin.neutral(model))
+            data = model.createData()
+            pin.forwardKinematics(model, data, q)
+            M = pin.updateFramePlacement(model, data, first)
+        else:
+            at = list(ls.at)
+            rpy = at[3:] if len(at) == 6 else [0.0, 0.0, 0.0]
+            M = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(at[:3]))
+        name = f"{ls.name}_anchor"
+        if model.existFrame(name):
+            raise SpecError(self.spec.source, key, f"frame {name!r} exists already")
+        fid = model.addFrame(pin.Frame(name, 0, 0, M, pin.FrameType.OP_FRAME))
+        self._data = model.createData()
+        return int(fid)
 
     # ------------------------------------------------------------------ design parameters
     def _resolve_parameters(self, frame_id) -> dict[str, list[tuple[str, int, int]]]:
@@ -348,8 +409,8 @@ class Mechanism:
 
     @property
     def actuated(self) -> tuple[str, ...]:
-        """Actuated joint names, as in the spec."""
-        return self.spec.actuated
+        """Actuated joint names, as in the spec (all of them for ``joints = "all"``)."""
+        return self._actuated
 
     @property
     def n_actuated(self) -> int:

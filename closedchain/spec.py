@@ -41,10 +41,12 @@ ERD_PREFIX = "example-robot-data:"
 
 _TOP_KEYS = {
     "name", "urdf", "loops", "actuation", "end_effector", "description", "base",
-    "length_scale", "nominal", "parameters",
+    "length_scale", "nominal", "parameters", "locked",
 }
 _PARAM_KEYS = {"default", "set", "min", "max", "description"}
-_LOOP_KEYS = {"name", "frames", "type"}
+_LOOP_KEYS = {"name", "frames", "type", "at"}
+#: A loop frame named this is a fixed point of the world (an anchor), placed by ``at``.
+WORLD = "world"
 _EE_KEYS = {"frame", "outputs"}
 _ACT_KEYS = {"joints"}
 
@@ -62,6 +64,7 @@ class LoopSpec:
     name: str
     frames: tuple[str, str]
     type: LoopType
+    at: tuple[float, ...] | str | None = None
 
     @property
     def equations(self) -> int:
@@ -151,6 +154,7 @@ class MechanismSpec:
     nominal: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
     parameters: tuple[ParameterSpec, ...] = ()
+    locked: Mapping[str, float] = field(default_factory=dict)
 
 
 def example_robot_data_dir() -> Path:
@@ -273,13 +277,29 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
                             f"unknown loop type {ltype!r}; valid: {', '.join(LOOP_EQUATIONS)}")
         if any(lp.name == lname for lp in loops):
             raise SpecError(f, f"{w}.name", f"loop name {lname!r} used twice")
-        loops.append(LoopSpec(lname, (frames[0], frames[1]), ltype))
+        at = t.get("at")
+        if frames[0] == WORLD:
+            raise SpecError(f, f"{w}.frames", f'put "{WORLD}" second: [frame, "{WORLD}"]')
+        if frames[1] == WORLD:
+            at = "nominal" if at is None else at
+            if at != "nominal" and not (
+                    isinstance(at, list) and len(at) in (3, 6)
+                    and all(isinstance(x, int | float) and not isinstance(x, bool)
+                            and math.isfinite(x) for x in at)):
+                raise SpecError(f, f"{w}.at", 'must be "nominal" (where the frame is at the '
+                                              "nominal pose) or [x, y, z] or "
+                                              f"[x, y, z, roll, pitch, yaw], got {at!r}")
+            at = at if at == "nominal" else tuple(float(x) for x in at)
+        elif at is not None:
+            raise SpecError(f, f"{w}.at", f'only for a loop to "{WORLD}"')
+        loops.append(LoopSpec(lname, (frames[0], frames[1]), ltype, at))
 
     act = data.get("actuation", {})
     if not isinstance(act, dict):
         raise SpecError(f, "actuation", "must be a table with a 'joints' list")
     _check_keys(f, act, _ACT_KEYS, "actuation")
-    actuated = _str_list(f, act.get("joints", []), "actuation.joints")
+    raw = act.get("joints", [])
+    actuated = ("*",) if raw == "all" else _str_list(f, raw, "actuation.joints")
 
     ee = None
     if "end_effector" in data:
@@ -321,12 +341,18 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     if not isinstance(description, str):
         raise SpecError(f, "description", "must be a string")
     parameters = _parameters(f, data.get("parameters", {}))
+    locked = data.get("locked", {})
+    if not isinstance(locked, dict):
+        raise SpecError(f, "locked", "must be a table of joint values")
+    for k, v in locked.items():
+        _number(f, f"locked.{k}", v)
 
     return MechanismSpec(
         name=name, source=f, urdf=urdf, urdf_path=urdf_path, package_dirs=package_dirs,
         loops=tuple(loops), actuated=actuated, end_effector=ee, base=base,
         length_scale=None if length_scale is None else float(length_scale),
         nominal=dict(nominal), description=description, parameters=parameters,
+        locked={k: float(v) for k, v in locked.items()},
     )
 
 

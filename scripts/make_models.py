@@ -118,6 +118,44 @@ def slider_crank(name: str, crank: float, rod: float, offset: float, stroke: flo
     return u
 
 
+def planar_6r(name: str, link: float) -> Urdf:
+    """Closed planar 6R with equal links (paper Fig. 12): a chain j1 (origin) - j2 - j3 - cut
+    and j6 (at (link, 0)) - j5 - cut; the loop is cut at the sixth revolute (point). Frames at
+    the middle of link a2 (j2-j3) and of the adjacent link a3 (j3-cut) carry the end effector."""
+    u = Urdf(name, f"Closed planar 6R, all links {link} m (cut at the joint between a3 and b2)")
+    for n in ("base", "a1", "a2", "a2_mid", "a3", "a3_mid", "a_tip", "b1", "b2", "b_tip"):
+        u.link(n)
+    u.joint("j1", "continuous", "base", "a1", (0, 0, 0))
+    u.joint("j2", "continuous", "a1", "a2", (link, 0, 0))
+    u.joint("a2_mid_fixed", "fixed", "a2", "a2_mid", (link / 2, 0, 0))
+    u.joint("j3", "continuous", "a2", "a3", (link, 0, 0))
+    u.joint("a3_mid_fixed", "fixed", "a3", "a3_mid", (link / 2, 0, 0))
+    u.joint("a_tip_fixed", "fixed", "a3", "a_tip", (link, 0, 0))
+    u.joint("j6", "continuous", "base", "b1", (link, 0, 0))
+    u.joint("j5", "continuous", "b1", "b2", (link, 0, 0))
+    u.joint("b_tip_fixed", "fixed", "b2", "b_tip", (link, 0, 0))
+    return u
+
+
+def spherical_6r(name: str, twist: float) -> Urdf:
+    """Spherical 6R loop (paper Figs. 5, 7, 8): every joint axis through the origin. Joint i's
+    axis is joint i-1's turned by ``twist`` about x; six twists of 60° make the chain close at
+    q = 0, where all six axes lie in the y–z plane (the C-space singularity of Fig. 5). The
+    last link's end frame is welded to the base."""
+    u = Urdf(name, f"Spherical 6R, link twists {math.degrees(twist):.0f} deg, all axes through "
+                   "the origin (weld closure)")
+    u.link("base")
+    parent = "base"
+    for i in range(1, 7):
+        u.link(f"s{i}")
+        u.joint(f"j{i}", "continuous", parent, f"s{i}", (0, 0, 0),
+                rpy=(0 if i == 1 else twist, 0, 0))
+        parent = f"s{i}"
+    u.link("end")
+    u.joint("end_fixed", "fixed", "s6", "end", (0, 0, 0), rpy=(twist, 0, 0))
+    return u
+
+
 def all_models() -> dict[Path, str]:
     """Every generated file and its text."""
     out = {
@@ -131,6 +169,9 @@ def all_models() -> dict[Path, str]:
             five_bar_weld("five_bar_weld", 0.75, 1.0, 1.0, 1.5, 1.25),
         MODELS / "slider_crank" / "slider_crank.urdf":
             slider_crank("slider_crank", crank=0.5, rod=1.2, offset=0.2, stroke=3.0),
+        MODELS / "planar_6r" / "planar_6r.urdf": planar_6r("planar_6r", 1.0),
+        MODELS / "spherical_6r" / "spherical_6r.urdf":
+            spherical_6r("spherical_6r", math.radians(60)),
     }
     return {p: u.text() for p, u in out.items()}
 

@@ -66,6 +66,8 @@ def test_scene_matches_forward_kinematics(spec):
     points = [data.oMi[j.id].translation for j in mech.joints] + [
         data.oMf[f].translation for lp in mech.loops for f in lp.frame_ids] + [
         M.translation for M in data.oMi]
+    if mech.ee_frame_id is not None:
+        points.append(data.oMf[mech.ee_frame_id].translation)
     for n in ps.nodes:
         if n.shape != "cylinder" or not n.path.startswith("links/"):
             continue
