@@ -353,14 +353,21 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
         vol[ok] = np.where(sing, 0.0, v)
         cond[ok] = np.where(sing, np.nan, c)
 
+    # Python scalars once per array (cheaper than converting element by element)
+    sig_c_l, sig_a_l, sig_e_l = _nums(sig_c), _nums(sig_a), _nums(sig_e)
+    cond_l, vol_l = _nums(cond), _nums(vol)
+    rankA_l, rankE_l = rankA.tolist(), rankE.tolist()
+    act_l, ee_l = act_sing.tolist(), ee_sing.tolist()
+    res_l = (res_scaled * mech.length_scale).tolist()
+    qvals = _values(mech, Q)
     results = []
     for i in range(n):
         types = []
         if cs:
             types.append("configuration_space")
-        if act_sing[i]:
+        if act_l[i]:
             types.append("actuator")
-        if ee_sing[i]:
+        if ee_l[i]:
             types.append("end_effector")
         notes: list[str] = []
         kind = None
@@ -371,7 +378,7 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
                 f"configuration-space singularity: null(H) has dimension {dimT} > mobility {m}; "
                 "the actuator and end-effector tests are evaluated on null(H), which is not "
                 "a tangent space here, and no degenerate/Gosselin–Angeles type is given")
-        elif act_sing[i] and na >= m:
+        elif act_l[i] and na >= m:
             kernel = T[i] @ vtA[i, rankA[i]:, :].T  # locked first-order motions (nondim.)
             if degeneracy:
                 t = locked_motion_test(mech, Q[i], kernel, tol=tol)
@@ -380,16 +387,16 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
                     self_motion = values_to_tangent(mech, t.direction)
                 deg_info = {"kernel_dimension": t.kernel_dimension,
                             "second_order": t.second_order, "traced": t.traced}
-        elif act_sing[i]:
+        elif act_l[i]:
             notes.append("under-actuated: the actuated joints cannot be moved independently "
                          "here; degeneracy is not defined with fewer actuators than m")
         ga = None
         if (not cs and na == m and len(mech.outputs) == m and re == m
-                and (act_sing[i] or ee_sing[i])):
-            ga = "III" if (act_sing[i] and ee_sing[i]) else ("II" if act_sing[i] else "I")
+                and (act_l[i] or ee_l[i])):
+            ga = "III" if (act_l[i] and ee_l[i]) else ("II" if act_l[i] else "I")
         lost: list[dict[str, float]] = []
-        if has_ee and rankE[i] < re:
-            for col in range(rankE[i], re):
+        if has_ee and rankE_l[i] < re:
+            for col in range(rankE_l[i], re):
                 u = uE[i][:, col] / mech.out_scale
                 u /= np.linalg.norm(u)
                 if u[np.argmax(np.abs(u))] < 0:
@@ -397,17 +404,17 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
                 lost.append({o: float(x) for o, x in zip(mech.outputs, u, strict=True)})
         results.append(Classification(
             mechanism=mech.name,
-            q=mech.q_to_values(Q[i]),
-            residual=float(res_scaled[i] * mech.length_scale),
+            q=qvals[i],
+            residual=res_l[i],
             mobility=m,
             singular=bool(types),
             types=tuple(types),
             actuator_singularity=kind,
             gosselin_angeles=ga,
-            ranks=Ranks(rank_h, g.constraint, dimT, int(rankA[i]), k_full,
-                        int(rankE[i]) if has_ee else None, g.end_effector),
-            sigma_min=SigmaMin(_num(sig_c[i]), _num(sig_a[i]), _num(sig_e[i])),
-            manipulability=Manipulability(_num(cond[i]), _num(vol[i])),
+            ranks=Ranks(rank_h, g.constraint, dimT, rankA_l[i], k_full,
+                        rankE_l[i] if has_ee else None, g.end_effector),
+            sigma_min=SigmaMin(sig_c_l[i], sig_a_l[i], sig_e_l[i]),
+            manipulability=Manipulability(cond_l[i], vol_l[i]),
             self_motion=self_motion,
             lost_output_directions=tuple(lost),
             degeneracy=deg_info,
@@ -418,6 +425,19 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
 
 def _num(x: float) -> float | None:
     return None if (x is None or not np.isfinite(x)) else float(x)
+
+
+def _nums(a: np.ndarray) -> list[float | None]:
+    """Python floats, ``None`` for NaN / inf."""
+    return [x if math.isfinite(x) else None for x in np.asarray(a, dtype=float).tolist()]
+
+
+def _values(mech: Mechanism, Q: np.ndarray) -> list[dict[str, Any]]:
+    """Joint values by name for each row of Q (batched where every joint has one DoF)."""
+    if not mech._scalar_joints:
+        return [mech.q_to_values(q) for q in Q]
+    names = mech.joint_names
+    return [dict(zip(names, row, strict=True)) for row in mech.coordinates(Q).tolist()]
 
 
 def tangent_space(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *,

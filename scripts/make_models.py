@@ -156,6 +156,96 @@ def spherical_6r(name: str, twist: float) -> Urdf:
     return u
 
 
+def three_rrr(name: str, rb: float, rp: float, l1: float, l2: float) -> Urdf:
+    """Planar 3-RRR: base joints a_i (actuated) on a circle of radius ``rb`` at 90° + 120°·i,
+    proximal links ``l1``, distal links ``l2``, platform joints on a circle of radius ``rp``.
+    Leg 1 carries the platform (joint c1); legs 2 and 3 close on it (point loops)."""
+    u = Urdf(name, f"Planar 3-RRR: base radius {rb}, platform radius {rp}, links {l1}, {l2} [m]")
+    u.link("base")
+    for i in range(3):
+        ang = math.radians(90 + 120 * i)
+        k = i + 1
+        for n in (f"p{k}", f"d{k}"):
+            u.link(n)
+        u.joint(f"a{k}", "continuous", "base", f"p{k}", (rb * math.cos(ang), rb * math.sin(ang), 0))
+        u.joint(f"b{k}", "continuous", f"p{k}", f"d{k}", (l1, 0, 0))
+        if k == 1:
+            u.link("platform_body")
+            u.joint("c1", "continuous", "d1", "platform_body", (l2, 0, 0))
+        else:
+            u.link(f"d{k}_tip")
+            u.joint(f"d{k}_tip_fixed", "fixed", f"d{k}", f"d{k}_tip", (l2, 0, 0))
+    # the platform body's frame sits at C1 with the platform's axes; its centre and the
+    # other two joints are fixed frames on it (platform joints at rp·(90° + 120°·i))
+    c1 = (0.0, rp)
+    u.link("platform")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform", (-c1[0], -c1[1], 0))
+    for i in (1, 2):
+        ang = math.radians(90 + 120 * i)
+        u.link(f"c{i + 1}_on_platform")
+        u.joint(f"c{i + 1}_fixed", "fixed", "platform", f"c{i + 1}_on_platform",
+                (rp * math.cos(ang), rp * math.sin(ang), 0))
+    return u
+
+
+STEWART = {"rb": 1.0, "rp": 0.5, "theta_b": 15.0, "theta_p": 15.0}
+
+
+def stewart_points() -> tuple[list[tuple[float, float, float]], list[tuple[float, float, float]],
+                              list[int]]:
+    """Semi-regular hexagon (Fichter 1986): base pairs at 120°·k ± θb, platform pairs at
+    120°·k + 60° ± θp; base point (k, +) is joined to platform point (k, −) and (k, −) to the
+    previous pair's (k − 1, +). Returns base points, platform points (platform frame), and
+    the platform point of each leg."""
+    sb, sp = STEWART, STEWART
+    B, P = [], []
+    for k in range(3):
+        for sgn in (-1, 1):
+            a = math.radians(120 * k + sgn * sb["theta_b"])
+            B.append((sb["rb"] * math.cos(a), sb["rb"] * math.sin(a), 0.0))
+            a = math.radians(120 * k + 60 + sgn * sp["theta_p"])
+            P.append((sp["rp"] * math.cos(a), sp["rp"] * math.sin(a), 0.0))
+    conn = [0] * 6
+    for k in range(3):
+        conn[2 * k + 1] = 2 * k
+        conn[2 * k] = (2 * k - 1) % 6
+    return B, P, conn
+
+
+def stewart_gough(name: str) -> Urdf:
+    """6-UPS Gough–Stewart platform: universal joint (revolutes about x then y) at each base
+    point, prismatic leg along the leg's z, spherical joint at the platform. Leg 1 carries the
+    platform through its spherical joint (three revolutes x, y, z); legs 2–6 close on the
+    platform with point loops (the spherical joints)."""
+    B, P, conn = stewart_points()
+    u = Urdf(name, "6-UPS Gough-Stewart platform, semi-regular hexagons: base radius "
+                   f"{STEWART['rb']}, platform radius {STEWART['rp']}, "
+                   f"pair half-angles {STEWART['theta_b']}/{STEWART['theta_p']} deg")
+    u.link("base")
+    for i in range(6):
+        k = i + 1
+        for n in (f"u{k}", f"leg{k}_lower", f"leg{k}_upper"):
+            u.link(n)
+        u.joint(f"u{k}x", "continuous", "base", f"u{k}", B[i], axis="1 0 0")
+        u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
+        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
+                axis="0 0 1", limit=(0.1, 3.0))
+    u.link("s1a")
+    u.link("s1b")
+    u.link("platform_body")
+    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
+    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
+    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
+    p1 = P[conn[0]]
+    u.link("platform")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in p1))
+    for i in range(1, 6):
+        u.link(f"platform_joint{i + 1}")
+        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
+                P[conn[i]])
+    return u
+
+
 def all_models() -> dict[Path, str]:
     """Every generated file and its text."""
     out = {
@@ -170,6 +260,8 @@ def all_models() -> dict[Path, str]:
         MODELS / "slider_crank" / "slider_crank.urdf":
             slider_crank("slider_crank", crank=0.5, rod=1.2, offset=0.2, stroke=3.0),
         MODELS / "planar_6r" / "planar_6r.urdf": planar_6r("planar_6r", 1.0),
+        MODELS / "stewart_gough" / "stewart_gough.urdf": stewart_gough("stewart_gough"),
+        MODELS / "three_rrr" / "three_rrr.urdf": three_rrr("three_rrr", 1.0, 0.3, 0.6, 0.6),
         MODELS / "spherical_6r" / "spherical_6r.urdf":
             spherical_6r("spherical_6r", math.radians(60)),
     }

@@ -278,3 +278,83 @@ def five_bar_loci(n: int = 24) -> dict[str, list[dict[str, float]]]:
 
 
 G_A = A
+
+
+# ---------------------------------------------------------------- planar 3-RRR
+RRR = {"rb": 1.0, "rp": 0.3, "l1": 0.6, "l2": 0.6}
+
+
+def three_rrr_points(center, phi):
+    """Base joints A_i and platform joints C_i for a platform pose (center, angle phi)."""
+    c = np.asarray(center, float)
+    A = [RRR["rb"] * np.array([math.cos(math.radians(90 + 120 * i)),
+                               math.sin(math.radians(90 + 120 * i))]) for i in range(3)]
+    C = [c + RRR["rp"] * np.array([math.cos(math.radians(90 + 120 * i) + phi),
+                                   math.sin(math.radians(90 + 120 * i) + phi)]) for i in range(3)]
+    return A, C
+
+
+def three_rrr_q(center, phi, B) -> dict[str, float]:
+    """Joint values from the platform pose and the three elbows B_i."""
+    A, C = three_rrr_points(center, phi)
+    q = {}
+    for i in range(3):
+        k = i + 1
+        a = ang(B[i] - A[i])
+        q[f"a{k}"] = wrap(a)
+        q[f"b{k}"] = wrap(ang(C[i] - B[i]) - a)
+    q["c1"] = wrap(phi - ang(C[0] - B[0]))
+    return q
+
+
+def three_rrr_elbows(center, phi, sides=(0, 0, 0)):
+    """Elbows by circle intersection (|A B| = l1, |B C| = l2); ``sides`` picks the branch."""
+    A, C = three_rrr_points(center, phi)
+    return [circle_intersections(A[i], RRR["l1"], C[i], RRR["l2"])[sides[i]] for i in range(3)]
+
+
+# ---------------------------------------------------------------- Gough-Stewart (6-UPS)
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def stewart_q(B, P, conn, R, t) -> dict[str, float]:
+    """Joint values of the 6-UPS for a platform pose (R, t): leg directions give the universal
+    joint angles (Rx(α) Ry(β) e_z = d/|d|), lengths the prismatic joints, and leg 1's
+    spherical joint the platform orientation relative to that leg (Rx Ry Rz)."""
+    q = {}
+    for i in range(6):
+        d = t + R @ np.asarray(P[conn[i]]) - np.asarray(B[i])
+        n = d / np.linalg.norm(d)
+        beta = math.asin(n[0])
+        alpha = math.atan2(-n[1], n[2])
+        q[f"u{i + 1}x"], q[f"u{i + 1}y"], q[f"p{i + 1}"] = alpha, beta, float(np.linalg.norm(d))
+        if i == 0:
+            M = (_rx(alpha) @ _ry(beta)).T @ R
+            b = math.asin(max(-1.0, min(1.0, M[0, 2])))
+            q["s1x"] = math.atan2(-M[1, 2], M[2, 2])
+            q["s1y"] = b
+            q["s1z"] = math.atan2(-M[0, 1], M[0, 0])
+    return q
+
+
+def stewart_line_det(B, P, conn, R, t) -> float:
+    """det of the 6 legs' Plücker lines (s, (p − t) × s): zero at a parallel singularity."""
+    J = []
+    for i in range(6):
+        p = t + R @ np.asarray(P[conn[i]])
+        s = p - np.asarray(B[i])
+        s = s / np.linalg.norm(s)
+        J.append(np.concatenate([s, np.cross(p - t, s)]))
+    return float(np.linalg.det(np.array(J)))

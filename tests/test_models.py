@@ -218,3 +218,80 @@ def test_talos_double_support_nominal_stance():
     assert res.is_closed()
     c = cc.classify(mech, res.q, g)
     assert c.types == () and c.manipulability.volume > 0
+
+
+# ------------------------------------------------------------------ planar 3-RRR
+def test_three_rrr_type_one_and_type_two():
+    import geometry as G
+
+    mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    g = cc.generic_ranks(mech)
+    assert (g.mobility, g.end_effector) == (3, 3)
+    R = G.RRR
+    # Type II: platform centred, turned so that every distal link points at the centre
+    r = R["rp"] + R["l2"]
+    phi = math.acos((R["rb"] ** 2 + r**2 - R["l1"] ** 2) / (2 * R["rb"] * r))
+    A, C = G.three_rrr_points((0.0, 0.0), phi)
+    B = [c / np.linalg.norm(c) * r for c in C]  # on the ray from the centre through C_i
+    for a, b in zip(A, B, strict=True):
+        assert abs(np.linalg.norm(b - a) - R["l1"]) < 1e-12
+    c2 = cc.classify(mech, mech.q_from_values(G.three_rrr_q((0, 0), phi, B), "t"), g)
+    assert c2.types == ("actuator",) and c2.gosselin_angeles == "II"
+    assert c2.actuator_singularity == "nondegenerate"
+    # Type I: leg 1 stretched (A1, B1, C1 collinear), the other legs generic
+    for beta in np.linspace(-2.5, -0.5, 9):
+        u = np.array([math.cos(beta), math.sin(beta)])
+        C1 = A[0] + (R["l1"] + R["l2"]) * u
+        center = C1 - R["rp"] * np.array([math.cos(math.radians(90) + 0.2),
+                                          math.sin(math.radians(90) + 0.2)])
+        try:
+            Bs = G.three_rrr_elbows(center, 0.2)
+        except ValueError:
+            continue
+        Bs[0] = A[0] + R["l1"] * u
+        c1 = cc.classify(mech, mech.q_from_values(G.three_rrr_q(center, 0.2, Bs), "t"), g)
+        assert c1.types == ("end_effector",) and c1.gosselin_angeles == "I"
+        break
+    else:
+        pytest.fail("no Type I pose built")
+    # a regular pose
+    q = mech.q_from_values(G.three_rrr_q((0.05, -0.02), 0.35,
+                                         G.three_rrr_elbows((0.05, -0.02), 0.35, (1, 1, 1))), "t")
+    assert cc.classify(mech, q, g).types == ()
+
+
+# ------------------------------------------------------------------ Gough-Stewart
+@pytest.mark.parametrize("height", [0.6, 0.9, 1.4])
+def test_stewart_fichter_singularity_at_plus_minus_90_degrees(height):
+    import geometry as G
+    sys_path = str(MODELS.parent / "scripts")
+    import sys
+    if sys_path not in sys.path:
+        sys.path.insert(0, sys_path)
+    from make_models import stewart_points
+
+    B, P, conn = stewart_points()
+    mech = cc.load(MODELS / "stewart_gough" / "stewart_gough.toml")
+    g = cc.generic_ranks(mech)
+    assert (g.constraint, g.mobility) == (15, 6)
+    t = np.array([0.0, 0.0, height])
+    for rot, singular in ((0.0, False), (math.pi / 2, True), (-math.pi / 2, True),
+                          (0.7, False)):
+        R = G._rz(rot)
+        q = mech.q_from_values(G.stewart_q(B, P, conn, R, t), "t")
+        c = cc.classify(mech, q, g)
+        det = G.stewart_line_det(B, P, conn, R, t)  # independent: the legs' Plücker lines
+        assert (abs(det) < 1e-12) == singular
+        if singular:
+            assert c.types == ("actuator",) and c.gosselin_angeles == "II"
+        else:
+            assert c.types == ()
+
+
+def test_readme_models_table_is_current():
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, str(MODELS.parent / "scripts" / "models_table.py"),
+                        "--check"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout
