@@ -246,6 +246,67 @@ def stewart_gough(name: str) -> Urdf:
     return u
 
 
+DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
+
+
+def delta(name: str) -> Urdf:
+    """Delta robot: three arms at 0°, 120°, 240°, each a base revolute (actuated, axis
+    tangent, positive = arm down) with an upper arm, and a parallelogram forearm of two rods
+    (universal joints at the elbow bar: about the arm axis, then about the rod's z; spherical
+    joints at the platform). Rod (1, +) carries the platform (three revolutes); the other five
+    rod ends close on it with point loops."""
+    d = DELTA
+    u = Urdf(name, f"Delta robot: base radius {d['rb']}, platform radius {d['rp']}, upper arm "
+                   f"{d['upper']}, forearm {d['fore']}, parallelogram width {d['width']} [m]")
+    u.link("base")
+    for i in range(3):
+        phi = math.radians(120 * i)
+        k = i + 1
+        u.link(f"arm{k}")
+        u.joint(f"a{k}", "continuous", "base", f"arm{k}",
+                (d["rb"] * math.cos(phi), d["rb"] * math.sin(phi), 0), rpy=(0, 0, phi),
+                axis="0 1 0")
+        for sgn, tag in ((1, "p"), (-1, "m")):
+            u.link(f"rod{k}{tag}_u")
+            u.link(f"rod{k}{tag}")
+            u.joint(f"r{k}{tag}1", "continuous", f"arm{k}", f"rod{k}{tag}_u",
+                    (d["upper"], sgn * d["width"] / 2, 0), axis="0 1 0")
+            u.joint(f"r{k}{tag}2", "continuous", f"rod{k}{tag}_u", f"rod{k}{tag}", (0, 0, 0),
+                    axis="0 0 1")
+            u.link(f"rod{k}{tag}_tip")
+            u.joint(f"rod{k}{tag}_tip_fixed", "fixed", f"rod{k}{tag}", f"rod{k}{tag}_tip",
+                    (d["fore"], 0, 0))
+    u.link("s_a")
+    u.link("s_b")
+    u.link("platform_body")
+    u.joint("s1x", "continuous", "rod1p", "s_a", (d["fore"], 0, 0), axis="1 0 0")
+    u.joint("s1y", "continuous", "s_a", "s_b", (0, 0, 0), axis="0 1 0")
+    u.joint("s1z", "continuous", "s_b", "platform_body", (0, 0, 0), axis="0 0 1")
+    pts = delta_platform_points()
+    u.link("platform")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform",
+            tuple(-x for x in pts[(1, "p")]))
+    for (k, tag), xyz in pts.items():
+        if (k, tag) != (1, "p"):
+            u.link(f"platform_{k}{tag}")
+            u.joint(f"platform_{k}{tag}_fixed", "fixed", "platform", f"platform_{k}{tag}", xyz)
+    return u
+
+
+def delta_platform_points() -> dict[tuple[int, str], tuple[float, float, float]]:
+    """Rod attachment points in the platform frame: rp·r̂_i ± (width/2)·t̂_i."""
+    d = DELTA
+    out = {}
+    for i in range(3):
+        phi = math.radians(120 * i)
+        r = (math.cos(phi), math.sin(phi))
+        t = (-math.sin(phi), math.cos(phi))
+        for sgn, tag in ((1, "p"), (-1, "m")):
+            out[(i + 1, tag)] = (d["rp"] * r[0] + sgn * d["width"] / 2 * t[0],
+                                 d["rp"] * r[1] + sgn * d["width"] / 2 * t[1], 0.0)
+    return out
+
+
 def all_models() -> dict[Path, str]:
     """Every generated file and its text."""
     out = {
@@ -261,6 +322,7 @@ def all_models() -> dict[Path, str]:
             slider_crank("slider_crank", crank=0.5, rod=1.2, offset=0.2, stroke=3.0),
         MODELS / "planar_6r" / "planar_6r.urdf": planar_6r("planar_6r", 1.0),
         MODELS / "stewart_gough" / "stewart_gough.urdf": stewart_gough("stewart_gough"),
+        MODELS / "delta" / "delta.urdf": delta("delta"),
         MODELS / "three_rrr" / "three_rrr.urdf": three_rrr("three_rrr", 1.0, 0.3, 0.6, 0.6),
         MODELS / "spherical_6r" / "spherical_6r.urdf":
             spherical_6r("spherical_6r", math.radians(60)),

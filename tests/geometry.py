@@ -358,3 +358,48 @@ def stewart_line_det(B, P, conn, R, t) -> float:
         s = s / np.linalg.norm(s)
         J.append(np.concatenate([s, np.cross(p - t, s)]))
     return float(np.linalg.det(np.array(J)))
+
+
+# ---------------------------------------------------------------- Delta robot
+DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
+
+
+def delta_q(p, elbow: int = 0, theta1: float | None = None) -> dict[str, float]:
+    """Joint values of the Delta for a platform position p (platform level): each arm's angle
+    from |p + rp r̂ − E(θ)| = fore, E(θ) = B + upper (cos θ r̂ − sin θ ẑ); the rods' universal
+    joints from the rod direction in the upper arm's frame; the spherical joint so that the
+    platform stays level. ``theta1`` forces arm 1's angle (for a chosen p)."""
+    d = DELTA
+    p = np.asarray(p, float)
+    q = {}
+    Rrod1 = None
+    for i in range(3):
+        phi = math.radians(120 * i)
+        r = np.array([math.cos(phi), math.sin(phi), 0.0])
+        t = np.array([-math.sin(phi), math.cos(phi), 0.0])
+        z = np.array([0.0, 0.0, 1.0])
+        D = p + d["rp"] * r - d["rb"] * r
+        dr, dz = D @ r, D @ z
+        K = (D @ D + d["upper"] ** 2 - d["fore"] ** 2) / (2 * d["upper"])
+        # dr cos θ − dz sin θ = K  ->  R cos(θ + δ) = K
+        R, delta = math.hypot(dr, dz), math.atan2(dz, dr)
+        th = -delta + (1 if elbow == 0 else -1) * math.acos(max(-1.0, min(1.0, K / R)))
+        if i == 0 and theta1 is not None:
+            th = theta1
+        q[f"a{i + 1}"] = wrap(th)
+        ex = math.cos(th) * r - math.sin(th) * z
+        ez = math.sin(th) * r + math.cos(th) * z
+        v = D - d["upper"] * ex
+        vl = np.array([v @ ex, v @ t, v @ ez]) / np.linalg.norm(v)
+        g2 = math.asin(max(-1.0, min(1.0, vl[1])))
+        g1 = math.atan2(-vl[2], vl[0])
+        for tag in ("p", "m"):
+            q[f"r{i + 1}{tag}1"], q[f"r{i + 1}{tag}2"] = g1, g2
+        if i == 0:
+            Rarm = _rz(phi) @ _ry(th)
+            Rrod1 = Rarm @ _ry(g1) @ _rz(g2)
+    M = Rrod1.T  # platform level: R_rod · Rx(a) Ry(b) Rz(c) = I
+    q["s1x"] = math.atan2(-M[1, 2], M[2, 2])
+    q["s1y"] = math.asin(max(-1.0, min(1.0, M[0, 2])))
+    q["s1z"] = math.atan2(-M[0, 1], M[0, 0])
+    return q

@@ -295,3 +295,24 @@ def test_readme_models_table_is_current():
     p = subprocess.run([sys.executable, str(MODELS.parent / "scripts" / "models_table.py"),
                         "--check"], capture_output=True, text=True)
     assert p.returncode == 0, p.stdout
+
+
+# ------------------------------------------------------------------ Delta
+def test_delta_type_one_at_an_aligned_forearm():
+    import geometry as G
+
+    d = G.DELTA
+    mech = cc.load(MODELS / "delta" / "delta.toml")
+    g = cc.generic_ranks(mech)
+    assert (g.constraint, g.mobility) == (15, 3)
+    for th in (2.0, 2.2):
+        ex = np.array([math.cos(th), 0.0, -math.sin(th)])  # arm 1's direction
+        p = np.array([d["rb"] - d["rp"], 0.0, 0.0]) + (d["upper"] + d["fore"]) * ex
+        c = cc.classify(mech, mech.q_from_values(G.delta_q(p, theta1=th), "t"), g)
+        assert c.types == ("end_effector",) and c.gosselin_angeles == "I"
+        (lost,) = c.lost_output_directions
+        assert abs(abs(lost["x"] * ex[0] + lost["z"] * ex[2]) - 1) < 1e-9
+    for p in ((0.0, 0.0, -0.35), (0.05, -0.03, -0.4), (-0.08, 0.06, -0.3)):
+        c = cc.classify(mech, mech.q_from_values(G.delta_q(p), "t"), g)
+        assert c.types == ()
+        assert np.linalg.norm(cc.residual(mech, mech.q_from_values(G.delta_q(p), "t"))) < 1e-12
