@@ -73,6 +73,20 @@ def _second_derivative(mech: Mechanism, q: np.ndarray, v: np.ndarray, eps: float
     return (k.H[0] - k.H[1]) @ v / (2 * eps)
 
 
+def polarize(N: np.ndarray, f) -> np.ndarray:
+    """The symmetric bilinear form of a quadratic map f on span(N) by polarisation:
+    Q_ij = ¼ (f(n_i + n_j) − f(n_i − n_j)), Q_ii = f(n_i); shape (k, k, p)."""
+    k = N.shape[1]
+    Q = None
+    for i in range(k):
+        for j in range(i, k):
+            val = f(N[:, i]) if i == j else 0.25 * (f(N[:, i] + N[:, j]) - f(N[:, i] - N[:, j]))
+            if Q is None:
+                Q = np.zeros((k, k, len(val)))
+            Q[i, j] = Q[j, i] = val
+    return Q if Q is not None else np.zeros((0, 0, 0))
+
+
 def _trace(mech: Mechanism, q0: np.ndarray, t0: np.ndarray, step: float, distance: float,
            tol: float) -> float:
     """Trace the locked system from q0 along t0; return the distance reached."""
@@ -167,17 +181,9 @@ def locked_motion_test(mech: Mechanism, q: np.ndarray, kernel: np.ndarray, *,
         o = obstruction(v)
         cands = [v] if np.linalg.norm(o) <= 1e-5 * max(1.0, float(np.linalg.norm(
             _second_derivative(mech, q, v)))) else []
-    else:
-        # polarisation: Q_ij = ¼(F''[n_i + n_j] − F''[n_i − n_j]) projected on the left null space
-        Qm = np.zeros((k, k, Uperp.shape[1]))
-        for i in range(k):
-            for j in range(i, k):
-                if i == j:
-                    Qm[i, i] = obstruction(kernel[:, i])
-                else:
-                    a, b = kernel[:, i] + kernel[:, j], kernel[:, i] - kernel[:, j]
-                    Qm[i, j] = Qm[j, i] = 0.25 * (obstruction(a) - obstruction(b))
-        alphas = _candidate_directions(Qm, np.random.default_rng(seed), 1e-5)
+    else:  # the directions v = Nα where the obstruction, a quadratic form in α, vanishes
+        alphas = _candidate_directions(polarize(kernel, obstruction),
+                                       np.random.default_rng(seed), 1e-5)
         cands = [kernel @ a for a in alphas]
 
     best = 0.0

@@ -26,6 +26,17 @@ def _values(d: dict[str, Any], spec: str = "+.4f") -> str:
     return "  ".join(parts)
 
 
+def type_labels(c: Classification) -> list[str]:
+    """``configuration-space``, ``actuator (degenerate)``, ``end-effector``... for c.types."""
+    out = []
+    for t in c.types:
+        label = t.replace("_", "-")
+        if t == "actuator" and c.actuator_singularity:
+            label += f" ({c.actuator_singularity})"
+        out.append(label)
+    return out
+
+
 def info_text(info: MechanismInfo) -> str:
     """The ``closedchain info`` report."""
     lines = [f"{info.mechanism}" + (f" — {info.description}" if info.description else ""),
@@ -71,13 +82,7 @@ def classification_text(c: Classification) -> str:
     lines = [f"{c.mechanism} at {_values(c.q)}", f"  loop residual {c.residual:.2g}, "
              f"mobility {c.mobility}"]
     if c.singular:
-        kinds = []
-        for t in c.types:
-            label = t.replace("_", "-")
-            if t == "actuator" and c.actuator_singularity:
-                label += f" ({c.actuator_singularity})"
-            kinds.append(label)
-        head = "  SINGULAR: " + ", ".join(kinds)
+        head = "  SINGULAR: " + ", ".join(type_labels(c))
         if c.gosselin_angeles:
             head += f"; Gosselin–Angeles type {c.gosselin_angeles}"
         lines.append(head)

@@ -186,7 +186,7 @@ def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: 
     H v = 0 and r''[v, v] ∈ range(H); on null(H) this is a quadratic condition, solved on
     the unit sphere (for a simple bifurcation of a mobility-1 chain: two lines, four rays).
     """
-    from .degeneracy import _candidate_directions
+    from .degeneracy import _candidate_directions, _second_derivative, polarize
 
     k = kinematics_batch(mech, q[None], scaled=True)
     U, s, vt = np.linalg.svd(k.H[0], full_matrices=True)
@@ -200,22 +200,10 @@ def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: 
     Uperp = Uperp - P @ (P.T @ Uperp)
     Uperp = Uperp[:, np.linalg.norm(Uperp, axis=0) > 0.5]
 
-    def second(v: np.ndarray, eps: float = 1e-5) -> np.ndarray:
-        dv = v / mech.v_scale * eps
-        kk = kinematics_batch(mech, np.stack([mech.integrate(q, dv), mech.integrate(q, -dv)]),
-                              scaled=True)
-        return Uperp.T @ ((kk.H[0] - kk.H[1]) @ v / (2 * eps))
+    def second(v: np.ndarray) -> np.ndarray:
+        return Uperp.T @ _second_derivative(mech, q, v)
 
-    d = N.shape[1]
-    Qm = np.zeros((d, d, Uperp.shape[1]))
-    for i in range(d):
-        for j in range(i, d):
-            if i == j:
-                Qm[i, i] = second(N[:, i])
-            else:
-                Qm[i, j] = Qm[j, i] = 0.25 * (second(N[:, i] + N[:, j])
-                                              - second(N[:, i] - N[:, j]))
-    alphas = _candidate_directions(Qm, np.random.default_rng(seed), 1e-6)
+    alphas = _candidate_directions(polarize(N, second), np.random.default_rng(seed), 1e-6)
     out = []
     for a in alphas:
         v = N @ a

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..classify import Classification, GenericRanks, classify_batch, generic_ranks
 from ..mechanism import Mechanism
+from ..report import type_labels
 from . import server as srv
 from .scene import (
     COLORS,
@@ -158,13 +159,7 @@ def describe(c: Classification | None) -> str:
     """A short label: ``regular``, ``actuator (degenerate)``, ``end-effector``..."""
     if c is None or not c.singular:
         return "regular"
-    parts = []
-    for t in c.types:
-        s = t.replace("_", "-")
-        if t == "actuator" and c.actuator_singularity:
-            s += f" ({c.actuator_singularity})"
-        parts.append(s)
-    return " + ".join(parts)
+    return " + ".join(type_labels(c))
 
 
 def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray, *,
