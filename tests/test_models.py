@@ -37,10 +37,9 @@ def test_random_regular_configurations_are_regular():
             res = cc.assemble(mech, mech.random_configuration(rng))
             if res.is_closed():
                 break
+        assert res.is_closed(), spec.stem
         c = cc.classify(mech, res.q, g)
-        assert c.types == () or min(v for v in (c.sigma_min.constraint, c.sigma_min.actuator,
-                                                c.sigma_min.end_effector) if v is not None) \
-            < 1e-3, (spec.stem, c.types)
+        assert c.types == (), (spec.stem, c.types)  # a random pose is regular (probability 1)
 
 
 # ------------------------------------------------------------------ planar 6R (Fig. 12)
