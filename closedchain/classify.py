@@ -423,10 +423,6 @@ def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarra
     return results
 
 
-def _num(x: float) -> float | None:
-    return None if (x is None or not np.isfinite(x)) else float(x)
-
-
 def _nums(a: np.ndarray) -> list[float | None]:
     """Python floats, ``None`` for NaN / inf."""
     return [x if math.isfinite(x) else None for x in np.asarray(a, dtype=float).tolist()]

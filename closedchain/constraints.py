@@ -174,19 +174,6 @@ def end_effector_jacobian(mech: Mechanism, q: np.ndarray) -> np.ndarray:
     return kinematics(mech, q).J_e
 
 
-def ee_output(mech: Mechanism, q: np.ndarray) -> np.ndarray:
-    """End-effector position [m] for the outputs x, y, z it has (rotational outputs have no
-    position and are reported as NaN)."""
-    fid = mech.ee_frame_id
-    if fid is None:
-        return np.zeros(0)
-    pin.forwardKinematics(mech.model, mech._data, q)
-    oMf = pin.updateFramePlacement(mech.model, mech._data, fid)
-    p = np.full(6, np.nan)
-    p[:3] = oMf.translation
-    return p[mech.ee_rows]
-
-
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
     """Orthonormal basis of the null space of ``H`` given its rank (columns)."""
     _, _, vt = np.linalg.svd(H, full_matrices=True)

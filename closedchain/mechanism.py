@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -656,8 +656,3 @@ def values_to_tangent(mech: Mechanism, v: np.ndarray) -> dict[str, Any]:
         seg = v[j.idx_v:j.idx_v + j.nv]
         out[j.name] = float(seg[0]) if j.nv == 1 else [float(x) for x in seg]
     return out
-
-
-def frames_of(mech: Mechanism) -> Sequence[str]:
-    """All frame names of the model (links first)."""
-    return [fr.name for fr in mech.model.frames]

@@ -200,7 +200,7 @@ def _frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray 
         # oriented so that the held coordinate increases along it
         Ni = N[i]
         c = Ni.T @ t[i]
-        rest = Ni - np.outer(t[i], c) if False else Ni @ (np.eye(Ni.shape[1]) - np.outer(c, c))
+        rest = Ni @ (np.eye(Ni.shape[1]) - np.outer(c, c))  # null(H) without the tangent
         u = rest[:, np.argmax(np.linalg.norm(rest, axis=0))]
         u = u - t[i] * (t[i] @ u)
         u /= np.linalg.norm(u)
@@ -454,16 +454,6 @@ def _refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, i
         if not done[kind] or mech.distances(qr, np.array(done[kind])).min() >= 1e-6:
             done[kind].append(qr)
     return [(k, q) for k in KINDS for q in done[k]]
-
-
-def _unique(mech: Mechanism, pts: list[tuple[str, np.ndarray]], radius: float
-            ) -> list[tuple[str, np.ndarray]]:
-    out: list[tuple[str, np.ndarray]] = []
-    for kind, q in pts:
-        same = [x for k, x in out if k == kind]
-        if not same or mech.distances(q, np.array(same)).min() >= radius:
-            out.append((kind, q))
-    return out
 
 
 def _trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray,

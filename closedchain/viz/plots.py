@@ -208,6 +208,14 @@ def _output_axes(mech: Mechanism):
             "output workspace")
 
 
+def _label_outputs(ax, mech: Mechanism, labels: Sequence[str], periodic: Sequence[bool]) -> None:
+    """Axis labels, and equal scales for two position outputs."""
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    if len(mech.outputs) >= 2 and not any(periodic):
+        ax.set_aspect("equal", adjustable="datalim")
+
+
 def plot_workspace(mech: Mechanism, result: ScanResult, path: Path) -> Path | None:
     """Outputs reached, with end-effector singularities."""
     if mech.ee_frame_id is None:
@@ -215,12 +223,8 @@ def plot_workspace(mech: Mechanism, result: ScanResult, path: Path) -> Path | No
     cols, labels, periodic, what = _output_axes(mech)
     fig, ax = plt.subplots(figsize=(7, 6))
     ax.scatter(*cols(result.cover.q).T, **COVER)
-    sets = [s for s in _singular_sets(mech, result, cols)]
-    _draw(ax, sets, periodic, False)
-    ax.set_xlabel(labels[0])
-    ax.set_ylabel(labels[1])
-    if len(mech.outputs) >= 2 and not any(periodic):
-        ax.set_aspect("equal", adjustable="datalim")
+    _draw(ax, _singular_sets(mech, result, cols), periodic, False)
+    _label_outputs(ax, mech, labels, periodic)
     return _finish(fig, ax, f"{mech.name}: {what} of {mech.spec.end_effector.frame} "
                             "with singular sets", path)
 
@@ -241,10 +245,7 @@ def plot_manipulability(mech: Mechanism, result: ScanResult, path: Path) -> Path
         fig.colorbar(sc, ax=ax, label="manipulability volume (λ₁⋯λₙ)^½ [nondimensional]")
     if (~ok).any():
         ax.scatter(*X[~ok].T, s=6, color="k", label="undefined (actuator singular)")
-    ax.set_xlabel(labels[0])
-    ax.set_ylabel(labels[1])
-    if len(mech.outputs) >= 2 and not any(periodic):
-        ax.set_aspect("equal", adjustable="datalim")
+    _label_outputs(ax, mech, labels, periodic)
     return _finish(fig, ax, f"{mech.name}: manipulability over the {what}\n"
                             "(→ 0 at end-effector, → ∞ at actuator singularities)", path)
 
