@@ -227,6 +227,11 @@ class Mechanism:
             ))
         self.joints: tuple[JointInfo, ...] = tuple(joints)
         self._joint_by_name = {j.name: j for j in joints}
+        # index sets used on hot paths (distances, tracer differences), computed once
+        self._scalar_joints = all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous")
+                                  for j in joints)
+        self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
+        self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
 
         body_frames = [fr.name for fr in model.frames if fr.type == pin.BODY]
         other_frames = [fr.name for fr in model.frames if fr.type != pin.BODY]
@@ -567,17 +572,6 @@ class Mechanism:
                 out[:, c] = Q[:, j.idx_q]
         return out
 
-    @property
-    def _scalar_joints(self) -> bool:
-        return all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous") for j in self.joints)
-
-    @property
-    def _revolute_v(self) -> np.ndarray:
-        return np.array([j.idx_v for j in self.joints if j.kind == "revolute"], dtype=int)
-
-    @property
-    def _angle_cols(self) -> np.ndarray:
-        return np.array([i for i, j in enumerate(self.joints) if j.is_angle], dtype=int)
 
     def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
         """Whether every limited 1-DoF joint is within its limits (± margin)."""
