@@ -433,13 +433,6 @@ class Mechanism:
         except KeyError:
             raise JointNotFound(name, self.joint_names, "joint") from None
 
-    def velocity_labels(self) -> list[str]:
-        """A label per tangent component: the joint name, suffixed ``[k]`` for multi-DoF joints."""
-        out = []
-        for j in self.joints:
-            out += [j.name] if j.nv == 1 else [f"{j.name}[{k}]" for k in range(j.nv)]
-        return out
-
     # ------------------------------------------------------------------ configurations
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration (all joints at zero)."""

@@ -125,14 +125,12 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     S = np.zeros((na, mech.nv))
     S[np.arange(na), mech.actuated_v] = 1.0
 
-    def det_sign(Q: np.ndarray) -> np.ndarray:
-        k = kinematics_batch(mech, Q, scaled=True)
-        K = np.concatenate([np.einsum("rc,nrv->ncv", P, k.H), np.broadcast_to(S, (len(Q),
-                                                                                *S.shape))],
-                           axis=1)
-        return np.sign(np.linalg.det(K)), k
+    def det_sign(q: np.ndarray) -> float:
+        """Sign of det [Pᵀ H; S_a] at q (changes across an actuator singularity)."""
+        H = kinematics_batch(mech, q[None], scaled=True).H[0]
+        return float(np.sign(np.linalg.det(np.vstack([P.T @ H, S]))))
 
-    s0 = det_sign(q0[None])[0][0]
+    s0 = det_sign(q0)
     if s0 == 0:
         return none
     start = cell_of(mech.coordinates(q0[None])[0, acols])
@@ -165,7 +163,7 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
         return res.q
 
     q_start = at(start, q0)
-    if q_start is None or det_sign(q_start[None])[0][0] != s0:
+    if q_start is None or det_sign(q_start) != s0:
         return none
     region[start] = q_start
     todo = deque([start])
@@ -183,7 +181,7 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
                 if nb_t in region or nb_t in blocked:
                     continue
                 q = at(nb_t, region[c])
-                if q is None or det_sign(q[None])[0][0] != s0:
+                if q is None or det_sign(q) != s0:
                     continue
                 region[nb_t] = q
                 todo.append(nb_t)

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
-from .spec import load_spec
+from .spec import MechanismSpec, load_spec
 
 STORE = "sweep.sqlite"
 
@@ -79,9 +79,8 @@ def parse_param(text: str) -> Range:
     return Range(name, lo, hi, n)
 
 
-def check_ranges(spec_path: str | Path, ranges: Sequence[Range]) -> None:
+def check_ranges(spec: MechanismSpec, ranges: Sequence[Range]) -> None:
     """Refuse unknown parameters and ranges outside the spec's min/max."""
-    spec = load_spec(spec_path)
     known = {p.name: p for p in spec.parameters}
     for r in ranges:
         if r.name not in known:
@@ -220,17 +219,12 @@ def _clean(m: dict[str, Any]) -> dict[str, Any]:
             for k, v in m.items()}
 
 
-def _init_worker() -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"
-
-
 # ---------------------------------------------------------------------------- runners
 def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
     attempts: dict[int, int] = {}
     pending = list(todo)
     while pending:
-        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker) as pool:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
             futs = {pool.submit(evaluate_design, spec, p, options, metric_fn): (i, p)
                     for i, p in pending}
             pending = []
@@ -346,20 +340,20 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         progress: Show a progress bar (on a terminal).
     """
     spec = str(Path(spec).resolve())
+    spec_obj = load_spec(spec)
     if designs is not None:
         design_list = list(designs() if callable(designs) else designs)
+        names = {p.name for p in spec_obj.parameters}
+        for d in design_list:
+            for k in d:
+                if k not in names:
+                    raise ParameterError(k, f"not a parameter of {spec}")
     else:
         params = list(params or [])
-        check_ranges(spec, params)
+        check_ranges(spec_obj, params)
         design_list = random_designs(params, samples, seed) if samples else grid(params)
     if not design_list:
         raise ParameterError("designs", "no designs to run")
-    spec_obj = load_spec(spec)
-    names = {p.name for p in spec_obj.parameters}
-    for d in design_list:
-        for k in d:
-            if k not in names:
-                raise ParameterError(k, f"not a parameter of {spec}")
     keys = [design_key(d) for d in design_list]
     signature = {
         "mechanism": spec_obj.name,
