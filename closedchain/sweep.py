@@ -220,38 +220,71 @@ def _clean(m: dict[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- runners
+def _fill(pool, queue: list, in_flight: dict, attempts: dict[int, int], workers: int,
+          args: tuple) -> None:
+    """Submit queued designs: up to ``workers`` at once, a suspect (a design that was running
+    when the pool broke) alone."""
+    while queue:
+        i, p = queue[0]
+        if any(attempts.get(j) for j, _ in in_flight.values()):
+            break  # a suspect is running: it runs alone
+        if attempts.get(i) and in_flight:
+            break  # a suspect waits for an idle pool
+        if len(in_flight) >= workers:
+            break
+        queue.pop(0)
+        in_flight[pool.submit(evaluate_design, args[0], p, args[1], args[2])] = (i, p)
+
+
 def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
+    """Run designs on a process pool with at most ``workers`` in flight.
+
+    When a worker dies the pool breaks and every running design fails with it; queued designs
+    were not running and are never blamed. The running ones become suspects and are retried
+    one at a time in a new pool, so a second death names its design unambiguously: it is
+    stored as failed, the others run normally."""
     attempts: dict[int, int] = {}
-    pending = list(todo)
-    while pending:
+    queue = list(todo)
+    while queue:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(evaluate_design, spec, p, options, metric_fn): (i, p)
-                    for i, p in pending}
-            pending = []
+            in_flight: dict[Any, tuple[int, dict[str, float]]] = {}
+
             broken = False
-            not_done = set(futs)
+            args = (spec, options, metric_fn)
             try:
-                while not_done:
-                    done, not_done = wait(not_done, return_when=FIRST_COMPLETED)
+                _fill(pool, queue, in_flight, attempts, workers, args)
+                while in_flight and not broken:
+                    done, _ = wait(set(in_flight), return_when=FIRST_COMPLETED)
                     for f in done:
-                        i, p = futs[f]
+                        i, p = in_flight.pop(f)
                         try:
                             on_result(i, f.result())
                         except BrokenProcessPool:
                             broken = True
-                            attempts[i] = attempts.get(i, 0) + 1
-                            if attempts[i] >= 2:
-                                on_result(i, {"params": p, "status": "failed", "metrics": {},
-                                              "error": "the worker process died on this design "
-                                                       "twice", "seconds": 0.0})
-                            else:
-                                pending.append((i, p))
+                            in_flight[f] = (i, p)  # handled with the others below
+                    if not broken:
+                        _fill(pool, queue, in_flight, attempts, workers, args)
             except KeyboardInterrupt:
-                for f in not_done:
+                for f in in_flight:
                     f.cancel()
                 pool.shutdown(wait=False, cancel_futures=True)
                 raise
             if broken:
+                retry = []
+                for f, (i, p) in in_flight.items():  # the designs that were running
+                    try:  # one may have finished just before the break: keep its result
+                        on_result(i, f.result())
+                        continue
+                    except BrokenProcessPool:
+                        pass
+                    attempts[i] = attempts.get(i, 0) + 1
+                    if attempts[i] >= 2:
+                        on_result(i, {"params": p, "status": "failed", "metrics": {},
+                                      "error": "the worker process died on this design twice",
+                                      "seconds": 0.0})
+                    else:
+                        retry.append((i, p))
+                queue = retry + queue
                 print("closedchain: a worker process died; restarting the pool",
                       file=sys.stderr)
 

@@ -225,3 +225,23 @@ def test_bad_parameter_specs(tmp_path, capsys, text, needle):
     (tmp_path / "s.toml").write_text(s)
     assert main(["info", str(tmp_path / "s.toml")]) == 2
     assert needle in capsys.readouterr().err
+
+
+def dies_on_half(mech, result):
+    """A user metric that kills its worker process on the design crank = 0.5."""
+    if abs(mech.parameters["crank"] - 0.5) < 1e-12:
+        import os
+        os._exit(3)
+    return {}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_worker_dying_fails_only_its_own_design(tmp_path, workers):
+    """The pool is restarted; the design that kills its worker is stored as failed after two
+    tries, and the designs queued behind it are not blamed: they run and succeed."""
+    designs = [{"crank": c} for c in (0.3, 0.5, 0.7, 0.9)]
+    res = sweep(FOUR_BAR, designs=designs, metric_fn=dies_on_half, out=tmp_path,
+                workers=workers, progress=False)
+    status = {r["params"]["crank"]: (r["status"], r["error"]) for r in res.records}
+    assert status[0.5][0] == "failed" and "died" in status[0.5][1]
+    assert all(status[c] == ("ok", None) for c in (0.3, 0.7, 0.9)), status
