@@ -339,20 +339,16 @@ def _add_curve(cov: _Cover, mech: Mechanism, sysm: LoopSystem, curve: Curve,
     cov.add(Q, T, curve.closed)
 
 
-def _seeds(mech: Mechanism, rng: np.random.Generator, n: int, hold: dict[int, float] | None,
+def _seeds(mech: Mechanism, rng: np.random.Generator, n: int, hold: dict[str, float] | None,
            extra: list[np.ndarray] = (), limits: Callable | None = None) -> list[np.ndarray]:
-    """Assembled configurations from random guesses (with the held joints set), inside the
-    joint limits when ``limits`` is given."""
+    """Assembled configurations from random guesses (the joints in ``hold``, by name, set and
+    held), inside the joint limits when ``limits`` is given."""
     out = []
-    held_names = []
+    hold = hold or {}
     for g in [*extra, *[mech.random_configuration(rng) for _ in range(n)]]:
-        g = g.copy()
         if hold:
-            for jid, val in hold.items():
-                j = mech.joints[jid]
-                g = _set_joint(mech, g, j.name, val)
-                held_names = [mech.joints[i].name for i in hold]
-        res = assemble(mech, g, hold=held_names, max_iter=60)
+            g = mech.q_from_values(hold, "scan", require_all=False, base=g)
+        res = assemble(mech, g, hold=list(hold), max_iter=60)
         if res.is_closed() and (limits is None or limits(res.q)):
             out.append(res.q)
     return out
@@ -406,7 +402,7 @@ def _cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generat
     for c in grid:
         since = len(cov.q)
         extra = [_set_joint(mech, q, slice_joint.name, float(c)) for q in carry]
-        found = _seeds(mech, rng, seeds, {slice_joint.id - 1: float(c)}, extra, limits)
+        found = _seeds(mech, rng, seeds, {slice_joint.name: float(c)}, extra, limits)
         new_carry = []
         for q in found:
             if cov.near(q, 1.5 * h, since):
@@ -423,8 +419,8 @@ def _cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generat
 
 
 # ---------------------------------------------------------------------------- refinement
-def _refine(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray, P: np.ndarray,
-            tol: float) -> np.ndarray | None:
+def _refine(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray, P: np.ndarray
+            ) -> np.ndarray | None:
     """Refine a detection onto the singular set of ``kind``; None if it does not converge."""
     system = ExtendedSystem(mech, kind, generic, P)
     z, _res, ok = newton(system, system.start(q), tol=1e-13, max_iter=40)
@@ -437,8 +433,8 @@ def _refine(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray, P:
 
 
 def _refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
-                Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, tol: float,
-                radius: float) -> list[tuple[str, np.ndarray]]:
+                Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float
+                ) -> list[tuple[str, np.ndarray]]:
     """Refine detections, smallest σ first; a detection within ``radius`` of a refined point
     of its kind is the same crossing seen from a neighbouring sample and is skipped."""
     order = sorted(set(cands), key=lambda c: sig[c[0]][c[1]])
@@ -447,7 +443,7 @@ def _refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, i
     for kind, i in order:
         if seeds[kind] and mech.distances(Q[i], np.array(seeds[kind])).min() < radius:
             continue
-        qr = _refine(mech, generic, kind, Q[i], P, tol)
+        qr = _refine(mech, generic, kind, Q[i], P)
         if qr is None:
             continue
         seeds[kind].append(Q[i])
@@ -526,7 +522,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     cands = _candidates(sig, np.array(cov.curve), cov.closed) if method == "continuation" \
         else [(kind, i) for kind in KINDS if kind in sig
               for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0]]
-    refined = _refine_all(mech, generic, cands, Q, sig, P, tol, 2 * h)
+    refined = _refine_all(mech, generic, cands, Q, sig, P, 2 * h)
 
     # mobility 1: branch switching at bifurcation points, then re-detect on new curves
     if m == 1:
@@ -543,7 +539,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         Q = np.array(cov.q)
         sig = _sigmas(mech, generic, Q, np.array(cov.frames))
         refined = _refine_all(mech, generic, _candidates(sig, np.array(cov.curve), cov.closed),
-                              Q, sig, P, tol, 2 * h)
+                              Q, sig, P, 2 * h)
 
     # confirm with the classifier
     confirmed: list[tuple[str, np.ndarray, Classification]] = []
