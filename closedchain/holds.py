@@ -90,9 +90,21 @@ def parse_holds(texts: Sequence[str], mech: Mechanism, option: str = "--hold"
     return tuple(out)
 
 
-def ee_pose_coordinates(mech: Mechanism, M: pin.SE3) -> np.ndarray:
+def pose_coordinates(M: pin.SE3) -> np.ndarray:
     """``(x, y, z, roll, pitch, yaw)`` of a world placement [m, rad]."""
     return np.concatenate([M.translation, pin.rpy.matrixToRpy(M.rotation)])
+
+
+def ee_poses(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """:func:`pose_coordinates` of the end-effector frame at each row of ``Q``, shape
+    ``(N, 6)``."""
+    data = mech.model.createData()
+    Q = np.atleast_2d(Q)
+    out = np.empty((len(Q), 6))
+    for i, q in enumerate(Q):
+        pin.forwardKinematics(mech.model, data, q)
+        out[i] = pose_coordinates(pin.updateFramePlacement(mech.model, data, mech.ee_frame_id))
+    return out
 
 
 class HoldEquations:
@@ -130,7 +142,7 @@ class HoldEquations:
         else:
             pin.forwardKinematics(model, data, q)
         M = pin.updateFramePlacement(model, data, fid)
-        c = ee_pose_coordinates(self.mech, M)
+        c = pose_coordinates(M)
         if not jacobian:
             return c, None
         J = pin.getFrameJacobian(model, data, fid, _LWA)

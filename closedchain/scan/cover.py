@@ -192,14 +192,11 @@ def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     start = [assemble_nominal(mech).q]
     pending = seeds(mech, rng, n_seeds, fixed, start, limits, equations)
     hold_rng = np.random.default_rng(rng.integers(2**63))
-    for batch in (pending, None):
-        if batch is None and equations is not None:
-            break
-        todo = batch if batch is not None else held_joint_seeds(mech, hold_rng, limits)
-        for q in todo:
-            if not cov.near(q, 1.5 * h):
-                add_curve(cov, mech, sysm, trace_both(mech, sysm, q, h, limits), None,
-                          generic)
+    if equations is None:
+        pending += held_joint_seeds(mech, hold_rng, limits)
+    for q in pending:
+        if not cov.near(q, 1.5 * h):
+            add_curve(cov, mech, sysm, trace_both(mech, sysm, q, h, limits), None, generic)
     return cov
 
 

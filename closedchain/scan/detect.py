@@ -17,14 +17,13 @@ from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from .. import linalg
 from ..assembly import assemble
 from ..classify import TYPES, Classification, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, newton, tangent, trace
-from ..holds import Hold, HoldEquations
+from ..holds import Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
 from .cover import Limits
@@ -306,16 +305,6 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
     return points, branches
 
 
-def _ee_positions(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
-    """World positions [m] of the end-effector frame at each row of ``Q``."""
-    data = mech.model.createData()
-    out = np.empty((len(Q), 3))
-    for i, q in enumerate(Q):
-        pin.forwardKinematics(mech.model, data, q)
-        out[i] = pin.updateFramePlacement(mech.model, data, mech.ee_frame_id).translation
-    return out
-
-
 #: The spec's output names and the pose coordinates a hold names.
 _OUTPUT_POSE = {"x": "x", "y": "y", "z": "z", "rx": "roll", "ry": "pitch", "rz": "yaw"}
 
@@ -351,7 +340,7 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
     axes = free_positions(mech, hold)
     if axes is None:
         return None
-    c = _ee_positions(mech, nominal[None])[0, axes]
+    c = ee_poses(mech, nominal)[0, axes]
     # the centre of the slice itself may be singular (a slice that is singular throughout,
     # as the Gough-Stewart turned 90° about the vertical): then there is no free disk
     centre = [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
@@ -363,11 +352,11 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
     for p in points:
         if "actuator" in p.classification.types:
             q = mech.q_from_values(p.classification.q)
-            best = min(best, float(np.linalg.norm(_ee_positions(mech, q[None])[0, axes] - c)))
+            best = min(best, float(np.linalg.norm(ee_poses(mech, q)[0, axes] - c)))
     for b in branches:
         if "actuator" not in b.types or not len(b.q):
             continue
-        d = np.linalg.norm(_ee_positions(mech, b.q)[:, axes] - c, axis=1)
+        d = np.linalg.norm(ee_poses(mech, b.q)[:, axes] - c, axis=1)
         i = int(np.argmin(d))
         best = min(best, float(d[i]), _refined_distance(mech, generic, b, i, c, axes, P, h,
                                                         holds))
@@ -391,7 +380,7 @@ def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch,
     if len(pts) < 3:
         return math.inf
     Q = np.array([system.config(z) for z in pts])
-    d2 = np.sum((_ee_positions(mech, Q)[:, axes] - c) ** 2, axis=1)  # smooth along the locus
+    d2 = np.sum((ee_poses(mech, Q)[:, axes] - c) ** 2, axis=1)  # smooth along the locus
     k = int(np.argmin(d2))
     if 0 < k < len(d2) - 1:  # the vertex of the parabola through the three nearest
         lo, mid, hi = float(d2[k - 1]), float(d2[k]), float(d2[k + 1])

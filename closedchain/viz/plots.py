@@ -21,9 +21,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-import pinocchio as pin
 from matplotlib.colors import LogNorm
 
+from ..holds import ee_poses
 from ..mechanism import Mechanism
 from ..scan.results import ScanResult
 from ..scan.stack import SliceStack
@@ -181,15 +181,8 @@ def plot_actuator_space(mech: Mechanism, result: ScanResult, path: Path) -> Path
 def output_coordinates(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
     """The end effector's outputs as coordinates: position [m] for x y z, and the frame's
     roll / pitch / yaw [rad] (ZYX) for rx ry rz."""
-    data = mech.model.createData()
-    out = np.empty((len(Q), len(mech.outputs)))
-    for i, q in enumerate(np.atleast_2d(Q)):
-        pin.forwardKinematics(mech.model, data, q)
-        M = pin.updateFramePlacement(mech.model, data, mech.ee_frame_id)
-        rpy = pin.rpy.matrixToRpy(M.rotation)
-        vals = {"x": M.translation[0], "y": M.translation[1], "z": M.translation[2],
-                "rx": rpy[0], "ry": rpy[1], "rz": rpy[2]}
-        out[i] = [vals[o] for o in mech.outputs]
+    cols = ["x", "y", "z", "rx", "ry", "rz"]
+    out = ee_poses(mech, Q)[:, [cols.index(o) for o in mech.outputs]]
     return out
 
 
