@@ -210,7 +210,13 @@ MUTANTS: list[Mutant] = [
 ]
 
 #: Mutant id -> why it cannot change an observable result (left out of the score).
-EQUIVALENT: dict[str, str] = {}
+EQUIVALENT: dict[str, str] = {
+    "constraints-ee-scale":
+        "scaled_single's J_e is used only by the extended system's cheap residual (singular.py), "
+        "whose end-effector condition [H; D·J_e] y = 0 (or its left form) has the same zero set "
+        "for every positive diagonal row scaling D: the refined points are the same, only the "
+        "chord iterates differ (classification and detection use kinematics_batch, unmutated)",
+}
 
 #: Module (path prefix) -> the test files that guard it.
 TESTS: dict[str, list[str]] = {

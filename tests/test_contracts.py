@@ -147,6 +147,24 @@ def test_coarse_scan_finds_every_limit_position():
         assert min(abs(G.wrap(th - a)) + abs(G.wrap(ph - b)) for a, b in got) < 1e-8, got
 
 
+def test_nearest_singularity_to_the_nominal_pose():
+    """The crank-rocker's distance from its nominal pose to the nearest end-effector
+    singularity is the smallest of the joint-space distances to its four limit positions
+    (closed form), and there is no other type."""
+    mech = cc.load(CRANK_ROCKER)
+    r = scan(mech)
+    d = G.CRANK_ROCKER
+    nominal = mech.q_to_values(r.nominal)
+    dists = []
+    for stretched in (True, False):
+        th, ph = G.four_bar_crank_coupler_aligned(d["g"], d["a"], d["b"], d["c"], stretched)
+        for t, p in ((th, ph), (-th, -ph)):
+            v = G.four_bar_q(t, p, d["g"], d["a"])
+            dists.append(math.sqrt(sum(G.wrap(v[n] - nominal[n]) ** 2 for n in v)))
+    assert r.nearest["end_effector"] == pytest.approx(min(dists), abs=1e-7)
+    assert r.nearest["actuator"] is None and r.nearest["configuration_space"] is None
+
+
 @pytest.mark.parametrize("spec,resolution", [
     (MODELS / "five_bar" / "five_bar.toml", 12), (CRANK_ROCKER, 12),
     (FOUR_BAR / "parallelogram.toml", 12)], ids=["five_bar", "crank_rocker", "parallelogram"])
@@ -451,3 +469,27 @@ def test_a_locked_joint_locks_its_mimic_joint_with_the_multiplier(tmp_path):
     tip = data.oMf[mech.model.getFrameId("tip")].translation
     expect = [math.cos(0.3) + 0.8 * math.cos(1.0), math.sin(0.3) + 0.8 * math.sin(1.0), 0.0]
     np.testing.assert_allclose(tip, expect, atol=1e-12)
+
+
+def test_a_crank_rocker_is_free_of_actuator_singularities_all_round():
+    """A Grashof crank-rocker's crank turns fully in each assembly mode and drives it
+    everywhere (no actuator singularity): its whole actuated workspace is free."""
+    from closedchain.metrics import design_metrics
+
+    mech = cc.load(CRANK_ROCKER)
+    g = cc.generic_ranks(mech)
+    r = scan(mech)
+    assert r.counts()["actuator"] == {"points": 0, "branches": 0}
+    m = design_metrics(mech, g, r)
+    assert m["free_fraction"] == 1.0 and m["region_cells"] > 0
+
+
+@pytest.mark.parametrize("change", [{"resolution": 24}, {"seed": 1}])
+def test_a_store_of_another_resolution_or_seed_is_refused(tmp_path, change):
+    """The stored designs of a scan at another resolution (or seed) are other results:
+    the sweep refuses the folder instead of mixing them in."""
+    kw = {"designs": [{"crank": 0.4}], "out": tmp_path, "workers": 1, "progress": False,
+          "resolution": 16}
+    sweep(CRANK_ROCKER, **kw)
+    with pytest.raises(cc.ClosedChainError, match="differs in " + next(iter(change))):
+        sweep(CRANK_ROCKER, **{**kw, **change})
