@@ -252,9 +252,26 @@ def _parent_death_signal(sig: int) -> bool:
         return False
 
 
-def _watch_parent(parent: int, period: float) -> None:
-    """Exit this process once it is no longer the child of ``parent`` (runs in a thread)."""
-    while os.getppid() == parent:
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (a zombie counts: its children are reparented)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _orphaned(sweep_pid: int, ppid: int) -> bool:
+    """Whether this worker lost its sweep: reparented since it started (its parent is the
+    sweep with ``fork``, a fork server with ``forkserver``) or the sweep is gone."""
+    return os.getppid() != ppid or not _alive(sweep_pid)
+
+
+def _watch_parent(sweep_pid: int, ppid: int, period: float) -> None:
+    """Kill this process once it is orphaned (runs in a daemon thread)."""
+    while not _orphaned(sweep_pid, ppid):
         time.sleep(period)
     os.kill(os.getpid(), signal.SIGKILL)
 
@@ -265,13 +282,14 @@ def _worker_init(parent: int) -> None:
     Two independent ways, so that neither a SIGKILLed parent (which runs no clean-up) nor a
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
     parent-death signal (SIGKILL, Linux), and a daemon thread that kills the process when it
-    is reparented (nothing in a worker needs a clean-up). The check after ``prctl`` covers a
-    parent that died before it.
+    is reparented or the sweep's pid is gone (nothing in a worker needs a clean-up). The
+    check after ``prctl`` covers a sweep that died before it.
     """
+    ppid = os.getppid()
     _parent_death_signal(signal.SIGKILL)
-    if os.getppid() != parent:
+    if _orphaned(parent, ppid) or (ppid != parent and not _alive(ppid)):
         os.kill(os.getpid(), signal.SIGKILL)
-    threading.Thread(target=_watch_parent, args=(parent, WATCH_PERIOD), daemon=True,
+    threading.Thread(target=_watch_parent, args=(parent, ppid, WATCH_PERIOD), daemon=True,
                      name="closedchain-parent-watch").start()
 
 
