@@ -173,8 +173,8 @@ MUTANTS: list[Mutant] = [
       "    except ArithmeticError as exc:  # a crashed design is stored, the sweep goes on",
       "a metric raising ValueError aborts the sweep"),
     M("sweep-no-pdeathsig-no-watchdog", "closedchain/sweep.py",
-      "    _parent_death_signal(signal.SIGKILL)\n    if os.getppid() != parent:",
-      "    return\n    if os.getppid() != parent:",
+      "    _parent_death_signal(signal.SIGKILL)\n    if _orphaned(parent, ppid)",
+      "    return\n    if _orphaned(parent, ppid)",
       "workers neither ask for a parent-death signal nor watch their parent"),
     M("sweep-signature-resolution", "closedchain/sweep.py",
       '"resolution": resolution, "seed": seed,', '"seed": seed,',
@@ -210,7 +210,13 @@ MUTANTS: list[Mutant] = [
 ]
 
 #: Mutant id -> why it cannot change an observable result (left out of the score).
-EQUIVALENT: dict[str, str] = {}
+EQUIVALENT: dict[str, str] = {
+    "constraints-ee-scale":
+        "scaled_single's J_e is used only by the extended system's cheap residual (singular.py), "
+        "whose end-effector condition [H; D·J_e] y = 0 (or its left form) has the same zero set "
+        "for every positive diagonal row scaling D: the refined points are the same, only the "
+        "chord iterates differ (classification and detection use kinematics_batch, unmutated)",
+}
 
 #: Module (path prefix) -> the test files that guard it.
 TESTS: dict[str, list[str]] = {
