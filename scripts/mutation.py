@@ -142,8 +142,8 @@ MUTANTS: list[Mutant] = [
       "    sysm = LoopSystem(mech)\n    before = cov.n_curves\n    for qs in points[:0]:",
       "bifurcation branch switching skipped"),
     M("scan-no-held-seeds", "closedchain/scan/cover.py",
-      "        todo = batch if batch is not None else held_joint_seeds(mech, hold_rng, limits)",
-      "        todo = batch if batch is not None else []", "held-joint seeds dropped"),
+      "        pending += held_joint_seeds(mech, hold_rng, limits)",
+      "        pending += []", "held-joint seeds dropped"),
     M("scan-no-sphere-seeds", "closedchain/scan/cover.py",
       "    if k <= generic.mobility:\n        return []",
       "    if True:\n        return []", "sphere seeds at bifurcations dropped"),
@@ -172,7 +172,7 @@ MUTANTS: list[Mutant] = [
       "    except Exception as exc:  # a crashed design is stored, the sweep goes on",
       "    except ArithmeticError as exc:  # a crashed design is stored, the sweep goes on",
       "a metric raising ValueError aborts the sweep"),
-    M("sweep-no-pdeathsig-no-watchdog", "closedchain/sweep.py",
+    M("sweep-no-pdeathsig-no-watchdog", "closedchain/processes.py",
       "    _parent_death_signal(signal.SIGKILL)\n    if _orphaned(parent, ppid)",
       "    return\n    if _orphaned(parent, ppid)",
       "workers neither ask for a parent-death signal nor watch their parent"),
@@ -240,6 +240,7 @@ TESTS: dict[str, list[str]] = {
     "closedchain/metrics/": ["tests/test_contracts.py", "tests/test_sweep.py",
                              "tests/test_architecture.py"],
     "closedchain/sweep.py": ["tests/test_contracts.py", "tests/test_sweep.py"],
+    "closedchain/processes.py": ["tests/test_sweep.py"],
     "closedchain/spec.py": ["tests/test_validation.py", "tests/test_cli.py",
                             "tests/test_properties.py"],
     "closedchain/cli.py": ["tests/test_validation.py", "tests/test_cli.py",
@@ -260,6 +261,8 @@ def check(mutants: list[Mutant]) -> None:
         n = (ROOT / m.file).read_text().count(m.old)
         if n != 1:
             raise SystemExit(f"mutant {m.id}: the snippet occurs {n} times in {m.file}")
+        if not any(m.file.startswith(prefix) for prefix in TESTS):
+            raise SystemExit(f"mutant {m.id}: no tests mapped for {m.file} in TESTS")
 
 
 def run_one(m: Mutant, work: Path, timeout: float, workers: str) -> tuple[str, float, str]:

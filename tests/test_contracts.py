@@ -493,3 +493,16 @@ def test_a_store_of_another_resolution_or_seed_is_refused(tmp_path, change):
     sweep(CRANK_ROCKER, **kw)
     with pytest.raises(cc.ClosedChainError, match="differs in " + next(iter(change))):
         sweep(CRANK_ROCKER, **{**kw, **change})
+
+
+def test_mutation_script_mutants_still_apply():
+    """Every hand-made mutant of scripts/mutation.py still matches the code exactly once
+    and has tests mapped to its module (a refactor must update the mutant, not orphan it)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "scripts" / "mutation.py"
+    p = subprocess.run([sys.executable, str(script), "--list"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr or p.stdout
+    assert len(p.stdout.splitlines()) >= 40
