@@ -248,6 +248,11 @@ TESTS: dict[str, list[str]] = {
 }
 
 
+#: The suite's check that this script's mutants still apply: in a mutated copy it fails by
+#: construction (the mutant's snippet is gone), so it must not count as killing the mutant.
+SELF_TEST = "tests/test_contracts.py::test_mutation_script_mutants_still_apply"
+
+
 def tests_for(file: str) -> list[str]:
     for prefix, tests in TESTS.items():
         if file.startswith(prefix):
@@ -272,7 +277,7 @@ def run_one(m: Mutant, work: Path, timeout: float, workers: str) -> tuple[str, f
     path.write_text(original.replace(m.old, m.new))
     env = {**os.environ, "PYTHONPATH": str(work), "PYTHONDONTWRITEBYTECODE": "1"}
     cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-n", workers,
-           *tests_for(m.file)]
+           "--deselect", SELF_TEST, *tests_for(m.file)]
     t0 = time.time()
     try:
         p = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True,
