@@ -11,11 +11,14 @@ nondimensional joint-space part of z.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
+from . import linalg
 from .constraints import scaled_residual, scaled_single
 from .mechanism import Mechanism
 
@@ -25,6 +28,9 @@ class System(Protocol):
 
     n: int  #: tangent dimension of the unknowns
     cheap_jacobian: bool  #: a Jacobian costs about a residual (use full Newton, not chord)
+    #: well-conditioned bordered systems: solve them by the normal equations
+    #: (:func:`closedchain.linalg.lsq_operator`) instead of a pseudo-inverse
+    normal_equations: bool
 
     def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Residual F(z) and Jacobian J(z) (columns: tangent coordinates)."""
@@ -97,27 +103,40 @@ def newton(system: System, z: np.ndarray, *, extra: tuple[np.ndarray, np.ndarray
     pinv = None
     if J0 is not None:
         A = J0 if extra is None else np.vstack([J0, extra[0][None]])
-        pinv = np.linalg.pinv(A)
+        pinv = _solver(A, extra is not None and system.normal_equations)
         F = res(z)
     else:
         F, J = full(z)
-        pinv = np.linalg.pinv(J)
-    nrm = float(np.linalg.norm(F))
+        pinv = _solver(J, extra is not None and system.normal_equations)
+    nrm = math.sqrt(float(F @ F))
     for _ in range(max_iter):
         if nrm <= tol:
             return z, nrm, True
         dz = -(pinv @ F)
-        if not np.all(np.isfinite(dz)):
+        if not math.isfinite(float(dz @ dz)):
             return z, nrm, False
         z_new = system.retract(z, dz)
         F_new = res(z_new)
-        n_new = float(np.linalg.norm(F_new))
+        n_new = math.sqrt(float(F_new @ F_new))
         if n_new > 0.25 * nrm and n_new > tol:  # slow: refresh the Jacobian
             F_new, J = full(z_new)
-            pinv = np.linalg.pinv(J)
-            n_new = float(np.linalg.norm(F_new))
+            pinv = _solver(J, extra is not None and system.normal_equations)
+            n_new = math.sqrt(float(F_new @ F_new))
         z, F, nrm = z_new, F_new, n_new
     return z, nrm, nrm <= tol
+
+
+def _solver(A: np.ndarray, normal: bool) -> np.ndarray:
+    """The Gauss–Newton step operator of A: with ``normal`` (a bordered system -- the
+    curve's equations and one row across it, full column rank at a regular point of the
+    curve -- of a well-conditioned system) :func:`closedchain.linalg.lsq_operator`;
+    otherwise the pseudo-inverse: for a projection onto the solution set (rank-deficient by
+    the curve's dimension) its minimum-norm step does not drift along the set, and for the
+    extended systems (finite-difference Jacobians, conditioning squared by the normal
+    equations) it keeps the feet of perpendiculars to 1e-6."""
+    if normal and A.shape[0] >= A.shape[1]:
+        return linalg.lsq_operator(A)
+    return np.linalg.pinv(A)
 
 
 def tangent(system: System, z: np.ndarray, t_prev: np.ndarray | None = None,
@@ -128,11 +147,9 @@ def tangent(system: System, z: np.ndarray, t_prev: np.ndarray | None = None,
     if t_prev is None:
         t = np.linalg.svd(J, full_matrices=True)[2][-1]
     else:
-        A = np.vstack([J, t_prev[None]])
-        b = np.zeros(A.shape[0])
-        b[-1] = 1.0
-        t = np.linalg.lstsq(A, b, rcond=None)[0]
-    return t / np.linalg.norm(t)
+        # least squares of [J; t_prevᵀ] t = [0; 1]: the last column of the step operator
+        t = _solver(np.vstack([J, t_prev[None]]), system.normal_equations)[:, -1]
+    return t / math.sqrt(float(t @ t))
 
 
 def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_points: int = 20000,
@@ -205,12 +222,14 @@ class Equations(Protocol):
 
     size: int
 
-    def residual(self, q: np.ndarray) -> np.ndarray:
-        """h(q)."""
+    def residual(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """h(q); ``data``, if given, already holds q's joint placements (reused)."""
         ...
 
-    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """h(q) and ∂h/∂v, shape ``(size, nv)``."""
+    def evaluate(self, q: np.ndarray, data: pin.Data | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """h(q) and ∂h/∂v, shape ``(size, nv)``; ``data``, if given, already holds q's joint
+        Jacobians (reused)."""
         ...
 
 
@@ -224,6 +243,7 @@ class LoopSystem:
     """
 
     cheap_jacobian = True
+    normal_equations = True
 
     def __init__(self, mech: Mechanism, held_v: np.ndarray | None = None,
                  extra: Equations | None = None) -> None:
@@ -238,14 +258,16 @@ class LoopSystem:
 
     def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r, H, _ = scaled_single(self.mech, z)
-        if self.extra is not None:
-            rh, Jh = self.extra.evaluate(z)
+        if self.extra is not None:  # on the Jacobians scaled_single left in the workspace
+            rh, Jh = self.extra.evaluate(z, self.mech.workspace())
             r, H = np.concatenate([r, rh]), np.vstack([H, Jh])
         return r, H[:, self.free]
 
     def residual(self, z: np.ndarray) -> np.ndarray:
         r = scaled_residual(self.mech, z)
-        return r if self.extra is None else np.concatenate([r, self.extra.residual(z)])
+        if self.extra is None:
+            return r
+        return np.concatenate([r, self.extra.residual(z, self.mech.workspace())])
 
     def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
         v = np.zeros(self.mech.nv)

@@ -131,55 +131,84 @@ class HoldEquations:
         self._angle = np.array([(h.kind == "pose" and POSE_COORDINATES.index(h.name) >= 3)
                                 or (h.kind == "joint" and mech.joint(h.name).is_angle)
                                 for h in self.holds], dtype=bool)
+        self._angle_rows = np.flatnonzero(self._angle).tolist()
         L = mech.length_scale
         self._scale = np.where(self._angle, 1.0, 1.0 / L)
         self._data = mech.model.createData()
 
-    def _pose_of(self, q: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        model, data, fid = self.mech.model, self._data, self.mech.ee_frame_id
-        if jacobian:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.forwardKinematics(model, data, q)
-        M = pin.updateFramePlacement(model, data, fid)
-        c = pose_coordinates(M)
+    @property
+    def angles(self) -> np.ndarray:
+        """Which holds are angles (wrapped residuals), shape ``(size,)`` bool."""
+        return self._angle
+
+    def _pose_of(self, q: np.ndarray, jacobian: bool, data: pin.Data | None
+                 ) -> tuple[np.ndarray, np.ndarray | None]:
+        model, fid = self.mech.model, self.mech.ee_frame_id
+        if data is None:
+            data = self._data
+            if jacobian:
+                pin.computeJointJacobians(model, data, q)
+            else:
+                pin.forwardKinematics(model, data, q)
+        c = pose_coordinates(pin.updateFramePlacement(model, data, fid))
         if not jacobian:
             return c, None
         J = pin.getFrameJacobian(model, data, fid, _LWA)
         Jr = pin.rpy.computeRpyJacobianInverse(c[3:], pin.WORLD) @ J[3:]
         return c, np.vstack([J[:3], Jr])
 
-    def values(self, q: np.ndarray) -> np.ndarray:
-        """The held coordinates' values at ``q`` [m, rad] (angles as the joints or the RPY
-        convention give them)."""
+    def _read(self, q: np.ndarray, pose: np.ndarray | None) -> np.ndarray:
         out = np.zeros(self.size)
         for i, j in self._joints:
             out[i] = math.atan2(q[j.idx_q + 1], q[j.idx_q]) if j.kind == "continuous" \
                 else q[j.idx_q]
-        if self._pose:
-            c, _ = self._pose_of(q, False)
+        if pose is not None:
             for i, k in self._pose:
-                out[i] = c[k]
+                out[i] = pose[k]
         return out
 
-    def residual(self, q: np.ndarray) -> np.ndarray:
-        """h(q), nondimensional."""
-        d = self.values(q) - self._values
-        d[self._angle] = (d[self._angle] + math.pi) % (2 * math.pi) - math.pi
+    def _residual(self, values: np.ndarray) -> np.ndarray:
+        d = values - self._values
+        for i in self._angle_rows:  # wrapped into [-π, π)
+            d[i] = (float(d[i]) + math.pi) % (2 * math.pi) - math.pi
         return d * self._scale
 
-    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """h(q) and its Jacobian (rows: holds; columns: nondimensional tangent coordinates)."""
+    def values(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """The held coordinates' values at ``q`` [m, rad] (angles as the joints or the RPY
+        convention give them).
+
+        Args:
+            q: Configuration, shape ``(nq,)``.
+            data: A ``pin.Data`` of the mechanism already holding ``q``'s joint placements
+                (``forwardKinematics``), to reuse; default: computed here.
+        """
+        pose = self._pose_of(q, False, data)[0] if self._pose else None
+        return self._read(q, pose)
+
+    def residual(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """h(q), nondimensional (``data`` as in :meth:`values`)."""
+        return self._residual(self.values(q, data))
+
+    def evaluate(self, q: np.ndarray, data: pin.Data | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """h(q) and its Jacobian (rows: holds; columns: nondimensional tangent coordinates).
+
+        Args:
+            q: Configuration, shape ``(nq,)``.
+            data: A ``pin.Data`` already holding ``q``'s joint Jacobians
+                (``computeJointJacobians``), to reuse; default: computed here.
+        """
         J = np.zeros((self.size, self.mech.nv))
         for i, j in self._joints:
             J[i, j.idx_v] = 1.0
+        pose = None
         if self._pose:
-            _, Jp = self._pose_of(q, True)
+            pose, Jp = self._pose_of(q, True, data)
             assert Jp is not None
             for i, k in self._pose:
                 J[i] = Jp[k]
         J = J * self._scale[:, None] / self.mech.v_scale[None, :]
-        return self.residual(q), J
+        return self._residual(self._read(q, pose)), J
 
 
 def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold], *,

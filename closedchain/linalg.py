@@ -33,6 +33,20 @@ def null_space(vt: np.ndarray, rank: np.ndarray | int) -> np.ndarray:
     return np.swapaxes(vt[:, int(rank):, :], 1, 2)
 
 
+def lsq_operator(A: np.ndarray) -> np.ndarray:
+    """P (n × m) with P b the least-squares solution of A x = b, for one small A (m × n).
+
+    The corrector's and tangent's linear algebra: P = (AᵀA + λI)⁻¹Aᵀ, the normal equations
+    with a Tikhonov term λ = 1e-15·tr(AᵀA) (so an A without full column rank, e.g. at a
+    bifurcation, still gives a finite, nearly minimum-norm step). For A of full column rank
+    it equals the pseudo-inverse to ≈ cond(A)²·1e-16 relative, and costs one small inverse
+    instead of an SVD: a Newton step needs no more (it converges on the residual).
+    """
+    M = A.T @ A
+    M.flat[:: M.shape[0] + 1] += 1e-15 * float(np.trace(M)) + 1e-300  # the diagonal
+    return np.linalg.inv(M) @ A.T
+
+
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
     """Orthonormal basis (columns, shape ``(n, n - rank)``) of the null space of one ``H``
     given its rank."""

@@ -53,6 +53,7 @@ class ExtendedSystem:
         na, nout = len(mech.actuated_v), len(mech.outputs)
         self.nv = mech.nv
         self.cheap_jacobian = False
+        self.normal_equations = False
         if kind == "actuator":
             self.form = "right" if na >= m else "left"
             self.nm = na
@@ -149,7 +150,10 @@ class ExtendedSystem:
         else:
             ny = y
         F = np.concatenate([r[0], c, [0.5 * (ny @ ny - 1.0)]])
-        return F if self.holds is None else np.concatenate([F, self.holds.residual(q)])
+        if self.holds is None:
+            return F
+        # scaled_single left q's joint placements in the workspace
+        return np.concatenate([F, self.holds.residual(q, self.mech.workspace())])
 
     def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
         q, y = self.split(z)

@@ -6,6 +6,16 @@
 For scale (issue #3): CuikSuite reports 2.5 s for a four-bar's position analysis and 325 s for
 the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: four-bar
 < 0.5 s, five-bar < 5 s at the default resolution.
+
+Slices (issue #10): the shipped 3-RPR at constant orientation (``--hold yaw=0.5``, target
+< 1 s) and a 21-slice yaw stack on one worker (target < 10 s; CuikSuite: 157 s for the 3-RPR
+workspace with its singularities on this machine class), each with the split of its time by
+stage (from one profiled run: shares of the profiled total). Profile of the slice
+(2026-12-14, cProfile, tottime): the Pinocchio-and-Python work of one configuration at a
+time in the tracer -- ``constraints._compute`` (frame Jacobians), the loop types'
+``evaluate``/``residual``, the hold residuals and the 7 × 7 normal-equation inverses of the
+corrector -- each a few percent; no single hot spot. What is left to gain is batching
+(issue #13): advancing many curves per numpy call.
 """
 
 from __future__ import annotations
@@ -16,10 +26,13 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")  # one core, as the targets say
 
 import argparse  # noqa: E402
+import math  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
@@ -27,7 +40,64 @@ sys.path.insert(0, str(ROOT / "scripts"))
 from make_models import five_bar_point  # noqa: E402
 
 import closedchain as cc  # noqa: E402
+from closedchain.holds import parse_holds  # noqa: E402
 from closedchain.scan import scan  # noqa: E402
+from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
+
+#: The stages of a scan, by the function that does each (module, name).
+STAGES = [("closedchain/scan/cover.py", "seeds", "seeds (assembly)"),
+          ("closedchain/scan/cover.py", "trace_both", "cover (tracing)"),
+          ("closedchain/scan/cover.py", "add_curve", "cover (tangent frames)"),
+          ("closedchain/scan/detect.py", "sigmas", "detection (sigma_min)"),
+          ("closedchain/scan/detect.py", "refine_all", "refinement"),
+          ("closedchain/scan/detect.py", "singular_sets", "singular curves"),
+          ("closedchain/scan/detect.py", "free_radius", "free radius")]
+
+
+def stage_split(run: Callable[[], Any]) -> str:
+    """One profiled call of ``run``: each stage's share of the profiled total."""
+    import cProfile
+    import pstats
+
+    pr = cProfile.Profile()
+    pr.enable()
+    run()
+    pr.disable()
+    st = pstats.Stats(pr).stats  # type: ignore[attr-defined]
+    total = max(v[3] for v in st.values())
+    parts = []
+    for file, name, label in STAGES:
+        cum = sum(v[3] for (f, _, fn), v in st.items() if f.endswith(file) and fn == name)
+        if cum:
+            parts.append(f"{label} {100 * cum / total:.0f} %")
+    return ", ".join(parts)
+
+
+def best_of(repeat: int, run: Callable[[], Any]) -> tuple[float, Any]:
+    """Fastest wall time of ``repeat`` calls, and the last result."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = run()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def bench_slices(repeat: int) -> None:
+    """The 3-RPR at constant orientation, one slice and a 21-slice stack (one worker)."""
+    spec = ROOT / "models/three_rpr/three_rpr.toml"
+    mech = cc.load(spec)
+    hold = parse_holds(["yaw=0.5"], mech)
+    dt, r = best_of(repeat, lambda: scan(mech, hold=hold))
+    n = len(r.cover.q)
+    print(f"\n3-RPR slice yaw=0.5: {dt:.2f} s, {n} cover samples, "
+          f"{len(r.singular_branches)} branches, "
+          f"free radius {r.free_radius:.4f} m")
+    print(f"  split: {stage_split(lambda: scan(mech, hold=hold))}")
+    axis = SliceAxis("yaw", -1.0, 1.0, 21)
+    dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1))
+    print(f"3-RPR stack of 21 yaw slices, 1 worker: {dt:.1f} s "
+          f"({dt / 21:.2f} s per slice)")
 
 
 def equal_links_five_bar(tmp: Path) -> Path:
@@ -45,7 +115,11 @@ def equal_links_five_bar(tmp: Path) -> Path:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per model (best is reported)")
+    ap.add_argument("--only", choices=["mobility-2", "slices"], help="one part of the bench")
     args = ap.parse_args()
+    if args.only == "slices":
+        bench_slices(args.repeat)
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         specs = [ROOT / "models/four_bar/crank_rocker.toml",
                  ROOT / "models/four_bar/parallelogram.toml",
@@ -67,6 +141,8 @@ def main() -> int:
             n = len(r.cover.q) + sum(len(b.configurations) for b in r.singular_branches)
             print(f"{mech.name:<24} {best:>8.3f} {n:>8d} {n / best:>10.0f} "
                   f"{len(r.singular_points):>7d} {len(r.singular_branches):>8d}")
+    if args.only is None:
+        bench_slices(args.repeat)
     return 0
 
 

@@ -353,13 +353,20 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
         if "actuator" in p.classification.types:
             q = mech.q_from_values(p.classification.q)
             best = min(best, float(np.linalg.norm(ee_poses(mech, q)[0, axes] - c)))
+    near = []
     for b in branches:
         if "actuator" not in b.types or not len(b.q):
             continue
-        d = np.linalg.norm(ee_poses(mech, b.q)[:, axes] - c, axis=1)
-        i = int(np.argmin(d))
-        best = min(best, float(d[i]), _refined_distance(mech, generic, b, i, c, axes, P, h,
-                                                        holds))
+        X = ee_poses(mech, b.q)[:, axes]
+        d = np.linalg.norm(X - c, axis=1)
+        gap = float(np.linalg.norm(np.diff(X, axis=0), axis=1).max()) if len(X) > 1 else 0.0
+        near.append((float(d.min()), gap, b, int(np.argmin(d))))
+    # nearest first; a branch none of whose points between samples (at most a sample gap
+    # from one) can come closer than the best refined distance is not refined
+    for d_min, gap, b, i in sorted(near, key=lambda x: x[0]):
+        best = min(best, d_min)
+        if d_min - gap < best:
+            best = min(best, _refined_distance(mech, generic, b, i, c, axes, P, h, holds))
     return None if not math.isfinite(best) else best
 
 
