@@ -65,6 +65,7 @@ from .exceptions import (
 )
 from .loops import LoopType, UnknownLoopType
 from .mechanism import Mechanism, load
+from .modes import ModesResult, modes
 from .scan import ScanResult, read_scan, scan
 from .spec import MechanismSpec, load_spec
 from .summary import MechanismInfo, describe
@@ -73,11 +74,11 @@ from .sweep import Range, SweepResult, read_results, sweep
 __all__ = [
     "DEFAULT_TOL", "AssemblyResult", "CannotAssemble", "Classification", "ClosedChainError",
     "ConfigurationError", "FrameNotFound", "GenericRanks", "JointNotFound", "Kinematics",
-    "LoopType", "Mechanism", "MechanismInfo", "MechanismSpec", "NotAssembled", "OutputError",
-    "ParameterError", "Range", "ScanResult", "SpecError", "StaleError", "StructureError",
-    "SweepError", "SweepResult", "URDFError", "UnknownLoopType", "assemble",
+    "LoopType", "Mechanism", "MechanismInfo", "MechanismSpec", "ModesResult", "NotAssembled",
+    "OutputError", "ParameterError", "Range", "ScanResult", "SpecError", "StaleError",
+    "StructureError", "SweepError", "SweepResult", "URDFError", "UnknownLoopType", "assemble",
     "assemble_nominal", "assemble_request", "classify", "classify_batch", "closure_residual",
     "constraint_jacobian", "describe", "end_effector_jacobian", "generic_ranks", "kinematics",
-    "kinematics_batch", "load", "load_spec", "read_results", "read_scan", "residual", "scan",
-    "sweep", "tangent_space",
+    "kinematics_batch", "load", "load_spec", "modes", "read_results", "read_scan", "residual",
+    "scan", "sweep", "tangent_space",
 ]

@@ -104,6 +104,43 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_modes(args: argparse.Namespace) -> int:
+    from .holds import parse_holds
+    from .modes import modes
+    from .report import modes_text
+
+    mech = load(args.spec)
+    hold = parse_holds(args.hold, mech)
+    if not hold:
+        raise ConfigurationError("--hold", "give the coordinates to hold (the actuated joints "
+                                           "for the assembly modes, the end-effector pose "
+                                           "for the working modes)")
+    ref = None
+    if args.q:
+        ref = mech.q_from_values(parse_values(args.q, "--q"), "--q", require_all=True)
+    generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
+    _refuse_outside_limits(mech, hold, args.ignore_limits)
+    result = modes(mech, hold, generic, resolution=args.resolution, seed=args.seed,
+                   limits=not args.ignore_limits, tol=args.tol, reference=ref)
+    print(_dump(result.to_json()) if args.json else modes_text(result, mech))
+    return 0
+
+
+def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Any], ignore: bool) -> None:
+    """A joint held outside its URDF limits has no mode by construction: say so."""
+    if ignore:
+        return
+    for h in hold:
+        if h.kind != "joint":
+            continue
+        j = mech.joint(h.name)
+        if j.limited and not (j.lower <= h.value <= j.upper):
+            raise ConfigurationError(
+                f"--hold {h.name}={h.value:g}",
+                f"outside the joint's limits [{j.lower:g}, {j.upper:g}] (--ignore-limits to "
+                "lift them)")
+
+
 def cmd_scan(args: argparse.Namespace) -> int:
     from .report import scan_text
     from .scan import prepare_output, scan, write_results
@@ -500,6 +537,27 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scan each design's slice with these values held (as scan --hold); "
                          "--metric free_radius then ranks designs by their free disk")
     pw.set_defaults(func=cmd_sweep)
+
+    pm = sub.add_parser("modes", help="every assembly or working mode under holds",
+                        description="Every configuration that closes the loops with the "
+                                    "holds: hold the actuated joints for the assembly modes "
+                                    "(forward kinematics), the end-effector pose for the "
+                                    "working modes (inverse kinematics).")
+    pm.add_argument("spec", help="mechanism spec (TOML)")
+    pm.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
+                    help="keep a joint or an end-effector pose coordinate (x y z [m], roll "
+                         "pitch yaw [rad]) at a value; repeat until the slice mobility is 0")
+    pm.add_argument("--q", metavar="JSON",
+                    help="a configuration {joint: value} (or @file): the nearest mode is "
+                         "marked (default: the nominal pose)")
+    pm.add_argument("--resolution", type=_resolution, metavar="R",
+                    help="continuation steps per full turn along the traced slice "
+                         "(default 256)")
+    pm.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    pm.add_argument("--ignore-limits", action="store_true", help="ignore URDF joint limits")
+    pm.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    pm.add_argument("--json", action="store_true", help="print one JSON object")
+    pm.set_defaults(func=cmd_modes)
 
     pr = sub.add_parser("sweep-results", help="print the records of a sweep",
                         description="Print one record per design of a sweep folder.")

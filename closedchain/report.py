@@ -1,4 +1,4 @@
-"""Human-readable text for ``info``, ``analyze`` and ``scan`` (the JSON comes from the
+"""Human-readable text for ``info``, ``analyze``, ``scan`` and ``modes`` (the JSON comes from the
 dataclasses)."""
 
 from __future__ import annotations
@@ -9,6 +9,8 @@ from .classify import TYPES, Classification
 from .summary import MechanismInfo
 
 if TYPE_CHECKING:  # the scan package imports this module's labels; no cycle at run time
+    from .mechanism import Mechanism
+    from .modes import ModesResult
     from .scan.results import ScanResult
     from .scan.stack import SliceStack
 
@@ -176,4 +178,28 @@ def stack_text(stack: SliceStack) -> str:
         lines.append(f"  {name}={v:<8.4g} {sets}{radius}")
     if stack.free_radius is not None:
         lines.append(f"  smallest free radius over the slices: {stack.free_radius:.4g} m")
+    return "\n".join(lines)
+
+
+def modes_text(result: ModesResult, mech: Mechanism) -> str:
+    """The text of ``closedchain modes``: a table, one row a mode."""
+    held = "  ".join(f"{h.name}={h.value:g}" for h in result.hold)
+    lines = [f"{result.mechanism}: {result.count} mode{'s' if result.count != 1 else ''} "
+             f"with {held} held"
+             + ("" if result.distinct_outputs in (None, result.count) else
+                f" ({result.distinct_outputs} distinct end-effector output values)")
+             + ("" if result.complete else " (not complete: a traced curve ended where it "
+                                           "could not be followed, see --json)"),
+             f"  method: {result.method}"]
+    if not result.modes:
+        return "\n".join(lines)
+    free = [n for n in mech.joint_names if n not in {h.name for h in result.hold}]
+    head = f"  {'#':>3}  {'singularity':<28} {'σ_act':>8} {'σ_ee':>8}  joints"
+    lines.append(head)
+    for i, c in enumerate(result.modes):
+        kinds = ", ".join(type_labels(c)) or "regular"
+        mark = "  ← nearest" if i == result.nearest else ""
+        joints = _values({k: c.q[k] for k in free if k in c.q}, "+.3f")
+        lines.append(f"  {i:>3}  {kinds:<28} {_fmt(c.sigma_min.actuator, '8.2g')} "
+                     f"{_fmt(c.sigma_min.end_effector, '8.2g')}  {joints}{mark}")
     return "\n".join(lines)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -12,7 +12,7 @@ from ..assembly import assemble_nominal
 from ..classify import DEFAULT_TOL, TYPES, GenericRanks, generic_ranks
 from ..constraints import kinematics_batch
 from ..exceptions import CannotAssemble, ConfigurationError, StructureError
-from ..holds import Hold, HoldEquations, joint_holds, slice_mobility
+from ..holds import Hold, HoldEquations, joint_holds, parse_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
 from .cover import (
@@ -41,7 +41,7 @@ MAX_ROUNDS = 8
 
 def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: int | None = None,
          seed: int = 0, limits: bool = True, tol: float = DEFAULT_TOL, quiet: bool = True,
-         hold: Sequence[Hold] = ()) -> ScanResult:
+         hold: Sequence[Hold] | Mapping[str, float] = ()) -> ScanResult:
     """Map the configuration space of ``mech`` (or the slice cut by ``hold``) and find all
     its singular sets.
 
@@ -54,7 +54,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         limits: Respect the URDF joint limits.
         tol: Relative singular-value tolerance.
         quiet: No progress bar.
-        hold: Joints and end-effector pose coordinates kept at values
+        hold: Joints and end-effector pose coordinates kept at values, as
+            ``{name: value}`` [m, rad] (e.g. ``{"yaw": 0.5}``) or parsed holds
             (:func:`closedchain.holds.parse_holds`); the slice they leave must have mobility
             1 or 2. Every configuration is still classified as one of the unheld mechanism.
 
@@ -64,6 +65,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         ConfigurationError: The holds leave a slice mobility other than 1 or 2.
         StaleError: ``generic`` was measured for another mechanism or older parameters.
     """
+    if isinstance(hold, Mapping):
+        hold = parse_holds([f"{k}={float(v)!r}" for k, v in hold.items()], mech, "hold")
     rng = np.random.default_rng(seed)
     generic = generic or generic_ranks(mech, tol=tol, seed=seed)
     mech.check_current(generic.stamp, "the generic ranks")

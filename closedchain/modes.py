@@ -1,0 +1,280 @@
+"""Every assembly mode and working mode: all configurations that close the loops and meet
+holds that leave slice mobility 0.
+
+Hold the actuated joints and the solutions are the *assembly modes* (forward kinematics);
+hold the end-effector pose and they are the *working modes* (inverse kinematics).
+
+Method (``slice-continuation``): one hold is released, so that the others leave a slice of
+mobility 1 -- a set of curves. That slice is covered on every branch its seeds reach, by
+the scan's own cover (:func:`closedchain.scan.cover.cover_curves`: random and held-joint
+seeds, each curve traced until it closes or ends at a joint limit). The solutions are the
+points of those curves where the released coordinate takes its held value: every sign
+change of the released coordinate's residual between consecutive samples (and every local
+minimum of its magnitude, for a curve that only touches the value) is refined by Newton on
+the loops and all the holds, and the refined configurations are kept once each (revolute
+angles modulo 2π).
+
+``complete`` says what this guarantees: every curve of the slice that the cover found was
+followed to its end (closed, or at a joint limit) and each crossing on it refined. It is
+not a proof that no branch of the slice was missed (that needs interval methods, as
+CuikSuite's branch-and-prune): a branch that no seed reached would be missed. The tests
+compare the counts with geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .assembly import assemble, assemble_nominal
+from .classify import DEFAULT_TOL, Classification, GenericRanks, classify_batch, generic_ranks
+from .exceptions import ConfigurationError
+from .holds import (
+    Hold,
+    HoldEquations,
+    ee_poses,
+    holds_json,
+    joint_holds,
+    parse_holds,
+    slice_mobility,
+)
+from .mechanism import Mechanism
+
+#: Continuation steps per full turn along the released slice (as a mobility-1 scan).
+DEFAULT_RESOLUTION = 256
+#: Closure tolerance of a refined mode (nondimensional residual of loops and holds).
+MODE_TOL = 1e-10
+#: Two refined modes closer than this (nondimensional joint space) are one mode.
+SAME_MODE = 1e-6
+
+
+@dataclass(frozen=True)
+class ModesResult:
+    """The modes of a mechanism under holds.
+
+    Attributes:
+        mechanism: The mechanism's name.
+        hold: The holds.
+        released: The hold released to trace the slice curves.
+        modes: One ``analyze`` record per mode, in the order of :attr:`configurations`.
+        configurations: The modes, shape ``(count, nq)``, read-only.
+        complete: Every traced curve of the released slice closed or ended at a joint
+            limit, and every crossing on it was refined (see the module docstring for what
+            this does and does not guarantee).
+        method: How the modes were found.
+        nearest: Index of the mode nearest the reference configuration (``None`` without
+            modes).
+        curves: Curves traced on the released slice.
+        distinct_outputs: How many different end-effector output values the modes have
+            (``None`` without an end effector): fewer than the modes where several joint
+            configurations carry the platform to one pose (the elbows of a working-mode
+            query; the twin angle triples of a spherical joint built from three revolutes).
+        stamp: The mechanism's stamp when this was computed.
+    """
+
+    mechanism: str
+    hold: tuple[Hold, ...]
+    released: str
+    modes: tuple[Classification, ...]
+    configurations: np.ndarray
+    complete: bool
+    method: str
+    nearest: int | None
+    curves: int
+    distinct_outputs: int | None = None
+    stamp: tuple[str, int] = field(repr=False, default=("", 0))
+
+    def __post_init__(self) -> None:
+        self.configurations.setflags(write=False)
+
+    @property
+    def count(self) -> int:
+        """Number of modes."""
+        return len(self.modes)
+
+    def to_json(self) -> dict[str, Any]:
+        """``closedchain modes --json``: mechanism, hold, count, complete, method, modes."""
+        return {"mechanism": self.mechanism, "hold": holds_json(self.hold),
+                "count": self.count, "complete": self.complete, "method": self.method,
+                "released": self.released, "curves": self.curves, "nearest": self.nearest,
+                "distinct_outputs": self.distinct_outputs,
+                "modes": [c.to_json() for c in self.modes]}
+
+
+def _as_holds(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float]) -> tuple[Hold, ...]:
+    if isinstance(hold, Mapping):
+        return parse_holds([f"{k}={float(v)!r}" for k, v in hold.items()], mech, "hold")
+    return tuple(hold)
+
+
+def _released(mech: Mechanism, generic: GenericRanks, hold: tuple[Hold, ...], seed: int
+              ) -> int:
+    """Index of the hold to release: the last one whose release leaves slice mobility 1."""
+    for k in reversed(range(len(hold))):
+        rest = hold[:k] + hold[k + 1:]
+        if slice_mobility(mech, generic, rest, seed=seed) == 1:
+            return k
+    raise ConfigurationError(
+        "--hold " + " ".join(f"{h.name}={h.value:g}" for h in hold),
+        "releasing any one of these holds leaves no curve (slice mobility 1) to trace; "
+        "hold independent coordinates, as many as the mobility")
+
+
+def crossings(g: np.ndarray, closed: bool, angle: bool, touch: float) -> list[int]:
+    """Sample indices next to which a sampled residual ``g`` of a curve crosses zero.
+
+    A sign change between consecutive samples is a crossing (for an angle, not the jump of
+    the wrapped residual through ±π); a local minimum of |g| below ``touch`` without a sign
+    change is a curve touching the value (a double root), refined too.
+
+    Returns:
+        For each crossing, the index of the sample with the smaller |g|.
+    """
+    n = len(g)
+    if n == 0:
+        return []
+    if n == 1:
+        return [0] if abs(g[0]) < touch else []
+    nxt = np.roll(np.arange(n), -1)
+    pairs = np.arange(n if closed else n - 1)
+    a, b = g[pairs], g[nxt[pairs]]
+    change = (np.sign(a) != np.sign(b)) | (a == 0)
+    if angle:
+        change &= np.abs(a - b) < math.pi
+    out = [int(i if abs(g[i]) <= abs(g[nxt[i]]) else nxt[i]) for i in pairs[change]]
+    m = np.abs(g)
+    prev = np.roll(m, 1)
+    after = np.roll(m, -1)
+    low = (m < touch) & (m <= prev) & (m <= after)
+    if not closed:
+        low[[0, -1]] = False
+    out += np.nonzero(low)[0].tolist()
+    return sorted(set(out))
+
+
+def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
+          generic: GenericRanks | None = None, *, resolution: int | None = None,
+          seed: int = 0, limits: bool = True, tol: float = DEFAULT_TOL,
+          reference: np.ndarray | None = None) -> ModesResult:
+    """Every configuration that closes the loops and satisfies ``hold`` (slice mobility 0).
+
+    Args:
+        mech: The mechanism.
+        hold: Joints and end-effector pose coordinates at values, ``{name: value}``
+            [m, rad] or parsed holds (:func:`closedchain.holds.parse_holds`).
+        generic: Generic ranks (measured if not given).
+        resolution: Continuation steps per full turn along the released slice.
+        seed: Random seed; the same seed gives the same result.
+        limits: Respect the URDF joint limits.
+        tol: Relative singular-value tolerance of the classification.
+        reference: The configuration the nearest mode is reported for (default: the
+            nominal pose as assembled).
+
+    Raises:
+        ConfigurationError: The holds leave a slice mobility other than 0, or no hold can
+            be released to leave a curve.
+        StaleError: ``generic`` was measured for another mechanism or older parameters.
+    """
+    holds = _as_holds(mech, hold)
+    generic = generic or generic_ranks(mech, tol=tol, seed=seed)
+    mech.check_current(generic.stamp, "the generic ranks")
+    where = "--hold " + " ".join(f"{h.name}={h.value:g}" for h in holds)
+    if not holds:
+        raise ConfigurationError("--hold", f"modes needs holds: the mechanism has mobility "
+                                           f"{generic.mobility}")
+    ms = slice_mobility(mech, generic, holds, seed=seed)
+    if ms != 0:
+        raise ConfigurationError(
+            where, f"these holds leave slice mobility {ms}; modes needs slice mobility 0 "
+                   f"(hold {ms} more independent coordinate{'s' if ms > 1 else ''})")
+    from .scan.cover import cover_curves  # the scan package imports this module's users
+
+    k = _released(mech, generic, holds, seed)
+    released, rest = holds[k], holds[:k] + holds[k + 1:]
+    lim = (lambda q: mech.in_limits(q)) if limits else None
+    h = 2 * math.pi / (resolution or DEFAULT_RESOLUTION)
+    rng = np.random.default_rng(seed)
+    cov = cover_curves(mech, generic, rng, h, lim, n_seeds=24, fixed=joint_holds(rest),
+                       equations=HoldEquations(mech, rest) if rest else None)
+    g_of = HoldEquations(mech, [released])
+    angle = bool(g_of.angles[0])
+    Q = np.array(cov.q) if cov.q else np.zeros((0, mech.nq))
+    g = np.array([g_of.residual(q)[0] for q in Q])
+    ids = np.array(cov.curve, dtype=int)
+    all_eqs = HoldEquations(mech, [hh for hh in holds if hh.kind == "pose"])
+    fixed = joint_holds(holds)
+    found: list[np.ndarray] = []
+    complete = True
+    for cid in range(cov.n_curves):
+        idx = np.nonzero(ids == cid)[0]
+        closed = bool(cov.closed.get(cid, False))
+        if not closed and not _ends_at_limits(mech, Q[idx], h, limits):
+            complete = False
+        for i in crossings(g[idx], closed, angle, touch=2 * h):
+            q0 = mech.q_from_values(fixed, "modes", require_all=False, base=Q[idx[i]])
+            res = assemble(mech, q0, hold=list(fixed), max_iter=100,
+                           extra=all_eqs if all_eqs.size else None)
+            if not res.is_closed(MODE_TOL):
+                if abs(g[idx[i]]) < 0.5 * h and np.sign(g[idx[i]]) != 0:
+                    continue  # a near touch that does not reach the value
+                complete = False
+                continue
+            if lim is not None and not lim(res.q):
+                continue
+            if found and mech.distances(res.q, np.array(found)).min() < SAME_MODE:
+                continue
+            found.append(res.q)
+    Qm = np.array(found) if found else np.zeros((0, mech.nq))
+    records = tuple(classify_batch(mech, Qm, generic, tol=tol)) if found else ()
+    nearest = None
+    if found:
+        ref = reference if reference is not None else assemble_nominal(mech).q
+        nearest = int(np.argmin(mech.distances(ref, Qm)))
+    return ModesResult(mech.name, holds, released.name, records, Qm, complete,
+                       f"slice-continuation: {released.name} released, {cov.n_curves} "
+                       "curves traced, crossings refined", nearest, cov.n_curves,
+                       distinct_outputs(mech, Qm), mech.stamp)
+
+
+#: Columns of :func:`closedchain.holds.ee_poses` for the spec's output names.
+_POSE_COLUMN = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+
+
+def distinct_outputs(mech: Mechanism, Q: np.ndarray) -> int | None:
+    """How many different end-effector output values the rows of ``Q`` have (positions
+    divided by L, angles modulo 2π, to :data:`SAME_MODE`); ``None`` without outputs."""
+    if mech.ee_frame_id is None or not mech.outputs:
+        return None
+    if len(Q) == 0:
+        return 0
+    cols = [_POSE_COLUMN[o] for o in mech.outputs]
+    Y = ee_poses(mech, Q)[:, cols]
+    angle = np.array([c >= 3 for c in cols])
+    Y[:, ~angle] /= mech.length_scale
+    kept: list[np.ndarray] = []
+    for y in Y:
+        if not any(float(np.linalg.norm(np.where(angle, np.angle(np.exp(1j * (y - k))), y - k)))
+                   < SAME_MODE for k in kept):
+            kept.append(y)
+    return len(kept)
+
+
+def _ends_at_limits(mech: Mechanism, Q: np.ndarray, h: float, limits: bool) -> bool:
+    """Whether an open traced curve ends at joint limits at both ends (within 1.5 steps,
+    nondimensional: the tracer closes in on a limit to h/64)."""
+    if not limits or len(Q) == 0:
+        return False
+
+    def at_limit(q: np.ndarray) -> bool:
+        for j in mech.joints:
+            if j.limited and j.nq == 1:
+                s = mech.v_scale[j.idx_v]
+                if min(abs(q[j.idx_q] - j.lower), abs(q[j.idx_q] - j.upper)) * s < 1.5 * h:
+                    return True
+        return False
+
+    return at_limit(Q[0]) and at_limit(Q[-1])
