@@ -46,6 +46,9 @@ from .mechanism import Mechanism
 
 #: Continuation steps per full turn along the released slice (as a mobility-1 scan).
 DEFAULT_RESOLUTION = 256
+#: Random seeds of the released slice's cover (more than a scan's 24: a slice of a
+#: working-mode query has a component per elbow or leg-sign choice, and each must be seeded).
+SEEDS = 96
 #: Closure tolerance of a refined mode (nondimensional residual of loops and holds).
 MODE_TOL = 1e-10
 #: Two refined modes closer than this (nondimensional joint space) are one mode.
@@ -198,7 +201,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     lim = (lambda q: mech.in_limits(q)) if limits else None
     h = 2 * math.pi / (resolution or DEFAULT_RESOLUTION)
     rng = np.random.default_rng(seed)
-    cov = cover_curves(mech, generic, rng, h, lim, n_seeds=24, fixed=joint_holds(rest),
+    cov = cover_curves(mech, generic, rng, h, lim, n_seeds=SEEDS, fixed=joint_holds(rest),
                        equations=HoldEquations(mech, rest) if rest else None)
     g_of = HoldEquations(mech, [released])
     angle = bool(g_of.angles[0])

@@ -129,6 +129,21 @@ def test_three_rpr_assembly_modes_are_the_roots_of_the_univariate_function(rho, 
     assert _matched(pose * scale, truth * scale, 1e-7)
 
 
+def test_three_rpr_working_modes_are_the_leg_sign_choices_without_limits():
+    """At a platform pose each leg is (r_i, p_i) or (r_i + π, −p_i): eight joint
+    configurations, one pose. The strokes (0.1 to 3 m) keep only the positive one; the 8
+    lie on 8 components of the released slice, each of which must be seeded."""
+    mech = cc.load(MODELS / "three_rpr" / "three_rpr.toml")
+    pose = {"x": 0.6, "y": 0.9, "yaw": 0.0}
+    d = float(np.linalg.norm(np.array([0.6, 0.9]) - A_RPR[0]))  # |B1 − A1| [m]
+    limited = cc.modes(mech, pose)
+    assert limited.count == 1 and limited.modes[0].q["p1"] == pytest.approx(d, abs=1e-9)
+    free = cc.modes(mech, pose, limits=False)
+    assert free.count == 8 and free.distinct_outputs == 1
+    signs = {tuple(np.sign([c.q[f"p{i}"] for i in (1, 2, 3)]).astype(int)) for c in free.modes}
+    assert signs == set(itertools.product((-1, 1), repeat=3))
+
+
 # ---------------------------------------------------------------------- 3-RRR
 def test_three_rrr_eight_working_modes_are_the_elbow_choices():
     import geometry as G
