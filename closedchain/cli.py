@@ -27,6 +27,8 @@ from .summary import describe
 if TYPE_CHECKING:
     import numpy as np
 
+    from .viz.loft import Mesh
+
 
 def _positive_tol(text: str) -> float:
     try:
@@ -177,19 +179,38 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
 
 
 def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
-                       ) -> tuple[list[np.ndarray], list[str]]:
-    """Configurations and labels of the flagged poses in a scan.json of ``mech``."""
-    from .scan.io import read_scan
+                       ) -> tuple[list[np.ndarray], list[str], list[Mesh]]:
+    """Configurations and labels of the flagged poses in a scan.json of ``mech``, and, for a
+    stack of slices, its singular surfaces (:func:`closedchain.viz.loft.loft`)."""
+    import numpy as np
 
-    result = read_scan(path, mech, f"--from {path}")
-    entries = [(mech.q_from_values(p.classification.q, f"--from {path}"), "point")
-               for p in result.singular_points]
-    entries += [(b.q[len(b.q) // 2], "branch") for b in result.singular_branches if len(b.q)]
+    from .scan.io import is_stack, read_scan, read_stack
+    from .scan.results import ScanResult
+
+    where = f"--from {path}"
+    surfaces: list[Mesh] = []
+    if is_stack(path, where):
+        from .viz.loft import loft
+
+        stack = read_stack(path, mech, where)
+        results = [(s, f", {stack.axis.name}={v:g}") for v, s in
+                   zip(stack.axis.values(), stack.slices, strict=True)
+                   if isinstance(s, ScanResult)]
+        surfaces = loft(stack, mech)
+    else:
+        results = [(read_scan(path, mech, where), "")]
+    entries = []
+    for result, tail in results:
+        entries += [(mech.q_from_values(p.classification.q, where), "point" + tail)
+                    for p in result.singular_points]
+        entries += [(b.q[len(b.q) // 2], "branch" + tail) for b in result.singular_branches
+                    if len(b.q)]
     if not entries:
-        raise ConfigurationError(f"--from {path}", "the scan found no singular configuration "
-                                                   "to show")
-    entries = entries[:limit]
-    return [q for q, _ in entries], [what for _, what in entries]
+        raise ConfigurationError(where, "the scan found no singular configuration to show")
+    if len(entries) > limit:  # spread over the slices of a stack
+        keep = np.unique(np.linspace(0, len(entries) - 1, max(limit, 1)).round().astype(int))
+        entries = [entries[i] for i in keep[:limit]]
+    return [q for q, _ in entries], [what for _, what in entries], surfaces
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -220,6 +241,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.q and args.from_scan:
         raise ConfigurationError("--q", "give either --q or --from, not both")
     generic = generic_ranks(mech, tol=args.tol)
+    surfaces: list[Mesh] = []
     if args.q:
         values = parse_values(args.q, "--q")
         if args.assemble:
@@ -228,7 +250,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             qs = [mech.q_from_values(values, "--q", require_all=True)]
         kinds = ["request"]
     elif args.from_scan:
-        qs, kinds = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
+        qs, kinds, surfaces = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
     else:
         qs, kinds = [assemble_nominal(mech).q], ["nominal"]
     import numpy as np
@@ -245,11 +267,14 @@ def cmd_view(args: argparse.Namespace) -> int:
     poses = mv.pose_scenes(mech, qs, cls, labels, geom=geom)
     for p in poses:
         print(f"  {p.label}")
+    for sf in surfaces:
+        print(f"  singular surface: {mv.SURFACE_LABELS.get(sf.kind, sf.kind)}, "
+              f"{len(sf.faces)} triangles over {'–'.join(sf.axes)}")
     if args.html:
         out = Path(args.html)
         if not out.parent.is_dir():
             raise ConfigurationError("--html", f"folder does not exist: {out.parent}")
-        mv.export_html(mech, poses, out, package_dirs=package_dirs)
+        mv.export_html(mech, poses, out, package_dirs=package_dirs, surfaces=surfaces)
         print(f"wrote {out} (self-contained: open it in any browser, no server needed)")
         meshes = mv.mesh_files(poses)
         print(f"embedded mesh files ({len(meshes)}){':' if meshes else ': none'}")
@@ -281,7 +306,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         vis = mv.connect(server.zmq_url)
-        mv.render(vis, mech, poses)
+        mv.render(vis, mech, poses, surfaces)
         print(f"meshcat viewer: {server.web_url}  (Ctrl-C to stop)", flush=True)
         while not stop["now"] and server.process.poll() is None:
             time.sleep(0.1)

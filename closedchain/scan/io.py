@@ -145,27 +145,20 @@ def atomic_write(path: Path, text: str) -> Path:
     return path
 
 
-def read_scan(path: str | Path, mech: Mechanism, where: str = "scan.json") -> ScanResult:
-    """Read a ``scan.json`` of ``mech`` back into a :class:`ScanResult` (see
-    :meth:`ScanResult.from_json`: the cover holds its summary only).
-
-    Args:
-        path: The file.
-        mech: The mechanism it was scanned from.
-        where: How to name the source in error messages (e.g. ``--from FILE``).
-
-    Raises:
-        ConfigurationError: The file cannot be read, is not JSON, is not a closedchain
-            scan.json, or is the scan of another mechanism.
-    """
-    path = Path(path)
+def _read_json(path: Path, where: str) -> object:
     try:
-        d = json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigurationError(where, f"cannot read: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise ConfigurationError(where, f"not valid JSON ({exc.msg} at line "
                                         f"{exc.lineno})") from None
+    except UnicodeDecodeError:
+        raise ConfigurationError(where, "not a text file (not valid UTF-8)") from None
+
+
+def _scan_record(d: object, mech: Mechanism, where: str) -> ScanResult:
+    """One scan.json document (or a stack's slice record) as a :class:`ScanResult`."""
     if not isinstance(d, dict) or "singular_points" not in d or "singular_branches" not in d:
         raise ConfigurationError(where, "not a closedchain scan.json (no "
                                         "singular_points / singular_branches)")
@@ -179,6 +172,85 @@ def read_scan(path: str | Path, mech: Mechanism, where: str = "scan.json") -> Sc
         return ScanResult.from_json(d, mech)
     except ConfigurationError as exc:
         raise ConfigurationError(where, exc.reason) from None
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
         raise ConfigurationError(where, f"malformed scan.json ({type(exc).__name__}: {exc})"
                                  ) from None
+
+
+def read_scan(path: str | Path, mech: Mechanism, where: str = "scan.json") -> ScanResult:
+    """Read a ``scan.json`` of ``mech`` back into a :class:`ScanResult` (see
+    :meth:`ScanResult.from_json`: the cover holds its summary only).
+
+    Args:
+        path: The file.
+        mech: The mechanism it was scanned from.
+        where: How to name the source in error messages (e.g. ``--from FILE``).
+
+    Raises:
+        ConfigurationError: The file cannot be read, is not JSON, is not a closedchain
+            scan.json, or is the scan of another mechanism.
+    """
+    return _scan_record(_read_json(Path(path), where), mech, where)
+
+
+def is_stack(path: str | Path, where: str = "scan.json") -> bool:
+    """Whether a ``scan.json`` is a stack's (``scan --slices``: it has ``slices``).
+
+    Raises:
+        ConfigurationError: The file cannot be read or is not JSON.
+    """
+    d = _read_json(Path(path), where)
+    return isinstance(d, dict) and "slices" in d
+
+
+def read_stack(path: str | Path, mech: Mechanism, where: str = "scan.json") -> SliceStack:
+    """Read a stack's ``scan.json`` (``scan --slices``) of ``mech`` back into a
+    :class:`SliceStack` (each slice as :func:`read_scan` reads a scan).
+
+    Args:
+        path: The file.
+        mech: The mechanism it was scanned from.
+        where: How to name the source in error messages (e.g. ``--from FILE``).
+
+    Raises:
+        ConfigurationError: The file cannot be read, is not JSON, is not a stack's
+            scan.json, is the scan of another mechanism, or is malformed: an axis that is
+            not ``NAME=LO:HI:N``, a number of slices other than N, a slice that holds
+            another value of NAME, or a slice record that is not a scan.
+    """
+    from .stack import parse_slices
+
+    d = _read_json(Path(path), where)
+    if not isinstance(d, dict) or not isinstance(d.get("slices"), list):
+        raise ConfigurationError(where, "not the scan.json of a stack (no slices)")
+    if d.get("mechanism") != mech.name or d.get("joints", mech.joint_names) != mech.joint_names:
+        raise ConfigurationError(
+            where, f"is a scan of {d.get('mechanism')!r}, not of {mech.name!r}")
+    a = d.get("slices_along")
+    try:
+        if not isinstance(a, dict):
+            raise TypeError("slices_along is not an object")
+        axis = parse_slices(f"{a['name']}={float(a['lo'])!r}:{float(a['hi'])!r}:{int(a['n'])}",
+                            "slices_along")
+    except ConfigurationError as exc:
+        raise ConfigurationError(where, f"malformed stack ({exc})") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigurationError(where, f"malformed stack (slices_along: "
+                                        f"{type(exc).__name__}: {exc})") from None
+    recs = d["slices"]
+    if len(recs) != axis.n:
+        raise ConfigurationError(where, f"malformed stack: {len(recs)} slice records for "
+                                        f"{axis.n} slices along {axis.name}")
+    slices: list[ScanResult | str] = []
+    for k, (v, rec) in enumerate(zip(axis.values(), recs, strict=True)):
+        at = f"{where} slice {k} ({axis.name}={v:g})"
+        if isinstance(rec, dict) and isinstance(rec.get("error"), str):
+            slices.append(rec["error"])
+            continue
+        s = _scan_record(rec, mech, at)
+        held = {h.name: h.value for h in s.hold}
+        if axis.name not in held or abs(held[axis.name] - v) > 1e-9 * max(1.0, abs(v)):
+            raise ConfigurationError(at, f"malformed stack: the slice holds "
+                                         f"{axis.name}={held.get(axis.name)!r}, not {v!r}")
+        slices.append(s)
+    return SliceStack(axis, tuple(slices))

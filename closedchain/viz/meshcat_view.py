@@ -2,7 +2,9 @@
 
 Each pose is a folder ``closedchain/<NN label>`` that meshcat's scene tree lets you toggle;
 only the first is visible at start. A degenerate actuator singularity's self-motion plays as
-an animation (actuators locked). The static export is meshcat's own (the viewer's JavaScript
+an animation (actuators locked). The singular surfaces of a stack of slices
+(:mod:`closedchain.viz.loft`) are drawn semi-transparent in ``closedchain/surfaces``, placed
+by :func:`surface_placement`. The static export is meshcat's own (the viewer's JavaScript
 and the scene inlined), with a legend added to the page.
 """
 
@@ -13,6 +15,7 @@ import json
 import math
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -23,6 +26,7 @@ from ..classify import Classification, GenericRanks, classify_batch, generic_ran
 from ..mechanism import Mechanism
 from ..report import type_labels
 from . import server as srv
+from .loft import Mesh
 from .scene import (
     LABELS,
     Node,
@@ -37,6 +41,10 @@ from .scene import (
 from .style import COLORS
 
 ROOT = "closedchain"
+#: The folder of the singular surfaces of a stack (under ROOT).
+SURFACES = "surfaces"
+#: Opacity of the singular surfaces.
+SURFACE_OPACITY = 0.45
 
 
 def _geometry(node: Node):
@@ -95,12 +103,15 @@ def _name(label: str) -> str:
     return re.sub(r"[/\\]", "-", label)
 
 
-def render(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
-    """Draw ``poses`` into a meshcat Visualizer (replacing what closedchain drew before)."""
+def render(vis, mech: Mechanism, poses: Sequence[PoseScene], surfaces: Sequence[Mesh] = ()
+           ) -> None:
+    """Draw ``poses`` (and a stack's singular ``surfaces``) into a meshcat Visualizer
+    (replacing what closedchain drew before)."""
     import meshcat.animation as ma
     import meshcat.geometry as mg
 
     vis[ROOT].delete()
+    extra_points = draw_surfaces(vis, mech, poses, surfaces) if surfaces else None
     extras: dict[tuple[str, str], np.ndarray] = {}
     for k, pose in enumerate(poses):
         folder = vis[f"{ROOT}/{_name(pose.label)}"]
@@ -131,23 +142,33 @@ def render(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
                         frame[f"{ROOT}/{_name(p.label)}/{node.path}"].set_transform(
                             world_pose(node, oMi) @ extras.get((p.label, node.path), np.eye(4)))
         vis.set_animation(anim, play=True, repetitions=100000)
-    frame_camera(vis, mech, poses)
+    frame_camera(vis, mech, poses, extra_points)
 
 
-def frame_camera(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
-    """Aim the camera so the mechanism fills the view; a planar mechanism is seen from the
-    normal of its plane (meshcat's default camera sees a planar linkage edge-on)."""
+def scene_points(mech: Mechanism, poses: Sequence[PoseScene]) -> np.ndarray:
+    """The world positions [m] of every node of ``poses`` (and along their self-motions),
+    shape ``(N, 3)``."""
     pts = []
     for p in poses:
         for qm in (p.q, *p.motion[:: max(1, len(p.motion) // 12)]):
             oMi = placements(mech, qm)
             pts += [world_pose(nd, oMi)[:3, 3] for nd in p.nodes]
-    P = np.array(pts)
+    return np.array(pts).reshape(-1, 3)
+
+
+def frame_camera(vis, mech: Mechanism, poses: Sequence[PoseScene],
+                 extra_points: np.ndarray | None = None) -> None:
+    """Aim the camera so the mechanism (and ``extra_points``, world [m], e.g. the singular
+    surfaces) fills the view; a planar mechanism alone is seen from the normal of its plane
+    (meshcat's default camera sees a planar linkage edge-on); with surfaces, obliquely."""
+    P = scene_points(mech, poses)
+    if extra_points is not None and len(extra_points):
+        P = np.vstack([P, extra_points])
     lo, hi = P.min(axis=0), P.max(axis=0)
     center = 0.5 * (lo + hi)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.2 * mech.length_scale)
     joint_pts = np.array([M.translation for p in poses for M in placements(mech, p.q)])
-    n = plane_normal(joint_pts)
+    n = plane_normal(joint_pts) if extra_points is None else None
     d = n if n is not None else np.array([1.0, -1.0, 0.8]) / np.linalg.norm([1, -1, 0.8])
     if n is not None:  # a slight tilt keeps the orbit controls' up vector defined
         up = np.array([0.0, 1.0, 0.0]) if abs(n[1]) < 0.9 else np.array([1.0, 0, 0])
@@ -165,6 +186,159 @@ def frame_camera(vis, mech: Mechanism, poses: Sequence[PoseScene]) -> None:
     pos = d * dist
     vis["/Cameras/default/rotated/<object>"].set_property(
         "position", [float(pos[0]), float(pos[2]), float(-pos[1])])
+
+
+POSITIONS = ("x", "y", "z")
+#: Legend labels of the surfaces by type.
+SURFACE_LABELS = {"configuration_space": "configuration-space", "actuator": "actuator",
+                  "actuator/nondegenerate": "actuator (nondegenerate)",
+                  "actuator/degenerate": "actuator (degenerate)", "end_effector": "end-effector"}
+
+
+@dataclass(frozen=True)
+class SurfacePlacement:
+    """Where a stack's singular surfaces are drawn: ``world = transform @ (u, v, w, 1)``
+    for a mesh vertex (u, v, w) (see :class:`~closedchain.viz.loft.Mesh`).
+
+    A coordinate that is an end-effector position (x, y, z [m]) is drawn along its own world
+    axis, at scale 1; the others (yaw [rad], a joint) along the world axes left over (z
+    first), scaled by ``scale`` [m per rad or m] so that their range spans as much as the
+    widest position range of the surfaces, their lowest value at the robot's lowest point
+    along that axis (a 3-RPR's stack stands on the robot's plane). Surfaces with such a
+    coordinate are moved beside the robot (along the first position coordinate's axis), so
+    they do not overlap it; surfaces in three positions (a Delta sliced along z) are drawn
+    where they are, around the robot.
+
+    Attributes:
+        transform: Shape ``(4, 4)``.
+        world_axes: The world axis (0, 1, 2 for x, y, z) of each mesh coordinate.
+        scale: The scale of the non-position coordinates (``None``: all are positions).
+        offset: The translation [m], shape ``(3,)``: the world point of the mesh
+            coordinates (0, 0, 0).
+    """
+
+    transform: np.ndarray
+    world_axes: tuple[int, int, int]
+    scale: float | None
+    offset: np.ndarray
+
+    def describe(self, axes: Sequence[str], units: Sequence[str]) -> str:
+        """One sentence: which coordinate is drawn along which world axis, at what scale,
+        and where the surfaces are."""
+        parts = []
+        moved = []
+        for i, (name, unit, w) in enumerate(zip(axes, units, self.world_axes, strict=True)):
+            a = "xyz"[w]
+            if name in POSITIONS and self.transform[w, i] == 1.0:
+                parts.append(f"{name} [{unit}] along world {a}")
+                if self.offset[w]:
+                    moved.append(f"{self.offset[w]:+.3g} m along {a}")
+            else:
+                c = -self.offset[w] / self.transform[w, i]
+                parts.append(f"{name} [{unit}] along world {a}: {a} = {self.transform[w, i]:.3g}"
+                             f" m/{unit} × ({name} − {c:.3g} {unit})")
+        where = "in place (real positions)" if self.scale is None else \
+            "beside the robot" + (f" (moved {', '.join(moved)})" if moved else "")
+        return "; ".join(parts) + f"; drawn {where}"
+
+
+def surface_placement(surfaces: Sequence[Mesh], robot: np.ndarray, length_scale: float
+                      ) -> SurfacePlacement:
+    """Place a stack's singular surfaces beside (or around) the robot.
+
+    Args:
+        surfaces: The meshes (all in the same coordinates).
+        robot: World points of the robot as drawn [m], shape ``(N, 3)``.
+        length_scale: The mechanism's length scale [m] (the scale when no coordinate is a
+            position).
+    """
+    axes = surfaces[0].axes
+    V = np.vstack([m.vertices for m in surfaces])
+    world: list[int | None] = [POSITIONS.index(a) if a in POSITIONS else None for a in axes]
+    for i in range(3):
+        if world[i] is not None and world.index(world[i]) != i:  # the same position twice
+            world[i] = None
+    left = [w for w in (2, 1, 0) if w not in world]
+    for i in range(3):
+        if world[i] is None:
+            world[i] = left.pop(0)
+    wa = (int(world[0] or 0), int(world[1] or 0), int(world[2] or 0))
+    pos = [i for i in range(3) if axes[i] in POSITIONS and world[i] == POSITIONS.index(axes[i])]
+    M = np.eye(4)
+    M[:3, :3] = 0.0
+    offset = np.zeros(3)
+    scale: float | None = None
+    span = np.ptp(V, axis=0) if len(V) else np.zeros(3)
+    if len(pos) < 3:
+        widest = float(max((span[i] for i in pos), default=0.0)) or length_scale
+        ext = max((float(span[i]) for i in range(3) if i not in pos), default=0.0)
+        scale = widest / ext if ext > 1e-12 else 1.0
+    for i in range(3):
+        M[wa[i], i] = 1.0 if i in pos else float(scale or 1.0)
+    if scale is not None and len(V):
+        W = V @ M[:3, :3].T
+        base = robot.min(axis=0) if len(robot) else np.zeros(3)
+        for i in range(3):
+            if i not in pos:  # the lowest value at the robot's lowest point
+                offset[wa[i]] = base[wa[i]] - W[:, wa[i]].min()
+        along = wa[pos[0]] if pos else 0
+        gap = 0.25 * float(max(np.ptp(robot[:, along]) if len(robot) else 0.0,
+                               np.ptp(W[:, along]), length_scale))
+        hi = float(robot[:, along].max()) if len(robot) else 0.0
+        offset[along] = hi + gap - float(W[:, along].min())
+    M[:3, 3] = offset
+    return SurfacePlacement(M, wa, scale, offset)
+
+
+def draw_surfaces(vis, mech: Mechanism, poses: Sequence[PoseScene], surfaces: Sequence[Mesh]
+                  ) -> np.ndarray:
+    """Draw the singular surfaces in ``closedchain/surfaces/<type>`` (semi-transparent, the
+    type's colour, both sides) with the three coordinate axes of their box in
+    ``closedchain/surfaces/axes``; returns the world points [m] they span (their box's
+    corners), shape ``(8, 3)``."""
+    import meshcat.geometry as mg
+
+    place = surface_placement(surfaces, scene_points(mech, poses), mech.length_scale)
+    folder = vis[f"{ROOT}/{SURFACES}"]
+    for m in surfaces:
+        folder[_name(m.kind)].set_object(
+            mg.TriangularMeshGeometry(m.vertices, m.faces),
+            mg.MeshPhongMaterial(color=COLORS.get(m.kind, COLORS["link"]),
+                                 opacity=SURFACE_OPACITY, transparent=True, side=2))
+    V = np.vstack([m.vertices for m in surfaces])
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    ends = []
+    for i in range(3):  # an axis per coordinate from the box's lower corner
+        tip = lo.copy()
+        tip[i] = hi[i]
+        ends += [lo, tip]
+    folder["axes"].set_object(mg.LineSegments(mg.PointsGeometry(np.array(ends).T),
+                                              mg.LineBasicMaterial(color=COLORS["joint"])))
+    folder.set_transform(place.transform)
+    corners = np.array([[(lo, hi)[(c >> i) & 1][i] for i in range(3)] for c in range(8)])
+    return corners @ place.transform[:3, :3].T + place.transform[:3, 3]
+
+
+def surfaces_html(surfaces: Sequence[Mesh], place: SurfacePlacement, along: str) -> str:
+    """The legend's part on the singular surfaces: a colour key per type, the axes and
+    their scale, and a ``<script id="closedchain-surfaces">`` JSON record (type, vertex
+    and triangle counts, axes, units, the placement's transform)."""
+    rows = "".join(
+        f'<div><span style="display:inline-block;width:12px;height:12px;margin-right:6px;'
+        f'opacity:{SURFACE_OPACITY};background:#{COLORS.get(m.kind, COLORS["link"]):06x}">'
+        f"</span>{html.escape(SURFACE_LABELS.get(m.kind, m.kind))} surface ({len(m.faces)} "
+        "triangles)</div>" for m in surfaces)
+    m0 = surfaces[0]
+    data = json.dumps({"along": along, "axes": list(m0.axes), "units": list(m0.units),
+                       "transform": place.transform.tolist(),
+                       "meshes": [{"type": m.kind, "vertices": len(m.vertices),
+                                   "triangles": len(m.faces)} for m in surfaces]}
+                      ).replace("<", "\\u003c")
+    return (f'<div id="closedchain-surfaces" style="margin-top:6px"><b>singular surfaces</b> '
+            f"lofted between the slices along {html.escape(along)} (folder <i>surfaces</i>; "
+            f"grey lines: the axes {html.escape(', '.join(m0.axes))}):{rows}"
+            f"<div>{html.escape(place.describe(m0.axes, m0.units))}</div></div>"
+            f'<script type="application/json" id="closedchain-surfaces-data">{data}</script>')
 
 
 def pose_scenes(mech: Mechanism, configurations: Sequence[np.ndarray],
@@ -297,7 +471,8 @@ def embedded_files_html(mech: Mechanism, poses: Sequence[PoseScene],
 
 
 def export_html(mech: Mechanism, poses: Sequence[PoseScene], path: Path, *,
-                package_dirs: Sequence[str | Path] = ()) -> Path:
+                package_dirs: Sequence[str | Path] = (), surfaces: Sequence[Mesh] = ()
+                ) -> Path:
     """Write a self-contained static HTML file (opens offline, no server needed).
 
     The page holds meshcat's viewer, the scene (names from the spec and the URDF, and the
@@ -310,17 +485,23 @@ def export_html(mech: Mechanism, poses: Sequence[PoseScene], path: Path, *,
         path: The HTML file to write (replaced atomically).
         package_dirs: The extra mesh search folders the poses were loaded with (only to
             show the embedded files by their package-relative names).
+        surfaces: A stack's singular surfaces (:func:`closedchain.viz.loft.loft`), drawn
+            beside the poses (see :func:`surface_placement`) and keyed in the legend.
     """
     server = srv.start(srv.free_port(7500))
     try:
         vis = connect(server.zmq_url)
-        render(vis, mech, poses)
+        render(vis, mech, poses, surfaces)
         page = vis.static_html()
     finally:
         server.stop()
     page = page.replace("<title>MeshCat</title>",
                         f"<title>closedchain: {html.escape(mech.name)}</title>")
-    legend = legend_html(poses, embedded_files_html(mech, poses, package_dirs))
+    extra = embedded_files_html(mech, poses, package_dirs)
+    if surfaces:
+        place = surface_placement(surfaces, scene_points(mech, poses), mech.length_scale)
+        extra = surfaces_html(surfaces, place, surfaces[0].axes[2]) + extra
+    legend = legend_html(poses, extra)
     page = page.replace("</body>", legend + "</body>", 1)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(page, encoding="utf-8")

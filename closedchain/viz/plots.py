@@ -27,7 +27,7 @@ from ..holds import ee_poses
 from ..mechanism import Mechanism
 from ..scan.results import ScanResult
 from ..scan.stack import SliceStack
-from .style import hex_color
+from .style import hex_color, type_key
 
 _LABELS = {
     "configuration_space": "configuration-space",
@@ -69,24 +69,15 @@ def _split(X: np.ndarray, periodic: Sequence[bool]) -> list[np.ndarray]:
     return np.split(X, cuts)
 
 
-def _key(types: Sequence[str], sub: str | None, traced: str | None = None) -> str:
-    if "configuration_space" in types:
-        return "configuration_space"
-    t = traced or (types[0] if types else "actuator")
-    if t == "actuator" and sub:
-        return f"actuator/{sub}"
-    return t
-
-
 def _singular_sets(mech: Mechanism, result: ScanResult, cols):
     """(style key, coordinates, is_point) for every singular branch and point."""
     out = []
     for b in result.singular_branches:
-        out.append((_key(b.types, b.actuator_singularity, b.traced), cols(b.q), False))
+        out.append((type_key(b.types, b.actuator_singularity, b.traced), cols(b.q), False))
     for p in result.singular_points:
         c = p.classification
         q = mech.q_from_values(c.q, "plot")
-        out.append((_key(c.types, c.actuator_singularity), cols(q[None]), True))
+        out.append((type_key(c.types, c.actuator_singularity), cols(q[None]), True))
     return out
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 #: Colours (0xRRGGBB) by singularity type and by scene element.
 COLORS = {
     "configuration_space": 0xD62728,
@@ -22,3 +24,15 @@ COLORS = {
 def hex_color(key: str) -> str:
     """``COLORS[key]`` as a matplotlib / CSS colour, ``#rrggbb``."""
     return f"#{COLORS[key]:06x}"
+
+
+def type_key(types: Sequence[str], actuator_singularity: str | None,
+             traced: str | None = None) -> str:
+    """The colour key of a singular set: ``configuration_space`` over everything, then the
+    traced type (``actuator/<degenerate|nondegenerate>`` for actuator singularities)."""
+    if "configuration_space" in types:
+        return "configuration_space"
+    t = traced or (types[0] if types else "actuator")
+    if t == "actuator" and actuator_singularity:
+        return f"actuator/{actuator_singularity}"
+    return t
