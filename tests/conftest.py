@@ -62,3 +62,21 @@ def spatial(tmp_path: Path):
             '[end_effector]\nframe = "a2"\n')
         return cc.load(tmp_path / "spatial.toml")
     return make
+
+
+#: The yaw slices [rad] of :func:`three_rpr_stack`.
+THREE_RPR_YAWS = (0.2, 0.3, 0.4)
+
+
+@pytest.fixture(scope="session")
+def three_rpr_stack(tmp_path_factory) -> Path:
+    """The scan.json of a small stack of the 3-RPR (yaw slices THREE_RPR_YAWS, resolution
+    16): its singular surfaces are lofted in test_loft and shown in test_view."""
+    from closedchain.cli import main
+
+    out = tmp_path_factory.mktemp("three-rpr-stack")
+    y = THREE_RPR_YAWS
+    assert main(["scan", str(MODELS / "three_rpr" / "three_rpr.toml"), "--slices",
+                 f"yaw={y[0]}:{y[-1]}:{len(y)}", "--resolution", "16", "--workers", "1",
+                 "--out", str(out), "--quiet"]) == 0
+    return out / "scan.json"

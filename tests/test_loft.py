@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import MODELS
+from conftest import MODELS, THREE_RPR_YAWS
 
 import closedchain as cc
 from closedchain.cli import main
@@ -17,7 +17,7 @@ from closedchain.scan.io import read_stack
 from closedchain.viz.loft import Curve, loft, loft_curves, resample
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
-YAWS = (0.2, 0.3, 0.4)
+YAWS = THREE_RPR_YAWS
 
 
 def circle(c, r: float, n: int, start: float = 0.0, clockwise: bool = False) -> Curve:
@@ -160,22 +160,15 @@ def test_a_curve_shrinking_to_a_point_is_capped():
 
 
 # ------------------------------------------------------------- a real stack: the 3-RPR
-@pytest.fixture(scope="module")
-def rpr_stack(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rpr-stack")
-    assert main(["scan", str(SPEC), "--slices", f"yaw={YAWS[0]}:{YAWS[-1]}:{len(YAWS)}",
-                 "--resolution", "16", "--workers", "2", "--out", str(out), "--quiet"]) == 0
-    return out / "scan.json"
-
-
-def test_three_rpr_stack_surfaces_lie_on_the_traced_curves(rpr_stack):
+# (conftest.three_rpr_stack: yaw slices at YAWS, resolution 16)
+def test_three_rpr_stack_surfaces_lie_on_the_traced_curves(three_rpr_stack):
     """The surfaces' vertices are at the slice values of yaw and on that slice's traced
     singular curves (the platform position B1 of the branch samples, computed here with
     Pinocchio's forward kinematics); every triangle joins two consecutive slices."""
     import pinocchio as pin
 
     mech = cc.load(SPEC)
-    stack = read_stack(rpr_stack, mech)
+    stack = read_stack(three_rpr_stack, mech)
     meshes = loft(stack, mech)
     assert [m.kind for m in meshes] == ["actuator/nondegenerate"]
     m = meshes[0]
@@ -188,7 +181,7 @@ def test_three_rpr_stack_surfaces_lie_on_the_traced_curves(rpr_stack):
         pin.forwardKinematics(mech.model, data, q)
         return pin.updateFramePlacement(mech.model, data, fid).translation[:2].copy()
 
-    doc = json.loads(rpr_stack.read_text())
+    doc = json.loads(three_rpr_stack.read_text())
     curves = []
     for rec in doc["slices"]:
         curves.append([(np.array([b1(mech.q_from_values(c)) for c in b["configurations"]]),

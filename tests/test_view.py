@@ -209,6 +209,146 @@ def test_static_html_renders_in_chromium(tmp_path):
     assert {"closure_a", "closure_b", "j1", "j2", "j4", "j5", "end_effector"} <= set(names)
 
 
+# ------------------------------------------ a stack's singular surfaces (issue 10, point 4)
+THREE_RPR = MODELS / "three_rpr" / "three_rpr.toml"
+
+
+def export_stack(tmp_path: Path, scan_json: Path, capsys) -> Path:
+    out = tmp_path / "stack.html"
+    assert main(["view", str(THREE_RPR), "--from", str(scan_json), "--html", str(out)]) == 0
+    assert "singular surface: actuator (nondegenerate)" in capsys.readouterr().out
+    return out
+
+
+def test_stack_export_holds_the_lofted_surfaces(tmp_path, capsys, three_rpr_stack):
+    """view --from a stack's scan.json: the page carries loft()'s meshes themselves (their
+    vertex and index arrays in meshcat's scene commands), their placement (x, y real, yaw
+    vertical and scaled, beside the robot) in the legend and its JSON record, and the
+    flagged poses of every slice."""
+    import base64
+    import re
+
+    from closedchain.scan.io import read_stack
+    from closedchain.viz.loft import loft
+
+    page = export_stack(tmp_path, three_rpr_stack, capsys).read_text()
+    mech = cc.load(THREE_RPR)
+    meshes = loft(read_stack(three_rpr_stack, mech), mech)
+    assert [m.kind for m in meshes] == ["actuator/nondegenerate"]
+    blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)\"", page)]
+    m = meshes[0]
+    drawn = [b for b in blobs if b"/closedchain/surfaces/actuator-nondegenerate" in b]
+    assert any(m.vertices.astype("<f4").tobytes() in b for b in drawn)
+    assert any(m.faces.astype("<u4").tobytes() in b for b in drawn)
+    rec = json.loads(page.split('id="closedchain-surfaces-data">', 1)[1].split("</script>")[0])
+    assert rec["axes"] == ["x", "y", "yaw"] and rec["units"] == ["m", "m", "rad"]
+    assert rec["meshes"] == [{"type": "actuator/nondegenerate", "vertices": len(m.vertices),
+                              "triangles": len(m.faces)}]
+    M = np.array(rec["transform"])
+    assert M[0, 0] == M[1, 1] == 1.0 and M[2, 2] > 0  # x, y real; yaw up, scaled
+    assert M[0, 3] > 0 and M[1, 3] == 0  # moved beside the robot along x
+    # the surfaces start beyond the robot along x: past every joint of every pose drawn
+    # (the middle sample of each slice's branches), by Pinocchio's forward kinematics
+    robot_x = max(fk(mech, mech.q_from_values(b["configurations"][len(b["configurations"])
+                                                                 // 2])).oMi[j].translation[0]
+                  for rec in json.loads(three_rpr_stack.read_text())["slices"]
+                  for b in rec["singular_branches"] for j in range(1, mech.model.njoints))
+    assert M[0, 0] * m.vertices[:, 0].min() + M[0, 3] > robot_x
+    assert "yaw [rad] along world z" in page and "drawn beside the robot" in page
+    for v in ("yaw=0.2", "yaw=0.3", "yaw=0.4"):
+        assert f"[branch, {v}]" in page
+
+
+@pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
+                    reason="chromium is not installed (.ci/run installs it)")
+def test_stack_surfaces_render_in_chromium(tmp_path, capsys, three_rpr_stack):
+    """The page's three.js scene holds the surface meshes with every vertex and triangle,
+    and they are drawn: hiding them changes many pixels, which turn redder (the orange of
+    actuator singularities, semi-transparent over meshcat's blue background)."""
+    from PIL import Image
+
+    if CHROMIUM is None:
+        pytest.fail("CI must have chromium: .ci/run installs Debian's chromium")
+    from closedchain.scan.io import read_stack
+    from closedchain.viz.loft import loft
+
+    page = export_stack(tmp_path, three_rpr_stack, capsys)
+    mech = cc.load(THREE_RPR)
+    m = loft(read_stack(three_rpr_stack, mech), mech)[0]
+    shots = {}
+    for name, hide in (("shown", ""), ("hidden", (
+            "<script>setTimeout(function(){viewer.set_property(['meshcat','closedchain','surfaces'],"
+            "'visible',false)},300);</script>"))):
+        variant = tmp_path / f"{name}.html"
+        variant.write_text(page.read_text().replace("</body>", hide + "</body>", 1))
+        png = tmp_path / f"{name}.png"
+        p = chromium([f"--screenshot={png}", variant.as_uri()], tmp_path)
+        assert png.is_file(), p.stderr[-2000:]
+        shots[name] = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    changed = np.abs(shots["shown"] - shots["hidden"]).sum(axis=2) > 30
+    redder = shots["shown"][..., 0] - shots["hidden"][..., 0]
+    assert changed.sum() > 3000, changed.sum()
+    assert np.median(redder[changed]) > 20
+    probe = tmp_path / "probe.html"
+    probe.write_text(page.read_text().replace("</body>", (
+        "<script>setTimeout(function(){var n={};viewer.scene.traverse(function(o){"
+        "if(o.geometry&&o.parent&&o.parent.name){var g=o.geometry;n[o.parent.name]="
+        "[g.attributes.position?g.attributes.position.count:0,g.index?g.index.count:0]}});"
+        "var p=document.createElement('pre');p.id='names';p.textContent=JSON.stringify(n);"
+        "document.body.appendChild(p);},800);</script></body>"), 1))
+    dom = chromium(["--dump-dom", probe.as_uri()], tmp_path).stdout
+    drawn = json.loads(dom.split('<pre id="names">', 1)[1].split("</pre>", 1)[0])
+    assert drawn["actuator-nondegenerate"] == [len(m.vertices), 3 * len(m.faces)]
+    assert drawn["axes"][0] == 6  # three axis segments
+
+
+def test_view_of_a_scan_that_is_no_stack_draws_no_surface(tmp_path, capsys):
+    """A single held slice's scan.json is shown as before: its poses, no surfaces."""
+    assert main(["scan", str(THREE_RPR), "--hold", "yaw=0.3", "--resolution", "16",
+                 "--out", str(tmp_path / "s"), "--quiet"]) == 0
+    capsys.readouterr()
+    out = tmp_path / "one.html"
+    assert main(["view", str(THREE_RPR), "--from", str(tmp_path / "s" / "scan.json"),
+                 "--html", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "[branch]" in printed and "singular surface" not in printed
+    page = out.read_text()
+    assert "closedchain-surfaces" not in page and "/closedchain/surfaces" not in page
+
+
+def _corrupt(d: dict, how: str) -> dict:
+    d = json.loads(json.dumps(d))
+    if how == "count":
+        d["slices"].pop()
+    elif how == "axis":
+        d["slices_along"] = {"name": "yaw", "lo": "low", "hi": 0.4, "n": 3}
+    elif how == "slice":
+        d["slices"][1]["singular_branches"] = [{"configurations": 7}]
+    elif how == "value":
+        d["slices"][2]["hold"]["yaw"] = 1.5
+    elif how == "record":
+        d["slices"][0] = [1, 2]
+    return d
+
+
+@pytest.mark.parametrize("how,message", [
+    ("count", "malformed stack: 2 slice records for 3 slices along yaw"),
+    ("axis", "malformed stack (slices_along: ValueError"),
+    ("slice", "slice 1 (yaw=0.3): malformed scan.json"),
+    ("value", "slice 2 (yaw=0.4): malformed stack: the slice holds yaw=1.5"),
+    ("record", "slice 0 (yaw=0.2): not a closedchain scan.json"),
+])
+def test_corrupt_stack_exits_2_naming_the_file(tmp_path, capsys, three_rpr_stack, how,
+                                               message):
+    bad = tmp_path / "scan.json"
+    bad.write_text(json.dumps(_corrupt(json.loads(three_rpr_stack.read_text()), how)))
+    rc = main(["view", str(THREE_RPR), "--from", str(bad), "--html", str(tmp_path / "o.html")])
+    err = capsys.readouterr().err
+    assert rc == 2 and f"--from {bad}" in err and message in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o.html").exists()
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
