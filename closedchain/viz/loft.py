@@ -71,6 +71,7 @@ class Mesh:
             (``actuator/nondegenerate``, ``end_effector``...).
         axes: The coordinate names of the three columns, e.g. ``("x", "y", "yaw")``.
         units: Their units, e.g. ``("m", "m", "rad")``.
+        strips: How many pairs of curves were joined (each a strip of triangles).
     """
 
     vertices: np.ndarray
