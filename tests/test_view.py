@@ -302,6 +302,32 @@ def test_stack_surfaces_render_in_chromium(tmp_path, capsys, three_rpr_stack):
     assert drawn["axes"][0] == 6  # three axis segments
 
 
+def test_surface_placement_positions_in_place_angles_scaled_beside():
+    """Three positions (a Delta's x-y-z) are drawn where they are; x-y-yaw keeps x and y,
+    draws yaw along z scaled to the surfaces' widest range from the robot's lowest point,
+    and moves the surfaces past the robot along x."""
+    from closedchain.viz.loft import Mesh
+
+    robot = np.array([[0.0, 0.0, 0.0], [2.0, 1.0, 0.5]])
+    tri = np.array([[0, 1, 2]])
+    delta = Mesh(np.array([[-0.1, -0.1, -0.3], [0.1, 0.0, -0.2], [0.0, 0.1, -0.1]]), tri,
+                 "actuator/nondegenerate")
+    p = mv.surface_placement([delta], robot, 1.0)
+    np.testing.assert_array_equal(p.transform, np.eye(4))
+    assert p.scale is None and "in place (real positions)" in p.describe(delta.axes,
+                                                                           delta.units)
+    yaw = Mesh(np.array([[-1.0, 0.0, 0.2], [1.0, 3.0, 0.5], [0.0, 1.0, 0.3]]), tri,
+               "actuator/nondegenerate", ("x", "y", "yaw"), ("m", "m", "rad"))
+    p = mv.surface_placement([yaw], robot, 1.0)
+    W = yaw.vertices @ p.transform[:3, :3].T + p.transform[:3, 3]
+    assert p.scale == pytest.approx(3.0 / 0.3)  # the y range (3 m) over the yaw range
+    np.testing.assert_allclose(W[:, 1], yaw.vertices[:, 1])  # y as it is
+    np.testing.assert_allclose(np.diff(W[:, 0]), np.diff(yaw.vertices[:, 0]))  # x moved
+    np.testing.assert_allclose(W[:, 2], 10.0 * (yaw.vertices[:, 2] - 0.2))
+    assert W[:, 0].min() > robot[:, 0].max()
+    assert "z = 10 m/rad × (yaw − 0.2 rad)" in p.describe(yaw.axes, yaw.units)
+
+
 def test_view_of_a_scan_that_is_no_stack_draws_no_surface(tmp_path, capsys):
     """A single held slice's scan.json is shown as before: its poses, no surfaces."""
     assert main(["scan", str(THREE_RPR), "--hold", "yaw=0.3", "--resolution", "16",
