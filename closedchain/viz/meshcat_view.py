@@ -254,16 +254,12 @@ def surface_placement(surfaces: Sequence[Mesh], robot: np.ndarray, length_scale:
     """
     axes = surfaces[0].axes
     V = np.vstack([m.vertices for m in surfaces])
-    world: list[int | None] = [POSITIONS.index(a) if a in POSITIONS else None for a in axes]
-    for i in range(3):
-        if world[i] is not None and world.index(world[i]) != i:  # the same position twice
-            world[i] = None
-    left = [w for w in (2, 1, 0) if w not in world]
-    for i in range(3):
-        if world[i] is None:
-            world[i] = left.pop(0)
-    wa = (int(world[0] or 0), int(world[1] or 0), int(world[2] or 0))
-    pos = [i for i in range(3) if axes[i] in POSITIONS and world[i] == POSITIONS.index(axes[i])]
+    # a position coordinate along its own world axis (once), the others along what is left
+    pos = [i for i, a in enumerate(axes) if a in POSITIONS and a not in axes[:i]]
+    own = {i: POSITIONS.index(axes[i]) for i in pos}
+    left = [w for w in (2, 1, 0) if w not in own.values()]
+    wa_list = [own[i] if i in own else left.pop(0) for i in range(3)]
+    wa = (wa_list[0], wa_list[1], wa_list[2])
     M = np.eye(4)
     M[:3, :3] = 0.0
     offset = np.zeros(3)
