@@ -328,6 +328,29 @@ def test_surface_placement_positions_in_place_angles_scaled_beside():
     assert "z = 10 m/rad × (yaw − 0.2 rad)" in p.describe(yaw.axes, yaw.units)
 
 
+def test_show_api_draws_surfaces():
+    """closedchain.viz.show(..., surfaces=...) draws them into the notebook's visualizer."""
+    from closedchain import viz
+    from closedchain.viz.loft import Mesh
+
+    mech = cc.load(THREE_RPR)
+    mesh = Mesh(np.array([[0.0, 0, 0.1], [1, 0, 0.1], [0, 1, 0.2]]), np.array([[0, 1, 2]]),
+                "end_effector", ("x", "y", "yaw"), ("m", "m", "rad"))
+    server = srv.start(srv.free_port(7650))
+    try:
+        vis = viz.show(mech, [cc.assemble_nominal(mech).q], vis=mv.connect(server.zmq_url),
+                       surfaces=[mesh])
+        page = vis.static_html()
+    finally:
+        server.stop()
+    import base64
+    import re
+
+    blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)\"", page)]
+    assert any(b"/closedchain/surfaces/end_effector" in b
+               and mesh.vertices.astype("<f4").tobytes() in b for b in blobs)
+
+
 def test_view_of_a_scan_that_is_no_stack_draws_no_surface(tmp_path, capsys):
     """A single held slice's scan.json is shown as before: its poses, no surfaces."""
     assert main(["scan", str(THREE_RPR), "--hold", "yaw=0.3", "--resolution", "16",

@@ -370,7 +370,8 @@ def describe(c: Classification | None) -> str:
 
 def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray, *,
          classify: bool = True, generic: GenericRanks | None = None, vis=None,
-         labels: Sequence[str] | None = None, package_dirs: Sequence[str | Path] = ()):
+         labels: Sequence[str] | None = None, package_dirs: Sequence[str | Path] = (),
+         surfaces: Sequence[Mesh] = ()):
     """Draw configurations of ``mechanism`` in meshcat, with their singularity cues.
 
     From a notebook: ``vis = closedchain.viz.show(mech, [q]); vis.jupyter_cell()``.
@@ -385,6 +386,8 @@ def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray
         labels: Folder labels (default: the classification).
         package_dirs: More folders to look meshes up in (see
             :func:`~closedchain.viz.scene.mesh_search_dirs`).
+        surfaces: A stack's singular surfaces (:func:`closedchain.viz.loft.loft`), drawn
+            beside the configurations (:func:`surface_placement`).
 
     Returns:
         The meshcat Visualizer.
@@ -403,7 +406,7 @@ def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray
         vis.window.server_proc = server.process  # where meshcat keeps its own server's
         print(f"meshcat viewer: {server.web_url}")
     render(vis, mechanism, pose_scenes(mechanism, list(Q), cls, labels,
-                                       geom=visual_model(mechanism, package_dirs)))
+                                       geom=visual_model(mechanism, package_dirs)), surfaces)
     return vis
 
 
