@@ -235,8 +235,9 @@ class SurfacePlacement:
                     moved.append(f"{self.offset[w]:+.3g} m along {a}")
             else:
                 c = -self.offset[w] / self.transform[w, i]
+                sign = "−" if c >= 0 else "+"
                 parts.append(f"{name} [{unit}] along world {a}: {a} = {self.transform[w, i]:.3g}"
-                             f" m/{unit} × ({name} − {c:.3g} {unit})")
+                             f" m/{unit} × ({name} {sign} {abs(c):.3g} {unit})")
         where = "in place (real positions)" if self.scale is None else \
             "beside the robot" + (f" (moved {', '.join(moved)})" if moved else "")
         return "; ".join(parts) + f"; drawn {where}"
