@@ -200,3 +200,18 @@ def test_stack_without_two_free_outputs_has_no_surface(tmp_path):
                 ) == 0
     mech = cc.load(SPEC)
     assert loft(read_stack(tmp_path / "scan.json", mech), mech) == []
+
+
+def test_a_failed_slice_is_a_gap(tmp_path, three_rpr_stack):
+    """A slice recorded with its error joins nothing: with the middle one of three failed,
+    no surface is left; with the last one failed, only the first two slices are joined."""
+    mech = cc.load(SPEC)
+    doc = json.loads(three_rpr_stack.read_text())
+    for k, heights in ((1, set()), (2, {YAWS[0], YAWS[1]})):
+        d = json.loads(json.dumps(doc))
+        d["slices"][k] = {"slice": {"yaw": YAWS[k]}, "error": "cannot be assembled"}
+        (tmp_path / "scan.json").write_text(json.dumps(d))
+        stack = read_stack(tmp_path / "scan.json", mech)
+        assert stack.slices[k] == "cannot be assembled"
+        meshes = loft(stack, mech)
+        assert {round(float(z), 12) for m in meshes for z in m.vertices[:, 2]} == heights
