@@ -207,9 +207,11 @@ def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
                     if len(b.q)]
     if not entries:
         raise ConfigurationError(where, "the scan found no singular configuration to show")
-    if len(entries) > limit:  # spread over the slices of a stack
-        keep = np.unique(np.linspace(0, len(entries) - 1, max(limit, 1)).round().astype(int))
-        entries = [entries[i] for i in keep[:limit]]
+    if len(results) > 1 and len(entries) > limit > 0:  # a stack: spread over its slices
+        keep = np.unique(np.linspace(0, len(entries) - 1, limit).round().astype(int))
+        entries = [entries[i] for i in keep]
+    else:
+        entries = entries[:limit]
     return [q for q, _ in entries], [what for _, what in entries], surfaces
 
 

@@ -257,6 +257,11 @@ def test_stack_export_holds_the_lofted_surfaces(tmp_path, capsys, three_rpr_stac
     assert "yaw [rad] along world z" in page and "drawn beside the robot" in page
     for v in ("yaw=0.2", "yaw=0.3", "yaw=0.4"):
         assert f"[branch, {v}]" in page
+    # --max-poses spreads the poses over the slices
+    assert main(["view", str(THREE_RPR), "--from", str(three_rpr_stack), "--max-poses", "3",
+                 "--html", str(tmp_path / "few.html")]) == 0
+    shown = [ln for ln in capsys.readouterr().out.splitlines() if "[branch" in ln]
+    assert [ln.split("[branch, ")[1] for ln in shown] == ["yaw=0.2]", "yaw=0.3]", "yaw=0.4]"]
 
 
 @pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
