@@ -320,7 +320,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     res = sweep(args.spec, ranges, samples=args.samples, seed=args.seed, metric=args.metric,
                 workers=args.workers, scheduler=args.scheduler, out=args.out,
-                resolution=args.resolution, progress=not args.quiet, hold=args.hold)
+                resolution=args.resolution, progress=not args.quiet, hold=args.hold,
+                slices=args.slices)
     dt = time.perf_counter() - t0
     ok = sum(r["status"] == "ok" for r in res.records)
     print(f"{len(res.records)} designs in {args.out} ({res.new} run now in {dt:.1f} s, "
@@ -499,6 +500,10 @@ def build_parser() -> argparse.ArgumentParser:
     pw.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan each design's slice with these values held (as scan --hold); "
                          "--metric free_radius then ranks designs by their free disk")
+    pw.add_argument("--slices", metavar="NAME=LO:HI:N",
+                    help="scan each design on a stack of N slices (as scan --slices, besides "
+                         "the --hold values); its record is its worst slice's: free_radius is "
+                         "the smallest over the slices")
     pw.set_defaults(func=cmd_sweep)
 
     pr = sub.add_parser("sweep-results", help="print the records of a sweep",

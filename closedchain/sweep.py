@@ -208,9 +208,14 @@ def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str,
         defaults = {p.name: p.default for p in mech.spec.parameters}
         mech.set_parameters({**defaults, **params})
         generic = generic_ranks(mech, seed=options["seed"])
-        result = scan(mech, generic, resolution=options.get("resolution"),
-                      seed=options["seed"], hold=parse_holds(options.get("hold", ()), mech))
-        rec["metrics"] = design_metrics(mech, generic, result)
+        holds = list(options.get("hold", ()))
+        slices = options.get("slices")
+        if slices is None:
+            result = scan(mech, generic, resolution=options.get("resolution"),
+                          seed=options["seed"], hold=parse_holds(holds, mech))
+            rec["metrics"] = design_metrics(mech, generic, result)
+        else:
+            result, rec["metrics"] = _worst_slice(mech, generic, holds, slices, options)
         if metric_fn is not None:
             rec["metrics"].update(metric_fn(mech, result))
     except ClosedChainError as exc:
@@ -221,6 +226,46 @@ def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str,
     rec["metrics"] = _clean(rec["metrics"])
     rec["seconds"] = time.perf_counter() - t0
     return rec
+
+
+def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, Any],
+                 options: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    """Scan a design on each slice of a stack (``sweep --slices``), one after the other in
+    this worker; the design's record is its worst slice's.
+
+    The worst slice is the one with the smallest ``free_radius`` [m] (as ``scan --slices``'
+    stack free radius: slices without an actuator singularity, hence without a radius, and
+    slices that cannot be scanned are passed over), or the first scanned slice if none has
+    a radius. Its metrics are the record's, plus ``worst_slice`` (the stepped coordinate's
+    value there [m or rad]) and ``slices_failed`` (how many slices could not be scanned).
+
+    Raises:
+        ClosedChainError: No slice could be scanned (the first slice's error).
+    """
+    from .holds import parse_holds
+    from .metrics import design_metrics
+    from .scan import scan
+    from .scan.stack import SliceAxis
+
+    axis = SliceAxis(slices["name"], slices["lo"], slices["hi"], slices["n"])
+    scanned: list[tuple[float, Any]] = []
+    first_error: ClosedChainError | None = None
+    for v in axis.values():
+        try:
+            r = scan(mech, generic, resolution=options.get("resolution"), seed=options["seed"],
+                     hold=parse_holds([*holds, f"{axis.name}={v!r}"], mech))
+        except ClosedChainError as exc:
+            first_error = first_error or exc
+            continue
+        scanned.append((v, r))
+    if not scanned:
+        assert first_error is not None
+        raise first_error
+    radii = [(r.free_radius, i) for i, (_, r) in enumerate(scanned) if r.free_radius is not None]
+    v, worst = scanned[min(radii)[1] if radii else 0]
+    metrics = design_metrics(mech, generic, worst)
+    metrics.update(worst_slice=v, slices_failed=axis.n - len(scanned))
+    return worst, metrics
 
 
 def _clean(m: dict[str, Any]) -> dict[str, Any]:
@@ -373,7 +418,7 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
           metric: str = "free_fraction", metric_fn: Callable | None = None,
           workers: int | None = None, scheduler: str | None = None, out: str | Path,
           resolution: int | None = None, progress: bool = True,
-          hold: Sequence[str] = ()) -> SweepResult:
+          hold: Sequence[str] = (), slices: str | None = None) -> SweepResult:
     """Run a design sweep (see the module docstring).
 
     Args:
@@ -396,6 +441,16 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         progress: Show a progress bar (on a terminal).
         hold: ``NAME=VALUE`` holds: each design's scan is of that slice (``free_radius``
             then ranks designs by their singularity-free disk).
+        slices: ``NAME=LO:HI:N`` (as ``scan --slices``, besides ``hold``): each design is
+            scanned on those N slices and its record is its worst slice's: ``free_radius``
+            is the smallest over the slices [m] (the radius of the singularity-free
+            cylinder around the nominal pose along the stack), with ``worst_slice`` the
+            value of NAME there and ``slices_failed`` the slices that could not be scanned.
+
+    Raises:
+        ConfigurationError: Bad ``hold`` or ``slices`` (one message, before any design runs).
+        ParameterError: Bad ranges or designs.
+        SweepError: ``out`` holds the store of a different sweep.
     """
     spec = str(Path(spec).resolve())
     spec_obj = load_spec(spec)
@@ -412,11 +467,19 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         design_list = random_designs(params, samples, seed) if samples else grid(params)
     if not design_list:
         raise ParameterError("designs", "no designs to run")
-    if hold:  # bad holds are one clear error here, not a failure per design
+    axis = None
+    if slices is not None:
+        from .scan.stack import parse_slices
+
+        axis = parse_slices(slices)
+    if hold or axis is not None:  # bad holds are one clear error here, not one per design
         from .holds import parse_holds
         from .mechanism import load
 
-        parse_holds(hold, load(spec))
+        # as scan --slices: the stepped name is checked with the holds (unknown, held twice)
+        parse_holds([*hold, *([f"{axis.name}={axis.lo!r}"] if axis else [])], load(spec))
+    stack = None if axis is None else {"name": axis.name, "lo": axis.lo, "hi": axis.hi,
+                                       "n": axis.n}
     keys = [design_key(d) for d in design_list]
     signature = {
         "mechanism": spec_obj.name,
@@ -427,13 +490,14 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         "metric_fn": getattr(metric_fn, "__qualname__", None),
         "metrics": metric_versions(),
         **({"hold": sorted(hold)} if hold else {}),
+        **({"slices": stack} if stack else {}),
     }
     folder = Path(out)
     store = Store(folder, signature)
     done = store.done()
     todo = [(i, d) for i, (d, k) in enumerate(zip(design_list, keys, strict=True))
             if k not in done]
-    options = {"seed": seed, "resolution": resolution, "hold": list(hold)}
+    options = {"seed": seed, "resolution": resolution, "hold": list(hold), "slices": stack}
     workers = workers or os.cpu_count() or 1
     bar = progress_bar(len(todo), "sweep", "design", quiet=not (progress and todo))
 

@@ -324,3 +324,54 @@ def test_scan_without_hold_slices_a_mobility_three_robot(tmp_path, capsys):
                  "--resolution", "8"]) == 0
     assert json.loads((tmp_path / "s" / "scan.json").read_text())["cover"]["method"] == \
         "sampling"
+
+
+SWEPT = "yaw=-0.4:0.0:3"  # yaws -0.4, -0.2, 0: worst at 0 for platform_b2 = 1.6, -0.4 for 1.8
+
+
+def test_sweep_of_slice_stacks_takes_each_designs_worst_slice(tmp_path):
+    """sweep --slices: each design is scanned on the stack's slices and its free_radius [m]
+    is the smallest of the standalone held scans at those slice values (a design's worst
+    slice; the two designs' worst slices differ, first and last); resuming recomputes
+    nothing, and a store made with other slices (or none) is refused."""
+    kw: dict = {"out": tmp_path, "workers": 2, "resolution": 16, "progress": False,
+                "metric": "free_radius"}
+    ranges = [cc.Range("platform_b2", 1.6, 1.8, 2)]
+    res = cc.sweep(SPEC, ranges, slices=SWEPT, **kw)
+    assert [r["status"] for r in res.records] == ["ok", "ok"] and res.new == 2
+    mech = cc.load(SPEC)
+    worst = []
+    for r in res.records:
+        mech.set_parameters({"platform_b2": r["params"]["platform_b2"]})
+        alone = {y: cc.scan(mech, hold=parse_holds([f"yaw={y!r}"], mech), resolution=16,
+                            quiet=True).free_radius for y in (-0.4, -0.2, 0.0)}
+        assert all(v is not None for v in alone.values())
+        y_min = min(alone, key=lambda y: alone[y])
+        assert r["metrics"]["free_radius"] == pytest.approx(alone[y_min], abs=1e-12)
+        assert r["metrics"]["worst_slice"] == pytest.approx(y_min, abs=1e-12)
+        assert r["metrics"]["slices_failed"] == 0
+        worst.append(y_min)
+    assert len(set(worst)) == 2  # the minimum is not always the same slice's
+    again = cc.sweep(SPEC, ranges, slices=SWEPT, **kw)
+    assert again.new == 0 and again.records == res.records
+    for other in ({"slices": "yaw=-0.4:0.0:2"}, {"slices": "yaw=-0.4:0.2:3"}, {}):
+        with pytest.raises(cc.SweepError, match="differs in slices"):
+            cc.sweep(SPEC, ranges, **other, **kw)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--slices", "yaw=0.5:0.1:3"], "--slices yaw=0.5:0.1:3: LO 0.5 > HI 0.1"),
+    (["--slices", "yaw=0.1:0.5:0"], "N must be at least 1"),
+    (["--slices", "yaw=0.1:0.5"], "expected NAME=LO:HI:N"),
+    (["--slices", "yaw=a:0.5:2"], "LO and HI must be numbers"),
+    (["--slices", "wobble=0:1:2"], "unknown name 'wobble'"),
+    (["--slices", "yaw=0:1:2", "--hold", "yaw=0.2"], "'yaw' is held twice"),
+], ids=lambda x: x[1] if isinstance(x, list) else "")
+def test_bad_sweep_slices_exit_2_before_any_design(tmp_path, capsys, argv, message):
+    """sweep --slices refuses what scan --slices refuses, with the same one message, before
+    a store is made."""
+    rc = main(["sweep", str(SPEC), "--param", "platform_b2=1.6:1.8:2", "--out",
+               str(tmp_path / "s"), "--quiet", *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "s").exists()
