@@ -39,7 +39,7 @@ Z = 0.9  # [m] the nominal height
 RPY = (0.6, -0.6, 0.7)  # [rad] roll, pitch, yaw held: R = Rz(yaw) Ry(pitch) Rx(roll)
 HOLD = [f"z={Z}", f"roll={RPY[0]}", f"pitch={RPY[1]}", f"yaw={RPY[2]}"]
 STROKE = (0.1, 3.0)  # [m] the prismatic legs' limits in the URDF
-RESOLUTION = 12  # low: the scan takes about 10-40 s on a busy 2-core machine
+RESOLUTION = 12  # low: the scan took 45-58 s on a loaded 2-core machine
 SPAN = (-3.2, 3.2)  # [m] beyond the reachable slice (legs ≤ 3 m from a base of radius 1 m)
 
 
