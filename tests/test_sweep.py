@@ -364,3 +364,33 @@ def test_a_worker_dying_fails_only_its_own_design(tmp_path, workers):
     status = {r["params"]["crank"]: (r["status"], r["error"]) for r in res.records}
     assert status[0.5][0] == "failed" and "died" in status[0.5][1]
     assert all(status[c] == ("ok", None) for c in (0.3, 0.7, 0.9)), status
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
+def test_killed_sweep_on_its_own_local_dask_cluster_leaves_nothing_behind(tmp_path):
+    """``--scheduler local-cluster`` starts Dask worker processes of its own: SIGKILLed
+    mid-way (no clean-up runs), none of them survives (they notice the lost scheduler)."""
+    pytest.importorskip("dask.distributed")
+    args = [str(FOUR_BAR), "--param", "crank=0.2:1.0:5", "--param", "ground=0.5:1.1:8",
+            "--scheduler", "local-cluster", "--workers", "2", "--quiet"]
+    exe = Path(sys.executable).with_name("closedchain")
+    out = tmp_path / "killed-dask"
+    log = tmp_path / "stderr.txt"
+    with log.open("w") as err_file:
+        p = subprocess.Popen([str(exe), "sweep", *args, "--out", str(out)],
+                             stdout=subprocess.DEVNULL, stderr=err_file, text=True,
+                             start_new_session=True)
+    try:
+        deadline = time.time() + 180
+        while _count(out / "sweep.sqlite") < 2 and time.time() < deadline and p.poll() is None:
+            time.sleep(0.05)
+        assert p.poll() is None, log.read_text()
+        assert len(_live_processes(p.pid, str(out))) >= 3  # the sweep and two Dask workers
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=60)
+        assert _left_behind(p.pid, str(out), within=30.0) == []
+    finally:
+        p.kill()
+        for line in _live_processes(p.pid, str(out)):  # never leave a stray to the next test
+            os.kill(int(line.split()[0]), signal.SIGKILL)
+    assert 2 <= _count(out / "sweep.sqlite") < 40  # interrupted mid-way, finished designs kept
