@@ -209,11 +209,44 @@ def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_point
                 curve.closed = True
                 curve.end = "closed"
                 return curve
+            j = _rejoined(system, curve, z, t, h)
+            if j is not None:  # on a cycle already traced: from sample j on it repeats
+                curve.closed = j <= 2  # within a few samples of the start: closed
+                curve.end = "closed" if curve.closed else "joined"
+                return curve
         curve.points.append(z)
         curve.tangents.append(t)
         step = min(h, step * 2)
     curve.end = "length"
     return curve
+
+
+#: Samples just behind the tracer that :func:`_rejoined` ignores.
+_RECENT = 8
+
+
+def _rejoined(system: System, curve: Curve, z: np.ndarray, t: np.ndarray, h: float
+              ) -> int | None:
+    """The earlier sample the tracer has come back to, moving the same way, if any.
+
+    A curve that reaches a cycle not through its start (after crossing, within the jump
+    guard, onto another branch near a singular point) would otherwise go round it until
+    the sample limit: at the Delta's held slices, 20000 samples a curve. Checked against
+    the samples more than :data:`_RECENT` steps back, within h/2 and with tangents
+    within 25° (so a crossing branch is not taken for the same one).
+    """
+    dist = getattr(system, "distances", None)
+    n = len(curve.points) - _RECENT
+    if dist is None or n <= 0:
+        return None
+    d = dist(system.config(z), np.array([system.config(p) for p in curve.points[:n]]))
+    j = int(np.argmin(d))
+    if d[j] >= 0.5 * h:
+        return None
+    a, b = system.q_part(t), system.q_part(curve.tangents[j])
+    if float(a @ b) <= 0.9 * float(np.linalg.norm(a) * np.linalg.norm(b)):
+        return None
+    return j
 
 
 class Equations(Protocol):
@@ -282,6 +315,10 @@ class LoopSystem:
 
     def config(self, z: np.ndarray) -> np.ndarray:
         return z
+
+    def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """Nondimensional joint-space distances from q to the rows of Q (vectorised)."""
+        return self.mech.distances(q, Q)
 
     def full_tangent(self, dz: np.ndarray) -> np.ndarray:
         """Embed a free-coordinate tangent into the full (nondimensional) tangent space."""
