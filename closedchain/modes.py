@@ -65,8 +65,9 @@ class ModesResult:
         released: The hold released to trace the slice curves.
         modes: One ``analyze`` record per mode, in the order of :attr:`configurations`.
         configurations: The modes, shape ``(count, nq)``, read-only.
-        complete: Every traced curve of the released slice closed or ended at a joint
-            limit, and every crossing on it was refined (see the module docstring for what
+        complete: Every traced curve of the released slice closed, ended at a joint
+            limit or came back onto a cycle it had traced, and every crossing on it was
+            refined (see the module docstring for what
             this does and does not guarantee).
         method: How the modes were found.
         nearest: Index of the mode nearest the reference configuration (``None`` without
@@ -215,7 +216,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     for cid in range(cov.n_curves):
         idx = np.nonzero(ids == cid)[0]
         closed = bool(cov.closed.get(cid, False))
-        if not closed and not _ends_at_limits(mech, Q[idx], h, limits):
+        if not closed and not set(cov.ends.get(cid, "").split("/")) <= _FOLLOWED:
             complete = False
         for i in crossings(g[idx], closed, angle, touch=2 * h):
             q0 = mech.q_from_values(fixed, "modes", require_all=False, base=Q[idx[i]])
@@ -243,6 +244,10 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                        distinct_outputs(mech, Qm), mech.stamp)
 
 
+#: How a traced curve may end and still have been followed whole: back at its start, at a
+#: joint limit, or back on a cycle it had traced (:func:`closedchain.continuation.trace`).
+_FOLLOWED = {"closed", "limit", "joined"}
+
 #: Columns of :func:`closedchain.holds.ee_poses` for the spec's output names.
 _POSE_COLUMN = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 
@@ -264,20 +269,3 @@ def distinct_outputs(mech: Mechanism, Q: np.ndarray) -> int | None:
                    < SAME_MODE for k in kept):
             kept.append(y)
     return len(kept)
-
-
-def _ends_at_limits(mech: Mechanism, Q: np.ndarray, h: float, limits: bool) -> bool:
-    """Whether an open traced curve ends at joint limits at both ends (within 1.5 steps,
-    nondimensional: the tracer closes in on a limit to h/64)."""
-    if not limits or len(Q) == 0:
-        return False
-
-    def at_limit(q: np.ndarray) -> bool:
-        for j in mech.joints:
-            if j.limited and j.nq == 1:
-                s = mech.v_scale[j.idx_v]
-                if min(abs(q[j.idx_q] - j.lower), abs(q[j.idx_q] - j.upper)) * s < 1.5 * h:
-                    return True
-        return False
-
-    return at_limit(Q[0]) and at_limit(Q[-1])

@@ -64,16 +64,20 @@ class CoverBuilder:
         self.frames: list[np.ndarray] = []
         self.curve: list[int] = []
         self.closed: dict[int, bool] = {}
+        self.ends: dict[int, str] = {}
         self.n_curves = 0
 
-    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool) -> None:
-        """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``."""
+    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "") -> None:
+        """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, and why its
+        tracing ended (:attr:`closedchain.continuation.Curve.end`, ``"bwd/fwd"`` for a
+        curve traced both ways)."""
         cid = self.n_curves
         self.n_curves += 1
         self.q += list(Q)
         self.frames += list(T)
         self.curve += [cid] * len(Q)
         self.closed[cid] = closed
+        self.ends[cid] = end
 
     def near(self, q: np.ndarray, radius: float, since: int = 0) -> bool:
         """Whether a sample from index ``since`` on lies within ``radius`` of ``q``."""
@@ -107,7 +111,7 @@ def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve
         T = aligned_null_spaces(k.H, generic.constraint)
     else:
         T = tangent_frames(mech, sysm, curve, held_v, k.H, generic.constraint)
-    cov.add(Q, T, curve.closed)
+    cov.add(Q, T, curve.closed, curve.end)
 
 
 def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
