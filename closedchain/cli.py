@@ -27,6 +27,7 @@ from .summary import describe
 if TYPE_CHECKING:
     import numpy as np
 
+    from .holds import Hold
     from .viz.loft import Mesh
 
 
@@ -128,7 +129,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
-def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Any], ignore: bool) -> None:
+def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) -> None:
     """A joint held outside its URDF limits has no mode by construction: say so."""
     if ignore:
         return
@@ -184,10 +185,16 @@ def cmd_scan(args: argparse.Namespace) -> int:
                   limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet, hold=hold)
     files = write_results(result, mech, out, lambda d: plot_all(
         mech, result, d, axes or default_axes(mech, result.mobility)))
+    return _report(args, out, scan_text(result), files)
+
+
+def _report(args: argparse.Namespace, out: Path, text: str, files: Sequence[Path]) -> int:
+    """The end of ``scan``: scan.json on stdout with ``--json``, else the summary and the
+    files written."""
     if args.json:
         print((out / "scan.json").read_text(), end="")
     else:
-        print(scan_text(result))
+        print(text)
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
@@ -207,12 +214,7 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
                        resolution=args.resolution, seed=args.seed,
                        limits=not args.ignore_limits, tol=args.tol)
     files = write_stack(stack, mech, out, lambda d: plot_stack(mech, stack, d))
-    if args.json:
-        print((out / "scan.json").read_text(), end="")
-    else:
-        print(stack_text(stack))
-        print(f"wrote {', '.join(str(f) for f in files)}")
-    return 0
+    return _report(args, out, stack_text(stack), files)
 
 
 def _flagged_from_scan(mech: Mechanism, path: Path, limit: int

@@ -30,6 +30,8 @@ from .mechanism import Mechanism
 _LWA = pin.LOCAL_WORLD_ALIGNED
 #: The end-effector pose coordinates a hold can name [m, m, m, rad, rad, rad].
 POSE_COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
+#: The pose coordinate of each spec output name (``[end_effector] outputs``).
+OUTPUT_POSE = {"x": "x", "y": "y", "z": "z", "rx": "roll", "ry": "pitch", "rz": "yaw"}
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,15 @@ def parse_holds(texts: Sequence[str], mech: Mechanism, option: str = "--hold"
                                             "pose coordinates")
         out.append(Hold(name, value, "joint" if is_joint else "pose"))
     return tuple(out)
+
+
+def as_holds(hold: Sequence[Hold] | Mapping[str, float], mech: Mechanism,
+             option: str = "hold") -> tuple[Hold, ...]:
+    """Holds given as parsed holds or as ``{name: value}`` [m, rad] (parsed and checked
+    like ``--hold`` texts, errors naming ``option``)."""
+    if isinstance(hold, Mapping):
+        return parse_holds([f"{k}={float(v)!r}" for k, v in hold.items()], mech, option)
+    return tuple(hold)
 
 
 def pose_coordinates(M: pin.SE3) -> np.ndarray:

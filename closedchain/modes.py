@@ -34,12 +34,14 @@ from .assembly import assemble, assemble_nominal
 from .classify import DEFAULT_TOL, Classification, GenericRanks, classify_batch, generic_ranks
 from .exceptions import ConfigurationError
 from .holds import (
+    OUTPUT_POSE,
+    POSE_COORDINATES,
     Hold,
     HoldEquations,
+    as_holds,
     ee_poses,
     holds_json,
     joint_holds,
-    parse_holds,
     slice_mobility,
 )
 from .mechanism import Mechanism
@@ -107,12 +109,6 @@ class ModesResult:
                 "released": self.released, "curves": self.curves, "nearest": self.nearest,
                 "distinct_outputs": self.distinct_outputs,
                 "modes": [c.to_json() for c in self.modes]}
-
-
-def _as_holds(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float]) -> tuple[Hold, ...]:
-    if isinstance(hold, Mapping):
-        return parse_holds([f"{k}={float(v)!r}" for k, v in hold.items()], mech, "hold")
-    return tuple(hold)
 
 
 def _released(mech: Mechanism, generic: GenericRanks, hold: tuple[Hold, ...], seed: int
@@ -183,7 +179,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
             be released to leave a curve.
         StaleError: ``generic`` was measured for another mechanism or older parameters.
     """
-    holds = _as_holds(mech, hold)
+    holds = as_holds(hold, mech)
     generic = generic or generic_ranks(mech, tol=tol, seed=seed)
     mech.check_current(generic.stamp, "the generic ranks")
     where = "--hold " + " ".join(f"{h.name}={h.value:g}" for h in holds)
@@ -248,10 +244,6 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
 #: joint limit, or back on a cycle it had traced (:func:`closedchain.continuation.trace`).
 _FOLLOWED = {"closed", "limit", "joined"}
 
-#: Columns of :func:`closedchain.holds.ee_poses` for the spec's output names.
-_POSE_COLUMN = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
-
-
 def distinct_outputs(mech: Mechanism, Q: np.ndarray) -> int | None:
     """How many different end-effector output values the rows of ``Q`` have (positions
     divided by L, angles modulo 2π, to :data:`SAME_MODE`); ``None`` without outputs."""
@@ -259,7 +251,7 @@ def distinct_outputs(mech: Mechanism, Q: np.ndarray) -> int | None:
         return None
     if len(Q) == 0:
         return 0
-    cols = [_POSE_COLUMN[o] for o in mech.outputs]
+    cols = [POSE_COORDINATES.index(OUTPUT_POSE[o]) for o in mech.outputs]
     Y = ee_poses(mech, Q)[:, cols]
     angle = np.array([c >= 3 for c in cols])
     Y[:, ~angle] /= mech.length_scale

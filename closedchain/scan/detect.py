@@ -23,7 +23,7 @@ from ..assembly import assemble
 from ..classify import TYPES, Classification, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, newton, tangent, trace
-from ..holds import Hold, HoldEquations, ee_poses
+from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
 from .cover import Limits
@@ -305,8 +305,6 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
     return points, branches
 
 
-#: The spec's output names and the pose coordinates a hold names.
-_OUTPUT_POSE = {"x": "x", "y": "y", "z": "z", "rx": "roll", "ry": "pitch", "rz": "yaw"}
 
 
 def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:
@@ -315,7 +313,7 @@ def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:
     if mech.ee_frame_id is None:
         return None
     held = {h.name for h in hold if h.kind == "pose"}
-    free = [o for o in mech.outputs if _OUTPUT_POSE[o] not in held]
+    free = [o for o in mech.outputs if OUTPUT_POSE[o] not in held]
     if len(free) != 2 or any(o not in ("x", "y", "z") for o in free):
         return None
     return ["xyz".index(o) for o in free]

@@ -12,7 +12,7 @@ from ..assembly import assemble_nominal
 from ..classify import DEFAULT_TOL, TYPES, GenericRanks, generic_ranks
 from ..constraints import kinematics_batch
 from ..exceptions import CannotAssemble, ConfigurationError, StructureError
-from ..holds import Hold, HoldEquations, joint_holds, parse_holds, slice_mobility
+from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
 from .cover import (
@@ -65,8 +65,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         ConfigurationError: The holds leave a slice mobility other than 1 or 2.
         StaleError: ``generic`` was measured for another mechanism or older parameters.
     """
-    if isinstance(hold, Mapping):
-        hold = parse_holds([f"{k}={float(v)!r}" for k, v in hold.items()], mech, "hold")
+    hold = as_holds(hold, mech)
     rng = np.random.default_rng(seed)
     generic = generic or generic_ranks(mech, tol=tol, seed=seed)
     mech.check_current(generic.stamp, "the generic ranks")

@@ -181,13 +181,12 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
     """
     from ..assembly import assemble, assemble_nominal
     from ..classify import generic_ranks
-    from ..holds import HoldEquations, parse_holds, slice_mobility
+    from ..holds import OUTPUT_POSE, HoldEquations, parse_holds, slice_mobility
 
     outs = mech.outputs
     if mech.ee_frame_id is None or not outs:
         return StackPlan((), None, "no [end_effector] to slice along")
-    pose = {"x": "x", "y": "y", "z": "z", "rx": "roll", "ry": "pitch", "rz": "yaw"}
-    rot = [pose[o] for o in outs if o.startswith("r")]
+    rot = [OUTPUT_POSE[o] for o in outs if o.startswith("r")]
     if mobility == 3:
         if rot:
             axis, held = rot[0], list[str]()

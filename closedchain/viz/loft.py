@@ -29,14 +29,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..arrays import readonly
-from ..holds import POSE_COORDINATES, ee_poses
+from ..holds import OUTPUT_POSE, POSE_COORDINATES, ee_poses
 from ..mechanism import Mechanism
 from ..scan.results import ScanResult
 from ..scan.stack import SliceStack
 from .style import COLORS, type_key
-
-#: Pose coordinate of each end-effector output name.
-OUTPUT_COORDINATE = {"x": "x", "y": "y", "z": "z", "rx": "roll", "ry": "pitch", "rz": "yaw"}
 
 #: Points per resampled curve (default of :func:`loft`).
 SAMPLES = 48
@@ -246,7 +243,7 @@ def surface_axes(stack: SliceStack, mech: Mechanism
         return None
     held = {stack.axis.name} | {h.name for s in stack.slices if isinstance(s, ScanResult)
                                 for h in s.hold}
-    free = [OUTPUT_COORDINATE[o] for o in mech.outputs if OUTPUT_COORDINATE[o] not in held][:2]
+    free = [OUTPUT_POSE[o] for o in mech.outputs if OUTPUT_POSE[o] not in held][:2]
     if len(free) < 2:
         return None
     name = stack.axis.name
