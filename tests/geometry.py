@@ -403,3 +403,12 @@ def delta_q(p, elbow: int = 0, theta1: float | None = None) -> dict[str, float]:
     q["s1y"] = math.asin(max(-1.0, min(1.0, M[0, 2])))
     q["s1z"] = math.atan2(-M[0, 1], M[0, 0])
     return q
+
+
+def segments_distance(p: np.ndarray, P: np.ndarray) -> float:
+    """Distance from point p to the polyline through the rows of P."""
+    a, b = P[:-1], P[1:]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
+                                                                1e-300), 0, 1)
+    return float(np.linalg.norm(a + t[:, None] * ab - p, axis=1).min())

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 from conftest import MODELS
+from geometry import segments_distance
 from scipy.optimize import brentq, minimize
 
 import closedchain as cc
@@ -113,14 +114,6 @@ def test_every_traced_actuator_sample_is_on_the_leg_line_locus(sliced):
         assert max(abs(locus(x, y)) for x, y in B1) < 1e-8
 
 
-def _segments_distance(p: np.ndarray, P: np.ndarray) -> float:
-    a, b = P[:-1], P[1:]
-    ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
-                                                                1e-300), 0, 1)
-    return float(np.linalg.norm(a + t[:, None] * ab - p, axis=1).min())
-
-
 def test_every_reachable_locus_point_is_near_a_traced_branch(sliced):
     """Completeness: the locus found by root finding, inside the reachable slice, lies on
     the traced branches (within 5 mm of their polylines)."""
@@ -129,7 +122,7 @@ def test_every_reachable_locus_point_is_near_a_traced_branch(sliced):
                  if "actuator" in b.types and len(b.q) > 1]
     pts = locus_points()
     assert len(pts) > 100
-    far = [p for p in pts if min(_segments_distance(p, P) for P in polylines) > 5e-3]
+    far = [p for p in pts if min(segments_distance(p, P) for P in polylines) > 5e-3]
     assert not far, f"{len(far)} of {len(pts)} locus points missed, e.g. {far[:3]}"
 
 

@@ -29,6 +29,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from conftest import MODELS
+from geometry import segments_distance
 from scipy.optimize import brentq, minimize
 
 import closedchain as cc
@@ -220,14 +221,6 @@ def test_every_traced_actuator_sample_is_on_the_plucker_locus(sliced):
     assert worst < 1e-6
 
 
-def _segments_distance(p: np.ndarray, Pl: np.ndarray) -> float:
-    a, b = Pl[:-1], Pl[1:]
-    ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
-                                                                1e-300), 0, 1)
-    return float(np.linalg.norm(a + t[:, None] * ab - p, axis=1).min())
-
-
 def curvature(x: float, y: float, e: float = 1e-4) -> float:
     """Curvature [1/m] of the locus det = 0 at a point of it (implicit curve: |f_xx f_y² −
     2 f_xy f_x f_y + f_yy f_x²| / |∇f|³, central differences)."""
@@ -255,7 +248,7 @@ def test_every_reachable_locus_point_is_near_a_traced_branch(sliced):
     assert step < 0.4  # the traced samples are no sparser than at resolution 12
     rho = 1 / max(curvature(*p) for p in pts)
     tol = 1.5 * step**2 / (8 * rho)
-    far = [p for p in pts if min(_segments_distance(p, Pl) for Pl in polylines) > tol]
+    far = [p for p in pts if min(segments_distance(p, Pl) for Pl in polylines) > tol]
     assert not far, f"{len(far)} of {len(pts)} locus points beyond {tol:.3g} m, e.g. {far[:3]}"
 
 

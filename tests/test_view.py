@@ -197,14 +197,8 @@ def test_static_html_renders_in_chromium(tmp_path):
     assert orange.sum() > 800, orange.sum()
     assert grey.sum() > 800, grey.sum()
     # the scene's object names, read back from the page's three.js scene
-    probe = tmp_path / "probe.html"
-    probe.write_text(page.read_text().replace("</body>", (
-        "<script>setTimeout(function(){var n=[];viewer.scene.traverse(function(o){"
-        "if(o.name)n.push(o.name)});var p=document.createElement('pre');"
-        "p.id='names';p.textContent=JSON.stringify(n);document.body.appendChild(p);},800);"
-        "</script></body>"), 1))
-    dom = chromium(["--dump-dom", probe.as_uri()], tmp_path).stdout
-    names = json.loads(dom.split('<pre id="names">', 1)[1].split("</pre>", 1)[0])
+    names = _read_scene(chromium, page, tmp_path,
+                        "var n=[];viewer.scene.traverse(function(o){if(o.name)n.push(o.name)});")
     assert "closedchain" in names and "00 actuator (nondegenerate) [request]" in names
     assert {"closure_a", "closure_b", "j1", "j2", "j4", "j5", "end_effector"} <= set(names)
 
@@ -294,15 +288,10 @@ def test_stack_surfaces_render_in_chromium(tmp_path, capsys, three_rpr_stack):
     redder = shots["shown"][..., 0] - shots["hidden"][..., 0]
     assert changed.sum() > 3000, changed.sum()
     assert np.median(redder[changed]) > 20
-    probe = tmp_path / "probe.html"
-    probe.write_text(page.read_text().replace("</body>", (
-        "<script>setTimeout(function(){var n={};viewer.scene.traverse(function(o){"
+    drawn = _read_scene(chromium, page, tmp_path, (
+        "var n={};viewer.scene.traverse(function(o){"
         "if(o.geometry&&o.parent&&o.parent.name){var g=o.geometry;n[o.parent.name]="
-        "[g.attributes.position?g.attributes.position.count:0,g.index?g.index.count:0]}});"
-        "var p=document.createElement('pre');p.id='names';p.textContent=JSON.stringify(n);"
-        "document.body.appendChild(p);},800);</script></body>"), 1))
-    dom = chromium(["--dump-dom", probe.as_uri()], tmp_path).stdout
-    drawn = json.loads(dom.split('<pre id="names">', 1)[1].split("</pre>", 1)[0])
+        "[g.attributes.position?g.attributes.position.count:0,g.index?g.index.count:0]}});"))
     assert drawn["actuator-nondegenerate"] == [len(m.vertices), 3 * len(m.faces)]
     assert drawn["axes"][0] == 6  # three axis segments
 
@@ -798,3 +787,15 @@ def test_package_path_and_the_files_an_export_embeds(tmp_path, capsys, monkeypat
     poses = mv.pose_scenes(mech, [q], geom=mv.visual_model(mech, [pkgs]))
     assert mv.mesh_files(poses) == [mesh]
     assert mv.mesh_files(mv.pose_scenes(mech, [q])) == []  # not found without the folder
+
+
+def _read_scene(chromium, page, tmp_path, collect: str):
+    """Run ``collect`` (JavaScript filling a variable ``n``) on the page's three.js scene in
+    Chromium, 0.8 s after load, and return ``n`` read back from the dumped DOM."""
+    probe = tmp_path / "probe.html"
+    probe.write_text(page.read_text().replace("</body>", (
+        "<script>setTimeout(function(){" + collect + "var p=document.createElement('pre');"
+        "p.id='names';p.textContent=JSON.stringify(n);document.body.appendChild(p);},800);"
+        "</script></body>"), 1))
+    dom = chromium(["--dump-dom", probe.as_uri()], tmp_path).stdout
+    return json.loads(dom.split('<pre id="names">', 1)[1].split("</pre>", 1)[0])
