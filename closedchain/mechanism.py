@@ -268,11 +268,12 @@ class Mechanism:
         #: Ground anchors: (anchor frame, the loop frame it holds, spec ``at``).
         self._anchors: list[tuple[int, int, tuple[float, ...] | str | None]] = []
         for i, ls in enumerate(spec.loops):
-            first = frame_id(ls.frames[0], f"loops[{i}].frames")
+            first = self._offset_frame(ls, 0, frame_id(ls.frames[0], f"loops[{i}].frames"))
             if ls.frames[1] == WORLD:
                 second = self._add_anchor(ls, first, f"loops[{i}].at")
             else:
-                second = frame_id(ls.frames[1], f"loops[{i}].frames")
+                second = self._offset_frame(ls, 1, frame_id(ls.frames[1],
+                                                            f"loops[{i}].frames"))
             pair = (first, second)
             pa, pb = (model.frames[k].parentJoint for k in pair)
             if pa == pb:
@@ -311,6 +312,22 @@ class Mechanism:
                                            base=pin.neutral(model))
         self._place_anchors()
         self._update_scales()
+
+    def _offset_frame(self, ls: LoopSpec, side: int, fid: int) -> int:
+        """The loop's frame on ``side``: ``fid`` itself, or a frame added at the spec's offset
+        from it (``{ frame, xyz, rpy }``), named ``<loop>_<frame>``."""
+        off = ls.offsets[side]
+        if off is None:
+            return fid
+        model = self.model
+        base = model.frames[fid]
+        name = f"{ls.name}_{ls.frames[side]}"
+        if model.existFrame(name):
+            raise SpecError(self.spec.source, f"loops.{ls.name}.frames",
+                            f"frame {name!r} exists already")
+        M = base.placement * pin.SE3(pin.rpy.rpyToMatrix(*off[3:]), np.array(off[:3]))
+        return int(model.addFrame(pin.Frame(name, base.parentJoint, fid, M,
+                                            pin.FrameType.OP_FRAME)))
 
     def _add_anchor(self, ls: LoopSpec, first: int, key: str) -> int:
         """A frame fixed to the world where the loop's first frame must be (an anchor);

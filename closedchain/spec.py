@@ -7,7 +7,9 @@ where the end effector is. The keys below are a public contract::
     urdf = "five_bar.urdf"             # relative to the spec, or "example-robot-data:<name>"
     [[loops]]
     name = "closure"
-    frames = ["left_tip", "right_tip"] # two link (or Pinocchio frame) names
+    frames = ["left_tip", "right_tip"] # two link (or Pinocchio frame) names; either may be
+                                       # { frame = "rod", xyz = [0, 0, 0.12], rpy = [0, 0, 0] }
+                                       # (a point offset from that frame [m, rad])
     type = "point"                     # "point" (3 eq.), "weld" (6 eq.), "revolute" (5 eq.)
     [actuation]
     joints = ["j1", "j5"]
@@ -19,7 +21,13 @@ Extensions (all optional): ``[parameters]`` (design parameters for sweeps),
 ``description``, ``base = "fixed" | "free"`` (a free-flyer root
 joint), ``length_scale`` [m] (the characteristic length used to make ranks unit-free, see
 :mod:`closedchain.mechanism`), and a ``[nominal]`` table of joint values giving the nominal
-pose / assembly mode.
+pose / assembly mode, ``[locked]`` joints, ``idle = "quotient" | "keep"`` (see
+:mod:`closedchain.idle`).
+
+``urdf`` may also name an MJCF or xacro file, or a URDF with a Gepetto ``robot.yaml``
+beside it (:mod:`closedchain.sources`): the tables the spec leaves out (``loops``,
+``actuation``, ``end_effector``, ``nominal``, ``locked``) then come from the description, and
+:func:`load_spec` takes such a file in place of a spec.
 """
 
 from __future__ import annotations
@@ -35,16 +43,20 @@ from typing import Any, Literal
 from .exceptions import SpecError
 from .loops import loop_type
 from .loops import names as loop_type_names
+from .sources import DESCRIPTION_SUFFIXES
 
 OUTPUTS: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
 ERD_PREFIX = "example-robot-data:"
 
 _TOP_KEYS = {
     "name", "urdf", "loops", "actuation", "end_effector", "description", "base",
-    "length_scale", "nominal", "parameters", "locked",
+    "length_scale", "nominal", "parameters", "locked", "idle",
 }
+#: ``idle`` values: quotient idle freedoms out (default) or keep them.
+IDLE_CHOICES = ("quotient", "keep")
 _PARAM_KEYS = {"default", "set", "min", "max", "description"}
 _LOOP_KEYS = {"name", "frames", "type", "at"}
+_FRAME_KEYS = {"frame", "xyz", "rpy"}
 #: A loop frame named this is a fixed point of the world (an anchor), placed by ``at``.
 WORLD = "world"
 _EE_KEYS = {"frame", "outputs"}
@@ -65,6 +77,9 @@ class LoopSpec:
     frames: tuple[str, str]
     type: str
     at: tuple[float, ...] | str | None = None
+    #: Per frame, its offset ``(x, y, z, roll, pitch, yaw)`` [m, rad] in that frame, or
+    #: ``None`` (the frame itself).
+    offsets: tuple[tuple[float, ...] | None, tuple[float, ...] | None] = (None, None)
 
     @property
     def equations(self) -> int:
@@ -155,6 +170,10 @@ class MechanismSpec:
     description: str = ""
     parameters: tuple[ParameterSpec, ...] = ()
     locked: Mapping[str, float] = field(default_factory=dict)
+    #: ``"quotient"``: idle freedoms are found and locked out; ``"keep"``: not.
+    idle: str = "quotient"
+    #: The robot description's kind (:attr:`closedchain.sources.Description.kind`).
+    description_kind: str = "urdf"
 
 
 def example_robot_data_dir() -> Path:
@@ -252,11 +271,17 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
             raise SpecError(f, "urdf", str(exc)) from None
         # meshes are "package://example-robot-data/robots/...": the package folder's parent
         package_dirs: tuple[Path, ...] = (pkg.parent.parent, pkg)
+        kind = "urdf"
     else:
-        urdf_path = (base_dir / urdf).resolve()
-        if not urdf_path.is_file():
-            raise SpecError(f, "urdf", f"URDF file not found: {urdf_path}")
-        package_dirs = (urdf_path.parent, urdf_path.parent.parent)
+        src = (base_dir / urdf).resolve()
+        if not src.is_file():
+            raise SpecError(f, "urdf", f"URDF file not found: {src}")
+        from .sources import read_description
+
+        desc = read_description(src)
+        urdf_path, package_dirs, kind = desc.urdf_path, desc.package_dirs, desc.kind
+        # the tables the spec leaves out come from the description (robot.yaml, MJCF, ...)
+        data = {**desc.tables, **data}
 
     raw_loops = data.get("loops", [])
     if not isinstance(raw_loops, list) or not all(isinstance(t, dict) for t in raw_loops):
@@ -268,9 +293,7 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         lname = _str(f, t, "name", w, required=False) or f"loop{i}"
         if "frames" not in t:
             raise SpecError(f, f"{w}.frames", "missing (required)")
-        frames = _str_list(f, t["frames"], f"{w}.frames")
-        if len(frames) != 2:
-            raise SpecError(f, f"{w}.frames", f"must name exactly two frames, got {list(frames)}")
+        frames, offsets = _loop_frames(f, t["frames"], f"{w}.frames")
         ltype = t.get("type", "point")
         if not isinstance(ltype, str) or ltype not in loop_type_names():
             raise SpecError(f, f"{w}.type", f"unknown loop type {ltype!r}; valid: "
@@ -292,7 +315,9 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
             at = at if at == "nominal" else tuple(float(x) for x in at)
         elif at is not None:
             raise SpecError(f, f"{w}.at", f'only for a loop to "{WORLD}"')
-        loops.append(LoopSpec(lname, (frames[0], frames[1]), ltype, at))
+        if frames[1] == WORLD and offsets[1] is not None:
+            raise SpecError(f, f"{w}.frames[1]", f'"{WORLD}" takes no offset: place it by "at"')
+        loops.append(LoopSpec(lname, (frames[0], frames[1]), ltype, at, offsets))
 
     act = data.get("actuation", {})
     if not isinstance(act, dict):
@@ -346,14 +371,53 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         raise SpecError(f, "locked", "must be a table of joint values")
     for k, v in locked.items():
         _number(f, f"locked.{k}", v)
+    idle = data.get("idle", "quotient")
+    if idle not in IDLE_CHOICES:
+        raise SpecError(f, "idle", f"must be one of {', '.join(IDLE_CHOICES)}, got {idle!r}")
 
     return MechanismSpec(
         name=name, source=f, urdf=urdf, urdf_path=urdf_path, package_dirs=package_dirs,
         loops=tuple(loops), actuated=actuated, end_effector=ee, base=base,
         length_scale=None if length_scale is None else float(length_scale),
         nominal=dict(nominal), description=description, parameters=parameters,
-        locked={k: float(v) for k, v in locked.items()},
+        locked={k: float(v) for k, v in locked.items()}, idle=idle, description_kind=kind,
     )
+
+
+Offset = tuple[float, ...]
+
+
+def _loop_frames(f: str, v: Any, key: str
+                 ) -> tuple[tuple[str, str], tuple[Offset | None, Offset | None]]:
+    """``frames``: two names, each either a string or ``{ frame, xyz, rpy }``."""
+    if not isinstance(v, list) or len(v) != 2:
+        raise SpecError(f, key, f"must name exactly two frames, got {v!r}")
+    names: list[str] = []
+    offsets: list[tuple[float, ...] | None] = []
+    for i, e in enumerate(v):
+        k = f"{key}[{i}]"
+        if isinstance(e, str) and e:
+            names.append(e)
+            offsets.append(None)
+            continue
+        if not isinstance(e, dict):
+            raise SpecError(f, k, f'must be a frame name or {{ frame = "...", xyz = [x, y, z] }}'
+                                  f", got {e!r}")
+        _check_keys(f, e, _FRAME_KEYS, k)
+        names.append(_str(f, e, "frame", k))
+        vals: list[float] = []
+        for part in ("xyz", "rpy"):
+            x = e.get(part, [0.0, 0.0, 0.0])
+            if not (isinstance(x, list) and len(x) == 3 and all(
+                    isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c)
+                    for c in x)):
+                unit = "[m]" if part == "xyz" else "[rad]"
+                raise SpecError(f, f"{k}.{part}", f"must be 3 numbers {unit}, got {x!r}")
+            vals.extend(float(c) for c in x)
+        offsets.append(tuple(vals))
+    if names[0] == names[1]:
+        raise SpecError(f, key, f"lists a name twice: {names!r}")
+    return (names[0], names[1]), (offsets[0], offsets[1])
 
 
 def _number(f: str, key: str, v: Any) -> float:
@@ -402,10 +466,12 @@ def _parameters(f: str, table: Any) -> tuple[ParameterSpec, ...]:
 
 
 def load_spec(path: str | Path) -> MechanismSpec:
-    """Read and validate a mechanism spec file.
+    """Read and validate a mechanism spec file, or a robot description in its place.
 
     Args:
-        path: The TOML file.
+        path: The TOML file, or a URDF (with a ``robot.yaml`` beside it), MJCF or xacro
+            file (:mod:`closedchain.sources`): the spec is then what it says, named after
+            the file.
 
     Raises:
         SpecError: The file is missing, not TOML, or a key is wrong.
@@ -413,6 +479,9 @@ def load_spec(path: str | Path) -> MechanismSpec:
     p = Path(path)
     if not p.is_file():
         raise SpecError(str(p), None, "spec file not found")
+    if p.suffix.lower() in DESCRIPTION_SUFFIXES:
+        return spec_from_dict({"name": p.stem, "urdf": p.name}, source=str(p),
+                              base_dir=p.resolve().parent)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
