@@ -12,6 +12,7 @@ import math
 import os
 import sys
 import time
+import tomllib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 from . import __version__
 from .assembly import CLOSURE_TOL, assemble_request
 from .classify import DEFAULT_TOL, classify, generic_ranks
-from .exceptions import ClosedChainError, ConfigurationError, JointNotFound, URDFError
+from .exceptions import ClosedChainError, ConfigurationError, JointNotFound, SpecError, URDFError
 from .mechanism import Mechanism, load
 from .report import classification_text, info_text
 from .summary import describe
@@ -74,6 +75,39 @@ def cmd_info(args: argparse.Namespace) -> int:
     mech = load(args.spec)
     info = describe(mech, generic_ranks(mech, tol=args.tol))
     print(_dump(info.to_json()) if args.json else info_text(info))
+    return 0
+
+
+def cmd_init(args: argparse.Namespace) -> int:
+    from .init import init_spec
+    from .spec import spec_from_dict
+
+    out = Path(args.output) if args.output else None
+    if out is not None and out.exists() and not args.force:
+        raise SpecError(str(out), None, "exists already; --force to overwrite it")
+    res = init_spec(args.source, out, test_welds=not args.no_test)
+    report = sys.stderr if out is None else sys.stdout
+    for title, lines in (("read", res.inferred), ("changed", res.changed),
+                         ("not resolved", res.unresolved)):
+        for ln in lines:
+            print(f"  {title}: {ln}", file=report)
+    base = out.resolve().parent if out is not None else Path.cwd()
+    try:
+        spec = spec_from_dict(tomllib.loads(res.text), str(out or "<init>"), base)
+        mech = Mechanism(spec)
+        info = describe(mech, generic_ranks(mech, tol=args.tol))
+        idle = f", {info.idle['count']} idle freedom(s) quotiented out" if info.idle else ""
+        print(f"  spec: mobility {info.mobility}{idle}, {info.n_actuated} actuated DoF "
+              f"({info.actuation})", file=report)
+    except ClosedChainError as exc:  # the spec is still written: it is there to be edited
+        print(f"  spec: not usable as written yet: {exc}", file=report)
+    if out is None:
+        sys.stdout.write(res.text)
+    else:
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(res.text, encoding="utf-8")
+        os.replace(tmp, out)
+        print(f"wrote {out}", file=report)
     return 0
 
 
@@ -466,6 +500,18 @@ def build_parser() -> argparse.ArgumentParser:
     pi.add_argument("--json", action="store_true", help="print one JSON object")
     pi.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pi.set_defaults(func=cmd_info)
+
+    pn = sub.add_parser("init", help="write an editable spec from a URDF + robot.yaml, MJCF "
+                                     "or xacro file",
+                        description="Write a spec from what a robot description says: loops "
+                                    "(robot.yaml cuts, MJCF equalities), actuators, nominal "
+                                    "pose. Weld loops that cannot close are written as point.")
+    pn.add_argument("source", help="URDF (with robot.yaml beside it), MJCF or xacro file")
+    pn.add_argument("-o", "--output", help="spec file to write (default: print it)")
+    pn.add_argument("--force", action="store_true", help="overwrite --output")
+    pn.add_argument("--no-test", action="store_true", help="do not test weld loops")
+    pn.add_argument("--tol", type=float, default=DEFAULT_TOL, help=argparse.SUPPRESS)
+    pn.set_defaults(func=cmd_init)
 
     pa = sub.add_parser("analyze", help="classify the singularity of one configuration",
                         description="Classify one configuration (Park–Kim taxonomy).")

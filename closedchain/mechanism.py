@@ -18,7 +18,7 @@ import math
 import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,8 @@ from .exceptions import (
     StaleError,
     URDFError,
 )
+from .idle import NONE as NO_IDLE
+from .idle import IdleFreedoms, quotient_idle
 from .loops import LoopType, loop_type
 from .spec import WORLD, LoopSpec, MechanismSpec, load_spec
 
@@ -161,8 +163,23 @@ class Mechanism:
         SpecError: A name in the spec does not fit the URDF.
     """
 
-    def __init__(self, spec: MechanismSpec) -> None:
+    def __init__(self, spec: MechanismSpec, *, idle: IdleFreedoms | None = None) -> None:
+        self._build(spec, idle)
+        if idle is None:
+            found = quotient_idle(self)
+            if found.locked:
+                # rebuild with the idle joints locked: the quotient (closedchain.idle)
+                self._build(replace(spec, locked={**spec.locked, **found.locked}), found)
+                self.spec = spec
+            else:
+                self.idle = found
+
+    #: Idle freedoms found (and locked out unless the spec says ``idle = "keep"``).
+    idle: IdleFreedoms
+
+    def _build(self, spec: MechanismSpec, idle: IdleFreedoms | None) -> None:
         self.spec = spec
+        self.idle = idle or NO_IDLE
         self.name = spec.name
         f = spec.source
         mimic_info = mimic_joints(_check_urdf(spec.urdf_path))
@@ -225,7 +242,7 @@ class Mechanism:
                                 f"{a!r} is a mimic joint (it follows {self.mimics[a]!r}); "
                                 "actuate the joint it follows")
             if a not in names:
-                raise JointNotFound(a, names, f"{f}: actuation.joints[{i}]")
+                raise JointNotFound(a, names, ": ".join(spec.locate(f"actuation.joints[{i}]")))
         joints = []
         for jid in range(1, model.njoints):
             jm = model.joints[jid]
@@ -261,7 +278,7 @@ class Mechanism:
                 return int(model.getFrameId(name, pin.BODY))
             if model.existFrame(name):
                 return int(model.getFrameId(name))
-            raise FrameNotFound(f, key, name, known)
+            raise FrameNotFound(*spec.locate(key), name, known)
 
         loops = []
         row = 0
@@ -544,6 +561,8 @@ class Mechanism:
             raise ConfigurationError(where, f"must be a JSON object {{joint: value}}, got "
                                             f"{type(values).__name__}")
         for name, val in values.items():
+            if name in self.idle.locked:  # only turns an idle spin: its value does not matter
+                continue
             if name in self.mimics:
                 raise ConfigurationError(
                     where, f"joint {name!r} mimics {self.mimics[name]!r}: its value follows "

@@ -44,6 +44,18 @@ def type_labels(c: Classification) -> list[str]:
     return out
 
 
+def _idle_lines(idle: dict[str, Any] | None) -> list[str]:
+    if not idle:
+        return []
+    line = (f"  idle freedoms: {idle['count']} ({', '.join(idle['joints'])} turn without moving "
+            "any joint origin or axis, loop point, actuator or output)")
+    if not idle["quotient"]:
+        return [line + "; kept"]
+    locks = ", ".join(f"{n} = {v:.4g}" for n, v in idle["locked"].items())
+    return [line, f"    quotiented out by locking {locks}: the mobility and every rank are the "
+                  'mechanism\'s without them (idle = "keep" in the spec keeps them)']
+
+
 def info_text(info: MechanismInfo) -> str:
     """The ``closedchain info`` report."""
     lines = [f"{info.mechanism}" + (f" — {info.description}" if info.description else ""),
@@ -64,6 +76,7 @@ def info_text(info: MechanismInfo) -> str:
               f"  loop equations {info.equations}, generic constraint rank {info.constraint_rank}"
               f" (measured on {info.samples['assembled']} assembled samples)",
               f"  mobility m = {info.mobility}",
+              *_idle_lines(info.idle),
               f"  actuators: {', '.join(info.actuated) or '(none)'} — {info.n_actuated} DoF, "
               f"{info.actuation}"]
     if info.end_effector:

@@ -174,6 +174,16 @@ class MechanismSpec:
     idle: str = "quotient"
     #: The robot description's kind (:attr:`closedchain.sources.Description.kind`).
     description_kind: str = "urdf"
+    #: Entries that came from the description: spec key prefix -> (file, entry there).
+    origins: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+    def locate(self, key: str) -> tuple[str, str]:
+        """``(file, entry)`` of a spec key: the spec's own, or where the description that
+        supplied it says it (``loops[0].frames`` -> ``robot.yaml``, ``closed_loop[0]``)."""
+        for prefix, (file, entry) in self.origins.items():
+            if key == prefix or key.startswith(prefix + ".") or key.startswith(prefix + "["):
+                return file, entry + key[len(prefix):]
+        return self.source, key
 
 
 def example_robot_data_dir() -> Path:
@@ -272,6 +282,7 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         # meshes are "package://example-robot-data/robots/...": the package folder's parent
         package_dirs: tuple[Path, ...] = (pkg.parent.parent, pkg)
         kind = "urdf"
+        origins: dict[str, tuple[str, str]] = {}
     else:
         src = (base_dir / urdf).resolve()
         if not src.is_file():
@@ -281,6 +292,8 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         desc = read_description(src)
         urdf_path, package_dirs, kind = desc.urdf_path, desc.package_dirs, desc.kind
         # the tables the spec leaves out come from the description (robot.yaml, MJCF, ...)
+        origins = {k: v for k, v in desc.origins.items() if k.split("[")[0].split(".")[0]
+                   not in data}
         data = {**desc.tables, **data}
 
     raw_loops = data.get("loops", [])
@@ -381,6 +394,7 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         length_scale=None if length_scale is None else float(length_scale),
         nominal=dict(nominal), description=description, parameters=parameters,
         locked={k: float(v) for k, v in locked.items()}, idle=idle, description_kind=kind,
+        origins=origins,
     )
 
 
@@ -480,7 +494,10 @@ def load_spec(path: str | Path) -> MechanismSpec:
     if not p.is_file():
         raise SpecError(str(p), None, "spec file not found")
     if p.suffix.lower() in DESCRIPTION_SUFFIXES:
-        return spec_from_dict({"name": p.stem, "urdf": p.name}, source=str(p),
+        # Gepetto and Menagerie name their files robot.urdf, scene.xml: name after the folder
+        stem = p.stem.removesuffix(".urdf")  # robot.urdf.xacro
+        name = p.parent.resolve().name if stem in ("robot", "model", "scene") else stem
+        return spec_from_dict({"name": name, "urdf": p.name}, source=str(p),
                               base_dir=p.resolve().parent)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))

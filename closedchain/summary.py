@@ -79,6 +79,9 @@ class MechanismInfo:
     samples: dict[str, int]
     warnings: tuple[str, ...]
     parameters: tuple[dict[str, Any], ...] = ()
+    #: Idle freedoms (:mod:`closedchain.idle`): ``count``, ``joints`` they turn, ``locked``
+    #: (the joints locked to quotient them out, with their values), ``quotient``.
+    idle: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -112,6 +115,14 @@ def describe(mech: Mechanism, generic: GenericRanks) -> MechanismInfo:
             warnings.append(f"parameter {p.name}: the URDF has {mech.parameters[p.name]:.6g}, "
                             f"the spec's default is {p.default:.6g} (sweeps use the default "
                             "for parameters they do not vary)")
+    idle = None
+    if mech.idle.count:
+        idle = {**mech.idle.to_json(), "quotient": bool(mech.idle.locked)}
+        if not mech.idle.locked:
+            why = ('the spec says idle = "keep"' if mech.spec.idle == "keep" else
+                   "no joint locks them at every sampled configuration")
+            warnings.append(f"{mech.idle.count} idle freedom(s) kept ({why}): the mobility "
+                            f"{m} counts them, and so does every rank")
     ee = None
     if mech.ee_frame_id is not None and mech.spec.end_effector is not None:
         ee = {"frame": mech.spec.end_effector.frame, "outputs": list(mech.outputs),
@@ -126,7 +137,7 @@ def describe(mech: Mechanism, generic: GenericRanks) -> MechanismInfo:
         actuated=mech.actuated, n_actuated=na, actuation=actuation,
         actuator_rank=generic.actuator, end_effector=ee, length_scale=mech.length_scale,
         samples={"tried": generic.samples, "assembled": generic.assembled},
-        warnings=tuple(warnings),
+        warnings=tuple(warnings), idle=idle,
         parameters=tuple(
             {"name": p.name, "value": mech.parameters[p.name], "default": p.default,
              "min": p.min, "max": p.max,

@@ -295,6 +295,42 @@ def stewart_gough(name: str) -> Urdf:
     return u
 
 
+def stewart_ss(name: str) -> Urdf:
+    """6-SPS Gough–Stewart platform as descriptions from the wild model it: the UPS one of
+    :func:`stewart_gough` with a spherical joint (three revolutes about x, y, z, the last
+    along the leg) at each base point, so every leg can spin about its own axis (six idle
+    freedoms: mobility 12 before the quotient, 6 after)."""
+    B, P, conn = stewart_points()
+    u = Urdf(name, "6-SPS Gough-Stewart platform (spinning legs), semi-regular hexagons: "
+                   f"base radius {STEWART['rb']}, platform radius {STEWART['rp']}, "
+                   f"pair half-angles {STEWART['theta_b']}/{STEWART['theta_p']} deg")
+    u.link("base")
+    for i in range(6):
+        k = i + 1
+        for n in (f"s{k}a_base", f"s{k}b_base", f"leg{k}_lower", f"leg{k}_upper"):
+            u.link(n)
+        u.joint(f"b{k}x", "continuous", "base", f"s{k}a_base", B[i], axis="1 0 0")
+        u.joint(f"b{k}y", "continuous", f"s{k}a_base", f"s{k}b_base", (0, 0, 0), axis="0 1 0")
+        u.joint(f"b{k}z", "continuous", f"s{k}b_base", f"leg{k}_lower", (0, 0, 0),
+                axis="0 0 1")
+        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
+                axis="0 0 1", limit=(0.1, 3.0))
+    u.link("s1a")
+    u.link("s1b")
+    u.link("platform_body")
+    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
+    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
+    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
+    p1 = P[conn[0]]
+    u.link("platform")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in p1))
+    for i in range(1, 6):
+        u.link(f"platform_joint{i + 1}")
+        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
+                P[conn[i]])
+    return u
+
+
 DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
 
 
@@ -377,6 +413,7 @@ def all_models() -> dict[Path, str]:
             slider_crank("slider_crank", crank=0.5, rod=1.2, offset=0.2, stroke=3.0),
         MODELS / "planar_6r" / "planar_6r.urdf": planar_6r("planar_6r", 1.0),
         MODELS / "stewart_gough" / "stewart_gough.urdf": stewart_gough("stewart_gough"),
+        MODELS / "stewart_ss" / "stewart_ss.urdf": stewart_ss("stewart_ss"),
         MODELS / "delta" / "delta.urdf": delta("delta"),
         MODELS / "three_rrr" / "three_rrr.urdf": three_rrr("three_rrr", 1.0, 0.3, 0.6, 0.6),
         MODELS / "three_rpr" / "three_rpr.urdf": three_rpr("three_rpr"),

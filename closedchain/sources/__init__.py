@@ -41,6 +41,8 @@ class Description:
             ``end_effector``, ``nominal``, ``locked``); absent keys are not implied.
         inferred: One line per fact read from the source (for ``init``'s report).
         unresolved: One line per thing the source does not say or that could not be used.
+        origins: Where each table entry was read: spec key prefix (``loops[0]``,
+            ``actuation.joints``) -> (file, entry there), so errors name the right file.
     """
 
     source: Path
@@ -50,6 +52,7 @@ class Description:
     tables: Mapping[str, Any] = field(default_factory=dict)
     inferred: tuple[str, ...] = ()
     unresolved: tuple[str, ...] = ()
+    origins: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
 
 class Reader(ABC):

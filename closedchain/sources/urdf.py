@@ -31,7 +31,8 @@ def read_robot_yaml(path: Path) -> tuple[dict[str, Any], list[str], list[str]]:
     """Spec tables from a Gepetto ``robot.yaml``.
 
     Returns:
-        ``(tables, inferred, unresolved)``.
+        ``(tables, inferred, unresolved)``; ``tables["origins"]`` maps spec keys to
+        ``(file, entry)`` (popped by the readers into :attr:`Description.origins`).
 
     Raises:
         SpecError: Not YAML, or an entry of the wrong shape (naming it).
@@ -42,7 +43,10 @@ def read_robot_yaml(path: Path) -> tuple[dict[str, Any], list[str], list[str]]:
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise SpecError(f, None, f"not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(f, None, f"not valid YAML{where}: {what}") from None
     if not isinstance(data, dict):
         raise SpecError(f, None, "must be a mapping with closed_loop, type, name_mot")
     known = {"closed_loop", "type", "name_mot", "joint_name", "joint_type"}
@@ -87,6 +91,10 @@ def read_robot_yaml(path: Path) -> tuple[dict[str, Any], list[str], list[str]]:
                               "joint is not supported; the URDF's joint is used")
     if locked:
         tables["locked"] = locked
+    origins = {f"loops[{i}].frames": (f, f"closed_loop[{i}]") for i in range(len(loops))}
+    origins.update({f"loops[{i}]": (f, f"closed_loop[{i}]") for i in range(len(loops))})
+    origins["actuation.joints"] = (f, "name_mot")
+    tables["origins"] = origins
     return tables, inferred, unresolved
 
 
@@ -106,8 +114,9 @@ class UrdfReader(Reader):
                                (f"no {SIDECAR} beside the URDF: no loops are known; add "
                                 "[[loops]] to the spec",))
         tables, inferred, unresolved = read_robot_yaml(sidecar)
+        origins = tables.pop("origins")
         return Description(path, "urdf+robot.yaml", path, pkg, tables,
-                           (f"loops from {sidecar}", *inferred), tuple(unresolved))
+                           (f"loops from {sidecar}", *inferred), tuple(unresolved), origins)
 
 
 register(UrdfReader())
