@@ -141,6 +141,7 @@ def scan_text(result: ScanResult) -> str:
         lines.append(f"  slice: {held} held, slice mobility {result.slice_mobility}"
                      + (f"; free radius {result.free_radius:.4g} m"
                         if result.free_radius is not None else ""))
+    lines.append(aspects_line(result))
     counts = result.counts()
     for k in TYPES:
         d = result.nearest[k]
@@ -159,6 +160,15 @@ def scan_text(result: ScanResult) -> str:
                                 if not isinstance(v, list))
                      + (f"  ({p.branches} branches meet)" if p.branches else ""))
     return "\n".join(lines)
+
+
+def aspects_line(result: ScanResult) -> str:
+    """The scan summary's line on the aspects (:mod:`closedchain.aspects`)."""
+    if result.aspects is None:
+        return f"  aspects: not defined ({result.aspects_note or 'no cover'})"
+    return (f"  aspects: {result.aspects} (components of the "
+            + ("slice" if result.hold else "C-space")
+            + " minus the actuator singular set)")
 
 
 def stack_text(stack: SliceStack) -> str:

@@ -150,6 +150,10 @@ class ScanResult:
         free_radius: With holds leaving two free end-effector positions: the radius [m] of
             the largest disk in them, centred at the nominal pose's values, holding no
             actuator-singular configuration of the slice (``None`` if there is none).
+        aspects: The number of aspects: connected components of the C-space (or slice)
+            minus the actuator singular set, on the cover (:mod:`closedchain.aspects`);
+            ``None`` where undefined (:attr:`aspects_note` says why).
+        aspects_note: Why the aspects are not defined (``None`` where they are).
     """
 
     mechanism: str
@@ -165,6 +169,8 @@ class ScanResult:
     hold: tuple[Hold, ...] = ()
     slice_mobility: int | None = None
     free_radius: float | None = None
+    aspects: int | None = None
+    aspects_note: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "nominal", readonly(self.nominal))
@@ -198,6 +204,8 @@ class ScanResult:
             "singular_points": [p.to_json() for p in self.singular_points],
             "singular_branches": [b.to_json() for b in self.singular_branches],
             "counts": self.counts(),
+            "aspects": self.aspects,
+            **({"aspects_note": self.aspects_note} if self.aspects_note else {}),
             "nominal": mech.q_to_values(self.nominal),
             "nearest_to_nominal": self.nearest,
             "options": self.options,
@@ -231,4 +239,5 @@ class ScanResult:
                      for n, v in d.get("hold", {}).items())
         return cls(d["mechanism"], int(d["mobility"]), generic, cover, points, branches,
                    nominal, dict(d["nearest_to_nominal"]), dict(d["options"]), hold=hold,
-                   slice_mobility=d.get("slice_mobility"), free_radius=d.get("free_radius"))
+                   slice_mobility=d.get("slice_mobility"), free_radius=d.get("free_radius"),
+                   aspects=d.get("aspects"), aspects_note=d.get("aspects_note"))

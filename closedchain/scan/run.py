@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from ..aspects import aspect_graph
 from ..assembly import assemble_nominal
 from ..classify import DEFAULT_TOL, TYPES, GenericRanks, generic_ranks
 from ..constraints import kinematics_batch
@@ -144,9 +146,11 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     options: dict[str, Any] = {"resolution": R, "seed": seed, "limits": limits, "tol": tol}
     radius = free_radius(mech, generic, hold, nominal, points, branches, P, h, eqs, lim) \
         if hold else None
-    return ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
-                      nearest_distances(mech, nominal, points, branches), options, P,
-                      hold=tuple(hold), slice_mobility=ms, free_radius=radius)
+    result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
+                        nearest_distances(mech, nominal, points, branches), options, P,
+                        hold=tuple(hold), slice_mobility=ms, free_radius=radius)
+    graph = aspect_graph(mech, result, tol)
+    return replace(result, aspects=graph.count, aspects_note=graph.reason)
 
 
 def nearest_distances(mech: Mechanism, q: np.ndarray, points: list[SingularPoint],

@@ -1,0 +1,612 @@
+"""Aspects and connections: the connected components of the C-space (or of a held slice)
+minus the actuator singular set (Wenger & Chablat's *aspects*), and paths between two
+configurations that cross no actuator singularity.
+
+The graph is built on a scan's cover (:class:`closedchain.scan.results.Cover`): its nodes
+are the cover samples that are not actuator-singular (actuator σ_min at or above the
+tolerance), its edges join
+
+* consecutive samples of a traced curve (closed curves wrap round);
+* samples of two traced curves within 0.6 steps of each other (a curve traced twice, in
+  part, from two seeds);
+* for a cover of dimension 2 (mobility 2, or a held slice of mobility 2: slices at a grid
+  of one joint), each sample and its nearest sample on the neighbouring slices, within 2.5
+  times the larger of the step and the grid spacing.
+
+An edge is **cut** where it crosses the actuator singular set: where the actuator
+determinant d(q) = det [P·H(q); S_a] changes sign between its ends (P: the generic row
+space of H, :attr:`ScanResult.row_space`; with exact actuation the matrix is square and
+d vanishes exactly where rank [H; S_a] < nv, the actuator singularities), or where a
+refined actuator-singular point of the scan (C-space singularities included: they are
+actuator singularities too, so bifurcation points separate) lies on it (the sum of its
+distances to the two ends at most 1.25 times the edge's length). The aspects are the
+connected components of what is left with at least :data:`MIN_SAMPLES` samples.
+
+``connect`` locates both configurations on the graph (a straight local continuation from
+each to a nearby node, projected onto the loops and the holds, regular all along), searches
+the shortest path (Dijkstra, edge lengths in the nondimensional joint space) and densifies
+it: every edge is subdivided into steps of at most a quarter of the cover's step, each
+sample projected onto the loops and holds by Newton and checked regular with the same
+determinant sign; an edge that fails is dropped and the search repeated.
+
+What this guarantees: a path that is found is a path (every printed sample closes the
+loops and holds and is regular, and consecutive samples are close). "Not connectable" is
+as complete as the cover: two configurations in one aspect whose cover the scan did not
+join (a sheet no seed reached, a gap between slices wider than the edge radius) would be
+reported apart. Defined for exact actuation (as many actuated degrees of freedom as the
+mobility) on covers of dimension 1 or 2; otherwise the count is ``None`` with the reason.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import linalg
+from .classify import DEFAULT_TOL, GenericRanks
+from .constraints import kinematics_batch
+from .continuation import LoopSystem, newton
+from .holds import Hold, HoldEquations, holds_json
+from .mechanism import Mechanism
+
+if TYPE_CHECKING:  # the scan package imports this module; no cycle at run time
+    from .scan.results import ScanResult
+
+#: A connected set of fewer regular cover samples is not counted as an aspect.
+MIN_SAMPLES = 3
+#: Longest step of a densified path, as a fraction of the cover's step.
+PATH_STEP = 0.25
+#: Nodes tried when a configuration is located on the graph.
+LOCATE_CANDIDATES = 24
+
+
+def actuator_values(mech: Mechanism, generic: GenericRanks, P: np.ndarray, Q: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The actuator determinant det [PᵀH; S_a] and the actuator σ_min (relative, as
+    :func:`closedchain.classify.classify_batch` computes it) at each row of ``Q``.
+
+    Returns:
+        ``(det, sigma)``, each of shape ``(N,)``.
+    """
+    Q = np.atleast_2d(Q)
+    k = kinematics_batch(mech, Q, scaled=True)
+    PH = np.einsum("ri,nij->nrj", P.T, k.H)
+    S = np.zeros((len(mech.actuated_v), mech.nv))
+    S[np.arange(len(mech.actuated_v)), mech.actuated_v] = 1.0
+    M = np.concatenate([PH, np.broadcast_to(S, (len(Q), *S.shape))], axis=1)
+    det = np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(Q), np.nan)
+    vt = np.linalg.svd(k.H, full_matrices=True)[2]
+    T = linalg.null_space(vt, generic.constraint)
+    sA = np.linalg.svd(T[:, mech.actuated_v, :], compute_uv=False)
+    return det, linalg.relative_sigma(sA, T.shape[2], 1.0)
+
+
+@dataclass(frozen=True)
+class AspectGraph:
+    """The aspects of a scanned C-space (or slice) and the graph they come from.
+
+    Attributes:
+        count: Number of aspects (``None`` where undefined: :attr:`reason`).
+        labels: Aspect of each cover sample, shape ``(n,)``; ``-1`` for actuator-singular
+            samples and for connected sets too small to count (:data:`MIN_SAMPLES`).
+        sizes: Samples per aspect.
+        components: Connected component of each cover sample in the graph without cuts
+            (the C-space's components as the cover joined them).
+        reason: Why the aspects are not defined (``None`` where they are).
+        edges: Candidate edges (pairs of sample indices), shape ``(E, 2)``.
+        cut: Which edges cross the actuator singular set, shape ``(E,)``.
+        det: The actuator determinant at each sample.
+        sigma: The actuator σ_min at each sample.
+        step: The cover's step (nondimensional).
+    """
+
+    count: int | None
+    labels: np.ndarray
+    sizes: tuple[int, ...]
+    components: np.ndarray
+    reason: str | None
+    edges: np.ndarray = field(repr=False)
+    cut: np.ndarray = field(repr=False)
+    det: np.ndarray = field(repr=False)
+    sigma: np.ndarray = field(repr=False)
+    step: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        """``aspects`` (the count), ``aspect_sizes`` and, where undefined, the reason."""
+        d: dict[str, Any] = {"aspects": self.count, "aspect_sizes": list(self.sizes)}
+        if self.reason:
+            d["aspects_note"] = self.reason
+        return d
+
+
+def undefined_reason(mech: Mechanism, result: ScanResult) -> str | None:
+    """Why the aspects of ``result`` are not defined, or ``None``."""
+    dim = result.slice_mobility if result.hold else result.mobility
+    if result.cover.method != "continuation" or dim not in (1, 2):
+        return (f"aspects are computed for a C-space or held slice of mobility 1 or 2; this "
+                f"one has mobility {dim} (hold coordinates to leave 1 or 2)")
+    if mech.n_actuated != result.generic.mobility:
+        return (f"aspects need exact actuation ({mech.n_actuated} actuated degrees of freedom "
+                f"for mobility {result.generic.mobility}): the actuator singular set does not "
+                "separate the C-space otherwise")
+    if not len(result.cover.q):
+        return "the cover is empty"
+    return None
+
+
+def _embedding(mech: Mechanism, Q: np.ndarray) -> np.ndarray | None:
+    """Euclidean coordinates whose chord distances bound the nondimensional joint-space
+    distances from below (angles as cos, sin; lengths divided by L); ``None`` if a joint
+    has several degrees of freedom."""
+    if not mech.scalar_joints:
+        return None
+    X = mech.coordinates(Q)
+    cols = []
+    for c, j in enumerate(mech.joints):
+        s = float(mech.v_scale[j.idx_v])
+        if j.is_angle:
+            cols += [np.cos(X[:, c]) * s, np.sin(X[:, c]) * s]
+        else:
+            cols.append(X[:, c] * s)
+    return np.column_stack(cols)
+
+
+def _pairs_within(mech: Mechanism, Q: np.ndarray, r: float) -> np.ndarray:
+    """Pairs (i < j) of rows of ``Q`` within nondimensional distance ``r``."""
+    from scipy.spatial import cKDTree  # type: ignore[import-untyped]
+
+    E = _embedding(mech, Q)
+    if E is not None:
+        cand = cKDTree(E).query_pairs(r, output_type="ndarray")
+    else:
+        cand = np.array([(i, j) for i in range(len(Q)) for j in np.nonzero(
+            mech.distances(Q[i], Q[i + 1:]) < r)[0] + i + 1], dtype=int).reshape(-1, 2)
+    if not len(cand):
+        return np.zeros((0, 2), dtype=int)
+    return cand[edge_lengths(mech, Q, cand) < r]
+
+
+def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Nondimensional joint-space lengths of the edges (pairs of row indices of ``Q``)."""
+    if not len(edges):
+        return np.zeros(0)
+    if not mech.scalar_joints:
+        return np.array([mech.distance(Q[i], Q[j]) for i, j in edges])
+    X = mech.coordinates(Q)
+    d = X[edges[:, 1]] - X[edges[:, 0]]
+    ang = np.array([j.is_angle for j in mech.joints])
+    d[:, ang] = (d[:, ang] + math.pi) % (2 * math.pi) - math.pi
+    vs = np.array([mech.v_scale[j.idx_v] for j in mech.joints])
+    return np.linalg.norm(d * vs, axis=1)
+
+
+def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: float
+             ) -> np.ndarray:
+    """For each index of ``A``, an edge to its nearest index of ``B`` within ``r``."""
+    if not len(A) or not len(B):
+        return np.zeros((0, 2), dtype=int)
+    from scipy.spatial import cKDTree
+
+    EA, EB = _embedding(mech, Q[A]), _embedding(mech, Q[B])
+    if EA is not None and EB is not None:  # nearest by chord, kept by the true distance
+        _, k = cKDTree(EB).query(EA, k=1)
+        e = np.column_stack([A, B[k]])
+    else:
+        e = np.array([(a, int(B[np.argmin(mech.distances(Q[a], Q[B]))])) for a in A.tolist()])
+    return e[edge_lengths(mech, Q, e) < r]
+
+
+def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.ndarray
+                 ) -> np.ndarray:
+    """Edges between neighbouring slices of a cover of dimension 2."""
+    name = result.cover.slice_joint
+    if name is None:
+        return np.zeros((0, 2), dtype=int)
+    j = mech.joint(name)
+    col = mech.joint_names.index(name)
+    x = mech.coordinates(Q)[:, col] if mech.scalar_joints else \
+        np.array([mech.q_to_values(q)[name] for q in Q])
+    ids = np.unique(curve)
+    first = {int(c): float(x[np.nonzero(curve == c)[0][0]]) for c in ids}
+    values = np.unique(np.round(list(first.values()), 9))
+    if len(values) < 2:
+        return np.zeros((0, 2), dtype=int)
+    spacing = float(np.median(np.diff(values)))
+    slot = {c: int(np.argmin(np.abs(values - v))) for c, v in first.items()}
+    members = [np.nonzero(np.isin(curve, [c for c, s in slot.items() if s == k]))[0]
+               for k in range(len(values))]
+    pairs = [(k, k + 1) for k in range(len(values) - 1)]
+    if j.is_angle and not j.limited and \
+            abs(2 * math.pi - (values[-1] - values[0]) - spacing) < 0.5 * spacing:
+        pairs.append((len(values) - 1, 0))  # the grid wraps round
+    r = 2.5 * max(spacing * float(mech.v_scale[j.idx_v]), result.cover.step)
+    out = [np.zeros((0, 2), dtype=int)]
+    for a, b in pairs:
+        out += [_nearest(mech, Q, members[a], members[b], r),
+                _nearest(mech, Q, members[b], members[a], r)]
+    return np.vstack(out)
+
+
+def _union_find(n: int, edges: np.ndarray) -> np.ndarray:
+    """Component labels (0, 1, ... in order of first appearance) of a graph on n nodes."""
+    from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
+    from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
+
+    g = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n)) \
+        if len(edges) else coo_matrix((n, n))
+    return connected_components(g, directed=False)[1]
+
+
+def singular_points(mech: Mechanism, result: ScanResult) -> np.ndarray:
+    """The scan's refined actuator-singular points (C-space singular points included),
+    shape ``(k, nq)``."""
+    pts = [mech.q_from_values(p.classification.q, "scan")
+           for p in result.singular_points if "actuator" in p.classification.types]
+    return np.array(pts) if pts else np.zeros((0, mech.nq))
+
+
+def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None
+                 ) -> AspectGraph:
+    """The aspects of the C-space (or held slice) that ``result`` scanned, on its cover.
+
+    Args:
+        mech: The mechanism.
+        result: A scan of it (with its cover: a :func:`closedchain.scan` result, not one
+            read back from ``scan.json``, whose cover holds a summary only).
+        tol: Relative singular-value tolerance (default: the scan's).
+
+    Raises:
+        StaleError: ``result`` was scanned before the mechanism's parameters changed.
+    """
+    mech.check_current(result.generic.stamp, "the scan result")
+    cov = result.cover
+    Q = np.asarray(cov.q)
+    n = len(Q)
+    empty = np.zeros((0, 2), dtype=int)
+    reason = undefined_reason(mech, result)
+    if reason is not None:
+        none = np.full(n, -1)
+        return AspectGraph(None, none, (), none, reason, empty, np.zeros(0, bool),
+                           np.zeros(n), np.zeros(n), cov.step)
+    tol = float(result.options.get("tol", DEFAULT_TOL)) if tol is None else tol
+    det, sigma = actuator_values(mech, result.generic, result.row_space, Q)
+    curve = np.asarray(cov.curve)
+    along = []
+    for cid in np.unique(curve).tolist():
+        idx = np.nonzero(curve == cid)[0]
+        if len(idx) > 1:
+            along.append(np.column_stack([idx[:-1], idx[1:]]))
+            if cov.closed.get(int(cid), False) and len(idx) > 2:
+                along.append(np.array([[idx[-1], idx[0]]]))
+    near = _pairs_within(mech, Q, 0.6 * cov.step)
+    near = near[curve[near[:, 0]] != curve[near[:, 1]]]
+    edges = np.vstack([*along, near, _slice_edges(mech, result, Q, curve), empty])
+    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else empty
+    components = _union_find(n, edges)
+    regular = sigma >= tol
+    cut = ~regular[edges[:, 0]] | ~regular[edges[:, 1]] | \
+        (np.sign(det[edges[:, 0]]) != np.sign(det[edges[:, 1]]))
+    cut |= _through_points(mech, Q, edges, singular_points(mech, result))
+    labels = _union_find(n, edges[~cut])
+    labels[~regular] = -1
+    kept = [c for c in np.unique(labels[regular]).tolist()
+            if int(np.sum(labels == c)) >= MIN_SAMPLES]
+    # aspects numbered by their first sample (deterministic for a given cover)
+    kept.sort(key=lambda c: int(np.nonzero(labels == c)[0][0]))
+    remap = np.full(int(labels.max()) + 2 if n else 1, -1)
+    for k, c in enumerate(kept):
+        remap[c] = k
+    out = np.where(labels >= 0, remap[labels], -1)
+    sizes = tuple(int(np.sum(out == k)) for k in range(len(kept)))
+    return AspectGraph(len(kept), out, sizes, components, None, edges, cut, det, sigma,
+                       cov.step)
+
+
+def _through_points(mech: Mechanism, Q: np.ndarray, edges: np.ndarray, points: np.ndarray
+                    ) -> np.ndarray:
+    """Which edges have a singular point on them (its distances to the two ends add up to
+    at most 1.25 times the edge's length)."""
+    out = np.zeros(len(edges), dtype=bool)
+    if not len(points) or not len(edges):
+        return out
+    length = edge_lengths(mech, Q, edges)
+    for p in points:
+        d = mech.distances(p, Q)
+        out |= d[edges[:, 0]] + d[edges[:, 1]] <= 1.25 * length + 1e-12
+    return out
+
+
+# ------------------------------------------------------------------------- connect
+@dataclass(frozen=True)
+class Connection:
+    """The answer of ``connect``: a regular path between two configurations, or what
+    separates them.
+
+    Attributes:
+        mechanism: The mechanism's name.
+        connected: Whether a path was found.
+        path: The path's configurations, shape ``(n, nq)`` (empty without a path),
+            read-only; the first is the start, the last the goal.
+        sigma: The actuator σ_min at each path sample.
+        aspects: The number of aspects of the C-space (or slice).
+        from_aspect: The aspect of the start (``None``: not located).
+        to_aspect: The aspect of the goal.
+        separated_by: Without a path: the actuator-singular sets of the scan that bound the
+            start's aspect (and the goal's), each ``{"kind": "branch" | "point", "index",
+            "types", "actuator_singularity", "gosselin_angeles", "q"}`` (``index`` into
+            scan.json's ``singular_branches`` / ``singular_points``, ``q`` the sample
+            nearest to where the aspect meets it).
+        reason: One sentence on the answer.
+        hold: The holds of the slice.
+    """
+
+    mechanism: str
+    connected: bool
+    path: np.ndarray
+    sigma: np.ndarray
+    aspects: int | None
+    from_aspect: int | None
+    to_aspect: int | None
+    separated_by: tuple[dict[str, Any], ...]
+    reason: str
+    hold: tuple[Hold, ...] = ()
+
+    def __post_init__(self) -> None:
+        self.path.setflags(write=False)
+        self.sigma.setflags(write=False)
+
+    def to_json(self, mech: Mechanism) -> list[dict[str, Any]] | dict[str, Any]:
+        """With a path: the list of its configurations, each ``{"q": {joint: value},
+        "sigma_actuator": σ}``; without: one object (``connected: false``, the aspects and
+        ``separated_by``)."""
+        if self.connected:
+            return [{"q": mech.q_to_values(q), "sigma_actuator": float(s)}
+                    for q, s in zip(self.path, self.sigma, strict=True)]
+        return {"mechanism": self.mechanism, "connected": False, "hold": holds_json(self.hold),
+                "aspects": self.aspects, "from_aspect": self.from_aspect,
+                "to_aspect": self.to_aspect, "separated_by": list(self.separated_by),
+                "reason": self.reason}
+
+
+class _Projector:
+    """Projection onto the loops (and the holds) and the regularity checks of a path."""
+
+    def __init__(self, mech: Mechanism, result: ScanResult, tol: float) -> None:
+        self.mech = mech
+        self.result = result
+        self.tol = tol
+        eqs = HoldEquations(mech, result.hold) if result.hold else None
+        self.system = LoopSystem(mech, extra=eqs)
+
+    def values(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return actuator_values(self.mech, self.result.generic, self.result.row_space, Q)
+
+    def link(self, qa: np.ndarray, qb: np.ndarray, sign: float, max_step: float
+             ) -> list[np.ndarray] | None:
+        """Samples from qa (excluded) to qb (included), at most ``max_step`` apart, each
+        projected onto the loops and holds, regular and of determinant sign ``sign``;
+        ``None`` if that fails."""
+        mech = self.mech
+        d = mech.distance(qa, qb)
+        k = max(1, math.ceil(d / max_step))
+        v = mech.wrapped_difference(qa, qb)
+        out: list[np.ndarray] = []
+        prev = qa
+        for i in range(1, k + 1):
+            if i == k:
+                q = qb
+            else:
+                q, _, ok = newton(self.system, mech.integrate(qa, v * (i / k)), max_iter=20)
+                if not ok:
+                    return None
+            if mech.distance(prev, q) > 2.0 * d / k + 1e-9:
+                return None  # the projection jumped
+            out.append(q)
+            prev = q
+        det, sig = self.values(np.array(out))
+        if np.any(sig < self.tol) or np.any(np.sign(det) != sign):
+            return None
+        return out
+
+
+def locate(mech: Mechanism, graph: AspectGraph, proj: _Projector, q: np.ndarray
+           ) -> tuple[int, list[np.ndarray]] | None:
+    """A graph node reachable from ``q`` by a regular straight local continuation, and the
+    samples of that link (ending at the node); ``None`` if no nearby node is."""
+    Q = np.asarray(proj.result.cover.q)
+    det, sig = proj.values(q[None])
+    if sig[0] < proj.tol:
+        return None
+    ok = np.nonzero((graph.labels >= 0) & (np.sign(graph.det) == np.sign(det[0])))[0]
+    if not len(ok):
+        return None
+    d = mech.distances(q, Q[ok])
+    order = np.argsort(d)[:LOCATE_CANDIDATES]
+    for i in order.tolist():
+        if d[i] > 6 * graph.step:
+            break
+        link = proj.link(q, Q[ok[i]], float(np.sign(det[0])), PATH_STEP * graph.step)
+        if link is not None:
+            return int(ok[i]), link
+    return None
+
+
+def _dijkstra(n: int, adj: dict[int, list[tuple[int, float]]], a: int, b: int
+              ) -> list[int] | None:
+    dist = {a: 0.0}
+    prev: dict[int, int] = {}
+    heap = [(0.0, a)]
+    while heap:
+        du, u = heapq.heappop(heap)
+        if u == b:
+            path = [b]
+            while path[-1] != a:
+                path.append(prev[path[-1]])
+            return path[::-1]
+        if du > dist.get(u, math.inf):
+            continue
+        for v, w in adj.get(u, ()):
+            nd = du + w
+            if nd < dist.get(v, math.inf):
+                dist[v] = nd
+                prev[v] = u
+                heapq.heappush(heap, (nd, v))
+    return None
+
+
+def connect(mech: Mechanism, result: ScanResult, q_from: np.ndarray, q_to: np.ndarray, *,
+            graph: AspectGraph | None = None, tol: float | None = None,
+            where: Sequence[str] = ("--from", "--to")) -> Connection:
+    """A path from ``q_from`` to ``q_to`` in the scanned C-space (or slice) that crosses no
+    actuator singularity, or the singular sets that separate them.
+
+    Args:
+        mech: The mechanism.
+        result: A scan of it (or of the slice holding both configurations), with its cover.
+        q_from: The start (closes the loops and meets the scan's holds).
+        q_to: The goal.
+        graph: The aspect graph of ``result`` (built if not given).
+        tol: Relative singular-value tolerance (default: the scan's).
+        where: How to name the two configurations in messages.
+
+    Raises:
+        ConfigurationError: The aspects are not defined for this scan, or a configuration
+            is actuator-singular or cannot be joined to the cover.
+        StaleError: ``result`` was scanned before the mechanism's parameters changed.
+    """
+    from .exceptions import ConfigurationError
+
+    graph = graph or aspect_graph(mech, result, tol)
+    if graph.count is None:
+        raise ConfigurationError(where[0], graph.reason or "aspects undefined")
+    tol = float(result.options.get("tol", DEFAULT_TOL)) if tol is None else tol
+    proj = _Projector(mech, result, tol)
+    ends = []
+    for q, w in zip((q_from, q_to), where, strict=True):
+        sig = proj.values(q[None])[1]
+        if sig[0] < tol:
+            raise ConfigurationError(w, f"is actuator-singular (actuator σ_min {sig[0]:.2g} "
+                                        f"< {tol:g}): it lies in no aspect")
+        at = locate(mech, graph, proj, q)
+        if at is None:
+            raise ConfigurationError(w, "no cover sample is reachable from it by a regular "
+                                        "straight continuation; scan finer (--resolution)")
+        ends.append(at)
+    (na, link_a), (nb, link_b) = ends
+    la, lb = int(graph.labels[na]), int(graph.labels[nb])
+    Q = np.asarray(result.cover.q)
+    hold = tuple(result.hold)
+    if la != lb:
+        return _separated(mech, result, graph, q_from, q_to, la, lb, hold)
+    adj: dict[int, list[tuple[int, float]]] = {}
+    lengths = edge_lengths(mech, Q, graph.edges).tolist()
+    for (i, j), c, w in zip(graph.edges.tolist(), graph.cut.tolist(), lengths, strict=True):
+        if not c:
+            adj.setdefault(i, []).append((j, w))
+            adj.setdefault(j, []).append((i, w))
+    sign = float(np.sign(graph.det[na]))
+    for _ in range(200):
+        nodes = _dijkstra(len(Q), adj, na, nb)
+        if nodes is None:
+            break
+        samples = [q_from, *link_a]
+        bad = None
+        for u, v in itertools.pairwise(nodes):
+            seg = proj.link(Q[u], Q[v], sign, PATH_STEP * graph.step)
+            if seg is None:
+                bad = (u, v)
+                break
+            samples += seg
+        if bad is not None:  # drop the edge that failed and search again
+            u, v = bad
+            adj[u] = [(x, w) for x, w in adj[u] if x != v]
+            adj[v] = [(x, w) for x, w in adj[v] if x != u]
+            continue
+        samples += [*list(reversed(link_b))[1:], q_to]  # the goal's link, walked back
+        P = np.array(samples)
+        _, sig = proj.values(P)
+        return Connection(mech.name, True, P, sig, graph.count, la, lb, (),
+                          f"connected in aspect {la} of {graph.count}: {len(P)} "
+                          "configurations, none actuator-singular", hold)
+    return Connection(mech.name, False, np.zeros((0, mech.nq)), np.zeros(0), graph.count,
+                      la, lb, (), "both lie in one aspect of the cover, but no path of it "
+                                  "could be densified regularly; scan finer", hold)
+
+
+def _separated(mech: Mechanism, result: ScanResult, graph: AspectGraph, q_from: np.ndarray,
+               q_to: np.ndarray, la: int, lb: int, hold: tuple[Hold, ...]) -> Connection:
+    """The answer without a path: the actuator-singular sets of the scan bounding both
+    aspects (else the start's)."""
+    Q = np.asarray(result.cover.q)
+
+    def boundary(label: int) -> np.ndarray:
+        """Samples of the aspect with a cut edge."""
+        e = graph.edges[graph.cut]
+        ends = np.concatenate([e[graph.labels[e[:, 0]] == label, 0],
+                               e[graph.labels[e[:, 1]] == label, 1]])
+        return np.unique(ends)
+
+    reach = 4 * graph.step
+    found: dict[tuple[str, int], dict[str, Any]] = {}
+    near_sets: list[set[tuple[str, int]]] = []
+    for label in (la, lb):
+        B = Q[boundary(label)]
+        mine: set[tuple[str, int]] = set()
+        for k, br in enumerate(result.singular_branches):
+            if "actuator" not in br.types or not len(br.q) or not len(B):
+                continue
+            D = np.array([mech.distances(b, br.q) for b in B])
+            if D.min() < reach:
+                mine.add(("branch", k))
+                if ("branch", k) not in found:
+                    i = int(np.unravel_index(np.argmin(D), D.shape)[1])
+                    found[("branch", k)] = {
+                        "kind": "branch", "index": k, "types": list(br.types),
+                        "actuator_singularity": br.actuator_singularity,
+                        "gosselin_angeles": br.gosselin_angeles,
+                        "q": mech.q_to_values(br.q[i])}
+        for k, p in enumerate(result.singular_points):
+            c = p.classification
+            if "actuator" not in c.types or not len(B):
+                continue
+            qp = mech.q_from_values(c.q, "scan")
+            if mech.distances(qp, B).min() < reach:
+                mine.add(("point", k))
+                found.setdefault(("point", k), {
+                    "kind": "point", "index": k, "types": list(c.types),
+                    "actuator_singularity": c.actuator_singularity,
+                    "gosselin_angeles": c.gosselin_angeles, "q": dict(c.q)})
+        near_sets.append(mine)
+    both = near_sets[0] & near_sets[1]
+    keys = sorted(both or near_sets[0])
+    sets = tuple(found[k] for k in keys)
+    same_component = bool(graph.components[graph.labels == la][0]
+                          == graph.components[graph.labels == lb][0])
+    if not same_component:
+        why = (f"not connected: aspect {la} and aspect {lb} (of {graph.count}) lie on "
+               "different connected components of the C-space as covered (no path at all)")
+    else:
+        names = ", ".join(f"{s['kind']} {s['index']} ({'/'.join(s['types'])}"
+                          + (f", {s['actuator_singularity']}" if s["actuator_singularity"]
+                             else "") + ")" for s in sets) or "the actuator singular set"
+        why = (f"not connected: aspect {la} and aspect {lb} (of {graph.count}) are "
+               f"separated by {names}")
+    return Connection(mech.name, False, np.zeros((0, mech.nq)), np.zeros(0), graph.count,
+                      la, lb, sets, why, hold)
+
+
+def aspect_of(mech: Mechanism, result: ScanResult, graph: AspectGraph, q: np.ndarray,
+              tol: float | None = None) -> int | None:
+    """The aspect of configuration ``q`` (``None``: actuator-singular, or not joined to the
+    cover)."""
+    if graph.count is None:
+        return None
+    tol = float(result.options.get("tol", DEFAULT_TOL)) if tol is None else tol
+    at = locate(mech, graph, _Projector(mech, result, tol), q)
+    return None if at is None else int(graph.labels[at[0]])

@@ -1,0 +1,147 @@
+"""Aspects and connections (issue #11, points 4 and 5), against geometry alone: the
+four-bar's circuits and rocker extremes from its closed form, the five-bar's Type II
+curve as the sign of cross(P − B, D − P) (zero exactly where the inner links are
+collinear, the elbows coincident included)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import geometry as G
+import numpy as np
+import pytest
+from conftest import MODELS
+
+import closedchain as cc
+from closedchain.aspects import aspect_graph, aspect_of, connect
+
+FIVE_BAR = MODELS / "five_bar" / "five_bar.toml"
+CRANK_ROCKER = MODELS / "four_bar" / "crank_rocker.toml"
+
+
+# ---------------------------------------------------------------------- four-bar
+def _circuits_and_rocker_extremes(n: int = 20000) -> list[int]:
+    """Per assembly branch of the crank-rocker, how many extreme positions the rocker has.
+
+    The closed form gives two rocker angles φ± for every crank angle θ; the Grashof crank
+    turns fully, so both exist for every θ and never meet (two disjoint closed curves, the
+    circuits). θ is a coordinate along each: with the crank actuated no actuator
+    singularity. With the rocker actuated the actuator singularities are the rocker's
+    extremes dφ/dθ = 0 along each circuit.
+    """
+    theta = np.linspace(-math.pi, math.pi, n, endpoint=False)
+    phis = np.array([G.four_bar_phi(t, **G.CRANK_ROCKER) for t in theta])
+    assert np.all(np.isfinite(phis))
+    gap = np.abs(np.angle(np.exp(1j * (phis[:, 0] - phis[:, 1]))))
+    assert gap.min() > 0.1  # the two circuits never meet
+    out = []
+    for b in range(2):
+        dphi = np.angle(np.exp(1j * (np.roll(phis[:, b], -1) - phis[:, b])))
+        out.append(int(np.sum(np.sign(dphi) != np.sign(np.roll(dphi, -1)))))
+    return out
+
+
+def test_crank_rocker_aspects_are_its_circuits_with_the_crank_actuated():
+    extremes = _circuits_and_rocker_extremes()
+    assert extremes == [2, 2]  # the geometry: each circuit rocks between two extremes
+    mech = cc.load(CRANK_ROCKER)
+    r = cc.scan(mech)
+    assert r.aspects == 2  # two circuits, no actuator singular point on either
+    assert r.to_json(mech)["aspects"] == 2
+
+
+def test_crank_rocker_with_the_rocker_actuated_is_cut_at_the_rocker_extremes(tmp_path):
+    extremes = _circuits_and_rocker_extremes()
+    spec = CRANK_ROCKER.read_text().replace('urdf = "crank_rocker.urdf"',
+                                            f'urdf = "{CRANK_ROCKER.with_suffix(".urdf")}"')
+    spec = spec.replace('joints = ["j1"]', 'joints = ["j3"]')
+    (tmp_path / "rocker.toml").write_text(spec)
+    mech = cc.load(tmp_path / "rocker.toml")
+    r = cc.scan(mech)
+    assert r.aspects == sum(extremes) == 4  # each circle cut at k points: k arcs
+
+
+# ---------------------------------------------------------------------- five-bar
+def _side(mech: cc.Mechanism, q: np.ndarray) -> float:
+    """cross(P − B, D − P): its sign is the five-bar's aspect invariant (zero exactly at
+    the Type II set: inner links collinear, or B = D)."""
+    B, P, D = G.five_bar_positions(mech.q_to_values(q))
+    a, b = P - B, D - P
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def _five_bar_q(mech: cc.Mechanism, t1: float, t5: float, k: int) -> np.ndarray:
+    B = G.A + G.L1 * np.array([math.cos(t1), math.sin(t1)])
+    D = G.E + G.L4 * np.array([math.cos(t5), math.sin(t5)])
+    P = G.circle_intersections(B, G.L2, D, G.L3)[k]
+    return mech.q_from_values(G.five_bar_point_q(B, P, D), "test")
+
+
+@pytest.fixture(scope="module")
+def five_bar():
+    mech = cc.load(FIVE_BAR)
+    r = cc.scan(mech)
+    return mech, r, aspect_graph(mech, r)
+
+
+def test_five_bar_aspects_are_the_sides_of_its_type_ii_set(five_bar):
+    """Every cover sample's aspect is fixed by the geometric side, and the two sides are
+    the two aspects (each side is connected on the cover)."""
+    mech, r, g = five_bar
+    assert r.aspects == g.count == 2
+    side = np.sign([_side(mech, q) for q in r.cover.q])
+    for k in range(g.count):
+        assert len(np.unique(side[g.labels == k])) == 1
+    assert {float(side[g.labels == k][0]) for k in range(2)} == {-1.0, 1.0}
+
+
+def test_five_bar_assembly_modes_on_opposite_sides_are_not_connectable(five_bar):
+    mech, r, g = five_bar
+    qa, qb = (_five_bar_q(mech, 1.9, 2.0, k) for k in (0, 1))
+    assert _side(mech, qa) * _side(mech, qb) < 0  # the geometry: P mirrored across BD
+    c = connect(mech, r, qa, qb, graph=g)
+    assert not c.connected and c.from_aspect != c.to_aspect and not len(c.path)
+    assert c.separated_by
+    generic = r.generic
+    for s in c.separated_by:
+        assert "actuator" in s["types"]
+        q = mech.q_from_values(s["q"], "test")
+        assert "actuator" in cc.classify(mech, q, generic, closure_tol=1e-9).types
+        assert abs(_side(mech, q)) < 1e-6  # on the geometric Type II set
+    d = c.to_json(mech)
+    assert isinstance(d, dict) and d["connected"] is False
+    assert aspect_of(mech, r, g, qa) == c.from_aspect
+
+
+def test_five_bar_pair_in_one_aspect_is_connected_by_a_regular_path(five_bar):
+    mech, r, g = five_bar
+    qa, qb = _five_bar_q(mech, 1.74, 1.32, 0), _five_bar_q(mech, 2.2, 1.6, 0)
+    # one aspect, by construction: a geometric path (actuators interpolated, the same
+    # circle intersection) on which the side never vanishes
+    for t in np.linspace(0, 1, 200):
+        q = _five_bar_q(mech, 1.74 + t * (2.2 - 1.74), 1.32 + t * (1.6 - 1.32), 0)
+        assert _side(mech, q) * _side(mech, qa) > 1e-3
+    c = connect(mech, r, qa, qb, graph=g)
+    assert c.connected and c.from_aspect == c.to_aspect
+    P = c.path
+    assert mech.distance(P[0], qa) == 0 and mech.distance(P[-1], qb) == 0
+    assert len(P) > 10
+    steps = [mech.distance(a, b) for a, b in itertools.pairwise(P)]
+    assert max(steps) < 0.5 * r.cover.step
+    for q in P:  # every sample closes the loop and is regular, checked independently
+        assert np.linalg.norm(cc.residual(mech, q)) < 1e-9
+        assert _side(mech, q) * _side(mech, qa) > 0
+    cls = cc.classify_batch(mech, P, r.generic, closure_tol=1e-9, degeneracy=False)
+    assert all("actuator" not in x.types for x in cls)
+    assert min(x.sigma_min.actuator for x in cls) > 1e-6
+    out = c.to_json(mech)
+    assert isinstance(out, list) and len(out) == len(P) and set(out[0]) == {"q",
+                                                                            "sigma_actuator"}
+
+
+def test_connect_refuses_a_singular_configuration(five_bar):
+    mech, r, g = five_bar
+    q = mech.q_from_values(G.five_bar_point_q(*G.five_bar_cases()["inner_collinear"][0]), "t")
+    with pytest.raises(cc.ConfigurationError, match=r"^--from: is actuator-singular"):
+        connect(mech, r, q, _five_bar_q(mech, 1.74, 1.32, 0), graph=g)
