@@ -592,11 +592,9 @@ def _separated(mech: Mechanism, result: ScanResult, graph: AspectGraph, q_from: 
         why = (f"not connected: aspect {la} and aspect {lb} (of {graph.count}) lie on "
                "different connected components of the C-space as covered (no path at all)")
     else:
-        names = ", ".join(f"{s['kind']} {s['index']} ({'/'.join(s['types'])}"
-                          + (f", {s['actuator_singularity']}" if s["actuator_singularity"]
-                             else "") + ")" for s in sets) or "the actuator singular set"
         why = (f"not connected: aspect {la} and aspect {lb} (of {graph.count}) are "
-               f"separated by {names}")
+               "separated by the actuator singular set"
+               + (f" ({len(sets)} of its sets bound them)" if sets else ""))
     return Connection(mech.name, False, np.zeros((0, mech.nq)), np.zeros(0), graph.count,
                       la, lb, sets, why, hold)
 

@@ -124,7 +124,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
     generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
     _refuse_outside_limits(mech, hold, args.ignore_limits)
     result = modes(mech, hold, generic, resolution=args.resolution, seed=args.seed,
-                   limits=not args.ignore_limits, tol=args.tol, reference=ref)
+                   limits=not args.ignore_limits, tol=args.tol, reference=ref, aspects=True)
     print(_dump(result.to_json()) if args.json else modes_text(result, mech))
     return 0
 
@@ -254,6 +254,36 @@ def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
     return [q for q, _ in entries], [what for _, what in entries], surfaces
 
 
+def read_path(mech: Mechanism, path: Path) -> list[np.ndarray]:
+    """The configurations of a ``connect --json`` file (a list of ``{"q": {joint: value}}``
+    or of ``{joint: value}``).
+
+    Raises:
+        ConfigurationError: Unreadable, not JSON, no list (``connect`` found no path), or a
+            configuration naming unknown joints.
+    """
+    where = f"--path {path}"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigurationError(where, f"cannot read: {exc.strerror}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ConfigurationError(where, "not valid JSON") from None
+    if isinstance(data, dict) and data.get("connected") is False:
+        raise ConfigurationError(where, "holds no path: connect found the configurations "
+                                        "in different aspects")
+    if not isinstance(data, list) or not data:
+        raise ConfigurationError(where, "expected the list of configurations that "
+                                        "closedchain connect --json prints")
+    out = []
+    for i, item in enumerate(data):
+        values = item.get("q", item) if isinstance(item, dict) else None
+        if not isinstance(values, dict):
+            raise ConfigurationError(where, f"item {i} is not a configuration")
+        out.append(mech.q_from_values(values, f"{where} item {i}", require_all=True))
+    return out
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     import signal
     import time
@@ -279,8 +309,9 @@ def cmd_view(args: argparse.Namespace) -> int:
             raise ConfigurationError("--host", f"{host} is not an address of this machine "
                                                f"({exc.strerror or exc})") from None
     mech = load(args.spec)
-    if args.q and args.from_scan:
-        raise ConfigurationError("--q", "give either --q or --from, not both")
+    if sum(bool(x) for x in (args.q, args.from_scan, args.path)) > 1:
+        raise ConfigurationError("--q" if args.q else "--from",
+                                 "give one of --q, --from and --path")
     generic = generic_ranks(mech, tol=args.tol)
     surfaces: list[Mesh] = []
     if args.q:
@@ -292,6 +323,9 @@ def cmd_view(args: argparse.Namespace) -> int:
         kinds = ["request"]
     elif args.from_scan:
         qs, kinds, surfaces = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
+    elif args.path:
+        path = read_path(mech, Path(args.path))
+        qs, kinds = [path[0]], [f"path of {len(path)} configurations, animated"]
     else:
         qs, kinds = [assemble_nominal(mech).q], ["nominal"]
     import numpy as np
@@ -306,6 +340,10 @@ def cmd_view(args: argparse.Namespace) -> int:
               f"looked up in {dirs}; add folders with --package-path)", file=sys.stderr)
         geom = None
     poses = mv.pose_scenes(mech, qs, cls, labels, geom=geom)
+    if args.path:  # the path plays as the first pose's animation
+        from dataclasses import replace
+
+        poses[0] = replace(poses[0], motion=tuple(path))
     for p in poses:
         print(f"  {p.label}")
     for sf in surfaces:
@@ -356,6 +394,61 @@ def cmd_view(args: argparse.Namespace) -> int:
         for s, h in old.items():
             signal.signal(s, h)
     print("viewer stopped")
+    return 0
+
+
+# ------------------------------------------------------------------ connect (aspects)
+def _configuration(mech: Mechanism, text: str, option: str, hold: Sequence[Hold],
+                   assemble_it: bool, tol: float) -> np.ndarray:
+    """A ``--from`` / ``--to`` configuration: every joint given (checked to close the loops
+    and meet the holds), or with ``--assemble`` the joints given held and the rest solved."""
+    import numpy as np
+
+    from .assembly import closure_residual
+    from .holds import HoldEquations
+
+    values = parse_values(text, option)
+    if assemble_it:
+        q = assemble_request(mech, values, option, tol=tol).q
+    else:
+        q = mech.q_from_values(values, option, require_all=True)
+        res, scaled = closure_residual(mech, q)
+        if scaled > tol:
+            raise ConfigurationError(option, f"does not close the loops (residual {res:.2g}, "
+                                             f"tolerance {tol * mech.length_scale:.2g}); "
+                                             "--assemble projects it onto them")
+    if hold:
+        off = np.abs(HoldEquations(mech, hold).residual(q))
+        if off.max() > 1e-6:
+            h = hold[int(np.argmax(off))]
+            raise ConfigurationError(option, f"is not in the slice: {h.name} is not held at "
+                                             f"{h.value:g} there")
+    return q
+
+
+def cmd_connect(args: argparse.Namespace) -> int:
+    from .aspects import connect
+    from .holds import parse_holds
+    from .report import connection_text
+    from .scan import scan
+
+    mech = load(args.spec)
+    hold = parse_holds(args.hold, mech)
+    generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
+    if not hold and generic.mobility > 2:
+        raise ConfigurationError("--hold", f"the mechanism has mobility {generic.mobility}; "
+                                           "connect works in a C-space or a held slice of "
+                                           "mobility 1 or 2 (hold coordinates, as scan --hold)")
+    if mech.n_actuated != generic.mobility:
+        raise ConfigurationError(args.spec, f"connect needs exact actuation "
+                                            f"({mech.n_actuated} actuated degrees of freedom "
+                                            f"for mobility {generic.mobility})")
+    q1 = _configuration(mech, args.from_, "--from", hold, args.assemble, args.closure_tol)
+    q2 = _configuration(mech, args.to, "--to", hold, args.assemble, args.closure_tol)
+    result = scan(mech, generic, resolution=args.resolution, seed=args.seed,
+                  limits=not args.ignore_limits, tol=args.tol, hold=hold)
+    c = connect(mech, result, q1, q2, tol=args.tol)
+    print(_dump(c.to_json(mech)) if args.json else connection_text(c, mech))
     return 0
 
 
@@ -526,6 +619,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --q: solve for the joints not given")
     pv.add_argument("--from", dest="from_scan", metavar="SCAN_JSON",
                     help="show the singular points and branches of a scan.json")
+    pv.add_argument("--path", metavar="PATH_JSON",
+                    help="play a path printed by closedchain connect --json as an animation")
     pv.add_argument("--max-poses", type=int, default=24, help="at most this many poses")
     pv.add_argument("--html", metavar="OUT.html",
                     help="write a self-contained static HTML file instead of serving")
@@ -592,6 +687,33 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pm.add_argument("--json", action="store_true", help="print one JSON object")
     pm.set_defaults(func=cmd_modes)
+
+    pc = sub.add_parser("connect", help="a path between two configurations crossing no "
+                                        "actuator singularity",
+                        description="Whether two configurations lie in one aspect (a "
+                                    "connected component of the C-space, or of a held slice, "
+                                    "minus the actuator singular set): the path between "
+                                    "them, or the singular sets that separate them.")
+    pc.add_argument("spec", help="mechanism spec (TOML)")
+    pc.add_argument("--from", dest="from_", required=True, metavar="JSON",
+                    help='the start {"joint": value} [rad, m], or @file.json')
+    pc.add_argument("--to", required=True, metavar="JSON", help="the goal, as --from")
+    pc.add_argument("--assemble", action="store_true",
+                    help="solve for the joints --from and --to do not give, holding those "
+                         "they give")
+    pc.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
+                    help="work in the slice with these held (as scan --hold)")
+    pc.add_argument("--resolution", type=_resolution, metavar="R",
+                    help="the scan's resolution (as scan --resolution)")
+    pc.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    pc.add_argument("--ignore-limits", action="store_true", help="ignore URDF joint limits")
+    pc.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
+    pc.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
+                    help="loop residual accepted as closed, relative to the length scale "
+                         f"(default {CLOSURE_TOL:g})")
+    pc.add_argument("--json", action="store_true",
+                    help="with a path: a JSON list of its configurations; without: one object")
+    pc.set_defaults(func=cmd_connect)
 
     pr = sub.add_parser("sweep-results", help="print the records of a sweep",
                         description="Print one record per design of a sweep folder.")

@@ -80,6 +80,13 @@ class ModesResult:
             configurations carry the platform to one pose (the elbows of a working-mode
             query; the twin angle triples of a spherical joint built from three revolutes).
         stamp: The mechanism's stamp when this was computed.
+        aspects: With ``modes(..., aspects=True)``: the aspect of each mode
+            (:mod:`closedchain.aspects`, on a scan of the mechanism's C-space; ``None`` for a
+            singular mode), else ``None``.
+        aspect_count: The number of aspects of that C-space (``None``: not computed or not
+            defined).
+        aspects_note: Why the aspects are not defined (``None`` where they are, or were not
+            asked for).
     """
 
     mechanism: str
@@ -93,6 +100,9 @@ class ModesResult:
     curves: int
     distinct_outputs: int | None = None
     stamp: tuple[str, int] = field(repr=False, default=("", 0))
+    aspects: tuple[int | None, ...] | None = None
+    aspect_count: int | None = None
+    aspects_note: str | None = None
 
     def __post_init__(self) -> None:
         self.configurations.setflags(write=False)
@@ -108,7 +118,10 @@ class ModesResult:
                 "count": self.count, "complete": self.complete, "method": self.method,
                 "released": self.released, "curves": self.curves, "nearest": self.nearest,
                 "distinct_outputs": self.distinct_outputs,
-                "modes": [c.to_json() for c in self.modes]}
+                "aspect_count": self.aspect_count,
+                **({"aspects_note": self.aspects_note} if self.aspects_note else {}),
+                "modes": [c.to_json() | ({"aspect": self.aspects[i]} if self.aspects is not None
+                                         else {}) for i, c in enumerate(self.modes)]}
 
 
 def _released(mech: Mechanism, generic: GenericRanks, hold: tuple[Hold, ...], seed: int
@@ -159,7 +172,7 @@ def crossings(g: np.ndarray, closed: bool, angle: bool, touch: float) -> list[in
 def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
           generic: GenericRanks | None = None, *, resolution: int | None = None,
           seed: int = 0, limits: bool = True, tol: float = DEFAULT_TOL,
-          reference: np.ndarray | None = None) -> ModesResult:
+          reference: np.ndarray | None = None, aspects: bool = False) -> ModesResult:
     """Every configuration that closes the loops and satisfies ``hold`` (slice mobility 0).
 
     Args:
@@ -173,6 +186,9 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
         tol: Relative singular-value tolerance of the classification.
         reference: The configuration the nearest mode is reported for (default: the
             nominal pose as assembled).
+        aspects: Also give the aspect of each mode: the mechanism's C-space is scanned
+            (mobility 1 or 2 with exact actuation; otherwise the count is ``None`` with the
+            reason) and each mode located on its aspect graph.
 
     Raises:
         ConfigurationError: The holds leave a slice mobility other than 0, or no hold can
@@ -234,10 +250,32 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     if found:
         ref = reference if reference is not None else assemble_nominal(mech).q
         nearest = int(np.argmin(mech.distances(ref, Qm)))
-    return ModesResult(mech.name, holds, released.name, records, Qm, complete,
-                       f"slice-continuation: {released.name} released, {cov.n_curves} "
-                       "curves traced, crossings refined", nearest, cov.n_curves,
-                       distinct_outputs(mech, Qm), mech.stamp)
+    result = ModesResult(mech.name, holds, released.name, records, Qm, complete,
+                         f"slice-continuation: {released.name} released, {cov.n_curves} "
+                         "curves traced, crossings refined", nearest, cov.n_curves,
+                         distinct_outputs(mech, Qm), mech.stamp)
+    return mode_aspects(mech, generic, result, seed, limits, tol) if aspects else result
+
+
+def mode_aspects(mech: Mechanism, generic: GenericRanks, result: ModesResult, seed: int,
+                 limits: bool, tol: float) -> ModesResult:
+    """``result`` with the aspect of each mode (see :func:`modes`)."""
+    from dataclasses import replace
+
+    from .aspects import aspect_graph, aspect_of
+    from .scan import scan
+
+    if generic.mobility > 2 or mech.n_actuated != generic.mobility:
+        why = (f"aspects are computed for mobility 1 or 2 with exact actuation; this "
+               f"mechanism has mobility {generic.mobility} and {mech.n_actuated} actuated "
+               "degrees of freedom")
+        return replace(result, aspects_note=why)
+    sr = scan(mech, generic, seed=seed, limits=limits, tol=tol)
+    graph = aspect_graph(mech, sr, tol)
+    if graph.count is None:
+        return replace(result, aspects_note=graph.reason)
+    labels = tuple(aspect_of(mech, sr, graph, q, tol) for q in result.configurations)
+    return replace(result, aspects=labels, aspect_count=graph.count)
 
 
 #: How a traced curve may end and still have been followed whole: back at its start, at a

@@ -9,6 +9,7 @@ from .classify import TYPES, Classification
 from .summary import MechanismInfo
 
 if TYPE_CHECKING:  # the scan package imports this module's labels; no cycle at run time
+    from .aspects import Connection
     from .mechanism import Mechanism
     from .modes import ModesResult
     from .scan.results import ScanResult
@@ -201,15 +202,43 @@ def modes_text(result: ModesResult, mech: Mechanism) -> str:
              + ("" if result.complete else " (not complete: a traced curve ended where it "
                                            "could not be followed, see --json)"),
              f"  method: {result.method}"]
+    if result.aspect_count is not None:
+        lines.append(f"  aspects: {result.aspect_count} in the C-space (components without "
+                     "actuator singularities); the column gives each mode's")
+    elif result.aspects_note:
+        lines.append(f"  aspects: not defined ({result.aspects_note})")
     if not result.modes:
         return "\n".join(lines)
     free = [n for n in mech.joint_names if n not in {h.name for h in result.hold}]
-    head = f"  {'#':>3}  {'singularity':<28} {'σ_act':>8} {'σ_ee':>8}  joints"
+    asp = result.aspects
+    head = f"  {'#':>3}  {'singularity':<28} {'σ_act':>8} {'σ_ee':>8}  " \
+        + ("aspect  " if asp is not None else "") + "joints"
     lines.append(head)
     for i, c in enumerate(result.modes):
         kinds = ", ".join(type_labels(c)) or "regular"
         mark = "  ← nearest" if i == result.nearest else ""
         joints = _values({k: c.q[k] for k in free if k in c.q}, "+.3f")
+        a = "" if asp is None else f"{'—' if asp[i] is None else asp[i]!s:>6}  "
         lines.append(f"  {i:>3}  {kinds:<28} {_fmt(c.sigma_min.actuator, '8.2g')} "
-                     f"{_fmt(c.sigma_min.end_effector, '8.2g')}  {joints}{mark}")
+                     f"{_fmt(c.sigma_min.end_effector, '8.2g')}  {a}{joints}{mark}")
+    return "\n".join(lines)
+
+
+def connection_text(c: Connection, mech: Mechanism) -> str:
+    """The text of ``closedchain connect``: the answer, then the path (one line a
+    configuration) or the singular sets that separate the two configurations."""
+    held = ("  (" + "  ".join(f"{h.name}={h.value:g}" for h in c.hold) + " held)") \
+        if c.hold else ""
+    lines = [f"{c.mechanism}: {c.reason}{held}"]
+    if c.connected:
+        lines.append(f"  smallest actuator σ along the path {float(c.sigma.min()):.3g}")
+        for i, (q, s) in enumerate(zip(c.path, c.sigma, strict=True)):
+            lines.append(f"  {i:>4}  σ_act {s:8.3g}  {_values(mech.q_to_values(q), '+.4f')}")
+        return "\n".join(lines)
+    for s in c.separated_by:
+        sub = f" ({s['actuator_singularity']})" if s["actuator_singularity"] else ""
+        ga = f", Gosselin–Angeles {s['gosselin_angeles']}" if s["gosselin_angeles"] else ""
+        lines.append(f"  separated by {s['kind']} {s['index']}: "
+                     f"{', '.join(t.replace('_', '-') for t in s['types'])}{sub}{ga}, "
+                     f"e.g. at {_values(s['q'], '+.4f')}")
     return "\n".join(lines)

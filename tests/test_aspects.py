@@ -6,6 +6,7 @@ collinear, the elbows coincident included)."""
 from __future__ import annotations
 
 import itertools
+import json
 import math
 
 import geometry as G
@@ -145,3 +146,73 @@ def test_connect_refuses_a_singular_configuration(five_bar):
     q = mech.q_from_values(G.five_bar_point_q(*G.five_bar_cases()["inner_collinear"][0]), "t")
     with pytest.raises(cc.ConfigurationError, match=r"^--from: is actuator-singular"):
         connect(mech, r, q, _five_bar_q(mech, 1.74, 1.32, 0), graph=g)
+
+
+# ---------------------------------------------------------------------- the command line
+def test_connect_cli_json_and_text(capsys):
+    from closedchain.cli import main
+
+    base = ["connect", str(FIVE_BAR), "--resolution", "32", "--assemble"]
+    assert main([*base, "--from", '{"j1": 1.74, "j5": 1.32}', "--to",
+                 '{"j1": 2.2, "j5": 1.6}', "--json"]) == 0
+    path = json.loads(capsys.readouterr().out)
+    assert isinstance(path, list) and {"j1", "j2", "j4", "j5"} <= set(path[0]["q"])
+    assert path[0]["q"]["j1"] == pytest.approx(1.74) and path[-1]["q"]["j5"] == pytest.approx(1.6)
+    mech = cc.load(FIVE_BAR)
+    for rec in path:
+        q = mech.q_from_values(rec["q"], "t")
+        assert np.linalg.norm(cc.residual(mech, q)) < 1e-9 and rec["sigma_actuator"] > 1e-6
+    qa, qb = (mech.q_to_values(_five_bar_q(mech, 1.9, 2.0, k)) for k in (0, 1))
+    assert main(["connect", str(FIVE_BAR), "--resolution", "32", "--from", json.dumps(qa),
+                 "--to", json.dumps(qb)]) == 0
+    out = capsys.readouterr().out
+    assert "not connected" in out and "separated by branch" in out and "actuator" in out
+    assert main(["connect", str(FIVE_BAR), "--resolution", "32", "--from", json.dumps(qa),
+                 "--to", json.dumps(qb), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["connected"] is False and d["aspects"] == 2 and d["separated_by"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--from", '{"jx": 1}', "--to", "{}"], "--from: unknown joint 'jx'"),
+    (["--from", '{"j1": 1.7, "j2": 0, "j5": 1.3, "j4": 0}', "--to", "{}"],
+     "--from: does not close the loops"),
+    (["--from", "[1, 2]", "--to", "{}"], "--from: must be a JSON object"),
+    (["--from", "@/nonexistent.json", "--to", "{}"], "cannot read file"),
+    (["--from", '{"j1": 1.74, "j5": 1.32}', "--to", '{"j1": 1.9, "j2": 0, "j5": 2.0, '
+      '"j4": 0, "j3": 1}', "--assemble"], "--to: unknown joint 'j3'"),
+])
+def test_connect_cli_bad_input_exits_2_with_one_message(capsys, argv, message):
+    from closedchain.cli import main
+
+    assert main(["connect", str(FIVE_BAR), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_connect_cli_mobility_3_needs_holds(capsys):
+    from closedchain.cli import main
+
+    assert main(["connect", str(MODELS / "three_rpr" / "three_rpr.toml"), "--from", "{}",
+                 "--to", "{}"]) == 2
+    assert "mobility 3" in capsys.readouterr().err
+
+
+def test_modes_give_each_mode_its_aspect(capsys):
+    """The five-bar's two assembly modes at (1.9, 2.0) lie in the two aspects (opposite
+    sides of the Type II set); a mobility-3 robot's modes have none (null, said so)."""
+    from closedchain.cli import main
+
+    assert main(["modes", str(FIVE_BAR), "--hold", "j1=1.9", "--hold", "j5=2.0",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["aspect_count"] == 2 and sorted(m["aspect"] for m in d["modes"]) == [0, 1]
+    mech = cc.load(FIVE_BAR)
+    sides = {m["aspect"]: np.sign(_side(mech, mech.q_from_values(m["q"], "t")))
+             for m in d["modes"]}
+    assert sides[0] != sides[1]
+    assert main(["modes", str(MODELS / "three_rpr" / "three_rpr.toml"), "--hold", "p1=2.0",
+                 "--hold", "p2=1.9", "--hold", "p3=1.7", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["aspect_count"] is None and "mobility 3" in d["aspects_note"]
+    assert all("aspect" not in m for m in d["modes"])

@@ -799,3 +799,56 @@ def _read_scene(chromium, page, tmp_path, collect: str):
         "</script></body>"), 1))
     dom = chromium(["--dump-dom", probe.as_uri()], tmp_path).stdout
     return json.loads(dom.split('<pre id="names">', 1)[1].split("</pre>", 1)[0])
+
+
+# ------------------------------------------------ a connect path, played (issue 11, point 4)
+def _connect_path(tmp_path: Path, capsys) -> tuple[Path, list]:
+    assert main(["connect", str(FIVE_BAR), "--from", '{"j1": 1.74, "j5": 1.32}', "--to",
+                 '{"j1": 2.2, "j5": 1.6}', "--assemble", "--resolution", "32", "--json"]) == 0
+    path = json.loads(capsys.readouterr().out)
+    assert isinstance(path, list) and len(path) > 3
+    f = tmp_path / "path.json"
+    f.write_text(json.dumps(path))
+    return f, path
+
+
+def test_view_path_exports_the_path_as_an_animation(tmp_path, capsys):
+    """view --path FILE: the page holds one meshcat animation (the path); a file without a
+    path, or not JSON, exits 2 with one message."""
+    import base64
+    import re
+
+    f, path = _connect_path(tmp_path, capsys)
+    out = tmp_path / "path.html"
+    assert main(["view", str(FIVE_BAR), "--path", str(f), "--html", str(out)]) == 0
+    assert f"path of {len(path)} configurations, animated" in capsys.readouterr().out
+    page = out.read_text()
+    blobs = [base64.b64decode(b) for b in re.findall(r"base64,([A-Za-z0-9+/=]+)\"", page)]
+    anim = [b for b in blobs if b"set_animation" in b]
+    assert len(anim) == 1
+    # bad input: a file without a path, and unreadable JSON, exit 2 with one message
+    (tmp_path / "none.json").write_text(json.dumps({"connected": False}))
+    assert main(["view", str(FIVE_BAR), "--path", str(tmp_path / "none.json"), "--html",
+                 str(out)]) == 2
+    assert "holds no path" in capsys.readouterr().err
+    (tmp_path / "bad.json").write_text("[")
+    assert main(["view", str(FIVE_BAR), "--path", str(tmp_path / "bad.json"), "--html",
+                 str(out)]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
+                    reason="chromium is not installed (.ci/run installs it)")
+def test_view_path_animation_plays_in_chromium(tmp_path, capsys):
+    """In the browser the page's animator holds the path's clip: one frame per
+    configuration at 30 frames a second, and it plays."""
+    if CHROMIUM is None:
+        pytest.fail("CI must have chromium: .ci/run installs Debian's chromium")
+    f, path = _connect_path(tmp_path, capsys)
+    out = tmp_path / "path.html"
+    assert main(["view", str(FIVE_BAR), "--path", str(f), "--html", str(out)]) == 0
+    got = _read_scene(chromium, out, tmp_path, (
+        "var a=viewer.animator;var n={actions:a.actions.length,duration:a.duration,"
+        "playing:a.playing};"))
+    assert got["actions"] > 0 and got["playing"] is True
+    assert got["duration"] == pytest.approx((len(path) - 1) / 30, abs=1e-6)
