@@ -216,3 +216,20 @@ def test_modes_give_each_mode_its_aspect(capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["aspect_count"] is None and "mobility 3" in d["aspects_note"]
     assert all("aspect" not in m for m in d["modes"])
+
+
+@pytest.mark.parametrize("spec, expected", [
+    # two circles (parallelogram, anti-parallelogram) crossing at the two bifurcation
+    # points (all links collinear): each circle cut twice, the crank turning fully on both
+    ("parallelogram", 4),
+    # the crank-locked branch is actuator-singular throughout (removed); the parallelogram
+    # branch is cut at its two bifurcations (0,0,0), (π,π,π), the rocker-locked branch
+    # (on which the crank turns) at (π,π,π) and (0,π,π): 2 + 2 arcs
+    ("rhombus", 4),
+    # the crank-locked branch removed; the ordinary branch cut where the crank rocks back
+    # (±2·asin 0.6) and at its two crossings with the locked branch: 4 arcs
+    ("kite", 4),
+])
+def test_four_bar_change_points_aspects_from_their_branches(spec, expected):
+    mech = cc.load(MODELS / "four_bar" / f"{spec}.toml")
+    assert cc.scan(mech).aspects == expected
