@@ -24,6 +24,9 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+import sys as _sys
+import types as _types
+
 from .assembly import (
     AssemblyResult,
     assemble,
@@ -65,11 +68,40 @@ from .exceptions import (
 )
 from .loops import LoopType, UnknownLoopType
 from .mechanism import Mechanism, load
-from .modes import ModesResult, modes
-from .scan import ScanResult, read_scan, scan
 from .spec import MechanismSpec, load_spec
 from .summary import MechanismInfo, describe
-from .sweep import Range, SweepResult, read_results, sweep
+
+#: Names imported on first use (``closedchain info`` does not pay for the scan, sweep and
+#: modes machinery): name -> module.
+_LAZY = {
+    "modes": "modes", "ModesResult": "modes",
+    "scan": "scan", "ScanResult": "scan", "read_scan": "scan",
+    "sweep": "sweep", "Range": "sweep", "SweepResult": "sweep", "read_results": "sweep",
+}
+
+
+class _Package(_types.ModuleType):
+    """``closedchain`` itself: ``closedchain.scan`` and ``closedchain.sweep`` stay the
+    functions when their modules of the same name are imported (the import system would
+    otherwise set the package attribute to the module), and lazy names load on first use."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in ("scan", "sweep", "modes") and isinstance(value, _types.ModuleType):
+            return  # the function of that name is the public attribute
+        super().__setattr__(name, value)
+
+    def __getattr__(self, name: str) -> object:
+        mod = _LAZY.get(name)
+        if mod is None:
+            raise AttributeError(f"module 'closedchain' has no attribute {name!r}")
+        import importlib
+
+        value = getattr(importlib.import_module(f".{mod}", __name__), name)
+        _types.ModuleType.__setattr__(self, name, value)
+        return value
+
+
+_sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "DEFAULT_TOL", "AssemblyResult", "CannotAssemble", "Classification", "ClosedChainError",

@@ -181,7 +181,6 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
 def cmd_scan(args: argparse.Namespace) -> int:
     from .report import scan_text
     from .scan import prepare_output, scan, write_results
-    from .viz.plots import default_axes, plot_all
 
     mech = load(args.spec)
     axes = None
@@ -217,8 +216,13 @@ def cmd_scan(args: argparse.Namespace) -> int:
     generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
     result = scan(mech, generic, resolution=args.resolution, seed=args.seed,
                   limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet, hold=hold)
-    files = write_results(result, mech, out, lambda d: plot_all(
-        mech, result, d, axes or default_axes(mech, result.mobility)))
+
+    def plots(d: Path) -> list[Path]:
+        from .viz.plots import default_axes, plot_all  # matplotlib: only when drawing
+
+        return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
+
+    files = write_results(result, mech, out, None if args.no_plots else plots)
     return _report(args, out, scan_text(result), files)
 
 
@@ -239,7 +243,6 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
     from .report import stack_text
     from .scan.io import prepare_output, write_stack
     from .scan.stack import parse_slices, scan_stack
-    from .viz.plots import plot_stack
 
     axis = parse_slices(args.slices)
     parse_holds([*args.hold, f"{axis.name}={axis.lo!r}"], mech)  # bad names: exit 2 here
@@ -247,7 +250,13 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
     stack = scan_stack(mech, args.spec, args.hold, axis, workers=args.workers,
                        resolution=args.resolution, seed=args.seed,
                        limits=not args.ignore_limits, tol=args.tol)
-    files = write_stack(stack, mech, out, lambda d: plot_stack(mech, stack, d))
+
+    def plots(d: Path) -> list[Path]:
+        from .viz.plots import plot_stack  # matplotlib: only when drawing
+
+        return plot_stack(mech, stack, d)
+
+    files = write_stack(stack, mech, out, None if args.no_plots else plots)
     return _report(args, out, stack_text(stack), files)
 
 
@@ -635,6 +644,8 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     ps.add_argument("--axes", metavar="J1,J2[,J3]",
                     help="joints for the C-space picture (default: actuated and passive)")
+    ps.add_argument("--no-plots", action="store_true",
+                    help="write scan.json and cover.csv only, no pictures (faster)")
     ps.add_argument("--ignore-limits", action="store_true",
                     help="ignore the URDF joint limits")
     ps.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)

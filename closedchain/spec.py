@@ -32,7 +32,6 @@ beside it (:mod:`closedchain.sources`): the tables the spec leaves out (``loops`
 
 from __future__ import annotations
 
-import importlib.metadata
 import math
 import tomllib
 from collections.abc import Mapping
@@ -194,6 +193,8 @@ def example_robot_data_dir() -> Path:
     Raises:
         FileNotFoundError: The distribution is not installed or holds no robots folder.
     """
+    import importlib.metadata
+
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:

@@ -101,9 +101,15 @@ def _draw(ax, sets, periodic, three_d: bool) -> None:
 def _finish(fig, ax, title: str, path: Path) -> Path:
     ax.set_title(title, fontsize=11)
     handles, _ = ax.get_legend_handles_labels()
+    flat = getattr(ax, "name", "") != "3d"
     if handles:
-        ax.legend(loc="best", fontsize=8, markerscale=1.5, framealpha=0.85)
-    fig.tight_layout()
+        # below the axes, hiding no data (loc="best" would test every data point against
+        # every candidate box: seconds for a scan's thousands of samples)
+        where = dict(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2) if flat else \
+            dict(loc="upper left", bbox_to_anchor=(0.0, 0.0), ncol=2)
+        ax.legend(fontsize=8, markerscale=1.5, framealpha=0.85, **where)
+    # fixed margins: tight_layout draws the figure once more to measure its text
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.24 if handles else 0.1, top=0.9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
