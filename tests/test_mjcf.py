@@ -377,3 +377,15 @@ def test_tendon_and_polynomial_equalities_are_reported(tmp_path):
     assert any("degree > 1" in s for s in desc.unresolved)
     assert any("fixed tendon t" in s and "by hand" in s for s in desc.unresolved)
     assert "actuation" not in desc.tables
+
+
+def test_info_on_a_urdf_does_not_import_mujoco():
+    import subprocess
+    import sys
+
+    code = ("import sys; from closedchain.cli import main; "
+            "assert main(['info', 'models/four_bar/crank_rocker.toml']) == 0; "
+            "assert 'mujoco' not in sys.modules, 'mujoco imported'")
+    p = subprocess.run([sys.executable, "-c", code], cwd=MODELS.parent, capture_output=True,
+                       text=True)
+    assert p.returncode == 0, p.stderr
