@@ -154,3 +154,21 @@ def test_loop_frame_offset_is_the_frame_a_fixed_joint_would_add():
         ang = math.atan2(M.rotation[1, 0], M.rotation[0, 0]) - math.atan2(
             tip.rotation[1, 0], tip.rotation[0, 0])
         assert abs(math.remainder(ang - 0.3, 2 * math.pi)) < 1e-12
+
+
+def test_init_from_mjcf_writes_offset_frames_that_load_the_same_mechanism(tmp_path, capsys):
+    """MJCF -> init -> the written spec (point loops on offset frames, mimic, actuation)
+    gives the loop residuals of the file loaded directly, at random joint values."""
+    src = MODELS / "robotiq_2f85" / "2f85.xml"
+    out = tmp_path / "g.toml"
+    assert main(["init", str(src), "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "equality connect #0: point loop eq0" in text and "not resolved:" in text
+    spec = tomllib.loads(out.read_text())
+    assert isinstance(spec["loops"][0]["frames"][1], dict)
+    a, b = cc.load(src), cc.load(out)
+    assert a.joint_names == b.joint_names
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        q = a.random_configuration(rng)
+        assert np.allclose(residual(a, q), residual(b, q), atol=1e-12)
