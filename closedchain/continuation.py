@@ -74,6 +74,24 @@ class Curve:
     tangents: list[np.ndarray] = field(default_factory=list)
     closed: bool = False
     end: str = ""
+    #: The samples' configurations as rows of one growing array (for :func:`_rejoined`,
+    #: which compares each new sample with all earlier ones: built once, not every step).
+    _configs: np.ndarray | None = field(default=None, repr=False)
+    _n_configs: int = field(default=0, repr=False)
+
+    def configs(self, system: System, n: int) -> np.ndarray:
+        """The first ``n`` samples' configurations, shape ``(n, nq)``."""
+        buf, k = self._configs, self._n_configs
+        if buf is None or len(buf) < n:
+            q0 = system.config(self.points[0])
+            grown = np.empty((max(64, 2 * n), len(q0)))
+            if buf is not None:
+                grown[:k] = buf[:k]
+            self._configs = buf = grown
+        for i in range(k, n):
+            buf[i] = system.config(self.points[i])
+        self._n_configs = max(k, n)
+        return buf[:n]
 
 
 def newton(system: System, z: np.ndarray, *, extra: tuple[np.ndarray, np.ndarray] | None = None,
@@ -176,7 +194,8 @@ def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_point
     travelled = 0.0
     step = h
     while len(curve.points) < max_points:
-        tq = np.linalg.norm(system.q_part(t))
+        tp = system.q_part(t)
+        tq = math.sqrt(float(tp @ tp))
         if tq < 1e-9:
             curve.end = "stationary"
             return curve
@@ -184,7 +203,8 @@ def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_point
         zn, _, ok = newton(system, zp, extra=(t, zp), tol=tol,
                            J0=None if system.cheap_jacobian else J)
         if ok:
-            d = np.linalg.norm(system.q_part(system.diff(z, zn)))
+            dq = system.q_part(system.diff(z, zn))
+            d = math.sqrt(float(dq @ dq))
             ok = bool(d < 2.5 * step)  # no jump to another branch
         if not ok:
             if step > h / 64:
@@ -200,7 +220,7 @@ def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_point
             return curve
         J = system.evaluate(zn)[1]
         tn = tangent(system, zn, t, J)
-        travelled += float(np.linalg.norm(system.q_part(system.diff(z, zn))))
+        travelled += d
         z, t = zn, tn
         # closed: back near the start, moving the same way
         if travelled > 3 * h:
@@ -239,7 +259,7 @@ def _rejoined(system: System, curve: Curve, z: np.ndarray, t: np.ndarray, h: flo
     n = len(curve.points) - _RECENT
     if dist is None or n <= 0:
         return None
-    d = dist(system.config(z), np.array([system.config(p) for p in curve.points[:n]]))
+    d = dist(system.config(z), curve.configs(system, n))
     j = int(np.argmin(d))
     if d[j] >= 0.5 * h:
         return None
