@@ -289,3 +289,51 @@ def _top(b: np.ndarray, count: int) -> np.ndarray:
     """A sample with more idle directions than generic (a special configuration): keep
     ``count`` of them (the choice of locks is checked on every sample's subspace)."""
     return b[:, :count]
+
+
+def physical_signature(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """What makes configurations physically different, one row per row of ``Q``
+    (nondimensional): every joint origin and loop and end-effector frame position (divided
+    by L), the end-effector frame's orientation, and every joint axis direction outside a
+    ball joint modelled as revolutes (:func:`ball_groups`).
+
+    Two joint configurations with equal signatures differ only inside ball joints: the twin
+    angle solutions of a spherical joint as three revolutes (or a universal joint as two,
+    with the leg it carries turned half a turn about itself) that carry every body to the
+    same place. ``closedchain modes`` reports such twins once.
+    """
+    model = mech.model
+    data = model.createData()
+    axes = _local_axes(model, ball_groups(mech))
+    L = mech.length_scale
+    fids = [fid for lp in mech.loops for fid in lp.frame_ids]
+    rows = []
+    for q in np.atleast_2d(Q):
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        parts = [data.oMi[jid].translation / L for jid in range(1, model.njoints)]
+        parts += [data.oMi[jid].rotation @ a for jid, a in axes.items()]
+        parts += [data.oMf[fid].translation / L for fid in fids]
+        if mech.ee_frame_id is not None:
+            M = data.oMf[mech.ee_frame_id]
+            parts += [M.translation / L, M.rotation.ravel()]
+        rows.append(np.concatenate(parts))
+    return np.array(rows)
+
+
+def _local_axes(model: pin.Model, exempt: set[int]) -> dict[int, np.ndarray]:
+    """Each 1-DoF joint's axis in its own frame (revolute: ω, prismatic: v), but those of
+    ``exempt`` joints."""
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    out = {}
+    for jid in range(1, model.njoints):
+        jm = model.joints[jid]
+        if jid in exempt or jm.nv != 1:
+            continue
+        J = pin.getJointJacobian(model, data, jid, pin.LOCAL)[:, jm.idx_v]
+        a = J[3:] if np.linalg.norm(J[3:]) > 0.5 else J[:3]
+        n = float(np.linalg.norm(a))
+        if n > 0:
+            out[jid] = a / n
+    return out

@@ -44,6 +44,7 @@ from .holds import (
     joint_holds,
     slice_mobility,
 )
+from .idle import physical_signature
 from .mechanism import Mechanism
 
 #: Continuation steps per full turn along the released slice (as a mobility-1 scan).
@@ -103,6 +104,9 @@ class ModesResult:
     aspects: tuple[int | None, ...] | None = None
     aspect_count: int | None = None
     aspects_note: str | None = None
+    #: Solutions found in joint space that are a reported mode's twins (the same bodies in
+    #: the same places, different angles inside ball joints modelled as revolutes).
+    twins: int = 0
 
     def __post_init__(self) -> None:
         self.configurations.setflags(write=False)
@@ -117,7 +121,7 @@ class ModesResult:
         return {"mechanism": self.mechanism, "hold": holds_json(self.hold),
                 "count": self.count, "complete": self.complete, "method": self.method,
                 "released": self.released, "curves": self.curves, "nearest": self.nearest,
-                "distinct_outputs": self.distinct_outputs,
+                "distinct_outputs": self.distinct_outputs, "twins": self.twins,
                 "aspect_count": self.aspect_count,
                 **({"aspects_note": self.aspects_note} if self.aspects_note else {}),
                 "modes": [c.to_json() | ({"aspect": self.aspects[i]} if self.aspects is not None
@@ -224,6 +228,8 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     all_eqs = HoldEquations(mech, [hh for hh in holds if hh.kind == "pose"])
     fixed = joint_holds(holds)
     found: list[np.ndarray] = []
+    sigs: list[np.ndarray] = []
+    twins = 0
     complete = True
     for cid in range(cov.n_curves):
         idx = np.nonzero(ids == cid)[0]
@@ -241,9 +247,14 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                 continue
             if lim is not None and not lim(res.q):
                 continue
+            sig = physical_signature(mech, res.q)[0]
             if found and mech.distances(res.q, np.array(found)).min() < SAME_MODE:
                 continue
+            if sigs and np.abs(np.array(sigs) - sig).max(axis=1).min() < SAME_MODE:
+                twins += 1  # the same bodies in the same places: differs inside ball joints
+                continue
             found.append(res.q)
+            sigs.append(sig)
     Qm = np.array(found) if found else np.zeros((0, mech.nq))
     records = tuple(classify_batch(mech, Qm, generic, tol=tol)) if found else ()
     nearest = None
@@ -253,7 +264,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     result = ModesResult(mech.name, holds, released.name, records, Qm, complete,
                          f"slice-continuation: {released.name} released, {cov.n_curves} "
                          "curves traced, crossings refined", nearest, cov.n_curves,
-                         distinct_outputs(mech, Qm), mech.stamp)
+                         distinct_outputs(mech, Qm), mech.stamp, twins=twins)
     return mode_aspects(mech, generic, result, seed, limits, tol) if aspects else result
 
 

@@ -215,6 +215,10 @@ def modes_text(result: ModesResult, mech: Mechanism) -> str:
              + ("" if result.complete else " (not complete: a traced curve ended where it "
                                            "could not be followed, see --json)"),
              f"  method: {result.method}"]
+    if result.twins:
+        lines.append(f"  {result.twins} more joint-space solution(s) are twins of these (the "
+                     "same bodies in the same places; other angles inside ball joints "
+                     "modelled as revolutes), not reported")
     if result.aspect_count is not None:
         lines.append(f"  aspects: {result.aspect_count} in the C-space (components without "
                      "actuator singularities); the column gives each mode's")

@@ -156,3 +156,38 @@ def test_info_reports_idle_and_keep_opts_out(tmp_path, capsys):
     assert main(["info", str(tmp_path / "s.toml")]) == 2
     err = capsys.readouterr().err
     assert "idle: must be one of quotient, keep" in err and "Traceback" not in err
+
+
+def test_twins_inside_ball_joints_have_one_physical_signature():
+    """A universal joint as two revolutes reaches one leg direction with (α, β) and
+    (α + π, π − β) -- the leg turned half a turn about itself -- and a spherical joint as
+    three revolutes one orientation with (a, b, c) and (a + π, π − b, c + π): the same bodies
+    in the same places. Their signatures agree; an elbow flip of the 3-RRR (another place
+    for a body) and a different leg length do not."""
+    import geometry as G
+
+    from closedchain.idle import physical_signature
+
+    mech = cc.load(STEWART)
+    vals, _ = _stewart_pose_values(G._rz(0.3) @ G._rx(0.2), np.array([0.05, -0.02, 1.0]))
+    q = mech.q_from_values(vals, "t")
+    twin = dict(vals)
+    for k in (2, 5):
+        twin[f"u{k}x"] += math.pi
+        twin[f"u{k}y"] = math.pi - twin[f"u{k}y"]
+    twin["s1x"] += math.pi
+    twin["s1y"] = math.pi - twin["s1y"]
+    twin["s1z"] += math.pi
+    qt = mech.q_from_values(twin, "t")
+    assert mech.distance(q, qt) > 1.0  # far apart in joint space
+    assert cc.classify(mech, qt, cc.generic_ranks(mech)).residual < 1e-9
+    S = physical_signature(mech, np.array([q, qt]))
+    assert np.abs(S[0] - S[1]).max() < 1e-12
+    other = dict(vals, p3=vals["p3"] + 0.01)
+    assert np.abs(physical_signature(mech, mech.q_from_values(other, "t"))[0] - S[0]).max() > 1e-3
+    rrr = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    centre, phi = (0.05, 0.02), 0.1
+    qa, qb = (rrr.q_from_values(G.three_rrr_q(centre, phi, G.three_rrr_elbows(centre, phi, s)),
+                                "t") for s in ((0, 0, 0), (1, 0, 0)))
+    Sr = physical_signature(rrr, np.array([qa, qb]))
+    assert np.abs(Sr[0] - Sr[1]).max() > 1e-3  # elbow 1 elsewhere: a different mode
