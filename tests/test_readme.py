@@ -15,10 +15,10 @@ from closedchain.cli import main
 README = (ROOT / "README.md").read_text()
 
 
-def console_blocks() -> list[tuple[str, list[str]]]:
+def console_blocks(text: str = README) -> list[tuple[str, list[str]]]:
     """(command, expected lines) for each ``$ closedchain ...`` line of a console block."""
     out = []
-    for block in re.findall(r"```console\n(.*?)```", README, re.S):
+    for block in re.findall(r"```console\n(.*?)```", text, re.S):
         cmd, expect = None, []
         for line in block.splitlines():
             if line.startswith("$ "):
@@ -46,6 +46,23 @@ def test_readme_console_commands(monkeypatch, capsys, tmp_path, cmd, expect):
     for line in expect:  # every line the README shows is printed verbatim
         assert _roundoff(line) in got, (f"README shows {line!r}; closedchain printed:\n"
                                         + "\n".join(printed))
+
+
+def model_console_blocks() -> list[tuple[str, list[str]]]:
+    """The ``info`` and ``modes`` lines of the model READMEs (their ``scan`` lines of slices
+    and stacks take minutes; tests/test_slices.py and test_stewart_slice.py check those
+    results)."""
+    out = []
+    for readme in sorted((ROOT / "models").glob("*/README.md")):
+        out += [(c, e) for c, e in console_blocks(readme.read_text())
+                if c.split()[1] in ("info", "modes")]
+    return out
+
+
+@pytest.mark.parametrize("cmd,expect", model_console_blocks(),
+                         ids=lambda x: x if isinstance(x, str) else "")
+def test_model_readme_console_commands(monkeypatch, capsys, tmp_path, cmd, expect):
+    test_readme_console_commands(monkeypatch, capsys, tmp_path, cmd, expect)
 
 
 def _roundoff(line: str) -> str:
