@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""Benchmark start-up: ``closedchain info`` on a shipped model as a whole process, and its
+split by stage measured inside one process (CPU seconds, one core).
+
+    python scripts/bench_startup.py [--runs N] [--spec SPEC]
+
+Stages: the interpreter with numpy and Pinocchio imported (the floor no closedchain change
+moves), closedchain's own imports (``closedchain.cli``: the scan, sweep, modes and plotting
+machinery are imported on first use), loading the spec and building the model, the generic
+ranks (33 assemblies) and the report. Target (issue #13): ``closedchain info`` ≤ 0.4 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+STAGES = r"""
+import time, sys
+t0 = time.process_time()
+import numpy, pinocchio
+t1 = time.process_time()
+import closedchain.cli
+t2 = time.process_time()
+from closedchain import generic_ranks, load, describe
+from closedchain.report import info_text
+m = load(sys.argv[1])
+t3 = time.process_time()
+g = generic_ranks(m)
+t4 = time.process_time()
+info_text(describe(m, g))
+t5 = time.process_time()
+mods = sorted(n for n in sys.modules if n.split(".")[0] in ("matplotlib", "meshcat", "dask",
+              "scipy", "mujoco", "yaml", "xacrodoc"))
+heavy = ",".join(sorted({n.split(".")[0] for n in mods}))
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, heavy)
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--spec", default=str(ROOT / "models" / "five_bar" / "five_bar.toml"))
+    args = ap.parse_args()
+    walls, splits = [], []
+    for _ in range(args.runs):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "closedchain.cli", "info", args.spec],
+                       check=True, capture_output=True, cwd="/")
+        walls.append(time.perf_counter() - t)
+        out = subprocess.run([sys.executable, "-c", STAGES, args.spec], check=True,
+                             capture_output=True, text=True, cwd="/").stdout.split()
+        splits.append([float(x) for x in out[:5]])
+        extra = out[5] if len(out) > 5 else "(none)"
+    print(f"closedchain info {Path(args.spec).name}: wall {min(walls):.3f} / "
+          f"{statistics.median(walls):.3f} / {max(walls):.3f} s (min / median / max, "
+          f"{args.runs} runs)")
+    names = ["numpy + pinocchio", "closedchain imports", "load spec + model",
+             "generic ranks", "report"]
+    for k, n in enumerate(names):
+        col = [s[k] for s in splits]
+        print(f"  {n:<22} {statistics.median(col):.3f} s CPU (median)")
+    print(f"  heavy packages imported by info: {extra}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
