@@ -261,6 +261,24 @@ def stewart_points() -> tuple[list[tuple[float, float, float]], list[tuple[float
     return B, P, conn
 
 
+def _stewart_platform(u: Urdf, P: list[tuple[float, float, float]], conn: list[int]) -> None:
+    """The platform of both Gough–Stewart models: carried by leg 1 through a spherical joint
+    (three revolutes x, y, z), with a frame at each other leg's platform point."""
+    u.link("s1a")
+    u.link("s1b")
+    u.link("platform_body")
+    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
+    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
+    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
+    p1 = P[conn[0]]
+    u.link("platform")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in p1))
+    for i in range(1, 6):
+        u.link(f"platform_joint{i + 1}")
+        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
+                P[conn[i]])
+
+
 def stewart_gough(name: str) -> Urdf:
     """6-UPS Gough–Stewart platform: universal joint (revolutes about x then y) at each base
     point, prismatic leg along the leg's z, spherical joint at the platform. Leg 1 carries the
@@ -279,19 +297,7 @@ def stewart_gough(name: str) -> Urdf:
         u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
         u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
                 axis="0 0 1", limit=(0.1, 3.0))
-    u.link("s1a")
-    u.link("s1b")
-    u.link("platform_body")
-    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
-    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
-    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
-    p1 = P[conn[0]]
-    u.link("platform")
-    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in p1))
-    for i in range(1, 6):
-        u.link(f"platform_joint{i + 1}")
-        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
-                P[conn[i]])
+    _stewart_platform(u, P, conn)
     return u
 
 
@@ -315,19 +321,7 @@ def stewart_ss(name: str) -> Urdf:
                 axis="0 0 1")
         u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
                 axis="0 0 1", limit=(0.1, 3.0))
-    u.link("s1a")
-    u.link("s1b")
-    u.link("platform_body")
-    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
-    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
-    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
-    p1 = P[conn[0]]
-    u.link("platform")
-    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in p1))
-    for i in range(1, 6):
-        u.link(f"platform_joint{i + 1}")
-        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
-                P[conn[i]])
+    _stewart_platform(u, P, conn)
     return u
 
 
