@@ -159,17 +159,45 @@ def _embedding(mech: Mechanism, Q: np.ndarray) -> np.ndarray | None:
 
 def _pairs_within(mech: Mechanism, Q: np.ndarray, r: float) -> np.ndarray:
     """Pairs (i < j) of rows of ``Q`` within nondimensional distance ``r``."""
-    from scipy.spatial import cKDTree  # type: ignore[import-untyped]
-
     E = _embedding(mech, Q)
     if E is not None:
-        cand = cKDTree(E).query_pairs(r, output_type="ndarray")
+        cand = close_pairs(E, r)
     else:
         cand = np.array([(i, j) for i in range(len(Q)) for j in np.nonzero(
             mech.distances(Q[i], Q[i + 1:]) < r)[0] + i + 1], dtype=int).reshape(-1, 2)
     if not len(cand):
         return np.zeros((0, 2), dtype=int)
     return cand[edge_lengths(mech, Q, cand) < r]
+
+
+def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
+    """Pairs (i < j) of rows of ``E`` within Euclidean distance ``r``: sweep and prune along
+    the coordinate of widest spread (sorted; each row is compared only with the rows after
+    it within ``r`` in that coordinate), in numpy (scipy's k-d tree costs 0.4 s to import,
+    the whole of a four-bar's scan)."""
+    n = len(E)
+    if n < 2:
+        return np.zeros((0, 2), dtype=int)
+    c = int(np.argmax(np.ptp(E, axis=0)))
+    order = np.argsort(E[:, c], kind="stable")
+    X = E[order]
+    hi = np.searchsorted(X[:, c], X[:, c] + r, side="right")
+    counts = hi - np.arange(n) - 1
+    out = []
+    start = 0
+    while start < n:  # rows in blocks of at most `chunk` candidate pairs
+        stop, total = start, 0
+        while stop < n and (total + counts[stop] <= chunk or stop == start):
+            total += int(counts[stop])
+            stop += 1
+        cnt = counts[start:stop]
+        i = np.repeat(np.arange(start, stop), cnt)
+        j = i + 1 + (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+        keep = np.einsum("ij,ij->i", X[i] - X[j], X[i] - X[j]) <= r * r
+        out.append(np.column_stack([order[i[keep]], order[j[keep]]]))
+        start = stop
+    pairs = np.vstack(out)
+    return np.sort(pairs, axis=1)
 
 
 def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -191,11 +219,11 @@ def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: fl
     """For each index of ``A``, an edge to its nearest index of ``B`` within ``r``."""
     if not len(A) or not len(B):
         return np.zeros((0, 2), dtype=int)
-    from scipy.spatial import cKDTree
-
     EA, EB = _embedding(mech, Q[A]), _embedding(mech, Q[B])
     if EA is not None and EB is not None:  # nearest by chord, kept by the true distance
-        _, k = cKDTree(EB).query(EA, k=1)
+        k = np.concatenate([np.argmin(np.einsum("ijk,ijk->ij", d, d), axis=1)
+                            for d in (EA[s:s + 256, None, :] - EB[None, :, :]
+                                      for s in range(0, len(EA), 256))])
         e = np.column_stack([A, B[k]])
     else:
         e = np.array([(a, int(B[np.argmin(mech.distances(Q[a], Q[B]))])) for a in A.tolist()])
@@ -234,13 +262,28 @@ def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.n
 
 
 def _union_find(n: int, edges: np.ndarray) -> np.ndarray:
-    """Component labels (0, 1, ... in order of first appearance) of a graph on n nodes."""
-    from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
-    from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
-
-    g = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n)) \
-        if len(edges) else coo_matrix((n, n))
-    return connected_components(g, directed=False)[1]
+    """Component labels (0, 1, ... in order of first appearance) of a graph on n nodes:
+    hook each edge's larger root onto the smaller, then compress the pointers, until no
+    edge joins two roots (numpy; a few rounds for a cover's curves and slices)."""
+    parent = np.arange(n)
+    if len(edges):
+        a, b = edges[:, 0], edges[:, 1]
+        while True:
+            ra, rb = parent[a], parent[b]
+            differ = ra != rb
+            if not differ.any():
+                break
+            lo, hi = np.minimum(ra[differ], rb[differ]), np.maximum(ra[differ], rb[differ])
+            np.minimum.at(parent, hi, lo)
+            while True:  # pointer jumping: every node to its root
+                nxt = parent[parent]
+                if np.array_equal(nxt, parent):
+                    break
+                parent = nxt
+    _, first, inverse = np.unique(parent, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=int)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[inverse]
 
 
 def singular_points(mech: Mechanism, result: ScanResult) -> np.ndarray:

@@ -233,3 +233,30 @@ def test_modes_give_each_mode_its_aspect(capsys):
 def test_four_bar_change_points_aspects_from_their_branches(spec, expected):
     mech = cc.load(MODELS / "four_bar" / f"{spec}.toml")
     assert cc.scan(mech).aspects == expected
+
+
+def test_numpy_pairs_and_components_match_scipy():
+    """The numpy sweep-and-prune pairs and hook-and-compress components (no scipy import on
+    the scan's path) against scipy's k-d tree and connected_components on random data."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    from closedchain import aspects
+
+    rng = np.random.default_rng(3)
+    for n, dim, r in ((300, 2, 0.05), (800, 6, 0.4), (50, 3, 2.0)):
+        E = rng.random((n, dim))
+        E[: n // 4, 0] = 0.5  # many equal sweep coordinates (as a slice's held joint)
+        got = {tuple(p) for p in aspects.close_pairs(E, r, chunk=997).tolist()}
+        want = {tuple(sorted(p)) for p in cKDTree(E).query_pairs(r)}
+        assert got == want
+        edges = np.array(sorted(want), dtype=int).reshape(-1, 2)
+        lab = aspects._union_find(n, edges)
+        g = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+        k, ref = connected_components(g, directed=False)
+        assert lab.max() + 1 == k
+        # the same partition, numbered by first appearance
+        assert all(len(set(ref[lab == c])) == 1 for c in range(k))
+        firsts = [int(np.nonzero(lab == c)[0][0]) for c in range(k)]
+        assert firsts == sorted(firsts)
