@@ -9,18 +9,21 @@ are removed from the step, so they keep the value the user gave.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from .constraints import kinematics
 from .continuation import Equations
-from .exceptions import NotAssembled
+from .exceptions import NotAssembled, OutsideLimits
 from .mechanism import Mechanism
 
 #: Default closure tolerance: norm of the nondimensional residual (lengths / L).
 CLOSURE_TOL = 1e-9
+#: Random starts within the joint limits tried when a requested assembly closes outside
+#: them (:func:`assemble_request`).
+LIMIT_STARTS = 32
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,8 @@ class AssemblyResult:
         scaled_residual: Norm of the nondimensional residual (lengths divided by ``L``).
         iterations: Iterations used.
         held: Joints kept at their given values.
+        note: How the result was chosen, when not simply from the start (e.g. another
+            start, because the first one closed outside the joint limits).
     """
 
     q: np.ndarray
@@ -40,6 +45,7 @@ class AssemblyResult:
     scaled_residual: float
     iterations: int
     held: tuple[str, ...] = ()
+    note: str = ""
 
     def is_closed(self, tol: float = CLOSURE_TOL) -> bool:
         """Whether the loops close to ``tol`` (nondimensional residual norm)."""
@@ -123,13 +129,20 @@ def assemble_nominal(mech: Mechanism) -> AssemblyResult:
 
 def assemble_request(mech: Mechanism, values: Mapping[str, Any], where: str, *,
                      guess: Mapping[str, Any] | None = None, guess_where: str | None = None,
-                     tol: float = CLOSURE_TOL) -> AssemblyResult:
+                     tol: float = CLOSURE_TOL, limits: bool = True,
+                     starts: int = LIMIT_STARTS) -> AssemblyResult:
     """Assemble a user request.
 
     A request naming only some joints (e.g. the actuated ones) holds them at the values
     given and solves for the others, starting from ``guess`` (else the spec's nominal pose):
     that is how an assembly mode is picked. A request naming every joint is projected onto
     the loops from there with no joint held (nearest closed configuration).
+
+    With ``limits``, the result is within the URDF joint limits: where the assembly from
+    the guess closes outside them, ``starts`` random starts within the limits (the given
+    joints held) are assembled too, and the closed one within the limits nearest the first
+    is returned, with a :attr:`AssemblyResult.note` saying so. The angles of the result are
+    wrapped (:meth:`~closedchain.mechanism.Mechanism.wrap`).
 
     Args:
         mech: The mechanism.
@@ -138,10 +151,13 @@ def assemble_request(mech: Mechanism, values: Mapping[str, Any], where: str, *,
         guess: Starting values of the other joints.
         guess_where: What the guess came from (default: ``where`` + " (guess)").
         tol: Closure tolerance (nondimensional).
+        limits: Return only a configuration within the URDF joint limits.
+        starts: Further starts tried when the first closes outside the limits.
 
     Raises:
         ConfigurationError: Bad joint names or values.
         NotAssembled: The loops cannot close at the request (with the residual reached).
+        OutsideLimits: They close only outside the joint limits (naming the joints).
     """
     base = mech.nominal()
     if guess:
@@ -149,11 +165,32 @@ def assemble_request(mech: Mechanism, values: Mapping[str, Any], where: str, *,
                                  base=base)
     q0 = mech.q_from_values(values, where, require_all=False, base=base)
     full = all(name in values for name in mech.joint_names)
-    res = assemble(mech, q0, hold=() if full else list(values))
+    hold = () if full else list(values)
+    res = assemble(mech, q0, hold=hold)
     if not res.is_closed(tol):
         held = ", ".join(f"{k}={v}" for k, v in values.items())
         hint = ("the loops cannot close near this configuration" if full else
                 f"the loops cannot close with {held} held (try other values, or a --guess "
                 "for the other joints)")
         raise NotAssembled(res.residual, tol * mech.length_scale, hint)
-    return res
+    if limits and not mech.in_limits(res.q):
+        first = res
+        rng = np.random.default_rng(0)
+        best = None
+        for _ in range(starts):
+            g = mech.q_from_values(values, where, require_all=False,
+                                   base=mech.random_configuration(rng))
+            r = assemble(mech, g, hold=hold)
+            if r.is_closed(tol) and mech.in_limits(r.q):
+                d = mech.distance(first.q, r.q)
+                if best is None or d < best[0]:
+                    best = (d, r)
+        if best is None:
+            broken = [(j.name, x, j.lower, j.upper) for j, x in mech.outside_limits(first.q)]
+            raise OutsideLimits(where, broken, "no assembly within the limits found from "
+                                f"{starts + 1} starts (another --guess, or --ignore-limits "
+                                "to lift the limits)")
+        names = ", ".join(j.name for j, _ in mech.outside_limits(first.q))
+        res = replace(best[1], note=f"the assembly nearest the start breaks the limits of "
+                                    f"{names}; this is the nearest one within the limits")
+    return replace(res, q=mech.wrap(res.q))

@@ -425,7 +425,8 @@ def _values(mech: Mechanism, Q: np.ndarray) -> list[dict[str, Any]]:
     if not mech.scalar_joints:
         return [mech.q_to_values(q) for q in Q]
     names = mech.joint_names
-    return [dict(zip(names, row, strict=True)) for row in mech.coordinates(Q).tolist()]
+    return [dict(zip(names, row, strict=True))
+            for row in mech.coordinates(Q, wrapped=True).tolist()]
 
 
 def tangent_space(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *,

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
+from .angles import wrap_angle
 from .assembly import CLOSURE_TOL, assemble_request
 from .classify import DEFAULT_TOL, classify, generic_ranks
 from .exceptions import ClosedChainError, ConfigurationError, JointNotFound, URDFError
@@ -84,18 +85,26 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.assemble:
         guess = parse_values(args.guess, "--guess") if args.guess else None
         res = assemble_request(mech, values, "--q", guess=guess, guess_where="--guess",
-                               tol=args.closure_tol)
+                               tol=args.closure_tol, limits=not args.ignore_limits)
         q = res.q
         extra["assembly"] = {"held": list(res.held), "iterations": res.iterations}
+        if res.note:
+            extra["assembly"]["note"] = res.note
     else:
         if args.guess:
             raise ConfigurationError("--guess", "only makes sense with --assemble")
         q = mech.q_from_values(values, "--q", require_all=True)
     generic = generic_ranks(mech, tol=args.tol)
     c = classify(mech, q, generic, tol=args.tol, closure_tol=args.closure_tol)
+    outside = mech.outside_limits(q)
+    for j, x in outside:
+        print(f"closedchain: warning: {j.name}={x:.4g} is outside its URDF limits "
+              f"[{j.lower:.4g}, {j.upper:.4g}]", file=sys.stderr)
     if args.json:
         out = c.to_json()
         out.update(extra)
+        out["outside_limits"] = [{"joint": j.name, "value": x, "lower": j.lower,
+                                  "upper": j.upper} for j, x in outside]
         out["tol"] = args.tol
         out["length_scale"] = mech.length_scale
         print(_dump(out))
@@ -104,6 +113,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         if args.assemble:
             held = ", ".join(extra["assembly"]["held"]) or "none"
             print(f"  (assembled from the request; held: {held})")
+            if res.note:
+                print(f"  note: {res.note}")
     return 0
 
 
@@ -137,7 +148,8 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
         if h.kind != "joint":
             continue
         j = mech.joint(h.name)
-        if j.limited and not (j.lower <= h.value <= j.upper):
+        x = wrap_angle(h.value, j.lower, j.upper) if j.is_angle else h.value
+        if j.limited and not (j.lower <= x <= j.upper):
             raise ConfigurationError(
                 f"--hold {h.name}={h.value:g}",
                 f"outside the joint's limits [{j.lower:g}, {j.upper:g}] (--ignore-limits to "
@@ -286,7 +298,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.q:
         values = parse_values(args.q, "--q")
         if args.assemble:
-            qs = [assemble_request(mech, values, "--q").q]
+            qs = [assemble_request(mech, values, "--q", limits=not args.ignore_limits).q]
         else:
             qs = [mech.q_from_values(values, "--q", require_all=True)]
         kinds = ["request"]
@@ -387,7 +399,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     res = sweep(args.spec, ranges, samples=args.samples, seed=args.seed, metric=args.metric,
                 workers=args.workers, scheduler=args.scheduler, out=args.out,
                 resolution=args.resolution, progress=not args.quiet, hold=args.hold,
-                slices=args.slices)
+                slices=args.slices, limits=not args.ignore_limits)
     dt = time.perf_counter() - t0
     ok = sum(r["status"] == "ok" for r in res.records)
     print(f"{len(res.records)} designs in {args.out} ({res.new} run now in {dt:.1f} s, "
@@ -481,6 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
                     help="loop residual accepted as closed, relative to the length scale "
                          f"(default {CLOSURE_TOL:g})")
+    pa.add_argument("--ignore-limits", action="store_true",
+                    help="with --assemble: accept an assembly outside the URDF joint limits")
     pa.add_argument("--json", action="store_true", help="print one JSON object")
     pa.set_defaults(func=cmd_analyze)
 
@@ -539,6 +553,8 @@ def build_parser() -> argparse.ArgumentParser:
     pv.add_argument("--package-path", action="append", default=[], metavar="DIR",
                     help="a folder to look package:// and relative mesh paths up in, after "
                          "the spec's (repeatable; ROS_PACKAGE_PATH is searched too)")
+    pv.add_argument("--ignore-limits", action="store_true",
+                    help="with --assemble: accept an assembly outside the URDF joint limits")
     pv.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pv.set_defaults(func=cmd_view)
 
@@ -563,6 +579,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scan resolution per design")
     pw.add_argument("--out", required=True, metavar="DIR", help="results folder")
     pw.add_argument("--quiet", action="store_true", help="no progress bar")
+    pw.add_argument("--ignore-limits", action="store_true",
+                    help="scan each design ignoring the URDF joint limits")
     pw.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan each design's slice with these values held (as scan --hold); "
                          "--metric free_radius then ranks designs by their free disk")

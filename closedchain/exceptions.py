@@ -118,6 +118,27 @@ class NotAssembled(ClosedChainError):
         super().__init__(msg)
 
 
+class OutsideLimits(ClosedChainError):
+    """The loops close only outside the URDF joint limits (at a requested assembly).
+
+    Attributes:
+        where: What the request came from (``--q``, ...).
+        joints: ``(joint, value, lower, upper)`` for each joint outside its limits [rad, m]
+            at the best closed configuration found.
+        hint: What to do.
+    """
+
+    def __init__(self, where: str, joints: Sequence[tuple[str, float, float, float]],
+                 hint: str = "") -> None:
+        self.where = where
+        self.joints = [tuple(j) for j in joints]
+        self.hint = hint
+        broken = ", ".join(f"{n}={v:.4g} outside [{lo:.4g}, {hi:.4g}]"
+                           for n, v, lo, hi in self.joints)
+        msg = f"{where}: the loops close only outside the joint limits ({broken})"
+        super().__init__(msg + (f"; {hint}" if hint else ""))
+
+
 class CannotAssemble(ClosedChainError):
     """The mechanism could not be assembled at all (no sampled configuration closes).
 

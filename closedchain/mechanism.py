@@ -14,6 +14,7 @@ overrides it.
 
 from __future__ import annotations
 
+import functools
 import math
 import uuid
 import xml.etree.ElementTree as ET
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .angles import wrap_angle
 from .exceptions import (
     ConfigurationError,
     FrameNotFound,
@@ -582,13 +584,16 @@ class Mechanism:
         return self.normalize(q)
 
     def q_to_values(self, q: np.ndarray) -> dict[str, Any]:
-        """Joint values by name (inverse of :meth:`q_from_values`); angles in (-π, π] for
-        continuous joints."""
+        """Joint values by name (inverse of :meth:`q_from_values`), angles wrapped
+        (:func:`closedchain.angles.wrap_angle`): revolute ones into their limit range where
+        a whole turn brings them there, continuous ones into (-π, π]."""
         out: dict[str, Any] = {}
         for j in self.joints:
             seg = q[j.idx_q:j.idx_q + j.nq]
             if j.kind == "continuous":
-                out[j.name] = float(math.atan2(seg[1], seg[0]))
+                out[j.name] = wrap_angle(math.atan2(seg[1], seg[0]))
+            elif j.kind == "revolute":
+                out[j.name] = wrap_angle(float(seg[0]), j.lower, j.upper)
             elif j.nq == 1:
                 out[j.name] = float(seg[0])
             else:
@@ -632,27 +637,66 @@ class Mechanism:
         d[:, self._angle_cols] = (d[:, self._angle_cols] + math.pi) % (2 * math.pi) - math.pi
         return np.linalg.norm(d * self.v_scale, axis=1)
 
-    def coordinates(self, Q: np.ndarray) -> np.ndarray:
+    def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
         """Joint values (angles [rad], lengths [m]) for rows of ``Q``, one column per joint;
-        only for mechanisms whose joints all have one degree of freedom."""
+        only for mechanisms whose joints all have one degree of freedom. ``wrapped``: revolute
+        angles as :meth:`q_to_values` writes them (else as stored)."""
         Q = np.atleast_2d(Q)
         out = np.empty((len(Q), len(self.joints)))
         for c, j in enumerate(self.joints):
             if j.kind == "continuous":
                 out[:, c] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q])
+            elif wrapped and j.kind == "revolute":
+                out[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
             else:
                 out[:, c] = Q[:, j.idx_q]
         return out
 
+    def wrap(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with its revolute angles wrapped as :meth:`q_to_values` writes them (the
+        same physical configuration, in the turn the joint limits allow)."""
+        q = np.array(q, dtype=float)
+        idx, lo, hi, _ = self._limit_table
+        if len(idx):
+            rev = np.array([j.kind == "revolute" for j in self.joints if j.nq == 1], bool)
+            cols = idx[rev]
+            q[..., cols] = wrap_angle(q[..., cols], lo[rev], hi[rev])
+        return q
 
-    def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether every limited 1-DoF joint is within its limits (± margin)."""
+    @functools.cached_property
+    def _limit_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every 1-DoF joint with one coordinate: its index in q, limits (±inf where not
+        :attr:`JointInfo.limited`) and whether it is an angle."""
+        js = [j for j in self.joints if j.nq == 1]
+        return (np.array([j.idx_q for j in js], dtype=int),
+                np.array([j.lower if j.limited else -math.inf for j in js]),
+                np.array([j.upper if j.limited else math.inf for j in js]),
+                np.array([j.is_angle for j in js], dtype=bool))
+
+    def outside_limits(self, q: np.ndarray, margin: float = 0.0
+                       ) -> list[tuple[JointInfo, float]]:
+        """The limited joints outside their URDF limits (± margin) at ``q``, with their
+        values (angles wrapped: a revolute angle one turn from its range is inside)."""
+        out = []
         for j in self.joints:
             if j.limited and j.nq == 1:
-                x = q[j.idx_q]
+                x = float(q[j.idx_q])
+                if j.is_angle:
+                    x = wrap_angle(x, j.lower, j.upper)
                 if x < j.lower - margin or x > j.upper + margin:
-                    return False
-        return True
+                    out.append((j, x))
+        return out
+
+
+    def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether every limited 1-DoF joint is within its limits (± margin), revolute
+        angles modulo 2π (one turn of the angle within them is enough)."""
+        idx, lo, hi, angle = self._limit_table
+        if not len(idx):
+            return True
+        x = np.asarray(q, dtype=float)[idx]
+        x = np.where(angle, wrap_angle(x, lo, hi), x)
+        return bool(np.all((x >= lo - margin) & (x <= hi + margin)))
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A random configuration within the joint limits, not assembled.

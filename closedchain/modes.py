@@ -228,7 +228,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
             if found and mech.distances(res.q, np.array(found)).min() < SAME_MODE:
                 continue
             found.append(res.q)
-    Qm = np.array(found) if found else np.zeros((0, mech.nq))
+    Qm = mech.wrap(np.array(found)) if found else np.zeros((0, mech.nq))
     records = tuple(classify_batch(mech, Qm, generic, tol=tol)) if found else ()
     nearest = None
     if found:

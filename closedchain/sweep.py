@@ -212,7 +212,8 @@ def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str,
         slices = options.get("slices")
         if slices is None:
             result = scan(mech, generic, resolution=options.get("resolution"),
-                          seed=options["seed"], hold=parse_holds(holds, mech))
+                          seed=options["seed"], hold=parse_holds(holds, mech),
+                          limits=options.get("limits", True))
             rec["metrics"] = design_metrics(mech, generic, result)
         else:
             result, rec["metrics"] = _worst_slice(mech, generic, holds, slices, options)
@@ -253,7 +254,8 @@ def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, An
     for v in axis.values():
         try:
             r = scan(mech, generic, resolution=options.get("resolution"), seed=options["seed"],
-                     hold=parse_holds([*holds, f"{axis.name}={v!r}"], mech))
+                     hold=parse_holds([*holds, f"{axis.name}={v!r}"], mech),
+                     limits=options.get("limits", True))
         except ClosedChainError as exc:
             first_error = first_error or exc
             continue
@@ -418,7 +420,8 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
           metric: str = "free_fraction", metric_fn: Callable | None = None,
           workers: int | None = None, scheduler: str | None = None, out: str | Path,
           resolution: int | None = None, progress: bool = True,
-          hold: Sequence[str] = (), slices: str | None = None) -> SweepResult:
+          hold: Sequence[str] = (), slices: str | None = None, limits: bool = True
+          ) -> SweepResult:
     """Run a design sweep (see the module docstring).
 
     Args:
@@ -446,6 +449,7 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
             is the smallest over the slices [m] (the radius of the singularity-free
             cylinder around the nominal pose along the stack), with ``worst_slice`` the
             value of NAME there and ``slices_failed`` the slices that could not be scanned.
+        limits: Scan each design within the URDF joint limits (as ``scan``).
 
     Raises:
         ConfigurationError: Bad ``hold`` or ``slices`` (one message, before any design runs).
@@ -491,13 +495,15 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         "metrics": metric_versions(),
         **({"hold": sorted(hold)} if hold else {}),
         **({"slices": stack} if stack else {}),
+        **({} if limits else {"limits": False}),
     }
     folder = Path(out)
     store = Store(folder, signature)
     done = store.done()
     todo = [(i, d) for i, (d, k) in enumerate(zip(design_list, keys, strict=True))
             if k not in done]
-    options = {"seed": seed, "resolution": resolution, "hold": list(hold), "slices": stack}
+    options = {"seed": seed, "resolution": resolution, "hold": list(hold), "slices": stack,
+               "limits": limits}
     workers = workers or os.cpu_count() or 1
     bar = progress_bar(len(todo), "sweep", "design", quiet=not (progress and todo))
 

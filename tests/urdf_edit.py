@@ -52,3 +52,20 @@ def offset_joints(urdf: str, offsets: dict[str, float]) -> str:
             rpy[2] += offsets[j.get("name")]
             o.set("rpy", _fmt(rpy))
     return ET.tostring(root, encoding="unicode")
+
+
+def limit_joints(urdf: str, limits: dict[str, tuple[float, float]]) -> str:
+    """Make the named joints revolute with the given limits [rad] (axis and origin kept)."""
+    root = ET.fromstring(urdf)
+    found = set()
+    for j in root.iter("joint"):
+        name = j.get("name")
+        if name in limits:
+            j.set("type", "revolute")
+            for old in j.findall("limit"):
+                j.remove(old)
+            lo, hi = limits[name]
+            ET.SubElement(j, "limit", lower=repr(lo), upper=repr(hi), effort="1", velocity="1")
+            found.add(name)
+    assert found == set(limits), f"no joints {set(limits) - found}"
+    return ET.tostring(root, encoding="unicode")

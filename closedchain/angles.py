@@ -1,0 +1,51 @@
+"""Angles moved by whole turns: the one wrapping formula of closedchain.
+
+A revolute joint at θ and at θ + 2πk is the same physical configuration (closedchain
+compares angles modulo 2π), so every angle that leaves the tool is written once, in a
+canonical turn: a revolute joint's angle in its limit range ``[lower, upper]`` when some
+θ + 2πk lies there (the one nearest (−π, π]), else in (−π, π]; a continuous joint's (and
+an unlimited revolute joint's) in (−π, π].
+"""
+
+from __future__ import annotations
+
+import math
+from typing import overload
+
+import numpy as np
+
+TWO_PI = 2 * math.pi
+#: Slack [rad] at the limits: a value within it of a limit counts as at the limit.
+LIMIT_SLACK = 1e-10
+
+
+@overload
+def wrap_angle(x: float, lower: float = ..., upper: float = ...) -> float: ...
+@overload
+def wrap_angle(x: np.ndarray, lower: float | np.ndarray = ...,
+               upper: float | np.ndarray = ...) -> np.ndarray: ...
+
+
+def wrap_angle(x, lower=-math.inf, upper=math.inf):
+    """``x`` [rad] moved by whole turns into ``[lower, upper]`` if a turn of it lies there
+    (the turn nearest (−π, π]), else into (−π, π]; elementwise on arrays (with limits per
+    element or shared).
+
+    Unlimited (infinite) bounds give (−π, π]. A value that cannot be brought within the
+    limits stays in (−π, π], so that an out-of-limits angle is reported as the smallest
+    turn of it.
+    """
+    scalar = np.ndim(x) == 0
+    x = np.asarray(x, dtype=float)
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    y = x - TWO_PI * np.ceil((x - math.pi) / TWO_PI)  # (−π, π]
+    y = np.where(y > math.pi, y - TWO_PI, np.where(y <= -math.pi, y + TWO_PI, y))  # round-off
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    with np.errstate(invalid="ignore"):
+        up = y + TWO_PI * np.ceil((lo - LIMIT_SLACK - y) / TWO_PI)  # lowest turn >= lower
+        down = y - TWO_PI * np.ceil((y - hi - LIMIT_SLACK) / TWO_PI)  # highest turn <= upper
+        out = np.where(finite & (y < lo - LIMIT_SLACK) & (up <= hi + LIMIT_SLACK), up, y)
+        out = np.where(finite & (y > hi + LIMIT_SLACK) & (down >= lo - LIMIT_SLACK), down,
+                       out)
+    return float(out) if scalar else out

@@ -1,0 +1,180 @@
+"""URDF joint limits (issue #12 point 4): no command returns a configuration outside them,
+``--ignore-limits`` lifts them, and angles leave the tool wrapped.
+
+The test model is the five-bar with its joints made revolute and limited
+(:func:`urdf_edit.limit_joints`): j4 ≤ 2.2 rad excludes one of the two assembly modes at the
+nominal actuator values (j4 = 2.544 there) and the limits cut most of the singular curves.
+Every check compares the values printed by the command with the limits written here, not
+through closedchain's own limit test."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import urdf_edit
+from conftest import MODELS
+
+from closedchain.angles import wrap_angle
+from closedchain.cli import main
+
+LIMITS = {"j1": (1.0, 2.6), "j2": (-2.5, 0.3), "j5": (0.4, 2.0), "j4": (0.0, 2.2)}
+#: The nominal actuator values and the assembly mode the limits exclude.
+ACT = {"j1": 1.7392, "j5": 1.3191}
+OTHER_MODE = {"j2": -1.6865, "j4": 2.5442}
+SLACK = 1e-9
+
+
+def limited_five_bar(tmp_path, limits=LIMITS):
+    five = MODELS / "five_bar"
+    (tmp_path / "fb.urdf").write_text(urdf_edit.limit_joints(
+        (five / "five_bar.urdf").read_text(), limits))
+    spec = tmp_path / "fb.toml"
+    spec.write_text((five / "five_bar.toml").read_text().replace(
+        'urdf = "five_bar.urdf"', 'urdf = "fb.urdf"'))
+    return spec
+
+
+def outside(values: dict[str, float], limits=LIMITS) -> list[str]:
+    return [n for n, (lo, hi) in limits.items()
+            if not (lo - SLACK <= values[n] <= hi + SLACK)]
+
+
+def run_json(capsys, argv: list[str]) -> dict:
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("x,lo,hi,expected", [
+    (-43.89, -math.inf, math.inf, -43.89 + 14 * math.pi),  # the issue's unwrapped angle
+    (math.pi, -math.inf, math.inf, math.pi),
+    (-math.pi, -math.inf, math.inf, math.pi),               # (−π, π]
+    (3 * math.pi, -math.inf, math.inf, math.pi),
+    (0.5 + 2 * math.pi, -1.0, 1.0, 0.5),                    # a turn into the limits
+    (6.0, 0.0, 7.0, 6.0),                                   # inside: kept
+    (-0.2, 0.0, 7.0, -0.2 + 2 * math.pi),                   # a turn up into the range
+    (-3.06, -1.571, 1.571, -3.06),                          # no turn fits: (−π, π]
+    (2.0 - 4 * math.pi, -1.0, 1.0, 2.0),
+])
+def test_wrap_angle(x, lo, hi, expected):
+    assert wrap_angle(x, lo, hi) == pytest.approx(expected, abs=1e-12)
+
+
+def test_scan_stays_within_limits_and_ignore_limits_lifts_them(tmp_path, capsys):
+    spec = str(limited_five_bar(tmp_path))
+    common = ["scan", spec, "--resolution", "32", "--quiet", "--json"]
+    cut = run_json(capsys, [*common, "--out", str(tmp_path / "a")])
+    configs = [p["q"] for p in cut["singular_points"]] + [
+        c for b in cut["singular_branches"] for c in b["configurations"]]
+    assert len(configs) > 10  # the limits leave parts of the singular curves
+    assert [outside(c) for c in configs if outside(c)] == []
+    free = run_json(capsys, [*common, "--ignore-limits", "--out", str(tmp_path / "b")])
+    configs = [p["q"] for p in free["singular_points"]] + [
+        c for b in free["singular_branches"] for c in b["configurations"]]
+    assert sum(bool(outside(c)) for c in configs) > 100
+    assert free["options"]["limits"] is False and cut["options"]["limits"] is True
+
+
+def test_modes_within_limits_and_ignore_limits(tmp_path, capsys):
+    spec = str(limited_five_bar(tmp_path))
+    argv = ["modes", spec, "--hold", f"j1={ACT['j1']}", "--hold", f"j5={ACT['j5']}", "--json"]
+    cut = run_json(capsys, argv)
+    assert cut["count"] == 1 and outside(cut["modes"][0]["q"]) == []
+    free = run_json(capsys, [*argv, "--ignore-limits"])
+    assert free["count"] == 2
+    assert sorted(outside(m["q"]) for m in free["modes"]) == [[], ["j4"]]
+
+
+def test_analyze_assemble_stays_within_limits(tmp_path, capsys):
+    spec = str(limited_five_bar(tmp_path))
+    argv = ["analyze", spec, "--q", json.dumps(ACT), "--assemble", "--guess",
+            json.dumps(OTHER_MODE), "--json"]
+    got = run_json(capsys, argv)
+    assert outside(got["q"]) == [] and got["outside_limits"] == []
+    assert "breaks the limits of j4" in got["assembly"]["note"]
+    assert main([*argv, "--ignore-limits"]) == 0  # the guessed mode, and it says so
+    cap = capsys.readouterr()
+    free = json.loads(cap.out)
+    assert free["q"]["j4"] == pytest.approx(OTHER_MODE["j4"], abs=1e-3)
+    assert [o["joint"] for o in free["outside_limits"]] == ["j4"]
+    assert free["outside_limits"][0]["upper"] == 2.2
+    assert "j4=2.544 is outside its URDF limits [0, 2.2]" in cap.err
+
+
+def test_analyze_q_outside_limits_warns(tmp_path, capsys):
+    spec = str(limited_five_bar(tmp_path))
+    q = {**ACT, **OTHER_MODE}
+    assert main(["analyze", spec, "--q", json.dumps(q), "--assemble", "--ignore-limits"]) == 0
+    cap = capsys.readouterr()
+    assert cap.err.count("warning:") == 1 and "j4=" in cap.err and "[0, 2.2]" in cap.err
+
+
+def test_assembly_only_outside_limits_is_one_message(tmp_path, capsys):
+    """With j4 ≤ 1.0 neither mode at the nominal actuator values is within the limits:
+    analyze and view --assemble exit 2 naming the joint, --ignore-limits assembles."""
+    spec = str(limited_five_bar(tmp_path, {**LIMITS, "j4": (0.0, 1.0)}))
+    for cmd in (["analyze"], ["view", "--html", str(tmp_path / "v.html")]):
+        argv = [cmd[0], spec, "--q", json.dumps(ACT), "--assemble", *cmd[1:]]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err
+        assert "--q: the loops close only outside the joint limits (j4=" in err
+        assert "--ignore-limits" in err
+    assert main(["analyze", spec, "--q", json.dumps(ACT), "--assemble", "--ignore-limits"]) == 0
+
+
+def test_angles_leave_the_tool_wrapped(tmp_path, capsys):
+    """A limited revolute angle one turn away from its range is reported in it (and is
+    within the limits); a continuous one in (−π, π]; a revolute one with limits wider than
+    a turn too."""
+    nominal = {"j1": 1.7392, "j2": -1.0176, "j5": 1.3191, "j4": 1.8753}
+    spec = str(limited_five_bar(tmp_path))
+    turned = {**nominal, "j1": nominal["j1"] + 2 * math.pi, "j4": nominal["j4"] - 4 * math.pi}
+    got = run_json(capsys, ["analyze", spec, "--q", json.dumps(turned), "--assemble",
+                                  "--json"])
+    assert got["q"]["j1"] == pytest.approx(nominal["j1"], abs=1e-3)
+    assert got["q"]["j4"] == pytest.approx(nominal["j4"], abs=1e-3)
+    assert got["outside_limits"] == []
+    wide = tmp_path / "wide"
+    wide.mkdir()
+    spec = str(limited_five_bar(wide, {"j2": (-100.0, 100.0)}))  # j2 revolute, j1 continuous
+    turned = {**nominal, "j1": nominal["j1"] + 4 * math.pi, "j2": nominal["j2"] - 14 * math.pi}
+    got = run_json(capsys, ["analyze", spec, "--q", json.dumps(turned), "--assemble",
+                                  "--json"])
+    assert got["q"]["j1"] == pytest.approx(nominal["j1"], abs=1e-3)
+    assert got["q"]["j2"] == pytest.approx(nominal["j2"], abs=1e-3)
+
+
+def test_sweep_honours_limits(tmp_path, capsys):
+    """A one-design sweep counts the singular sets within the limits; with --ignore-limits
+    it counts those of the whole C-space (as scan and scan --ignore-limits do)."""
+    spec = str(limited_five_bar(tmp_path))
+    counts = {}
+    for flag in ([], ["--ignore-limits"]):
+        out = tmp_path / f"sw{len(flag)}"
+        assert main(["sweep", spec, "--param", "L1=0.75", "--resolution", "32", "--workers",
+                     "1", "--quiet", "--out", str(out), *flag]) == 0
+        capsys.readouterr()
+        rec = run_json(capsys, ["sweep-results", str(out), "--json"])[0]
+        scanned = run_json(capsys, ["scan", spec, "--resolution", "32", "--quiet", "--json",
+                                    "--out", str(tmp_path / f"s{len(flag)}"), *flag])
+        sets = len(scanned["singular_points"]) + len(scanned["singular_branches"])
+        assert rec["metrics"]["singular_sets"] == sets
+        counts[bool(flag)] = sets
+    assert counts[True] > counts[False]
+
+
+def test_scan_writes_unlimited_revolute_angles_in_one_turn(tmp_path, capsys):
+    """Traced curves wind an unlimited revolute angle round and round; scan.json has each
+    value in (−π, π] (cover.csv too)."""
+    spec = str(limited_five_bar(tmp_path, {"j2": (-100.0, 100.0), "j4": (-100.0, 100.0)}))
+    got = run_json(capsys, ["scan", spec, "--resolution", "24", "--quiet", "--json",
+                            "--ignore-limits", "--out", str(tmp_path / "o")])
+    values = [c[n] for b in got["singular_branches"] for c in b["configurations"]
+              for n in ("j2", "j4")] + [p["q"][n] for p in got["singular_points"]
+                                        for n in ("j2", "j4")]
+    assert values and all(-math.pi < v <= math.pi for v in values)
+    rows = (tmp_path / "o" / "cover.csv").read_text().splitlines()
+    col = rows[0].split(",").index("j2")
+    assert all(-math.pi < float(r.split(",")[col]) <= math.pi for r in rows[1:])
