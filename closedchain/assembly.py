@@ -59,8 +59,8 @@ def closure_residual(mech: Mechanism, q: np.ndarray) -> tuple[float, float]:
 
 
 def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
-             tol: float = 1e-13, max_iter: int = 200, extra: Equations | None = None
-             ) -> AssemblyResult:
+             tol: float = 1e-13, max_iter: int = 200, extra: Equations | None = None,
+             loops: bool = True) -> AssemblyResult:
     """Close the loops starting from ``q0`` with the joints in ``hold`` fixed.
 
     Args:
@@ -71,6 +71,9 @@ def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
         max_iter: Iteration limit.
         extra: Further equations solved with the loops (the holds of a slice); the
             residual reported is then that of loops and equations together.
+        loops: Solve the loop equations (``False``: ``extra`` alone, e.g. one loop of the
+            mechanism, :mod:`closedchain.diagnose`; the residuals reported are then
+            ``extra``'s, nondimensional).
 
     Returns:
         The result; check :meth:`AssemblyResult.is_closed`.
@@ -84,6 +87,10 @@ def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
     q = mech.normalize(q0)
 
     def evaluate(qq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not loops:
+            assert extra is not None
+            r, H = extra.evaluate(qq)
+            return r, H[:, free]
         k = kinematics(mech, qq)
         r, H = k.residual * rs, k.H * rs[:, None] / vs[None, :]
         if extra is not None:
@@ -116,7 +123,7 @@ def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
             lam *= 10.0
         if not improved:
             break
-    phys = float(np.linalg.norm(r[:len(rs)] / rs))
+    phys = float(np.linalg.norm(r[:len(rs)] / rs)) if loops else float(np.sqrt(cost))
     return AssemblyResult(q=q, residual=phys, scaled_residual=float(np.sqrt(cost)),
                           iterations=it, held=held)
 

@@ -47,7 +47,7 @@ from . import linalg
 from .assembly import CLOSURE_TOL, assemble
 from .constraints import kinematics_batch
 from .degeneracy import locked_motion_test
-from .exceptions import CannotAssemble, NotAssembled
+from .exceptions import NotAssembled
 from .mechanism import Mechanism, values_to_tangent
 
 #: Default relative singular-value tolerance for every rank decision.
@@ -210,18 +210,22 @@ def generic_ranks(mech: Mechanism, *, samples: int = 32, seed: int = 0,
         tol: Relative singular-value tolerance.
 
     Raises:
-        CannotAssemble: No guess closed the loops.
+        LoopsDoNotClose: No guess closed the loops (a :class:`CannotAssemble` naming the
+            loops that cannot close).
     """
     rng = np.random.default_rng(seed)
     guesses = [mech.nominal()] + [mech.random_configuration(rng) for _ in range(samples)]
-    closed, best = [], math.inf
+    closed, best, best_q = [], math.inf, guesses[0]
     for g in guesses:
         res = assemble(mech, g)
-        best = min(best, res.scaled_residual)
+        if res.scaled_residual < best:
+            best, best_q = res.scaled_residual, res.q
         if res.is_closed():
             closed.append(res.q)
     if not closed:
-        raise CannotAssemble(mech.name, len(guesses), best * mech.length_scale)
+        from .diagnose import cannot_assemble
+
+        raise cannot_assemble(mech, guesses, best_q, best * mech.length_scale)
     Q = np.array(closed)
     k = kinematics_batch(mech, Q, scaled=True)
     _, s, vt = np.linalg.svd(k.H, full_matrices=True)

@@ -8,6 +8,7 @@ is a one-line message that the command-line interface prints before exiting with
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 
 def _choices(names: Sequence[str], limit: int = 12) -> str:
@@ -162,6 +163,67 @@ class CannotAssemble(ClosedChainError):
                    f"guesses closed the loops (best residual {self.best_residual:.3g}); check "
                    "the link lengths and the loop frames")
         super().__init__(msg)
+
+
+class LoopResidual(NamedTuple):
+    """How well one loop closes, for :class:`LoopsDoNotClose`.
+
+    Attributes:
+        name: The loop's name.
+        type: Its type (``point``, ``weld``, ...).
+        alone: The best residual [m, rad] of this loop solved on its own (the others
+            ignored).
+        together: Its residual at the best assembly of all the loops.
+        tolerance: The closure tolerance [m, rad].
+        as_point: For a loop that is not a point loop and does not close on its own:
+            whether its frames' origins can coincide (it closes as ``type = "point"``);
+            ``None`` otherwise.
+    """
+
+    name: str
+    type: str
+    alone: float
+    together: float
+    tolerance: float
+    as_point: bool | None = None
+
+    @property
+    def closes_alone(self) -> bool:
+        """Whether the loop closes when solved on its own."""
+        return self.alone <= self.tolerance
+
+
+class LoopsDoNotClose(CannotAssemble):
+    """The mechanism cannot be assembled, with which loops cannot close and how well each
+    closes (:func:`closedchain.diagnose.cannot_assemble`).
+
+    Attributes:
+        loops: One :class:`LoopResidual` per loop of the spec, in its order.
+    """
+
+    def __init__(self, name: str, attempts: int, best_residual: float,
+                 loops: Sequence[LoopResidual]) -> None:
+        self.loops = list(loops)
+        super().__init__(name, attempts, best_residual)
+        bad = [lp for lp in self.loops if not lp.closes_alone]
+        parts = []
+        for lp in bad:
+            text = (f"loop {lp.name} ({lp.type}) does not close: best residual "
+                    f"{lp.alone:.3g} [m, rad]")
+            if lp.as_point is True:
+                text += '; as a point loop it closes — use type = "point"'
+            elif lp.as_point is False:
+                text += "; its frames' origins do not meet either (as a point loop)"
+            parts.append(text)
+        if not bad:
+            worst = sorted(self.loops, key=lambda lp: -lp.together)
+            parts.append("each loop closes on its own but not together with the others; at "
+                         "the best assembly: " + ", ".join(
+                             f"loop {lp.name} ({lp.type}) residual {lp.together:.3g}"
+                             for lp in worst) + " [m, rad]")
+        self.args = (f"mechanism {name!r} cannot be assembled: " + "; ".join(parts)
+                     + f" ({attempts} starting guesses); check the link lengths and the "
+                       "loop frames",)
 
 
 class StructureError(ClosedChainError):

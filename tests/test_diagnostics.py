@@ -1,0 +1,86 @@
+"""Diagnostics (issue #12 point 5): what a user reads when something cannot be done.
+
+Each case is built from geometry stated here (link lengths that cannot reach, a weld frame
+tilted out of the plane), not from closedchain's own computations."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import MODELS
+
+import closedchain as cc
+from closedchain.cli import main
+
+FIVE = MODELS / "five_bar"
+
+
+def five_bar(tmp_path, urdf_edit=None, spec_edit=None, name="s.toml"):
+    urdf = (FIVE / "five_bar.urdf").read_text()
+    spec = (FIVE / "five_bar.toml").read_text()
+    (tmp_path / "five_bar.urdf").write_text(urdf_edit(urdf) if urdf_edit else urdf)
+    (tmp_path / name).write_text(spec_edit(spec) if spec_edit else spec)
+    return tmp_path / name
+
+
+def one_error_line(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+# ---------------------------------------------------------------------- assembly failure
+def long_right_distal(urdf: str) -> str:
+    """The right distal link 5 m instead of 1 m: the right leg (1.5 m, then 5 m) keeps its
+    tip at least 3.5 m from j5, the left tip is within 1.75 m of j1 and j1–j5 is 1.25 m, so
+    the tips stay at least 3.5 − 3.0 = 0.5 m apart."""
+    old = ('<child link="right_tip"/>\n    <origin xyz="1.0 0 0" rpy="0 0 0"/>')
+    assert old in urdf
+    return urdf.replace(old, old.replace("1.0 0 0", "5.0 0 0"))
+
+
+def test_a_loop_that_cannot_close_is_named_with_its_residual(tmp_path, capsys):
+    spec = five_bar(tmp_path, long_right_distal)
+    err = one_error_line(capsys, ["info", str(spec)])
+    assert "cannot be assembled: loop closure (point) does not close: best residual 0.5 " in err
+    with pytest.raises(cc.CannotAssemble) as info:
+        cc.generic_ranks(cc.load(spec))
+    (lp,) = info.value.loops
+    assert lp.name == "closure" and lp.alone == pytest.approx(0.5, abs=1e-6)
+    assert lp.as_point is None  # a point loop already
+
+
+def weld_spec(text: str, frame: str) -> str:
+    old = 'frames = ["ground_end", "base"]'
+    assert old in text
+    return text.replace(old, f"frames = [{frame}, \"base\"]")
+
+
+def test_a_weld_that_closes_as_a_point_says_so(tmp_path, capsys):
+    """A planar chain cannot tilt its end frame 0.3 rad about x: the weld cannot close, but
+    the frames' origins meet (the five-bar assembles as a point loop)."""
+    (tmp_path / "five_bar_weld.urdf").write_text((FIVE / "five_bar_weld.urdf").read_text())
+    spec = tmp_path / "w.toml"
+    spec.write_text(weld_spec((FIVE / "five_bar_weld.toml").read_text(),
+                              '{ frame = "ground_end", rpy = [0.3, 0, 0] }'))
+    err = one_error_line(capsys, ["scan", str(spec), "--quiet", "--out", str(tmp_path / "o")])
+    assert "loop ground (weld) does not close: best residual 0.3 [m, rad]" in err
+    assert 'as a point loop it closes — use type = "point"' in err
+    # moved 3 m out of the plane as well: the origins cannot meet either
+    spec.write_text(weld_spec((FIVE / "five_bar_weld.toml").read_text(),
+                              '{ frame = "ground_end", xyz = [0, 0, 3], rpy = [0.3, 0, 0] }'))
+    err = one_error_line(capsys, ["info", str(spec)])
+    assert "loop ground (weld) does not close" in err
+    assert "its frames' origins do not meet either (as a point loop)" in err
+
+
+def test_loops_that_close_alone_but_not_together(tmp_path, capsys):
+    """The left tip anchored at (−1.7, 0): the left leg reaches it (1.75 m), the closure
+    alone closes, but the right leg cannot reach it (2.95 m from j5, 2.5 m of leg)."""
+    def add_anchor(text: str) -> str:
+        return text.replace('[actuation]', '[[loops]]\nname = "anchor"\nframes = ["left_tip", '
+                            '"world"]\ntype = "point"\nat = [-1.7, 0, 0]\n\n[actuation]', 1)
+    spec = five_bar(tmp_path, spec_edit=add_anchor)
+    err = one_error_line(capsys, ["info", str(spec)])
+    assert "each loop closes on its own but not together with the others" in err
+    assert "loop closure (point) residual" in err and "loop anchor (point) residual" in err
