@@ -96,10 +96,13 @@ def classification_text(c: Classification) -> str:
     else:
         lines.append("  regular (no singularity)")
     r, s = c.ranks, c.sigma_min
+    # under-actuated (fewer actuators than the mobility): the actuators are to move
+    # independently, so rank S_a·T is compared with their number, not with dim T
+    under = r.actuator_full < c.mobility
     lines.append("  matrix                 rank expected  σmin/scale")
     rows: list[tuple[str, int, int | None, float | None]] = [
         ("constraint H", r.constraint, r.constraint_generic, s.constraint),
-        ("actuator S_a·T", r.actuator, r.tangent_dimension, s.actuator)]
+        ("actuator S_a·T", r.actuator, r.actuator_full, s.actuator)]
     if r.end_effector is not None:
         rows.append(("end effector J_e·T", r.end_effector, r.end_effector_generic,
                      s.end_effector))
@@ -107,10 +110,16 @@ def classification_text(c: Classification) -> str:
         flag = "   < lost rank" if (gen is not None and rk < gen) else ""
         lines.append(f"  {name:<20} {rk:>6} {gen if gen is not None else '—':>8}  "
                      f"{_fmt(sig, '.2e'):>9}{flag}")
+    if under:
+        n = r.actuator_full
+        lines.append(f"  under-actuated: {n} actuator{'s' if n != 1 else ''} for mobility "
+                     f"{c.mobility}; rank S_a·T is compared with the number of actuators")
     mp = c.manipulability
     if r.end_effector is not None:
         why = ""
-        if "actuator" in c.types or "configuration_space" in c.types:
+        if under:
+            why = "  (undefined: fewer actuators than the mobility)"
+        elif "actuator" in c.types or "configuration_space" in c.types:
             why = "  (undefined: G = (S_a T)ᵀ(S_a T) is not invertible)"
         elif "end_effector" in c.types:
             why = "  (condition number infinite)"

@@ -84,3 +84,19 @@ def test_loops_that_close_alone_but_not_together(tmp_path, capsys):
     err = one_error_line(capsys, ["info", str(spec)])
     assert "each loop closes on its own but not together with the others" in err
     assert "loop closure (point) residual" in err and "loop anchor (point) residual" in err
+
+
+# ---------------------------------------------------------------------- under-actuation
+@pytest.mark.parametrize("pose", sorted((FIVE / "poses").glob("*.json")), ids=lambda p: p.stem)
+def test_under_actuated_report_compares_rank_with_the_actuators(tmp_path, capsys, pose):
+    """The five-bar with j1 alone actuated (mobility 2): S_a·T is a 1 × 2 row, of rank 1
+    unless j1 cannot move at all; the report compares it with 1 actuator and never prints
+    "regular" beside a lost rank."""
+    spec = five_bar(tmp_path, spec_edit=lambda t: t.replace('joints = ["j1", "j5"]',
+                                                            'joints = ["j1"]'))
+    assert main(["analyze", str(spec), "--q", f"@{pose}"]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if "actuator S_a·T" in line).split()
+    assert row[2:4] == ["1", "1"]  # rank 1, expected 1 (the number of actuators)
+    assert not ("regular" in text and "lost rank" in text)
+    assert "under-actuated: 1 actuator for mobility 2" in text
