@@ -111,8 +111,8 @@ def classification_text(c: Classification) -> str:
         lines.append(f"  {name:<20} {rk:>6} {gen if gen is not None else '—':>8}  "
                      f"{_fmt(sig, '.2e'):>9}{flag}")
     if under:
-        n = r.actuator_full
-        lines.append(f"  under-actuated: {n} actuator{'s' if n != 1 else ''} for mobility "
+        na = r.actuator_full
+        lines.append(f"  under-actuated: {na} actuator{'s' if na != 1 else ''} for mobility "
                      f"{c.mobility}; rank S_a·T is compared with the number of actuators")
     mp = c.manipulability
     if r.end_effector is not None:
