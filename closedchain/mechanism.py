@@ -38,6 +38,7 @@ from .exceptions import (
 )
 from .loops import LoopType, loop_type
 from .spec import WORLD, LoopSpec, MechanismSpec, load_spec
+from .urdf_check import check_tree, pinocchio_error
 
 _KINDS = {
     "JointModelRX": "revolute", "JointModelRY": "revolute", "JointModelRZ": "revolute",
@@ -129,6 +130,7 @@ def _check_urdf(path: Path) -> ET.Element:
         raise URDFError(str(path), f"cannot read: {exc}") from None
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    check_tree(root, str(path))
     return root
 
 
@@ -167,7 +169,8 @@ class Mechanism:
         self.spec = spec
         self.name = spec.name
         f = spec.source
-        mimic_info = mimic_joints(_check_urdf(spec.urdf_path))
+        urdf_root = _check_urdf(spec.urdf_path)
+        mimic_info = mimic_joints(urdf_root)
         locked = dict(spec.locked)
         for mj, (leader, mult, off) in mimic_info.items():
             if leader in locked and mj not in locked:
@@ -190,7 +193,7 @@ class Mechanism:
             else:
                 model = pin.buildModelFromUrdf(str(spec.urdf_path), mimic)
         except (RuntimeError, ValueError) as exc:
-            raise URDFError(str(spec.urdf_path), f"Pinocchio cannot build a model: {exc}") from None
+            raise pinocchio_error(exc, urdf_root, str(spec.urdf_path)) from None
         if locked:
             q_ref = pin.neutral(model)
             ids = []

@@ -155,7 +155,8 @@ def test_missing_spec_and_bad_urdf(tmp_path, capsys):
                          ("<model/>", "expected <robot>"),
                          ("<robot name='x'><link name='a'/><link name='b'/><joint name='j' "
                           "type='revolute'><parent link='a'/><child link='b'/><mimic "
-                          "joint='k'/></joint></robot>", "Pinocchio cannot build a model")):
+                          "joint='k'/></joint></robot>",
+                          "joint 'j' mimics 'k', which is not a joint")):
         spec = bad_spec(tmp_path, GOOD)
         (tmp_path / "five_bar.urdf").write_text(urdf)
         code, _, err = run(capsys, "info", spec)

@@ -100,3 +100,48 @@ def test_under_actuated_report_compares_rank_with_the_actuators(tmp_path, capsys
     assert row[2:4] == ["1", "1"]  # rank 1, expected 1 (the number of actuators)
     assert not ("regular" in text and "lost rank" in text)
     assert "under-actuated: 1 actuator for mobility 2" in text
+
+
+# ---------------------------------------------------------------------- URDF mistakes
+J2 = '<joint name="j2" type="continuous">'
+TIP_CHILD = '<child link="right_tip"/>'
+URDF_MISTAKES = [
+    (lambda u: u.replace(J2, J2 + '\n    <mimic joint="nope"/>'),
+     "joint 'j2' mimics 'nope', which is not a joint of this URDF"),
+    (lambda u: u.replace(J2, J2 + '\n    <mimic joint="left_tip_fixed"/>'),
+     "joint 'j2' mimics 'left_tip_fixed', a fixed joint; a mimic joint must follow a "
+     "revolute, continuous or prismatic joint"),
+    (lambda u: u.replace(J2, J2 + '\n    <mimic joint="j2"/>'), "joint 'j2' mimics itself"),
+    (lambda u: u.replace(J2, J2 + '\n    <mimic joint="j4"/>'),
+     "Pinocchio cannot place the mimic joints ('j2' mimics 'j4'): it builds the tree depth "
+     "first, and a mimic joint must come after the joint it follows"),
+    (lambda u: u.replace(TIP_CHILD, '<child link="l1"/>'),
+     "link 'l1' is the child of two joints ('j1' and 'right_tip_fixed'): a URDF is a tree, "
+     "so cut the closed chain there"),
+    (lambda u: u.replace(TIP_CHILD, '<child link="ghost"/>'),
+     "joint 'right_tip_fixed': child link 'ghost' is not defined; add <link name=\"ghost\"/>"),
+    (lambda u: u.replace(J2, '<joint name="j2" type="hinge">'),
+     "joint 'j2' has type 'hinge'; use one of revolute, continuous, prismatic"),
+    (lambda u: u.replace('xyz="0 0 1"', 'xyz="0 0 a"', 1),
+     "joint 'j1': <axis xyz=\"0 0 a\"> must be 3 numbers"),
+    (lambda u: u.replace('<joint name="j4"', '<joint name="j2"'),
+     "joint 'j2' is defined twice"),
+    (lambda u: u.replace('<link name="right_tip"/>', '<link name="right_tip"/>'
+                         '<link name="right_tip"/>'), "link 'right_tip' is defined twice"),
+    (lambda u: u.replace('<link name="right_tip"/>', '<link name="right_tip"/>'
+                         '<link name="stray"/>'),
+     "2 root links ('base', 'stray'): every link but one must be a joint's child; connect "
+     "'stray' to the tree with a joint"),
+]
+
+
+@pytest.mark.parametrize("edit,needle", URDF_MISTAKES, ids=lambda x: x[:40] if
+                         isinstance(x, str) else "")
+def test_urdf_mistakes_say_what_to_change(tmp_path, capfd, edit, needle):
+    """Nothing of Pinocchio's or urdfdom's own output reaches the terminal (capfd reads the
+    file descriptors): one line, naming the URDF and the joint or link."""
+    spec = five_bar(tmp_path, edit)
+    assert main(["info", str(spec)]) == 2
+    out, err = capfd.readouterr()
+    assert out == "" and err.count("\n") == 1, err
+    assert str(tmp_path / "five_bar.urdf") in err and needle in err
