@@ -157,7 +157,7 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
 
 
 def cmd_scan(args: argparse.Namespace) -> int:
-    from .report import scan_text
+    from .report import EXAMPLES, scan_text
     from .scan import prepare_output, scan, write_results
     from .viz.plots import default_axes, plot_all
 
@@ -197,17 +197,18 @@ def cmd_scan(args: argparse.Namespace) -> int:
                   limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet, hold=hold)
     files = write_results(result, mech, out, lambda d: plot_all(
         mech, result, d, axes or default_axes(mech, result.mobility)))
-    return _report(args, out, scan_text(result), files)
+    return _report(args, out, scan_text(result, examples=0 if args.quiet else EXAMPLES), files)
 
 
 def _report(args: argparse.Namespace, out: Path, text: str, files: Sequence[Path]) -> int:
     """The end of ``scan``: scan.json on stdout with ``--json``, else the summary and the
-    files written."""
+    files written (``--quiet``: the summary only)."""
     if args.json:
         print((out / "scan.json").read_text(), end="")
     else:
         print(text)
-        print(f"wrote {', '.join(str(f) for f in files)}")
+        if not args.quiet:
+            print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
 
@@ -513,7 +514,9 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--ignore-limits", action="store_true",
                     help="ignore the URDF joint limits")
     ps.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
-    ps.add_argument("--quiet", action="store_true", help="no progress bar")
+    ps.add_argument("--quiet", action="store_true",
+                    help="no progress bar, and the summary only (counts per type; no "
+                         "examples, no list of files)")
     ps.add_argument("--json", action="store_true", help="print scan.json to stdout")
     ps.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan the slice with a joint or an end-effector pose coordinate (x y "

@@ -137,8 +137,15 @@ def classification_text(c: Classification) -> str:
     return "\n".join(lines)
 
 
-def scan_text(result: ScanResult) -> str:
-    """The summary ``closedchain scan`` prints at the end."""
+#: Singular branches and points ``scan`` prints per singular set (type combination); all
+#: of them are in scan.json.
+EXAMPLES = 3
+
+
+def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
+    """The summary ``closedchain scan`` prints at the end: counts per type, then at most
+    ``examples`` branches and points of each set (same types; 0: counts only) and how many
+    more there are."""
     c = result.cover
     lines = [f"{result.mechanism}: mobility {result.mobility}, {len(c.q)} configurations on "
              f"{c.branches} traced curves ({c.method}"
@@ -156,17 +163,34 @@ def scan_text(result: ScanResult) -> str:
         near = f"nearest to the nominal pose {d:.3g}" if d is not None else "none found"
         lines.append(f"  {k.replace('_', '-'):<20} {counts[k]['points']:>3} points "
                      f"{counts[k]['branches']:>3} branches   {near}")
+    if examples <= 0:
+        return "\n".join(lines)
+    shown: dict[tuple[str, str], int] = {}  # (branch / point, set) -> printed or not
+    more: dict[tuple[str, str], int] = {}  # ... -> not printed
     for b in result.singular_branches:
         kind = b.types and ", ".join(b.types)
         sub = f" ({b.actuator_singularity})" if b.actuator_singularity else ""
+        key = ("branch", f"{kind}{sub}")
+        shown[key] = shown.get(key, 0) + 1
+        if shown[key] > examples:
+            more[key] = more.get(key, 0) + 1
+            continue
         lines.append(f"  branch: {kind}{sub}, {len(b.configurations)} samples"
                      + (", closed" if b.closed else ""))
     for p in result.singular_points:
         cl = p.classification
+        key = ("point", ", ".join(cl.types))
+        shown[key] = shown.get(key, 0) + 1
+        if shown[key] > examples:
+            more[key] = more.get(key, 0) + 1
+            continue
         lines.append(f"  point: {', '.join(cl.types)} at "
                      + " ".join(f"{k}={v:+.4f}" for k, v in cl.q.items()
                                 if not isinstance(v, list))
                      + (f"  ({p.branches} branches meet)" if p.branches else ""))
+    for (what, kind), n in more.items():
+        plural = {"branch": "branches", "point": "points"}[what] if n > 1 else what
+        lines.append(f"  ... and {n} more {plural}: {kind} (all in scan.json)")
     return "\n".join(lines)
 
 

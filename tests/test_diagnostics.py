@@ -5,6 +5,8 @@ tilted out of the plane), not from closedchain's own computations."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 from conftest import MODELS
 
@@ -145,3 +147,32 @@ def test_urdf_mistakes_say_what_to_change(tmp_path, capfd, edit, needle):
     out, err = capfd.readouterr()
     assert out == "" and err.count("\n") == 1, err
     assert str(tmp_path / "five_bar.urdf") in err and needle in err
+
+
+# ---------------------------------------------------------------------- scan summary
+def test_scan_summary_prints_counts_and_a_few_examples_per_set(tmp_path, capsys):
+    """The five-bar has five end-effector branches (legs stretched or folded): three are
+    printed and the other two counted; scan.json has them all. --quiet: the counts only."""
+    from closedchain.report import EXAMPLES
+
+    spec = str(FIVE / "five_bar.toml")
+    assert main(["scan", spec, "--resolution", "24", "--out", str(tmp_path / "o")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    doc = json.loads((tmp_path / "o" / "scan.json").read_text())
+    sets: dict[tuple, int] = {}
+    for b in doc["singular_branches"]:
+        key = (", ".join(b["types"]), b["actuator_singularity"])
+        sets[key] = sets.get(key, 0) + 1
+    assert max(sets.values()) > EXAMPLES  # the case this test is about
+    for (kind, sub), n in sets.items():
+        label = f"  branch: {kind}" + (f" ({sub})" if sub else "") + ","
+        assert sum(line.startswith(label) for line in lines) == min(n, EXAMPLES)
+        if n > EXAMPLES:
+            rest = n - EXAMPLES
+            assert (f"  ... and {rest} more {'branches' if rest > 1 else 'branch'}: {kind}"
+                    + (f" ({sub})" if sub else "") + " (all in scan.json)") in lines
+    assert lines[-1].startswith("wrote ")
+    assert main(["scan", spec, "--resolution", "24", "--out", str(tmp_path / "q"),
+                 "--quiet"]) == 0
+    quiet = capsys.readouterr().out.splitlines()
+    assert quiet == lines[:4]  # the header and one count line per type
