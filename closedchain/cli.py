@@ -231,11 +231,15 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
 
 
 def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
-                       ) -> tuple[list[np.ndarray], list[str], list[Mesh]]:
-    """Configurations and labels of the flagged poses in a scan.json of ``mech``, and, for a
-    stack of slices, its singular surfaces (:func:`closedchain.viz.loft.loft`)."""
-    import numpy as np
+                       ) -> tuple[list[np.ndarray], list[str], list[Mesh], int]:
+    """Configurations and labels of the flagged poses in a scan.json of ``mech`` (at most
+    ``limit``; all if ``limit`` ≤ 0), for a stack of slices its singular surfaces
+    (:func:`closedchain.viz.loft.loft`), and how many flagged poses there are in all.
 
+    Each singular point and each branch (its middle sample) is one pose. They are taken one
+    per kind of singular set (point or branch, and its types; per slice for a stack) in
+    turn, so that a scan with hundreds of points of one kind still shows every other kind
+    within ``limit``."""
     from .scan.io import is_stack, read_scan, read_stack
     from .scan.results import ScanResult
 
@@ -251,20 +255,26 @@ def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
         surfaces = loft(stack, mech)
     else:
         results = [(read_scan(path, mech, where), "")]
-    entries = []
+    groups: dict[tuple[Any, ...], list[tuple[np.ndarray, str]]] = {}
     for result, tail in results:
-        entries += [(mech.q_from_values(p.classification.q, where), "point" + tail)
-                    for p in result.singular_points]
-        entries += [(b.q[len(b.q) // 2], "branch" + tail) for b in result.singular_branches
-                    if len(b.q)]
-    if not entries:
+        for p in result.singular_points:
+            groups.setdefault(("point", tail, p.classification.types), []).append(
+                (mech.q_from_values(p.classification.q, where), "point" + tail))
+        for b in result.singular_branches:
+            if len(b.q):
+                groups.setdefault(("branch", tail, b.types, b.actuator_singularity),
+                                  []).append((b.q[len(b.q) // 2], "branch" + tail))
+    total = sum(len(g) for g in groups.values())
+    if not total:
         raise ConfigurationError(where, "the scan found no singular configuration to show")
-    if len(results) > 1 and len(entries) > limit > 0:  # a stack: spread over its slices
-        keep = np.unique(np.linspace(0, len(entries) - 1, limit).round().astype(int))
-        entries = [entries[i] for i in keep]
-    else:
-        entries = entries[:limit]
-    return [q for q, _ in entries], [what for _, what in entries], surfaces
+    entries: list[tuple[np.ndarray, str]] = []
+    rank = 0
+    while len(entries) < total and (limit <= 0 or len(entries) < limit):
+        for g in groups.values():  # the rank-th pose of every kind in turn
+            if rank < len(g) and (limit <= 0 or len(entries) < limit):
+                entries.append(g[rank])
+        rank += 1
+    return [q for q, _ in entries], [what for _, what in entries], surfaces, total
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -304,9 +314,24 @@ def cmd_view(args: argparse.Namespace) -> int:
             qs = [mech.q_from_values(values, "--q", require_all=True)]
         kinds = ["request"]
     elif args.from_scan:
-        qs, kinds, surfaces = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
+        qs, kinds, surfaces, total = _flagged_from_scan(mech, Path(args.from_scan),
+                                                        args.max_poses)
+        if total > len(qs):
+            print(f"  showing {len(qs)} of {total} flagged poses (one per kind of singular "
+                  f"set first); {total - len(qs)} not shown: --max-poses {total} shows them "
+                  "all")
     else:
-        qs, kinds = [assemble_nominal(mech).q], ["nominal"]
+        res = assemble_nominal(mech)
+        if not res.is_closed():
+            example = json.dumps({n: 0.5 for n in (mech.actuated or mech.joint_names)[:2]})
+            what = ("has no [nominal] table, and the neutral pose (every joint at 0)" if not
+                    mech.spec.nominal else "has a [nominal] pose that")
+            raise ConfigurationError(
+                str(args.spec), f"the spec {what} does not close the loops (residual "
+                f"{res.residual:.3g} [m, rad]); add a [nominal] table with an assembled pose "
+                f"(joint values [rad, m]), or show a pose with --q '{example}' --assemble "
+                "(the joints given are held, the others solved for), or --from a scan.json")
+        qs, kinds = [res.q], ["nominal"]
     import numpy as np
 
     cls = classify_batch(mech, np.array(qs), generic, tol=args.tol)
@@ -543,7 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --q: solve for the joints not given")
     pv.add_argument("--from", dest="from_scan", metavar="SCAN_JSON",
                     help="show the singular points and branches of a scan.json")
-    pv.add_argument("--max-poses", type=int, default=24, help="at most this many poses")
+    pv.add_argument("--max-poses", type=int, default=24,
+                    help="with --from: at most this many poses, one per kind of singular set "
+                         "first (default 24; 0: all)")
     pv.add_argument("--html", metavar="OUT.html",
                     help="write a self-contained static HTML file instead of serving")
     pv.add_argument("--port", type=_port, default=7000,

@@ -176,3 +176,51 @@ def test_scan_summary_prints_counts_and_a_few_examples_per_set(tmp_path, capsys)
                  "--quiet"]) == 0
     quiet = capsys.readouterr().out.splitlines()
     assert quiet == lines[:4]  # the header and one count line per type
+
+
+# ---------------------------------------------------------------------- view --from
+def test_view_shows_every_kind_of_singular_set_and_says_what_it_drops(tmp_path, capsys):
+    """A scan.json with 30 singular points of one kind in front of its branches (as the
+    issue's 315 points of a C-space curve): the 24 poses shown hold a branch of every kind,
+    and the command says how many poses it left out and how to see them."""
+    spec = str(FIVE / "five_bar.toml")
+    assert main(["scan", spec, "--resolution", "24", "--out", str(tmp_path / "o"),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    pose = FIVE / "poses" / "elbows_coincident.json"
+    assert main(["analyze", spec, "--q", f"@{pose}", "--json"]) == 0
+    point = json.loads(capsys.readouterr().out)
+    path = tmp_path / "o" / "scan.json"
+    doc = json.loads(path.read_text())
+    kinds = {(", ".join(b["types"]), b["actuator_singularity"]) for b in doc["singular_branches"]}
+    assert len(kinds) >= 2
+    doc["singular_points"] = [point] * 30 + doc["singular_points"]
+    path.write_text(json.dumps(doc))
+    total = len(doc["singular_points"]) + len(doc["singular_branches"])
+    assert main(["view", spec, "--from", str(path), "--html", str(tmp_path / "v.html")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert (f"  showing 24 of {total} flagged poses (one per kind of singular set first); "
+            f"{total - 24} not shown: --max-poses {total} shows them all") in out
+    branches = [line for line in out if line.endswith("[branch]")]
+    for types, sub in kinds:
+        label = " + ".join(t.replace("_", "-") + (f" ({sub})" if t == "actuator" and sub
+                                                  else "") for t in types.split(", "))
+        assert any(line.endswith(f" {label} [branch]") for line in branches), (label, out)
+    assert main(["view", spec, "--from", str(path), "--max-poses", "0", "--html",
+                 str(tmp_path / "all.html")]) == 0
+    assert "not shown" not in capsys.readouterr().out
+
+
+def test_view_without_nominal_gives_advice_that_works(tmp_path, capsys):
+    """The five-bar without [nominal]: its neutral pose (all joints 0: the tips 1.75 m and
+    1.25 + 2.5 m along x) does not close; the advice names [nominal] and --q ... --assemble,
+    and following it works."""
+    def drop_nominal(text: str) -> str:
+        return text[:text.index("[nominal]")]
+    spec = five_bar(tmp_path, spec_edit=drop_nominal)
+    out = tmp_path / "v.html"
+    err = one_error_line(capsys, ["view", str(spec), "--html", str(out)])
+    assert "has no [nominal] table" in err and "add a [nominal] table" in err
+    advice = err.split("--q '", 1)[1].split("'", 1)[0]
+    assert json.loads(advice) == {"j1": 0.5, "j5": 0.5}
+    assert main(["view", str(spec), "--q", advice, "--assemble", "--html", str(out)]) == 0
