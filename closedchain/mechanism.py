@@ -679,7 +679,8 @@ class Mechanism:
     def outside_limits(self, q: np.ndarray, margin: float = 0.0
                        ) -> list[tuple[JointInfo, float]]:
         """The limited joints outside their URDF limits (± margin) at ``q``, with their
-        values (angles wrapped: a revolute angle one turn from its range is inside)."""
+        values (angles wrapped: a revolute angle one turn from its range is inside); mimic
+        joints too (their value follows the joint they mimic)."""
         out = []
         for j in self.joints:
             if j.limited and j.nq == 1:
@@ -688,12 +689,56 @@ class Mechanism:
                     x = wrap_angle(x, j.lower, j.upper)
                 if x < j.lower - margin or x > j.upper + margin:
                     out.append((j, x))
+        for mj, x in self._mimic_values(q):
+            if x < mj.lower - margin or x > mj.upper + margin:
+                out.append((mj, x))
+        return out
+
+    @functools.cached_property
+    def _mimic_limits(self) -> list[tuple[JointInfo, JointInfo, float, float]]:
+        """``(mimic joint, joint it follows, multiplier, offset)`` for each mimic joint with
+        URDF limits (:attr:`JointInfo.limited`; the mimic joint's ``JointInfo`` has no
+        coordinates, ``nq = nv = 0``)."""
+        if not self.mimics:
+            return []
+        root = _check_urdf(self.spec.urdf_path)
+        info = mimic_joints(root)
+        out = []
+        for el in root.iter("joint"):
+            name, kind, lim = el.get("name", ""), el.get("type"), el.find("limit")
+            leader = self._joint_by_name.get(info.get(name, ("",))[0])
+            if name not in self.mimics or lim is None or leader is None or leader.nv != 1 \
+                    or kind not in ("revolute", "prismatic"):
+                continue
+            lo, hi = float(lim.get("lower", 0.0)), float(lim.get("upper", 0.0))
+            mj = JointInfo(name, -1, kind, -1, 0, -1, 0, lo, hi, False)
+            if lo < hi and mj.limited:
+                out.append((mj, leader, info[name][1], info[name][2]))
+        return out
+
+    def _mimic_values(self, q: np.ndarray) -> list[tuple[JointInfo, float]]:
+        """The limited mimic joints' values at ``q`` (angles wrapped into their limits)."""
+        out = []
+        for mj, leader, mult, off in self._mimic_limits:
+            seg = q[leader.idx_q:leader.idx_q + leader.nq]
+            if leader.kind == "continuous":
+                x = math.atan2(seg[1], seg[0])
+            elif leader.kind == "revolute":
+                x = wrap_angle(float(seg[0]), leader.lower, leader.upper)
+            else:
+                x = float(seg[0])
+            x = mult * x + off
+            out.append((mj, wrap_angle(x, mj.lower, mj.upper) if mj.is_angle else x))
         return out
 
 
     def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
         """Whether every limited 1-DoF joint is within its limits (± margin), revolute
-        angles modulo 2π (one turn of the angle within them is enough)."""
+        angles modulo 2π (one turn of the angle within them is enough), mimic joints
+        included."""
+        for mj, v in self._mimic_values(q):
+            if v < mj.lower - margin or v > mj.upper + margin:
+                return False
         idx, lo, hi, angle = self._limit_table
         if not len(idx):
             return True

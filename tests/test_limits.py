@@ -178,3 +178,34 @@ def test_scan_writes_unlimited_revolute_angles_in_one_turn(tmp_path, capsys):
     rows = (tmp_path / "o" / "cover.csv").read_text().splitlines()
     col = rows[0].split(",").index("j2")
     assert all(-math.pi < float(r.split(",")[col]) <= math.pi for r in rows[1:])
+
+
+def test_mimic_joint_limits_cut_the_c_space(tmp_path, capsys):
+    """A flag on the left proximal link whose joint mimics j2 (multiplier −1, offset 0.5)
+    within [−0.2, 1.6]: j2 must stay in [−1.1, 0.7], which keeps the nominal assembly mode
+    (j2 = −1.018) and drops the other (j2 = −1.687). The mimic joint has no coordinate of
+    its own; its limits count all the same (the issue's 2F-85 gripper)."""
+    five = MODELS / "five_bar"
+    urdf = urdf_edit.limit_joints((five / "five_bar.urdf").read_text(), {"j2": (-100, 100)})
+    flag = ('<link name="flag"/><joint name="jm" type="revolute"><parent link="l1"/>'
+            '<child link="flag"/><origin xyz="0.2 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+            '<limit lower="-0.2" upper="1.6" effort="1" velocity="1"/>'
+            '<mimic joint="j2" multiplier="-1" offset="0.5"/></joint></robot>')
+    (tmp_path / "fb.urdf").write_text(urdf.replace("</robot>", flag))
+    spec = tmp_path / "fb.toml"
+    spec.write_text((five / "five_bar.toml").read_text().replace(
+        'urdf = "five_bar.urdf"', 'urdf = "fb.urdf"'))
+    argv = ["modes", str(spec), "--hold", f"j1={ACT['j1']}", "--hold", f"j5={ACT['j5']}",
+            "--json"]
+    assert [round(m["q"]["j2"], 2) for m in run_json(capsys, argv)["modes"]] == [-1.02]
+    assert len(run_json(capsys, [*argv, "--ignore-limits"])["modes"]) == 2
+    got = run_json(capsys, ["scan", str(spec), "--resolution", "24", "--quiet", "--json",
+                            "--out", str(tmp_path / "o")])
+    j2 = [c["j2"] for b in got["singular_branches"] for c in b["configurations"]]
+    assert j2 and all(-1.1 - SLACK <= x <= 0.7 + SLACK for x in j2)
+    q = {**ACT, **OTHER_MODE}
+    assert main(["analyze", str(spec), "--q", json.dumps(q), "--assemble", "--ignore-limits",
+                 "--json"]) == 0
+    cap = capsys.readouterr()
+    assert [o["joint"] for o in json.loads(cap.out)["outside_limits"]] == ["jm"]
+    assert "jm=2.187 is outside its URDF limits [-0.2, 1.6]" in cap.err
