@@ -224,3 +224,36 @@ def test_view_without_nominal_gives_advice_that_works(tmp_path, capsys):
     advice = err.split("--q '", 1)[1].split("'", 1)[0]
     assert json.loads(advice) == {"j1": 0.5, "j5": 0.5}
     assert main(["view", str(spec), "--q", advice, "--assemble", "--html", str(out)]) == 0
+
+
+# ---------------------------------------------------------------------- C-space curves
+def test_a_detection_on_a_c_space_curve_of_a_mobility_2_mechanism_is_traced_as_a_branch():
+    """The parallelogram arm is C-space singular along j1 = j2 = j3 = 0 (the four-bar's
+    links collinear), j4 free (models/parallelogram_arm/README.md). An *actuator*
+    detection there (every C-space singularity is one) is traced as that C-space curve --
+    one branch round the whole turn of j4 -- not kept as a point (robot_delta's flat
+    parallelogram printed hundreds of them)."""
+    import math
+
+    import numpy as np
+
+    from closedchain.classify import DEFAULT_TOL
+    from closedchain.constraints import kinematics_batch
+    from closedchain.linalg import row_space
+    from closedchain.scan.detect import singular_sets
+
+    mech = cc.load(MODELS / "parallelogram_arm" / "parallelogram_arm.toml")
+    g = cc.generic_ranks(mech)
+    nominal = cc.assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, nominal[None], scaled=True).H[0], g.constraint)
+    q = mech.q_from_values({"j1": 0.0, "j2": 0.0, "j3": 0.0, "j4": 0.7})
+    points, branches = singular_sets(mech, g, [("actuator", q)], P, 2 * math.pi / 24, None,
+                                     DEFAULT_TOL, dimension=2)
+    assert points == [] and len(branches) == 1
+    b = branches[0]
+    assert b.traced == "configuration_space" and "configuration_space" in b.types
+    C = mech.coordinates(b.q)
+    cols = [mech.joint_names.index(n) for n in ("j1", "j2", "j3")]
+    assert np.abs(np.angle(np.exp(1j * C[:, cols]))).max() < 1e-6
+    j4 = np.sort(np.angle(np.exp(1j * C[:, mech.joint_names.index("j4")])))
+    assert b.closed and np.diff(np.concatenate([j4, j4[:1] + 2 * math.pi])).max() < 0.5

@@ -290,13 +290,16 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
     for kind, q, c in confirmed:
         if limits is not None and not limits(q):
             continue  # refined onto the singular set outside the joint limits
-        if any(b.traced == kind and min_distance(mech, q, b.q) < 2 * h for b in branches):
+        # a detection the classifier finds C-space singular (an actuator detection on a
+        # C-space singular curve, say) is on the C-space singular set: traced as that
+        trace_kind = "configuration_space" if "configuration_space" in c.types else kind
+        if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
+               for b in branches):
             continue  # on a singular curve found already
-        if dimension == 2 and (kind == "configuration_space"
-                               or "configuration_space" not in c.types):
-            Bq, closed = trace_singular(mech, generic, kind, q, P, h, limits, holds)
+        if dimension == 2:
+            Bq, closed = trace_singular(mech, generic, trace_kind, q, P, h, limits, holds)
             if len(Bq) >= 3:
-                branches.append(make_branch(mech, generic, kind, Bq, closed, tol))
+                branches.append(make_branch(mech, generic, trace_kind, Bq, closed, tol))
                 continue
         if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
             continue
