@@ -152,6 +152,10 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
              + (f", slices of {c.slice_joint}" if c.slice_joint else "") + ")"]
     if c.method == "sampling":
         lines.append(f"  note: {c.to_json()['note']}")
+    limit_ends = c.curve_ends().get("limit", 0)
+    if limit_ends:
+        lines.append(f"  {limit_ends} traced curve ends at joint limits (the C-space is cut "
+                     "there; not singularities)")
     if result.hold:
         held = "  ".join(f"{h.name}={h.value:g}" for h in result.hold)
         lines.append(f"  slice: {held} held, slice mobility {result.slice_mobility}"
@@ -176,7 +180,8 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
             more[key] = more.get(key, 0) + 1
             continue
         lines.append(f"  branch: {kind}{sub}, {len(b.configurations)} samples"
-                     + (", closed" if b.closed else ""))
+                     + (", closed" if b.closed else "")
+                     + (", cut by the joint limits" if "limit" in b.ends else ""))
     for p in result.singular_points:
         cl = p.classification
         key = ("point", ", ".join(cl.types))

@@ -209,3 +209,24 @@ def test_mimic_joint_limits_cut_the_c_space(tmp_path, capsys):
     cap = capsys.readouterr()
     assert [o["joint"] for o in json.loads(cap.out)["outside_limits"]] == ["jm"]
     assert "jm=2.187 is outside its URDF limits [-0.2, 1.6]" in cap.err
+
+
+def test_curves_cut_by_the_limits_are_reported_as_cut_not_singular(tmp_path, capsys):
+    """Where a traced curve meets a limit the scan says so (scan.json ``curve_ends``, a
+    branch's ``ends``, the summary), and no singular point sits at a limit."""
+    spec = str(limited_five_bar(tmp_path))
+    assert main(["scan", spec, "--resolution", "32", "--out", str(tmp_path / "o")]) == 0
+    text = capsys.readouterr().out
+    doc = json.loads((tmp_path / "o" / "scan.json").read_text())
+    n = doc["cover"]["curve_ends"]["limit"]
+    assert n > 0 and f"  {n} traced curve ends at joint limits" in text
+    cut = [b for b in doc["singular_branches"] if "limit" in b.get("ends", ())]
+    assert cut and ", cut by the joint limits" in text
+    for b in cut:  # a cut end (backward: first sample, forward: last) lies at a limit
+        for end, c in zip(b["ends"], (b["configurations"][0], b["configurations"][-1]),
+                          strict=True):
+            gap = min(min(abs(c[j] - lo), abs(c[j] - hi)) for j, (lo, hi) in LIMITS.items())
+            assert end != "limit" or gap < 0.05, (end, c)
+    for p in doc["singular_points"]:
+        assert all(min(abs(p["q"][j] - lo), abs(p["q"][j] - hi)) > 1e-6
+                   for j, (lo, hi) in LIMITS.items())

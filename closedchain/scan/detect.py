@@ -137,23 +137,25 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
 
 def trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray,
                    P: np.ndarray, h: float, limits: Limits | None,
-                   holds: Equations | None = None) -> tuple[np.ndarray, bool]:
+                   holds: Equations | None = None
+                   ) -> tuple[np.ndarray, bool, tuple[str, ...]]:
     """Trace the singular curve of ``kind`` through q (mobility 2, or a slice of mobility
-    2 within ``holds``)."""
+    2 within ``holds``): its samples, whether it closed, and how its tracing ended at each
+    end if not (``limit`` where the joint limits cut it)."""
     system = ExtendedSystem(mech, kind, generic, P, holds)
     z0, _, ok = newton(system, system.start(q), tol=1e-13, max_iter=40)
     _, J = system.evaluate(z0)
     s = np.linalg.svd(J, compute_uv=False)
     nullity = system.n - int(np.sum(s > 1e-7 * s[0]))
     if not ok or nullity != 1:
-        return np.array([system.config(z0)]), False
+        return np.array([system.config(z0)]), False, ()
     t0 = tangent(system, z0)
     fwd = trace(system, z0, t0, h=h, in_limits=limits, tol=1e-12, max_points=5000)
     if fwd.closed:
-        return np.array([system.config(z) for z in fwd.points]), True
+        return np.array([system.config(z) for z in fwd.points]), True, ()
     bwd = trace(system, z0, -t0, h=h, in_limits=limits, tol=1e-12, max_points=5000)
     pts = bwd.points[:0:-1] + fwd.points
-    return np.array([system.config(z) for z in pts]), False
+    return np.array([system.config(z) for z in pts]), False, (bwd.end, fwd.end)
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
@@ -209,7 +211,8 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
 
 
 def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarray,
-                closed: bool, tol: float, source: str = "extended-system") -> SingularBranch:
+                closed: bool, tol: float, source: str = "extended-system",
+                ends: tuple[str, ...] = ()) -> SingularBranch:
     """A traced singular curve as a branch, typed by its classified samples (the actuator
     sub-type by the locked-motion test at three samples)."""
     cls = classify_batch(mech, Bq, generic, tol=tol, closure_tol=1e-9, degeneracy=False)
@@ -225,7 +228,7 @@ def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarra
                                  closure_tol=1e-9)[0].actuator_singularity] += 1
         sub = votes.most_common(1)[0][0]
     return SingularBranch(types, sub, ga, tuple(mech.q_to_values(q) for q in Bq), closed,
-                          kind, Bq, source)
+                          kind, Bq, source, ends)
 
 
 def nearest_on_branch(mech: Mechanism, result: ScanResult, branch: SingularBranch,
@@ -297,9 +300,11 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
                for b in branches):
             continue  # on a singular curve found already
         if dimension == 2:
-            Bq, closed = trace_singular(mech, generic, trace_kind, q, P, h, limits, holds)
+            Bq, closed, ends = trace_singular(mech, generic, trace_kind, q, P, h, limits,
+                                              holds)
             if len(Bq) >= 3:
-                branches.append(make_branch(mech, generic, trace_kind, Bq, closed, tol))
+                branches.append(make_branch(mech, generic, trace_kind, Bq, closed, tol,
+                                            ends=ends))
                 continue
         if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
             continue

@@ -53,6 +53,9 @@ class SingularBranch:
             extended system, or found along a cover curve on which its σ_min stays below
             the tolerance (``source``).
         q: The samples as configuration vectors, shape ``(n, nq)`` (read-only).
+        ends: For a branch traced by continuation that is not closed: how its tracing
+            ended at each end (:attr:`closedchain.continuation.Curve.end`: ``limit`` where
+            the joint limits cut it, ``failed``, ...); empty otherwise.
     """
 
     types: tuple[str, ...]
@@ -63,6 +66,7 @@ class SingularBranch:
     traced: str
     q: np.ndarray = field(repr=False, compare=False, default_factory=_empty)
     source: str = "extended-system"
+    ends: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q", readonly(self.q))
@@ -75,6 +79,8 @@ class SingularBranch:
              "configurations": list(self.configurations)}
         if self.source != "extended-system":
             d["source"] = self.source
+        if self.ends:
+            d["ends"] = list(self.ends)
         return d
 
     @classmethod
@@ -85,7 +91,8 @@ class SingularBranch:
         Q = np.array([mech.q_from_values(c, "scan.json branch") for c in cfg]) if cfg else \
             np.zeros((0, mech.nq))
         return cls(tuple(d["types"]), d["actuator_singularity"], d["gosselin_angeles"], cfg,
-                   bool(d["closed"]), d["traced"], Q, d.get("source", "extended-system"))
+                   bool(d["closed"]), d["traced"], Q, d.get("source", "extended-system"),
+                   tuple(d.get("ends", ())))
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,8 @@ class Cover:
         step: Continuation step (nondimensional joint space).
         slice_joint: The joint held on a grid (mobility 2), else ``None``.
         closed: Which curves are closed.
+        ends: How each curve's tracing ended (``closed``, ``limit``, ``failed``...;
+            ``bwd/fwd`` for a curve traced both ways).
     """
 
     method: str
@@ -111,11 +120,23 @@ class Cover:
     step: float
     slice_joint: str | None = None
     closed: dict[int, bool] = field(default_factory=dict)
+    ends: dict[int, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "q", readonly(self.q))
         object.__setattr__(self, "curve", readonly(self.curve))
         object.__setattr__(self, "sigma", {k: readonly(v) for k, v in self.sigma.items()})
+
+    def curve_ends(self) -> dict[str, int]:
+        """How many traced curve ends there are of each kind (a curve traced both ways has
+        two; a closed curve one ``closed``): ``limit`` counts where the joint limits cut
+        the C-space."""
+        out: dict[str, int] = {}
+        for e in self.ends.values():
+            for part in e.split("/"):
+                if part:
+                    out[part] = out.get(part, 0) + 1
+        return dict(sorted(out.items()))
 
     def to_json(self) -> dict[str, Any]:
         """The cover's summary in ``scan.json`` (the samples go to ``cover.csv``)."""
@@ -123,6 +144,8 @@ class Cover:
                              "method": self.method, "step": self.step}
         if self.slice_joint:
             d["slice_joint"] = self.slice_joint
+        if self.ends:
+            d["curve_ends"] = self.curve_ends()
         if self.method == "sampling":
             d["note"] = (f"coverage is sampled ({len(self.q)} assembled samples), "
                          "not traced: singular sets between samples can be missed")

@@ -140,7 +140,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     nominal = assemble_nominal(mech).q
     cover = Cover(method, Q, np.array(cov.curve),
                   {k: v for k, v in sig.items() if k in (*TYPES, "manipulability")},
-                  cov.n_curves, h, slice_joint, dict(cov.closed))
+                  cov.n_curves, h, slice_joint, dict(cov.closed), dict(cov.ends))
     options: dict[str, Any] = {"resolution": R, "seed": seed, "limits": limits, "tol": tol}
     radius = free_radius(mech, generic, hold, nominal, points, branches, P, h, eqs, lim) \
         if hold else None
