@@ -24,7 +24,8 @@ def test_scan_writes_everything(tmp_path, capsys):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     d = json.loads((out / "scan.json").read_text())
     assert d["cover"] == {"configurations": d["cover"]["configurations"], "branches": 2,
-                          "method": "continuation", "step": d["cover"]["step"]}
+                          "method": "continuation", "step": d["cover"]["step"],
+                          "curve_ends": {"closed": 2}}  # two closed curves, no limit
     assert len(d["singular_points"]) == 2 and d["singular_branches"] == []
     header = (out / "cover.csv").read_text().splitlines()[0].split(",")
     assert header[:4] == ["curve", "j1", "j2", "j3"]
