@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
+from .angles import wrap_angle
 from .assembly import CLOSURE_TOL, assemble_request
 from .classify import DEFAULT_TOL, classify, generic_ranks
 from .exceptions import ClosedChainError, ConfigurationError, JointNotFound, SpecError, URDFError
@@ -118,18 +119,26 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.assemble:
         guess = parse_values(args.guess, "--guess") if args.guess else None
         res = assemble_request(mech, values, "--q", guess=guess, guess_where="--guess",
-                               tol=args.closure_tol)
+                               tol=args.closure_tol, limits=not args.ignore_limits)
         q = res.q
         extra["assembly"] = {"held": list(res.held), "iterations": res.iterations}
+        if res.note:
+            extra["assembly"]["note"] = res.note
     else:
         if args.guess:
             raise ConfigurationError("--guess", "only makes sense with --assemble")
         q = mech.q_from_values(values, "--q", require_all=True)
     generic = generic_ranks(mech, tol=args.tol)
     c = classify(mech, q, generic, tol=args.tol, closure_tol=args.closure_tol)
+    outside = mech.outside_limits(q)
+    for j, x in outside:
+        print(f"closedchain: warning: {j.name}={x:.4g} is outside its URDF limits "
+              f"[{j.lower:.4g}, {j.upper:.4g}]", file=sys.stderr)
     if args.json:
         out = c.to_json()
         out.update(extra)
+        out["outside_limits"] = [{"joint": j.name, "value": x, "lower": j.lower,
+                                  "upper": j.upper} for j, x in outside]
         out["tol"] = args.tol
         out["length_scale"] = mech.length_scale
         print(_dump(out))
@@ -138,6 +147,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         if args.assemble:
             held = ", ".join(extra["assembly"]["held"]) or "none"
             print(f"  (assembled from the request; held: {held})")
+            if res.note:
+                print(f"  note: {res.note}")
     return 0
 
 
@@ -171,7 +182,8 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
         if h.kind != "joint":
             continue
         j = mech.joint(h.name)
-        if j.limited and not (j.lower <= h.value <= j.upper):
+        x = wrap_angle(h.value, j.lower, j.upper) if j.is_angle else h.value
+        if j.limited and not (j.lower <= x <= j.upper):
             raise ConfigurationError(
                 f"--hold {h.name}={h.value:g}",
                 f"outside the joint's limits [{j.lower:g}, {j.upper:g}] (--ignore-limits to "
@@ -179,7 +191,7 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
 
 
 def cmd_scan(args: argparse.Namespace) -> int:
-    from .report import scan_text
+    from .report import EXAMPLES, scan_text
     from .scan import prepare_output, scan, write_results
 
     mech = load(args.spec)
@@ -223,17 +235,18 @@ def cmd_scan(args: argparse.Namespace) -> int:
         return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
 
     files = write_results(result, mech, out, None if args.no_plots else plots)
-    return _report(args, out, scan_text(result), files)
+    return _report(args, out, scan_text(result, examples=0 if args.quiet else EXAMPLES), files)
 
 
 def _report(args: argparse.Namespace, out: Path, text: str, files: Sequence[Path]) -> int:
     """The end of ``scan``: scan.json on stdout with ``--json``, else the summary and the
-    files written."""
+    files written (``--quiet``: the summary only)."""
     if args.json:
         print((out / "scan.json").read_text(), end="")
     else:
         print(text)
-        print(f"wrote {', '.join(str(f) for f in files)}")
+        if not args.quiet:
+            print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
 
@@ -261,11 +274,15 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
 
 
 def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
-                       ) -> tuple[list[np.ndarray], list[str], list[Mesh]]:
-    """Configurations and labels of the flagged poses in a scan.json of ``mech``, and, for a
-    stack of slices, its singular surfaces (:func:`closedchain.viz.loft.loft`)."""
-    import numpy as np
+                       ) -> tuple[list[np.ndarray], list[str], list[Mesh], int]:
+    """Configurations and labels of the flagged poses in a scan.json of ``mech`` (at most
+    ``limit``; all if ``limit`` ≤ 0), for a stack of slices its singular surfaces
+    (:func:`closedchain.viz.loft.loft`), and how many flagged poses there are in all.
 
+    Each singular point and each branch (its middle sample) is one pose. They are taken one
+    per kind of singular set (point or branch, and its types; per slice for a stack) in
+    turn, so that a scan with hundreds of points of one kind still shows every other kind
+    within ``limit``."""
     from .scan.io import is_stack, read_scan, read_stack
     from .scan.results import ScanResult
 
@@ -281,20 +298,26 @@ def _flagged_from_scan(mech: Mechanism, path: Path, limit: int
         surfaces = loft(stack, mech)
     else:
         results = [(read_scan(path, mech, where), "")]
-    entries = []
+    groups: dict[tuple[Any, ...], list[tuple[np.ndarray, str]]] = {}
     for result, tail in results:
-        entries += [(mech.q_from_values(p.classification.q, where), "point" + tail)
-                    for p in result.singular_points]
-        entries += [(b.q[len(b.q) // 2], "branch" + tail) for b in result.singular_branches
-                    if len(b.q)]
-    if not entries:
+        for p in result.singular_points:
+            groups.setdefault(("point", tail, p.classification.types), []).append(
+                (mech.q_from_values(p.classification.q, where), "point" + tail))
+        for b in result.singular_branches:
+            if len(b.q):
+                groups.setdefault(("branch", tail, b.types, b.actuator_singularity),
+                                  []).append((b.q[len(b.q) // 2], "branch" + tail))
+    total = sum(len(g) for g in groups.values())
+    if not total:
         raise ConfigurationError(where, "the scan found no singular configuration to show")
-    if len(results) > 1 and len(entries) > limit > 0:  # a stack: spread over its slices
-        keep = np.unique(np.linspace(0, len(entries) - 1, limit).round().astype(int))
-        entries = [entries[i] for i in keep]
-    else:
-        entries = entries[:limit]
-    return [q for q, _ in entries], [what for _, what in entries], surfaces
+    entries: list[tuple[np.ndarray, str]] = []
+    rank = 0
+    while len(entries) < total and (limit <= 0 or len(entries) < limit):
+        for g in groups.values():  # the rank-th pose of every kind in turn
+            if rank < len(g) and (limit <= 0 or len(entries) < limit):
+                entries.append(g[rank])
+        rank += 1
+    return [q for q, _ in entries], [what for _, what in entries], surfaces, total
 
 
 def read_path(mech: Mechanism, path: Path) -> list[np.ndarray]:
@@ -360,17 +383,32 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.q:
         values = parse_values(args.q, "--q")
         if args.assemble:
-            qs = [assemble_request(mech, values, "--q").q]
+            qs = [assemble_request(mech, values, "--q", limits=not args.ignore_limits).q]
         else:
             qs = [mech.q_from_values(values, "--q", require_all=True)]
         kinds = ["request"]
     elif args.from_scan:
-        qs, kinds, surfaces = _flagged_from_scan(mech, Path(args.from_scan), args.max_poses)
+        qs, kinds, surfaces, total = _flagged_from_scan(mech, Path(args.from_scan),
+                                                        args.max_poses)
+        if total > len(qs):
+            print(f"  showing {len(qs)} of {total} flagged poses (one per kind of singular "
+                  f"set first); {total - len(qs)} not shown: --max-poses {total} shows them "
+                  "all")
     elif args.path:
         path = read_path(mech, Path(args.path))
         qs, kinds = [path[0]], [f"path of {len(path)} configurations, animated"]
     else:
-        qs, kinds = [assemble_nominal(mech).q], ["nominal"]
+        res = assemble_nominal(mech)
+        if not res.is_closed():
+            example = json.dumps({n: 0.5 for n in (mech.actuated or mech.joint_names)[:2]})
+            what = ("has no [nominal] table, and the neutral pose (every joint at 0)" if not
+                    mech.spec.nominal else "has a [nominal] pose that")
+            raise ConfigurationError(
+                str(args.spec), f"the spec {what} does not close the loops (residual "
+                f"{res.residual:.3g} [m, rad]); add a [nominal] table with an assembled pose "
+                f"(joint values [rad, m]), or show a pose with --q '{example}' --assemble "
+                "(the joints given are held, the others solved for), or --from a scan.json")
+        qs, kinds = [res.q], ["nominal"]
     import numpy as np
 
     cls = classify_batch(mech, np.array(qs), generic, tol=args.tol)
@@ -523,7 +561,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     res = sweep(args.spec, ranges, samples=args.samples, seed=args.seed, metric=args.metric,
                 workers=args.workers, scheduler=args.scheduler, out=args.out,
                 resolution=args.resolution, progress=not args.quiet, hold=args.hold,
-                slices=args.slices)
+                slices=args.slices, limits=not args.ignore_limits)
     dt = time.perf_counter() - t0
     ok = sum(r["status"] == "ok" for r in res.records)
     print(f"{len(res.records)} designs in {args.out} ({res.new} run now in {dt:.1f} s, "
@@ -629,6 +667,8 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
                     help="loop residual accepted as closed, relative to the length scale "
                          f"(default {CLOSURE_TOL:g})")
+    pa.add_argument("--ignore-limits", action="store_true",
+                    help="with --assemble: accept an assembly outside the URDF joint limits")
     pa.add_argument("--json", action="store_true", help="print one JSON object")
     pa.set_defaults(func=cmd_analyze)
 
@@ -649,7 +689,9 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--ignore-limits", action="store_true",
                     help="ignore the URDF joint limits")
     ps.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
-    ps.add_argument("--quiet", action="store_true", help="no progress bar")
+    ps.add_argument("--quiet", action="store_true",
+                    help="no progress bar, and the summary only (counts per type; no "
+                         "examples, no list of files)")
     ps.add_argument("--json", action="store_true", help="print scan.json to stdout")
     ps.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan the slice with a joint or an end-effector pose coordinate (x y "
@@ -678,7 +720,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="show the singular points and branches of a scan.json")
     pv.add_argument("--path", metavar="PATH_JSON",
                     help="play a path printed by closedchain connect --json as an animation")
-    pv.add_argument("--max-poses", type=int, default=24, help="at most this many poses")
+    pv.add_argument("--max-poses", type=int, default=24,
+                    help="with --from: at most this many poses, one per kind of singular set "
+                         "first (default 24; 0: all)")
     pv.add_argument("--html", metavar="OUT.html",
                     help="write a self-contained static HTML file instead of serving")
     pv.add_argument("--port", type=_port, default=7000,
@@ -691,6 +735,8 @@ def build_parser() -> argparse.ArgumentParser:
     pv.add_argument("--package-path", action="append", default=[], metavar="DIR",
                     help="a folder to look package:// and relative mesh paths up in, after "
                          "the spec's (repeatable; ROS_PACKAGE_PATH is searched too)")
+    pv.add_argument("--ignore-limits", action="store_true",
+                    help="with --assemble: accept an assembly outside the URDF joint limits")
     pv.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pv.set_defaults(func=cmd_view)
 
@@ -715,6 +761,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scan resolution per design")
     pw.add_argument("--out", required=True, metavar="DIR", help="results folder")
     pw.add_argument("--quiet", action="store_true", help="no progress bar")
+    pw.add_argument("--ignore-limits", action="store_true",
+                    help="scan each design ignoring the URDF joint limits")
     pw.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan each design's slice with these values held (as scan --hold); "
                          "--metric free_radius then ranks designs by their free disk")

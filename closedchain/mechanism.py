@@ -14,6 +14,7 @@ overrides it.
 
 from __future__ import annotations
 
+import functools
 import math
 import uuid
 import xml.etree.ElementTree as ET
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .angles import wrap_angle
 from .exceptions import (
     ConfigurationError,
     FrameNotFound,
@@ -38,6 +40,7 @@ from .idle import NONE as NO_IDLE
 from .idle import IdleFreedoms, quotient_idle
 from .loops import LoopType, loop_type
 from .spec import WORLD, LoopSpec, MechanismSpec, load_spec
+from .urdf_check import check_tree, pinocchio_error
 
 _KINDS = {
     "JointModelRX": "revolute", "JointModelRY": "revolute", "JointModelRZ": "revolute",
@@ -129,6 +132,7 @@ def _check_urdf(path: Path) -> ET.Element:
         raise URDFError(str(path), f"cannot read: {exc}") from None
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    check_tree(root, str(path))
     return root
 
 
@@ -182,7 +186,8 @@ class Mechanism:
         self.idle = idle or NO_IDLE
         self.name = spec.name
         f = spec.source
-        mimic_info = mimic_joints(_check_urdf(spec.urdf_path))
+        urdf_root = _check_urdf(spec.urdf_path)
+        mimic_info = mimic_joints(urdf_root)
         locked = dict(spec.locked)
         for mj, (leader, mult, off) in mimic_info.items():
             if leader in locked and mj not in locked:
@@ -205,7 +210,7 @@ class Mechanism:
             else:
                 model = pin.buildModelFromUrdf(str(spec.urdf_path), mimic)
         except (RuntimeError, ValueError) as exc:
-            raise URDFError(str(spec.urdf_path), f"Pinocchio cannot build a model: {exc}") from None
+            raise pinocchio_error(exc, urdf_root, str(spec.urdf_path)) from None
         if locked:
             q_ref = pin.neutral(model)
             ids = []
@@ -601,13 +606,16 @@ class Mechanism:
         return self.normalize(q)
 
     def q_to_values(self, q: np.ndarray) -> dict[str, Any]:
-        """Joint values by name (inverse of :meth:`q_from_values`); angles in (-π, π] for
-        continuous joints."""
+        """Joint values by name (inverse of :meth:`q_from_values`), angles wrapped
+        (:func:`closedchain.angles.wrap_angle`): revolute ones into their limit range where
+        a whole turn brings them there, continuous ones into (-π, π]."""
         out: dict[str, Any] = {}
         for j in self.joints:
             seg = q[j.idx_q:j.idx_q + j.nq]
             if j.kind == "continuous":
-                out[j.name] = float(math.atan2(seg[1], seg[0]))
+                out[j.name] = wrap_angle(math.atan2(seg[1], seg[0]))
+            elif j.kind == "revolute":
+                out[j.name] = wrap_angle(float(seg[0]), j.lower, j.upper)
             elif j.nq == 1:
                 out[j.name] = float(seg[0])
             else:
@@ -651,27 +659,111 @@ class Mechanism:
         d[:, self._angle_cols] = (d[:, self._angle_cols] + math.pi) % (2 * math.pi) - math.pi
         return np.linalg.norm(d * self.v_scale, axis=1)
 
-    def coordinates(self, Q: np.ndarray) -> np.ndarray:
+    def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
         """Joint values (angles [rad], lengths [m]) for rows of ``Q``, one column per joint;
-        only for mechanisms whose joints all have one degree of freedom."""
+        only for mechanisms whose joints all have one degree of freedom. ``wrapped``: revolute
+        angles as :meth:`q_to_values` writes them (else as stored)."""
         Q = np.atleast_2d(Q)
         out = np.empty((len(Q), len(self.joints)))
         for c, j in enumerate(self.joints):
             if j.kind == "continuous":
                 out[:, c] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q])
+            elif wrapped and j.kind == "revolute":
+                out[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
             else:
                 out[:, c] = Q[:, j.idx_q]
         return out
 
+    def wrap(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with its revolute angles wrapped as :meth:`q_to_values` writes them (the
+        same physical configuration, in the turn the joint limits allow)."""
+        q = np.array(q, dtype=float)
+        idx, lo, hi, _ = self._limit_table
+        if len(idx):
+            rev = np.array([j.kind == "revolute" for j in self.joints if j.nq == 1], bool)
+            cols = idx[rev]
+            q[..., cols] = wrap_angle(q[..., cols], lo[rev], hi[rev])
+        return q
 
-    def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether every limited 1-DoF joint is within its limits (± margin)."""
+    @functools.cached_property
+    def _limit_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every 1-DoF joint with one coordinate: its index in q, limits (±inf where not
+        :attr:`JointInfo.limited`) and whether it is an angle."""
+        js = [j for j in self.joints if j.nq == 1]
+        return (np.array([j.idx_q for j in js], dtype=int),
+                np.array([j.lower if j.limited else -math.inf for j in js]),
+                np.array([j.upper if j.limited else math.inf for j in js]),
+                np.array([j.is_angle for j in js], dtype=bool))
+
+    def outside_limits(self, q: np.ndarray, margin: float = 0.0
+                       ) -> list[tuple[JointInfo, float]]:
+        """The limited joints outside their URDF limits (± margin) at ``q``, with their
+        values (angles wrapped: a revolute angle one turn from its range is inside); mimic
+        joints too (their value follows the joint they mimic)."""
+        out = []
         for j in self.joints:
             if j.limited and j.nq == 1:
-                x = q[j.idx_q]
+                x = float(q[j.idx_q])
+                if j.is_angle:
+                    x = wrap_angle(x, j.lower, j.upper)
                 if x < j.lower - margin or x > j.upper + margin:
-                    return False
-        return True
+                    out.append((j, x))
+        for mj, x in self._mimic_values(q):
+            if x < mj.lower - margin or x > mj.upper + margin:
+                out.append((mj, x))
+        return out
+
+    @functools.cached_property
+    def _mimic_limits(self) -> list[tuple[JointInfo, JointInfo, float, float]]:
+        """``(mimic joint, joint it follows, multiplier, offset)`` for each mimic joint with
+        URDF limits (:attr:`JointInfo.limited`; the mimic joint's ``JointInfo`` has no
+        coordinates, ``nq = nv = 0``)."""
+        if not self.mimics:
+            return []
+        root = _check_urdf(self.spec.urdf_path)
+        info = mimic_joints(root)
+        out = []
+        for el in root.iter("joint"):
+            name, kind, lim = el.get("name", ""), el.get("type"), el.find("limit")
+            leader = self._joint_by_name.get(info.get(name, ("",))[0])
+            if name not in self.mimics or lim is None or leader is None or leader.nv != 1 \
+                    or kind not in ("revolute", "prismatic"):
+                continue
+            lo, hi = float(lim.get("lower", 0.0)), float(lim.get("upper", 0.0))
+            mj = JointInfo(name, -1, kind, -1, 0, -1, 0, lo, hi, False)
+            if lo < hi and mj.limited:
+                out.append((mj, leader, info[name][1], info[name][2]))
+        return out
+
+    def _mimic_values(self, q: np.ndarray) -> list[tuple[JointInfo, float]]:
+        """The limited mimic joints' values at ``q`` (angles wrapped into their limits)."""
+        out = []
+        for mj, leader, mult, off in self._mimic_limits:
+            seg = q[leader.idx_q:leader.idx_q + leader.nq]
+            if leader.kind == "continuous":
+                x = math.atan2(seg[1], seg[0])
+            elif leader.kind == "revolute":
+                x = wrap_angle(float(seg[0]), leader.lower, leader.upper)
+            else:
+                x = float(seg[0])
+            x = mult * x + off
+            out.append((mj, wrap_angle(x, mj.lower, mj.upper) if mj.is_angle else x))
+        return out
+
+
+    def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether every limited 1-DoF joint is within its limits (± margin), revolute
+        angles modulo 2π (one turn of the angle within them is enough), mimic joints
+        included."""
+        for mj, v in self._mimic_values(q):
+            if v < mj.lower - margin or v > mj.upper + margin:
+                return False
+        idx, lo, hi, angle = self._limit_table
+        if not len(idx):
+            return True
+        x = np.asarray(q, dtype=float)[idx]
+        x = np.where(angle, wrap_angle(x, lo, hi), x)
+        return bool(np.all((x >= lo - margin) & (x <= hi + margin)))
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A random configuration within the joint limits, not assembled.

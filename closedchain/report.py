@@ -110,10 +110,13 @@ def classification_text(c: Classification) -> str:
     else:
         lines.append("  regular (no singularity)")
     r, s = c.ranks, c.sigma_min
+    # under-actuated (fewer actuators than the mobility): the actuators are to move
+    # independently, so rank S_a·T is compared with their number, not with dim T
+    under = r.actuator_full < c.mobility
     lines.append("  matrix                 rank expected  σmin/scale")
     rows: list[tuple[str, int, int | None, float | None]] = [
         ("constraint H", r.constraint, r.constraint_generic, s.constraint),
-        ("actuator S_a·T", r.actuator, r.tangent_dimension, s.actuator)]
+        ("actuator S_a·T", r.actuator, r.actuator_full, s.actuator)]
     if r.end_effector is not None:
         rows.append(("end effector J_e·T", r.end_effector, r.end_effector_generic,
                      s.end_effector))
@@ -121,10 +124,16 @@ def classification_text(c: Classification) -> str:
         flag = "   < lost rank" if (gen is not None and rk < gen) else ""
         lines.append(f"  {name:<20} {rk:>6} {gen if gen is not None else '—':>8}  "
                      f"{_fmt(sig, '.2e'):>9}{flag}")
+    if under:
+        na = r.actuator_full
+        lines.append(f"  under-actuated: {na} actuator{'s' if na != 1 else ''} for mobility "
+                     f"{c.mobility}; rank S_a·T is compared with the number of actuators")
     mp = c.manipulability
     if r.end_effector is not None:
         why = ""
-        if "actuator" in c.types or "configuration_space" in c.types:
+        if under:
+            why = "  (undefined: fewer actuators than the mobility)"
+        elif "actuator" in c.types or "configuration_space" in c.types:
             why = "  (undefined: G = (S_a T)ᵀ(S_a T) is not invertible)"
         elif "end_effector" in c.types:
             why = "  (condition number infinite)"
@@ -142,14 +151,25 @@ def classification_text(c: Classification) -> str:
     return "\n".join(lines)
 
 
-def scan_text(result: ScanResult) -> str:
-    """The summary ``closedchain scan`` prints at the end."""
+#: Singular branches and points ``scan`` prints per singular set (type combination); all
+#: of them are in scan.json.
+EXAMPLES = 3
+
+
+def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
+    """The summary ``closedchain scan`` prints at the end: counts per type, then at most
+    ``examples`` branches and points of each set (same types; 0: counts only) and how many
+    more there are."""
     c = result.cover
     lines = [f"{result.mechanism}: mobility {result.mobility}, {len(c.q)} configurations on "
              f"{c.branches} traced curves ({c.method}"
              + (f", slices of {c.slice_joint}" if c.slice_joint else "") + ")"]
     if c.method == "sampling":
         lines.append(f"  note: {c.to_json()['note']}")
+    limit_ends = c.curve_ends().get("limit", 0)
+    if limit_ends:
+        lines.append(f"  {limit_ends} traced curve ends at joint limits (the C-space is cut "
+                     "there; not singularities)")
     if result.hold:
         held = "  ".join(f"{h.name}={h.value:g}" for h in result.hold)
         lines.append(f"  slice: {held} held, slice mobility {result.slice_mobility}"
@@ -162,17 +182,35 @@ def scan_text(result: ScanResult) -> str:
         near = f"nearest to the nominal pose {d:.3g}" if d is not None else "none found"
         lines.append(f"  {k.replace('_', '-'):<20} {counts[k]['points']:>3} points "
                      f"{counts[k]['branches']:>3} branches   {near}")
+    if examples <= 0:
+        return "\n".join(lines)
+    shown: dict[tuple[str, str], int] = {}  # (branch / point, set) -> printed or not
+    more: dict[tuple[str, str], int] = {}  # ... -> not printed
     for b in result.singular_branches:
         kind = b.types and ", ".join(b.types)
         sub = f" ({b.actuator_singularity})" if b.actuator_singularity else ""
+        key = ("branch", f"{kind}{sub}")
+        shown[key] = shown.get(key, 0) + 1
+        if shown[key] > examples:
+            more[key] = more.get(key, 0) + 1
+            continue
         lines.append(f"  branch: {kind}{sub}, {len(b.configurations)} samples"
-                     + (", closed" if b.closed else ""))
+                     + (", closed" if b.closed else "")
+                     + (", cut by the joint limits" if "limit" in b.ends else ""))
     for p in result.singular_points:
         cl = p.classification
+        key = ("point", ", ".join(cl.types))
+        shown[key] = shown.get(key, 0) + 1
+        if shown[key] > examples:
+            more[key] = more.get(key, 0) + 1
+            continue
         lines.append(f"  point: {', '.join(cl.types)} at "
                      + " ".join(f"{k}={v:+.4f}" for k, v in cl.q.items()
                                 if not isinstance(v, list))
                      + (f"  ({p.branches} branches meet)" if p.branches else ""))
+    for (what, kind), n in more.items():
+        plural = {"branch": "branches", "point": "points"}[what] if n > 1 else what
+        lines.append(f"  ... and {n} more {plural}: {kind} (all in scan.json)")
     return "\n".join(lines)
 
 
