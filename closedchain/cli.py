@@ -158,7 +158,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
     generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
     _refuse_outside_limits(mech, hold, args.ignore_limits)
     result = modes(mech, hold, generic, resolution=args.resolution, seed=args.seed,
-                   limits=not args.ignore_limits, tol=args.tol, reference=ref)
+                   limits=not args.ignore_limits, tol=args.tol, reference=ref,
+                   method=args.method)
     print(_dump(result.to_json()) if args.json else modes_text(result, mech))
     return 0
 
@@ -637,6 +638,10 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--ignore-limits", action="store_true", help="ignore URDF joint limits")
     pm.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
     pm.add_argument("--json", action="store_true", help="print one JSON object")
+    pm.add_argument("--method", default="auto",
+                    choices=("auto", "slice-continuation", "gough-stewart-homotopy"),
+                    help="auto (default): gough-stewart-homotopy for a six-leg platform with "
+                         "its six legs held, else slice-continuation")
     pm.set_defaults(func=cmd_modes)
 
     pr = sub.add_parser("sweep-results", help="print the records of a sweep",

@@ -55,6 +55,8 @@ SEEDS = 96
 MODE_TOL = 1e-10
 #: Two refined modes closer than this (nondimensional joint space) are one mode.
 SAME_MODE = 1e-6
+#: ``modes(method=...)``: ``auto`` picks the homotopy where it applies.
+METHODS = ("auto", "slice-continuation", "gough-stewart-homotopy")
 
 
 @dataclass(frozen=True)
@@ -159,7 +161,7 @@ def crossings(g: np.ndarray, closed: bool, angle: bool, touch: float) -> list[in
 def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
           generic: GenericRanks | None = None, *, resolution: int | None = None,
           seed: int = 0, limits: bool = True, tol: float = DEFAULT_TOL,
-          reference: np.ndarray | None = None) -> ModesResult:
+          reference: np.ndarray | None = None, method: str = "auto") -> ModesResult:
     """Every configuration that closes the loops and satisfies ``hold`` (slice mobility 0).
 
     Args:
@@ -173,6 +175,9 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
         tol: Relative singular-value tolerance of the classification.
         reference: The configuration the nearest mode is reported for (default: the
             nominal pose as assembled).
+        method: ``auto`` (``gough-stewart-homotopy`` for a six-leg platform with its six
+            legs held, :mod:`closedchain.stewart_fk`; else ``slice-continuation``), or
+            either by name (the homotopy refused where it does not apply).
 
     Raises:
         ConfigurationError: The holds leave a slice mobility other than 0, or no hold can
@@ -191,6 +196,20 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
         raise ConfigurationError(
             where, f"these holds leave slice mobility {ms}; modes needs slice mobility 0 "
                    f"(hold {ms} more independent coordinate{'s' if ms > 1 else ''})")
+    if method not in METHODS:
+        raise ConfigurationError("--method", f"{method!r} is not one of {', '.join(METHODS)}")
+    if method in ("auto", "gough-stewart-homotopy"):
+        from .stewart_fk import modes as platform_modes
+
+        found_gs = platform_modes(mech, holds, generic, seed=seed, limits=limits, tol=tol,
+                                  reference=reference)
+        if found_gs is not None:
+            return found_gs
+        if method != "auto":
+            raise ConfigurationError(where, "gough-stewart-homotopy needs a six-leg platform "
+                                            "(six actuated prismatic legs between a base "
+                                            "point and a platform point) with its six legs "
+                                            "held")
     from .scan.cover import cover_curves  # the scan package imports this module's users
 
     k = _released(mech, generic, holds, seed)

@@ -334,6 +334,49 @@ def stewart_ss(name: str) -> Urdf:
 DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
 
 
+#: Dietmaier (1998), "The Stewart-Gough platform of general geometry can have 40 real
+#: postures": base points, platform points (platform frame) and leg lengths, leg i joining
+#: base point i to platform point i (models/dietmaier/README.md gives the source).
+DIETMAIER = {
+    "base": [(0.0, 0.0, 0.0), (1.107915, 0.0, 0.0), (0.549094, 0.756063, 0.0),
+             (0.735077, -0.223935, 0.525991), (0.514188, -0.526063, -0.368418),
+             (0.590473, 0.094733, -0.205018)],
+    "platform": [(0.0, 0.0, 0.0), (0.542805, 0.0, 0.0), (0.956919, -0.528915, 0.0),
+                 (0.665885, -0.353482, 1.402538), (0.478359, 1.158742, 0.107672),
+                 (-0.137087, -0.235121, 0.353913)],
+    "lengths": [1.0, 0.645275, 1.086284, 1.503439, 1.281933, 0.771071],
+}
+
+
+def dietmaier(name: str) -> Urdf:
+    """Dietmaier's 6-UPS platform with 40 real assembly modes, built as
+    :func:`stewart_gough` (universal joints x then y at the base, prismatic legs, leg 1
+    carrying the platform through three revolutes; legs 2-6 close with point loops)."""
+    B, P = DIETMAIER["base"], DIETMAIER["platform"]
+    u = Urdf(name, "6-UPS Gough-Stewart platform of general geometry with 40 real assembly "
+                   "modes (Dietmaier 1998; leg i joins base point i to platform point i)")
+    u.link("base")
+    for i in range(6):
+        k = i + 1
+        for n in (f"u{k}", f"leg{k}_lower", f"leg{k}_upper"):
+            u.link(n)
+        u.joint(f"u{k}x", "continuous", "base", f"u{k}", B[i], axis="1 0 0")
+        u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
+        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
+                axis="0 0 1", limit=(0.1, 3.0))
+    for n in ("s1a", "s1b", "platform_body", "platform"):
+        u.link(n)
+    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
+    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
+    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
+    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in P[0]))
+    for i in range(1, 6):
+        u.link(f"platform_joint{i + 1}")
+        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
+                P[i])
+    return u
+
+
 def delta(name: str) -> Urdf:
     """Delta robot: three arms at 0°, 120°, 240°, each a base revolute (actuated, axis
     tangent, positive = arm down) with an upper arm, and a parallelogram forearm of two rods
@@ -414,6 +457,7 @@ def all_models() -> dict[Path, str]:
         MODELS / "planar_6r" / "planar_6r.urdf": planar_6r("planar_6r", 1.0),
         MODELS / "stewart_gough" / "stewart_gough.urdf": stewart_gough("stewart_gough"),
         MODELS / "stewart_ss" / "stewart_ss.urdf": stewart_ss("stewart_ss"),
+        MODELS / "dietmaier" / "dietmaier.urdf": dietmaier("dietmaier"),
         MODELS / "delta" / "delta.urdf": delta("delta"),
         MODELS / "three_rrr" / "three_rrr.urdf": three_rrr("three_rrr", 1.0, 0.3, 0.6, 0.6),
         MODELS / "three_rpr" / "three_rpr.urdf": three_rpr("three_rpr"),
