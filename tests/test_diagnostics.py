@@ -175,7 +175,9 @@ def test_scan_summary_prints_counts_and_a_few_examples_per_set(tmp_path, capsys)
     assert main(["scan", spec, "--resolution", "24", "--out", str(tmp_path / "q"),
                  "--quiet"]) == 0
     quiet = capsys.readouterr().out.splitlines()
-    assert quiet == lines[:4]  # the header and one count line per type
+    # the header lines and one count line per type, then nothing: no examples, no files
+    assert quiet == lines[:len(quiet)] and quiet[-1].startswith("  end-effector ")
+    assert not any(ln.startswith(("  branch:", "  point:", "wrote ")) for ln in quiet)
 
 
 # ---------------------------------------------------------------------- view --from
