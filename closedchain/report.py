@@ -250,8 +250,10 @@ def modes_text(result: ModesResult, mech: Mechanism) -> str:
              f"with {held} held"
              + ("" if result.distinct_outputs in (None, result.count) else
                 f" ({result.distinct_outputs} distinct end-effector output values)")
-             + ("" if result.complete else " (not complete: a traced curve ended where it "
-                                           "could not be followed, see --json)"),
+             + ("" if result.complete else " (not complete: " + (
+                 "a homotopy path neither converged nor went to infinity"
+                 if result.method.startswith("gough-stewart-homotopy") else
+                 "a traced curve ended where it could not be followed") + ", see --json)"),
              f"  method: {result.method}"]
     if result.twins:
         lines.append(f"  {result.twins} more joint-space solution(s) are twins of these (the "

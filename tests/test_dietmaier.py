@@ -183,3 +183,20 @@ def test_cli_json_says_method_and_complete(capsys):
     assert out["count"] == 40 and out["complete"] is True
     assert out["method"].startswith("gough-stewart-homotopy")
     assert math.isclose(out["modes"][0]["q"]["p4"], 1.503439)
+
+
+def test_incomplete_homotopy_is_said_as_such():
+    """The text of an incomplete result names what failed for the method that ran."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    import closedchain as cc
+    from closedchain.report import modes_text
+
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    r = cc.modes(mech, {"j1": 1.9, "j5": 2.0})
+    assert "traced curve" in modes_text(replace(r, complete=False), mech)
+    hom = replace(r, complete=False, method="gough-stewart-homotopy: 128 paths, 1 failed",
+                  configurations=np.array(r.configurations))
+    assert "homotopy path neither converged" in modes_text(hom, mech)
