@@ -178,7 +178,8 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     n = len(E)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
-    c = int(np.argmax(np.ptp(E, axis=0)))
+    spread = np.argsort(-np.ptp(E, axis=0))
+    c = int(spread[0])
     order = np.argsort(E[:, c], kind="stable")
     X = E[order]
     hi = np.searchsorted(X[:, c], X[:, c] + r, side="right")
@@ -193,6 +194,9 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
         cnt = counts[start:stop]
         i = np.repeat(np.arange(start, stop), cnt)
         j = i + 1 + (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+        for d in spread[1:3]:  # prune on single coordinates (cheap gathers) first
+            near = np.abs(X[i, d] - X[j, d]) <= r
+            i, j = i[near], j[near]
         keep = np.einsum("ij,ij->i", X[i] - X[j], X[i] - X[j]) <= r * r
         out.append(np.column_stack([order[i[keep]], order[j[keep]]]))
         start = stop
