@@ -261,6 +261,20 @@ def stewart_points() -> tuple[list[tuple[float, float, float]], list[tuple[float
     return B, P, conn
 
 
+def _ups_legs(u: Urdf, B: list[tuple[float, float, float]]) -> None:
+    """The base and six U-P legs: a universal joint (revolutes about x then y) at each base
+    point, an actuated prismatic leg along the leg's z."""
+    u.link("base")
+    for i in range(6):
+        k = i + 1
+        for n in (f"u{k}", f"leg{k}_lower", f"leg{k}_upper"):
+            u.link(n)
+        u.joint(f"u{k}x", "continuous", "base", f"u{k}", B[i], axis="1 0 0")
+        u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
+        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
+                axis="0 0 1", limit=(0.1, 3.0))
+
+
 def _stewart_platform(u: Urdf, P: list[tuple[float, float, float]], conn: list[int]) -> None:
     """The platform of both Gough–Stewart models: carried by leg 1 through a spherical joint
     (three revolutes x, y, z), with a frame at each other leg's platform point."""
@@ -288,15 +302,7 @@ def stewart_gough(name: str) -> Urdf:
     u = Urdf(name, "6-UPS Gough-Stewart platform, semi-regular hexagons: base radius "
                    f"{STEWART['rb']}, platform radius {STEWART['rp']}, "
                    f"pair half-angles {STEWART['theta_b']}/{STEWART['theta_p']} deg")
-    u.link("base")
-    for i in range(6):
-        k = i + 1
-        for n in (f"u{k}", f"leg{k}_lower", f"leg{k}_upper"):
-            u.link(n)
-        u.joint(f"u{k}x", "continuous", "base", f"u{k}", B[i], axis="1 0 0")
-        u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
-        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
-                axis="0 0 1", limit=(0.1, 3.0))
+    _ups_legs(u, B)
     _stewart_platform(u, P, conn)
     return u
 
@@ -349,25 +355,8 @@ def dietmaier(name: str) -> Urdf:
     B, P = DIETMAIER["base"], DIETMAIER["platform"]
     u = Urdf(name, "6-UPS Gough-Stewart platform of general geometry with 40 real assembly "
                    "modes (Dietmaier 1998; leg i joins base point i to platform point i)")
-    u.link("base")
-    for i in range(6):
-        k = i + 1
-        for n in (f"u{k}", f"leg{k}_lower", f"leg{k}_upper"):
-            u.link(n)
-        u.joint(f"u{k}x", "continuous", "base", f"u{k}", B[i], axis="1 0 0")
-        u.joint(f"u{k}y", "continuous", f"u{k}", f"leg{k}_lower", (0, 0, 0), axis="0 1 0")
-        u.joint(f"p{k}", "prismatic", f"leg{k}_lower", f"leg{k}_upper", (0, 0, 0),
-                axis="0 0 1", limit=(0.1, 3.0))
-    for n in ("s1a", "s1b", "platform_body", "platform"):
-        u.link(n)
-    u.joint("s1x", "continuous", "leg1_upper", "s1a", (0, 0, 0), axis="1 0 0")
-    u.joint("s1y", "continuous", "s1a", "s1b", (0, 0, 0), axis="0 1 0")
-    u.joint("s1z", "continuous", "s1b", "platform_body", (0, 0, 0), axis="0 0 1")
-    u.joint("platform_fixed", "fixed", "platform_body", "platform", tuple(-x for x in P[0]))
-    for i in range(1, 6):
-        u.link(f"platform_joint{i + 1}")
-        u.joint(f"platform_joint{i + 1}_fixed", "fixed", "platform", f"platform_joint{i + 1}",
-                P[i])
+    _ups_legs(u, B)
+    _stewart_platform(u, P, list(range(6)))
     return u
 
 
