@@ -80,6 +80,15 @@ class IdleFreedoms:
 NONE = IdleFreedoms(0)
 
 
+def _axis(col: np.ndarray) -> np.ndarray:
+    """A 1-DoF joint's unit axis from its Jacobian column (ω, v stacked as Pinocchio's
+    (v, ω)): ω for a revolute, v normalised for a prismatic (zero if the column is)."""
+    if np.linalg.norm(col[3:]) > 0.5:
+        return col[3:]
+    n = float(np.linalg.norm(col[:3]))
+    return col[:3] / n if n > 0 else col[:3]
+
+
 def ball_groups(mech: Mechanism) -> set[int]:
     """Joint ids that belong to a spherical or universal joint modelled as revolutes: two or
     three consecutive revolutes (parent and child) with one origin and orthogonal axes (at
@@ -95,7 +104,7 @@ def ball_groups(mech: Mechanism) -> set[int]:
         if jm.nv != 1:
             return None
         col = pin.getJointJacobian(model, data, jid, _LWA)[:, jm.idx_v]
-        return col[3:] if np.linalg.norm(col[3:]) > 0.5 else None  # revolute: unit ω
+        return col[3:] if np.linalg.norm(col[3:]) > 0.5 else None  # revolutes only
 
     out: set[int] = set()
     for jid in range(2, model.njoints):
@@ -121,9 +130,7 @@ def _geometry_rows(mech: Mechanism, data: pin.Data, exempt: set[int]) -> np.ndar
         rows.append(J[:3] / L)
         jm = model.joints[jid]
         if jid not in exempt and jm.nv == 1:
-            col = J[:, jm.idx_v]
-            a = col[3:] if np.linalg.norm(col[3:]) > 0.5 else col[:3] / max(
-                float(np.linalg.norm(col[:3])), 1e-300)
+            a = _axis(J[:, jm.idx_v])
             skew = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
             rows.append(-skew @ J[3:])  # d(a)/dt = ω × a
     fids = [fid for lp in mech.loops for fid in lp.frame_ids]
@@ -156,16 +163,10 @@ def idle_basis(mech: Mechanism, q: np.ndarray, T: np.ndarray, tol: float,
     return T @ vt[r:].T
 
 
-def find_idle(mech: Mechanism, samples: list[np.ndarray], rank_h: int, tol: float
+def find_idle(mech: Mechanism, Q: np.ndarray, T: np.ndarray, tol: float
               ) -> tuple[int, list[np.ndarray]]:
-    """Generic idle dimension over assembled ``samples`` and the bases at each."""
-    from .constraints import kinematics_batch
-    from .linalg import null_space
-
-    Q = np.array(samples)
-    k = kinematics_batch(mech, Q, scaled=True)
-    _, _, vt = np.linalg.svd(k.H, full_matrices=True)
-    T = null_space(vt, rank_h)
+    """Generic idle dimension over assembled configurations ``Q`` (rows) whose tangent bases
+    are ``T`` (shape ``(n, nv, m)``, nondimensional), and the idle bases at each."""
     exempt = ball_groups(mech)
     bases = [idle_basis(mech, Q[i], T[i], tol, exempt) for i in range(len(Q))]
     return min(b.shape[1] for b in bases), bases
@@ -221,11 +222,11 @@ def moved_joints(mech: Mechanism, bases: list[np.ndarray]) -> tuple[str, ...]:
 
 
 def lock_value(mech: Mechanism, name: str) -> float:
-    """The value a joint is locked at: its nominal value (wrapped to (−π, π] for angles)."""
-    j = mech.joint(name)
-    v = float(mech.nominal()[j.idx_q]) if j.nq == 1 else math.atan2(
-        float(mech.nominal()[j.idx_q + 1]), float(mech.nominal()[j.idx_q]))
-    return v
+    """The value a joint is locked at: its nominal value (a continuous joint's as its angle
+    in (−π, π])."""
+    j, q = mech.joint(name), mech.nominal()
+    return float(q[j.idx_q]) if j.nq == 1 else math.atan2(float(q[j.idx_q + 1]),
+                                                          float(q[j.idx_q]))
 
 
 def _open_tree_candidates(mech: Mechanism, rng: np.random.Generator) -> bool:
@@ -267,13 +268,17 @@ def quotient_idle(mech: Mechanism, *, samples: int = 4, seed: int = 0,
     if not closed:
         return NONE  # cannot say; assembly problems are reported by the commands
     from .constraints import kinematics_batch
+    from .linalg import null_space
 
-    k = kinematics_batch(mech, np.array(closed), scaled=True)
-    rank_h = int(max(_rank_of(np.linalg.svd(H, compute_uv=False), tol) for H in k.H))
-    count, bases = find_idle(mech, closed, rank_h, tol)
+    Q = np.array(closed)
+    _, sH, vtH = np.linalg.svd(kinematics_batch(mech, Q, scaled=True).H, full_matrices=True)
+    rank_h = int(_rank_of(sH, tol).max())
+    count, bases = find_idle(mech, Q, null_space(vtH, rank_h), tol)
     if count == 0:
         return NONE
-    bases = [b[:, :count] if b.shape[1] == count else _top(b, count) for b in bases]
+    # a special sample with more idle directions than generic keeps `count` of them (the
+    # choice of locks is checked on every sample's subspace)
+    bases = [b[:, :count] for b in bases]
     joints = moved_joints(mech, bases)
     if mech.spec.idle == "keep":
         return IdleFreedoms(count, joints, {}, len(closed))
@@ -283,12 +288,6 @@ def quotient_idle(mech: Mechanism, *, samples: int = 4, seed: int = 0,
     by_v = {j.idx_v: j.name for j in mech.joints}
     locked = {by_v[v]: lock_value(mech, by_v[v]) for v in chosen}
     return IdleFreedoms(count, joints, locked, len(closed))
-
-
-def _top(b: np.ndarray, count: int) -> np.ndarray:
-    """A sample with more idle directions than generic (a special configuration): keep
-    ``count`` of them (the choice of locks is checked on every sample's subspace)."""
-    return b[:, :count]
 
 
 def physical_signature(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
@@ -331,9 +330,7 @@ def _local_axes(model: pin.Model, exempt: set[int]) -> dict[int, np.ndarray]:
         jm = model.joints[jid]
         if jid in exempt or jm.nv != 1:
             continue
-        J = pin.getJointJacobian(model, data, jid, pin.LOCAL)[:, jm.idx_v]
-        a = J[3:] if np.linalg.norm(J[3:]) > 0.5 else J[:3]
-        n = float(np.linalg.norm(a))
-        if n > 0:
-            out[jid] = a / n
+        a = _axis(pin.getJointJacobian(model, data, jid, pin.LOCAL)[:, jm.idx_v])
+        if np.linalg.norm(a) > 0:
+            out[jid] = a
     return out
