@@ -249,8 +249,6 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     all_eqs = HoldEquations(mech, [hh for hh in holds if hh.kind == "pose"])
     fixed = joint_holds(holds)
     found: list[np.ndarray] = []
-    sigs: list[np.ndarray] = []
-    twins = 0
     complete = True
     for cid in range(cov.n_curves):
         idx = np.nonzero(ids == cid)[0]
@@ -268,14 +266,12 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                 continue
             if lim is not None and not lim(res.q):
                 continue
-            sig = physical_signature(mech, res.q)[0]
             if found and mech.distances(res.q, np.array(found)).min() < SAME_MODE:
                 continue
-            if sigs and np.abs(np.array(sigs) - sig).max(axis=1).min() < SAME_MODE:
-                twins += 1  # the same bodies in the same places: differs inside ball joints
-                continue
             found.append(res.q)
-            sigs.append(sig)
+    solutions = len(found)
+    found = _without_twins(mech, found)
+    twins = solutions - len(found)
     Qm = mech.wrap(np.array(found)) if found else np.zeros((0, mech.nq))
     records = tuple(classify_batch(mech, Qm, generic, tol=tol)) if found else ()
     nearest = None
@@ -287,6 +283,19 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                          "curves traced, crossings refined", nearest, cov.n_curves,
                          distinct_outputs(mech, Qm), mech.stamp, twins=twins)
     return mode_aspects(mech, generic, result, seed, limits, tol) if aspects else result
+
+
+def _without_twins(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:
+    """The first of each set of joint-space solutions with one physical signature (the same
+    bodies in the same places; they differ inside ball joints modelled as revolutes)."""
+    if len(found) < 2:
+        return found
+    S = physical_signature(mech, np.array(found))
+    kept: list[int] = []
+    for i in range(len(S)):
+        if not kept or np.abs(S[kept] - S[i]).max(axis=1).min() >= SAME_MODE:
+            kept.append(i)
+    return [found[i] for i in kept]
 
 
 def mode_aspects(mech: Mechanism, generic: GenericRanks, result: ModesResult, seed: int,
