@@ -52,7 +52,9 @@ class LoopEquations:
         return float(np.linalg.norm(self.residual(q) / self.scale))
 
 
-def _best_alone(mech: Mechanism, eqs: LoopEquations, guesses: Sequence[np.ndarray]) -> float:
+def best_alone(mech: Mechanism, eqs: LoopEquations, guesses: Sequence[np.ndarray]) -> float:
+    """The smallest residual [m, rad] of one loop's equations solved on their own (the other
+    loops ignored) from ``guesses``; it stops at the first that closes."""
     best = np.inf
     for g in guesses:
         res = assemble(mech, g, extra=eqs, loops=False, max_iter=100)
@@ -78,11 +80,11 @@ def cannot_assemble(mech: Mechanism, guesses: Sequence[np.ndarray], best_q: np.n
     out = []
     for lp in mech.loops:
         eqs = LoopEquations(mech, lp)
-        alone = _best_alone(mech, eqs, guesses[:GUESSES])
+        alone = best_alone(mech, eqs, guesses[:GUESSES])
         as_point = None
         if alone > tol and lp.type != "point":
             point = LoopEquations(mech, lp, loop_type("point"))
-            as_point = _best_alone(mech, point, guesses[:GUESSES]) <= tol
+            as_point = best_alone(mech, point, guesses[:GUESSES]) <= tol
         out.append(LoopResidual(lp.name, lp.type, alone,
                                 float(np.linalg.norm(at_best[lp.rows])), tol, as_point))
     return LoopsDoNotClose(mech.name, len(guesses), best_residual, out)

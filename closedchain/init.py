@@ -12,16 +12,15 @@ and idle freedoms are reported.
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .sources import read_description
+from .sources import default_name, read_description
 
 #: Random starting guesses for testing whether one loop closes on its own.
 CLOSE_TRIES = 12
@@ -58,28 +57,28 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
-def _closes(spec: Any, loop: Mapping[str, Any], seed: int) -> float:
-    """Best scaled closure residual of ``spec`` restricted to the one ``loop``."""
-    from .assembly import assemble
+def _weld_residuals(spec: Any, seed: int = 0) -> dict[int, tuple[float, float | None]]:
+    """For each weld loop of ``spec`` (by index) that cannot close on its own: its best
+    residual as a weld and as a point loop [m, rad] (``None``: not tried)."""
+    from .assembly import CLOSURE_TOL
+    from .diagnose import LoopEquations, best_alone
+    from .idle import NONE
+    from .loops import loop_type
     from .mechanism import Mechanism
-    from .spec import LoopSpec
 
-    frames = loop["frames"]
-    names = tuple(f if isinstance(f, str) else f["frame"] for f in frames)
-    offs = tuple(None if isinstance(f, str) else
-                 (*f.get("xyz", (0, 0, 0)), *f.get("rpy", (0, 0, 0))) for f in frames)
-    offsets = (offs[0], offs[1])
-    one = replace(spec, loops=(LoopSpec(loop["name"], (names[0], names[1]), loop["type"],
-                                        None, offsets),), idle="keep", nominal={})
-    mech = Mechanism(one)
+    mech = Mechanism(spec, idle=NONE)  # no idle search: the loops may not close as written
     rng = np.random.default_rng(seed)
-    best = math.inf
-    for g in [mech.nominal()] + [mech.random_configuration(rng) for _ in range(CLOSE_TRIES)]:
-        res = assemble(mech, g)
-        best = min(best, res.scaled_residual)
-        if res.is_closed():
-            return 0.0
-    return best
+    guesses = [mech.nominal()] + [mech.random_configuration(rng) for _ in range(CLOSE_TRIES)]
+    tol = CLOSURE_TOL * mech.length_scale
+    out: dict[int, tuple[float, float | None]] = {}
+    for i, lp in enumerate(mech.loops):
+        if lp.type != "weld":
+            continue
+        r_weld = best_alone(mech, LoopEquations(mech, lp), guesses)
+        if r_weld > tol:
+            r_point = best_alone(mech, LoopEquations(mech, lp, loop_type("point")), guesses)
+            out[i] = (r_weld, r_point if r_point > tol else 0.0)
+    return out
 
 
 def init_spec(source: str | Path, out: str | Path | None = None, *,
@@ -101,24 +100,18 @@ def init_spec(source: str | Path, out: str | Path | None = None, *,
     desc = read_description(src)
     out_dir = (Path(out).resolve().parent if out is not None else Path.cwd().resolve())
     rel = os.path.relpath(src, out_dir)
-    stem = src.stem.removesuffix(".urdf")
-    name = src.parent.name if stem in ("robot", "model", "scene") else stem
+    name = default_name(src)
     tables = dict(desc.tables)
     loops = [dict(lp) for lp in tables.get("loops", [])]
     changed: list[str] = []
     notes: dict[int, str] = {}
     if test_welds and loops:
         base = spec_from_dict({"name": name, "urdf": str(src), **tables}, str(src), src.parent)
-        for i, lp in enumerate(loops):
-            if lp.get("type") != "weld":
-                continue
-            r_weld = _closes(base, lp, i)
-            if r_weld == 0.0:
-                continue
-            r_point = _closes(base, {**lp, "type": "point"}, i)
+        for i, (r_weld, r_point) in _weld_residuals(base).items():
+            lp = loops[i]
             if r_point == 0.0:
-                why = (f"the weld cannot close (best residual {r_weld:.3g} of the length "
-                       "scale); as a point loop it closes")
+                why = (f"the weld cannot close (best residual {r_weld:.3g} [m, rad]); as a "
+                       "point loop it closes")
                 lp["type"] = "point"
                 notes[i] = why
                 changed.append(f"loop {lp['name']}: weld -> point: {why}")

@@ -42,7 +42,7 @@ from typing import Any, Literal
 from .exceptions import SpecError
 from .loops import loop_type
 from .loops import names as loop_type_names
-from .sources import DESCRIPTION_SUFFIXES
+from .sources import DESCRIPTION_SUFFIXES, default_name
 
 OUTPUTS: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
 ERD_PREFIX = "example-robot-data:"
@@ -495,10 +495,7 @@ def load_spec(path: str | Path) -> MechanismSpec:
     if not p.is_file():
         raise SpecError(str(p), None, "spec file not found")
     if p.suffix.lower() in DESCRIPTION_SUFFIXES:
-        # Gepetto and Menagerie name their files robot.urdf, scene.xml: name after the folder
-        stem = p.stem.removesuffix(".urdf")  # robot.urdf.xacro
-        name = p.parent.resolve().name if stem in ("robot", "model", "scene") else stem
-        return spec_from_dict({"name": name, "urdf": p.name}, source=str(p),
+        return spec_from_dict({"name": default_name(p), "urdf": p.name}, source=str(p),
                               base_dir=p.resolve().parent)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))

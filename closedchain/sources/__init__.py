@@ -83,12 +83,6 @@ def register(reader: Reader) -> Reader:
     return reader
 
 
-def readers() -> list[str]:
-    """Names of the registered readers."""
-    _load_builtin()
-    return [r.name for r in _READERS]
-
-
 def _root_tag(path: Path) -> str | None:
     """The XML root element's tag without reading the whole file, or ``None``."""
     import xml.etree.ElementTree as ET
@@ -133,6 +127,14 @@ def read_description(path: str | Path) -> Description:
             return r.read(p)
     # anything else is taken as a URDF, whose checks say what is wrong with it
     return next(r for r in _READERS if r.name == "urdf").read(p)
+
+
+def default_name(path: Path) -> str:
+    """A mechanism's name for a description file: its stem (``robot.urdf.xacro`` ->
+    ``robot``), or its folder's name for the generic stems Gepetto and Menagerie use
+    (``robot.urdf``, ``scene.xml``)."""
+    stem = path.stem.removesuffix(".urdf")
+    return path.resolve().parent.name if stem in ("robot", "model", "scene") else stem
 
 
 def cache_dir() -> Path:
