@@ -15,6 +15,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import closedchain as cc  # noqa: E402
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _generated_urdfs_in_tmp(tmp_path_factory):
+    """URDFs generated from MJCF and xacro go to a temporary cache, not ~/.cache."""
+    import os
+
+    old = os.environ.get("CLOSEDCHAIN_CACHE")
+    os.environ["CLOSEDCHAIN_CACHE"] = str(tmp_path_factory.mktemp("closedchain-cache"))
+    yield
+    if old is None:
+        del os.environ["CLOSEDCHAIN_CACHE"]
+    else:
+        os.environ["CLOSEDCHAIN_CACHE"] = old
+
+
 def shipped_specs() -> list[Path]:
     """Every spec under models/ (a new model cannot be added untested)."""
     return sorted(MODELS.glob("*/*.toml"))
