@@ -148,7 +148,6 @@ def test_info_reports_idle_and_keep_opts_out(tmp_path, capsys):
     data["idle"] = "keep"
     m = Mechanism(spec_from_dict(data, "s.toml", MODELS / "stewart_ss"))
     assert m.idle.count == 6 and not m.idle.locked
-    data["idle"] = "drop"
     (tmp_path / "s.toml").write_text(
         (MODELS / "stewart_ss" / "stewart_ss.toml").read_text().replace(
             'urdf = "stewart_ss.urdf"',
