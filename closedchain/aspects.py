@@ -208,14 +208,7 @@ def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarra
     """Nondimensional joint-space lengths of the edges (pairs of row indices of ``Q``)."""
     if not len(edges):
         return np.zeros(0)
-    if not mech.scalar_joints:
-        return np.array([mech.distance(Q[i], Q[j]) for i, j in edges])
-    X = mech.coordinates(Q)
-    d = X[edges[:, 1]] - X[edges[:, 0]]
-    ang = np.array([j.is_angle for j in mech.joints])
-    d[:, ang] = (d[:, ang] + math.pi) % (2 * math.pi) - math.pi
-    vs = np.array([mech.v_scale[j.idx_v] for j in mech.joints])
-    return np.linalg.norm(d * vs, axis=1)
+    return mech.row_distances(Q[edges[:, 0]], Q[edges[:, 1]])
 
 
 def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: float

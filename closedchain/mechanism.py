@@ -650,12 +650,18 @@ class Mechanism:
     def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:
         """:meth:`distance` from ``q`` to each row of ``Q``, vectorised where every joint has
         one degree of freedom."""
-        Q = np.atleast_2d(Q)
-        if len(Q) == 0:
+        return self.row_distances(np.atleast_2d(q), Q)
+
+    def row_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """:meth:`distance` between the rows of ``A`` and ``B`` pairwise (``A`` may be one
+        row, for all of ``B``), vectorised where every joint has one degree of freedom."""
+        A, B = np.atleast_2d(A), np.atleast_2d(B)
+        if len(B) == 0:
             return np.zeros(0)
         if not self.scalar_joints:
-            return np.array([self.distance(q, x) for x in Q])
-        d = self.coordinates(Q) - self.coordinates(q[None])
+            A = np.broadcast_to(A, B.shape)
+            return np.array([self.distance(a, b) for a, b in zip(A, B, strict=True)])
+        d = self.coordinates(B) - self.coordinates(A)
         d[:, self._angle_cols] = (d[:, self._angle_cols] + math.pi) % (2 * math.pi) - math.pi
         return np.linalg.norm(d * self.v_scale, axis=1)
 
