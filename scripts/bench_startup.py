@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark start-up: ``closedchain info`` on a shipped model as a whole process, and its
-split by stage measured inside one process (CPU seconds, one core).
+split by stage measured inside one process (CPU seconds, one core); and the whole
+``closedchain scan`` of the crank-rocker with and without its pictures (CPU seconds of the
+process, so that the figure holds on a busy machine).
 
     python scripts/bench_startup.py [--runs N] [--spec SPEC]
 
@@ -13,9 +15,11 @@ ranks (33 assemblies) and the report. Target (issue #13): ``closedchain info`` â
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -67,6 +71,19 @@ def main() -> int:
         col = [s[k] for s in splits]
         print(f"  {n:<22} {statistics.median(col):.3f} s CPU (median)")
     print(f"  heavy packages imported by info: {extra}")
+    rocker = str(ROOT / "models" / "four_bar" / "crank_rocker.toml")
+    for flags in ([], ["--no-plots"]):
+        cpu = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for _ in range(args.runs):
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", rocker,
+                                "--quiet", "--out", tmp, *flags],
+                               check=True, capture_output=True, cwd="/")
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+        print(f"closedchain scan crank_rocker.toml {' '.join(flags) or '(with pictures)'}: "
+              f"{min(cpu):.2f} / {statistics.median(cpu):.2f} / {max(cpu):.2f} s CPU")
     return 0
 
 
