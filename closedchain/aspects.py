@@ -332,7 +332,14 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None
     regular = sigma >= tol
     cut = ~regular[edges[:, 0]] | ~regular[edges[:, 1]] | \
         (np.sign(det[edges[:, 0]]) != np.sign(det[edges[:, 1]]))
-    cut |= _through_points(mech, Q, edges, singular_points(mech, result))
+    points = singular_points(mech, result)
+    cut |= _through_points(mech, Q, edges, points)
+    if len(points) and len(edges):
+        # two curves pass close to each other near a singular point where branches cross:
+        # there, nearness is no connection (each branch is cut at the point itself)
+        dp = np.min([mech.distances(p, Q) for p in points], axis=0)
+        across = curve[edges[:, 0]] != curve[edges[:, 1]]
+        cut |= across & (np.minimum(dp[edges[:, 0]], dp[edges[:, 1]]) < 2 * cov.step)
     labels = _union_find(n, edges[~cut])
     labels[~regular] = -1
     kept = [c for c in np.unique(labels[regular]).tolist()

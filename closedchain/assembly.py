@@ -128,6 +128,65 @@ def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
                           iterations=it, held=held)
 
 
+def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
+                   tol: float = 1e-13, max_iter: int = 200, extra: Equations | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`assemble` for many starts at once (the same joints held in each).
+
+    Levenberg–Marquardt per row, every row advanced together: a rejected trial raises that
+    row's damping tenfold and is retried in the next pass; a row stops when it closes to
+    ``tol``, after ``max_iter`` accepted steps, or after 30 rejections in a row.
+
+    Args:
+        mech: The mechanism.
+        Q0: Starting guesses, shape ``(N, nq)``.
+        hold: Joint names kept at their values in each guess.
+        tol: Stop when the nondimensional residual norm is below this.
+        max_iter: Accepted steps per row at most.
+        extra: Further equations solved with the loops (the holds of a slice).
+
+    Returns:
+        (configurations ``(N, nq)``, nondimensional residual norms ``(N,)`` of the loops and
+        ``extra`` together)
+    """
+    from .continuation import LoopSystem  # the tracer's system: loops, holds, free columns
+
+    held_v = [v for name in hold for j in [mech.joint(name)] for v in range(j.idx_v,
+                                                                            j.idx_v + j.nv)]
+    sysm = LoopSystem(mech, np.array(held_v, dtype=int), extra)
+    Q = np.array([mech.normalize(q) for q in np.atleast_2d(Q0)])
+    if not len(Q) or not sysm.n:
+        r = sysm.residual_batch(Q) if len(Q) else np.zeros((0, 1))
+        return Q, np.sqrt(np.einsum("ij,ij->i", r, r))
+    r, J = sysm.evaluate_batch(Q)
+    cost = np.einsum("ij,ij->i", r, r)
+    lam = np.full(len(Q), 1e-3)
+    steps = np.zeros(len(Q), dtype=int)
+    rejected = np.zeros(len(Q), dtype=int)
+    eye = np.eye(sysm.n)
+    while True:
+        A = np.flatnonzero((cost > tol * tol) & (steps < max_iter) & (rejected < 30))
+        if not len(A):
+            break
+        Jt = np.swapaxes(J[A], 1, 2)
+        g = np.einsum("kij,kj->ki", Jt, r[A])
+        M = Jt @ J[A]
+        D = M + lam[A, None, None] * (np.einsum("kii->ki", M)[:, :, None] * eye + 1e-9 * eye)
+        dz = -np.linalg.solve(D, g[:, :, None])[:, :, 0]
+        Qn = sysm.retract_batch(Q[A], dz)
+        rn, Jn = sysm.evaluate_batch(Qn)
+        cn = np.einsum("ij,ij->i", rn, rn)
+        better = cn < cost[A]
+        b, w = A[better], A[~better]
+        Q[b], r[b], J[b], cost[b] = Qn[better], rn[better], Jn[better], cn[better]
+        lam[b] = np.maximum(lam[b] / 10.0, 1e-12)
+        steps[b] += 1
+        rejected[b] = 0
+        lam[w] *= 10.0
+        rejected[w] += 1
+    return Q, np.sqrt(cost)
+
+
 def assemble_nominal(mech: Mechanism) -> AssemblyResult:
     """The nominal pose assembled with the actuated joints held at their nominal values:
     the spec's assembly mode (check :meth:`AssemblyResult.is_closed`)."""

@@ -10,17 +10,26 @@ Jacobian (world position rates [m/s], world angular velocity [rad/s]).
 Rows that vanish identically (e.g. the z row of a planar mechanism) are kept: ranks are
 always compared with the *generic* rank measured on the mechanism's own configuration space.
 
+Batches: per configuration, Pinocchio places the joints and computes their world Jacobians
+(``computeJointJacobians``) and the placements of the frames the loops and the end effector
+use; everything else -- each frame's LOCAL_WORLD_ALIGNED Jacobian (the joint Jacobian's
+columns on the frame's support, moved to the frame origin: v_p = v_O + ω × p), the loop
+types' rows (:meth:`~closedchain.loops.base.LoopType.evaluate_batch`), scaling -- is numpy
+over the whole batch. Mechanisms with mimic joints use Pinocchio's own frame Jacobians.
+
 Scaled ("nondimensional") versions divide lengths by the mechanism's characteristic length
 (see :mod:`closedchain.mechanism`): ``H̃ = diag(r_scale) H diag(1/v_scale)``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
+from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -35,23 +44,121 @@ class Kinematics:
         H: Loop-constraint Jacobian, shape ``(nr, nv)``.
         J_e: End-effector Jacobian restricted to the spec's outputs, shape ``(n_out, nv)``
             (``(0, nv)`` without an end effector).
+        end_effector: The end-effector frame's placements and full 6-row Jacobians (physical
+            units, batched), ``None`` without an end effector.
     """
 
     residual: np.ndarray
     H: np.ndarray
     J_e: np.ndarray
+    end_effector: FrameBatch | None = field(default=None, repr=False, compare=False)
 
 
-def _compute(mech: Mechanism, q: np.ndarray, r: np.ndarray, H: np.ndarray,
-             Je: np.ndarray) -> None:
-    """Fill ``r``, ``H`` and ``Je`` (physical units) at ``q``."""
+class _Plan:
+    """What one batch pass computes for a mechanism: the frames whose placements are read,
+    their support columns, and the loops evaluated one configuration at a time."""
+
+    def __init__(self, mech: Mechanism) -> None:
+        model = mech.model
+        self.model = model
+        fids = [f for lp in mech.loops if lp.kind.batched for f in lp.frame_ids]
+        if mech.ee_frame_id is not None:
+            fids.append(mech.ee_frame_id)
+        self.frames = list(dict.fromkeys(fids))
+        self.index = {f: i for i, f in enumerate(self.frames)}
+        self.revision = mech.revision
+        # each frame's placement is its parent joint's times a constant one: one read of
+        # Pinocchio per distinct moving parent joint
+        parents = [model.frames[f].parentJoint for f in self.frames]
+        self.joints = [j for j in dict.fromkeys(parents) if j > 0]
+        self.of_joint = np.array([self.joints.index(j) if j > 0 else -1 for j in parents])
+        self.placement = np.array([model.frames[f].placement.homogeneous
+                                   for f in self.frames]).reshape(-1, 4, 4)
+        masks = np.zeros((len(self.frames), model.nv))
+        for i, f in enumerate(self.frames):
+            for jid in model.supports[model.frames[f].parentJoint]:
+                jm = model.joints[jid]
+                if jid > 0 and jm.nv > 0:
+                    masks[i, jm.idx_v:jm.idx_v + jm.nv] = 1.0
+        self.masks = masks
+        #: Pinocchio's own frame Jacobians (mimic joints share their leader's columns).
+        self.exact = bool(mech.mimics)
+        self.batched = [(lp, self.index[lp.frame_ids[0]], self.index[lp.frame_ids[1]])
+                        for lp in mech.loops if lp.kind.batched]
+        self.single = [lp for lp in mech.loops if not lp.kind.batched]
+        self.ee = None if mech.ee_frame_id is None else self.index[mech.ee_frame_id]
+
+
+_PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
+
+
+def _plan(mech: Mechanism) -> _Plan:
+    plan = _PLANS.get(mech)
+    if plan is None or plan.model is not mech.model or plan.revision != mech.revision:
+        plan = _PLANS[mech] = _Plan(mech)
+    return plan
+
+
+def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
+          ) -> tuple[_Plan, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """The per-configuration Pinocchio work of a batch.
+
+    Returns:
+        (plan, origins ``(K, nf, 3)``, rotations ``(K, nf, 3, 3)``, LOCAL_WORLD_ALIGNED frame
+        Jacobians ``(K, nf, 6, nv)`` or ``None``, the one-at-a-time loops' residuals
+        ``(K, nr)`` and Jacobians ``(K, nr, nv)`` in their rows)
+    """
+    plan = _plan(mech)
     model, data = mech.model, mech.workspace()
-    pin.computeJointJacobians(model, data, q)
-    for lp in mech.loops:
-        r[lp.rows], H[lp.rows] = lp.kind.evaluate(model, data, *lp.frame_ids)
-    if mech.ee_frame_id is not None:
-        J = pin.getFrameJacobian(model, data, mech.ee_frame_id, _LWA)
-        Je[:] = J[mech.ee_rows]
+    K, nv, nf = len(Q), mech.nv, len(plan.frames)
+    TJ = np.empty((K, len(plan.joints), 4, 4))
+    Jw = np.empty((K, 6, nv)) if jacobians and not plan.exact else None
+    JF = np.empty((K, nf, 6, nv)) if jacobians and plan.exact else None
+    r1 = np.zeros((K, mech.nr))
+    H1 = np.zeros((K, mech.nr, nv)) if jacobians else r1
+    frames, joints, single = plan.frames, plan.joints, plan.single
+    oMi = data.oMi
+    for i in range(K):
+        if Jw is not None:
+            Jw[i] = pin.computeJointJacobians(model, data, Q[i])
+        elif jacobians:
+            pin.computeJointJacobians(model, data, Q[i])
+        else:
+            pin.forwardKinematics(model, data, Q[i])
+        for k, j in enumerate(joints):
+            TJ[i, k] = oMi[j].homogeneous
+        if JF is not None:
+            for k, f in enumerate(frames):
+                JF[i, k] = pin.getFrameJacobian(model, data, f, _LWA)
+        for lp in single:
+            if jacobians:
+                r1[i, lp.rows], H1[i, lp.rows] = lp.kind.evaluate(model, data, *lp.frame_ids)
+            else:
+                r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
+    T = np.empty((K, nf, 4, 4))
+    fixed = plan.of_joint < 0
+    if fixed.any():
+        T[:, fixed] = plan.placement[fixed]
+    if (~fixed).any():
+        T[:, ~fixed] = TJ[:, plan.of_joint[~fixed]] @ plan.placement[~fixed]
+    P, R = T[:, :, :3, 3], T[:, :, :3, :3]
+    J = JF
+    if Jw is not None and J is None:
+        # the joints' world Jacobians moved to each frame origin (v_p = v_O + ω × p) on the
+        # frame's support columns: getFrameJacobian(..., LOCAL_WORLD_ALIGNED)
+        J = np.empty((K, nf, 6, nv))
+        w, p = Jw[:, None, 3:], P[:, :, :, None]
+        J[:, :, 0] = Jw[:, None, 0] + w[:, :, 1] * p[:, :, 2] - w[:, :, 2] * p[:, :, 1]
+        J[:, :, 1] = Jw[:, None, 1] + w[:, :, 2] * p[:, :, 0] - w[:, :, 0] * p[:, :, 2]
+        J[:, :, 2] = Jw[:, None, 2] + w[:, :, 0] * p[:, :, 1] - w[:, :, 1] * p[:, :, 0]
+        J[:, :, 3:] = w
+        J *= plan.masks[None, :, None, :]
+    return plan, P, R, J, r1, H1
+
+
+def _frame(plan: _Plan, P: np.ndarray, R: np.ndarray, J: np.ndarray | None, k: int
+           ) -> FrameBatch:
+    return FrameBatch(P[:, k], R[:, k], None if J is None else J[:, k])
 
 
 def kinematics(mech: Mechanism, q: np.ndarray) -> Kinematics:
@@ -61,11 +168,8 @@ def kinematics(mech: Mechanism, q: np.ndarray) -> Kinematics:
         mech: The mechanism.
         q: Configuration, shape ``(nq,)``.
     """
-    r = np.zeros(mech.nr)
-    H = np.zeros((mech.nr, mech.nv))
-    Je = np.zeros((len(mech.ee_rows), mech.nv))
-    _compute(mech, np.asarray(q, dtype=float), r, H, Je)
-    return Kinematics(r, H, Je)
+    k = kinematics_batch(mech, np.asarray(q, dtype=float)[None])
+    return Kinematics(k.residual[0], k.H[0], k.J_e[0], k.end_effector)
 
 
 def kinematics_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = False) -> Kinematics:
@@ -74,43 +178,58 @@ def kinematics_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = False) ->
     Args:
         mech: The mechanism.
         Q: Configurations.
-        scaled: Return nondimensional quantities (lengths divided by ``L``).
+        scaled: Return nondimensional quantities (lengths divided by ``L``; not
+            :attr:`Kinematics.end_effector`).
 
     Returns:
         Arrays with a leading axis of size N.
     """
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    n = Q.shape[0]
-    r = np.zeros((n, mech.nr))
-    H = np.zeros((n, mech.nr, mech.nv))
-    Je = np.zeros((n, len(mech.ee_rows), mech.nv))
-    for i in range(n):
-        _compute(mech, Q[i], r[i], H[i], Je[i])
+    plan, P, R, J, r, H = _pass(mech, Q, True)
+    assert J is not None
+    for lp, ia, ib in plan.batched:
+        r[:, lp.rows], H[:, lp.rows] = lp.kind.evaluate_batch(_frame(plan, P, R, J, ia),
+                                                              _frame(plan, P, R, J, ib))
+    ee = None if plan.ee is None else _frame(plan, P, R, J, plan.ee)
+    Je = np.zeros((len(Q), 0, mech.nv)) if ee is None or ee.J is None \
+        else ee.J[:, mech.ee_rows]
     if scaled:
         r *= mech.r_scale
         H *= mech.r_scale[:, None] / mech.v_scale[None, :]
-        Je *= mech.out_scale[:, None] / mech.v_scale[None, :]
-    return Kinematics(r, H, Je)
+        Je = Je * (mech.out_scale[:, None] / mech.v_scale[None, :])
+    return Kinematics(r, H, Je, ee)
+
+
+def residual_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = True
+                   ) -> tuple[np.ndarray, FrameBatch | None]:
+    """Loop residuals at each row of ``Q`` without any Jacobian (cheap), and the end-effector
+    frame's placements (``None`` without an end effector).
+
+    Args:
+        mech: The mechanism.
+        Q: Configurations, shape ``(N, nq)``.
+        scaled: Nondimensional residuals (lengths divided by ``L``).
+    """
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    plan, P, R, _, r, _ = _pass(mech, Q, False)
+    for lp, ia, ib in plan.batched:
+        r[:, lp.rows] = lp.kind.residual_batch(_frame(plan, P, R, None, ia),
+                                               _frame(plan, P, R, None, ib))
+    if scaled:
+        r *= mech.r_scale
+    return r, None if plan.ee is None else _frame(plan, P, R, None, plan.ee)
 
 
 def scaled_residual(mech: Mechanism, q: np.ndarray) -> np.ndarray:
     """Nondimensional loop residual at one configuration, without any Jacobian (cheap)."""
-    model, data = mech.model, mech.workspace()
-    pin.forwardKinematics(model, data, q)
-    r = np.empty(mech.nr)
-    for lp in mech.loops:
-        r[lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
-    return r * mech.r_scale
+    return residual_batch(mech, q)[0][0]
 
 
 def scaled_single(mech: Mechanism, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Nondimensional (residual, H, J_e) at one configuration, with little overhead."""
-    r = np.zeros(mech.nr)
-    H = np.zeros((mech.nr, mech.nv))
-    Je = np.zeros((len(mech.ee_rows), mech.nv))
-    _compute(mech, q, r, H, Je)
-    inv = 1.0 / mech.v_scale
-    return r * mech.r_scale, H * mech.r_scale[:, None] * inv, Je * mech.out_scale[:, None] * inv
+    """Nondimensional (residual, H, J_e) at one configuration (leaves q's joint placements
+    and Jacobians in :meth:`~closedchain.mechanism.Mechanism.workspace`)."""
+    k = kinematics_batch(mech, q[None], scaled=True)
+    return k.residual[0], k.H[0], k.J_e[0]
 
 
 def scaled(mech: Mechanism, k: Kinematics) -> Kinematics:

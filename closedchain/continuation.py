@@ -12,6 +12,7 @@ nondimensional joint-space part of z.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -19,7 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 from . import linalg
-from .constraints import scaled_residual, scaled_single
+from .constraints import kinematics_batch, residual_batch
+from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
 
@@ -79,103 +81,218 @@ class Curve:
     _configs: np.ndarray | None = field(default=None, repr=False)
     _n_configs: int = field(default=0, repr=False)
 
-    def configs(self, system: System, n: int) -> np.ndarray:
+    def configs(self, system: BatchSystem, n: int) -> np.ndarray:
         """The first ``n`` samples' configurations, shape ``(n, nq)``."""
         buf, k = self._configs, self._n_configs
         if buf is None or len(buf) < n:
-            q0 = system.config(self.points[0])
+            q0 = system.config_batch(self.points[0][None])[0]
             grown = np.empty((max(64, 2 * n), len(q0)))
             if buf is not None:
                 grown[:k] = buf[:k]
             self._configs = buf = grown
-        for i in range(k, n):
-            buf[i] = system.config(self.points[i])
+        if n > k:
+            buf[k:n] = system.config_batch(np.array(self.points[k:n]))
         self._n_configs = max(k, n)
         return buf[:n]
 
 
-def newton(system: System, z: np.ndarray, *, extra: tuple[np.ndarray, np.ndarray] | None = None,
-           tol: float = 1e-12, max_iter: int = 12, J0: np.ndarray | None = None
-           ) -> tuple[np.ndarray, float, bool]:
-    """Gauss–Newton on F(z) = 0, optionally with one extra row tᵀ(z ⊖ z_ref) = 0.
+class BatchSystem(Protocol):
+    """The batched form of :class:`System`: every method on rows (leading axis K)."""
 
-    With ``J0`` (a Jacobian of F near z) the chord method is used: J0 is factorised once and
-    only residuals are evaluated; it falls back to full Newton if convergence stalls.
+    n: int
+    cheap_jacobian: bool
+    normal_equations: bool
 
-    Returns:
-        (z, residual norm, converged)
-    """
-    def full(zz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        F, J = system.evaluate(zz)
-        if extra is not None:
-            F = np.concatenate([F, [extra[0] @ system.diff(extra[1], zz)]])
-            J = np.vstack([J, extra[0][None]])
-        return F, J
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals ``(K, m)`` and Jacobians ``(K, m, n)``."""
+        ...
 
-    def res(zz: np.ndarray) -> np.ndarray:
-        F = system.residual(zz)
-        if extra is not None:
-            F = np.concatenate([F, [extra[0] @ system.diff(extra[1], zz)]])
-        return F
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        """Residuals ``(K, m)``."""
+        ...
 
-    pinv = None
-    if J0 is not None:
-        A = J0 if extra is None else np.vstack([J0, extra[0][None]])
-        pinv = _solver(A, extra is not None and system.normal_equations)
-        F = res(z)
-    else:
-        F, J = full(z)
-        pinv = _solver(J, extra is not None and system.normal_equations)
-    nrm = math.sqrt(float(F @ F))
-    for _ in range(max_iter):
-        if nrm <= tol:
-            return z, nrm, True
-        dz = -(pinv @ F)
-        if not math.isfinite(float(dz @ dz)):
-            return z, nrm, False
-        z_new = system.retract(z, dz)
-        F_new = res(z_new)
-        n_new = math.sqrt(float(F_new @ F_new))
-        if n_new > 0.25 * nrm and n_new > tol:  # slow: refresh the Jacobian
-            F_new, J = full(z_new)
-            pinv = _solver(J, extra is not None and system.normal_equations)
-            n_new = math.sqrt(float(F_new @ F_new))
-        z, F, nrm = z_new, F_new, n_new
-    return z, nrm, nrm <= tol
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        """Rows z ⊕ dz."""
+        ...
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        """Rows dz with z0 ⊕ dz = z1."""
+        ...
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        """Rows of :meth:`System.q_part`."""
+        ...
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        """Rows of :meth:`System.config`."""
+        ...
 
 
-def _solver(A: np.ndarray, normal: bool) -> np.ndarray:
-    """The Gauss–Newton step operator of A: with ``normal`` (a bordered system -- the
-    curve's equations and one row across it, full column rank at a regular point of the
+class _Rows:
+    """A :class:`System` seen as a :class:`BatchSystem` (row by row)."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        self.n = system.n
+        self.cheap_jacobian = system.cheap_jacobian
+        self.normal_equations = system.normal_equations
+        self.distances = getattr(system, "distances", None)
+
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        out = [self.system.evaluate(z) for z in Z]
+        return np.array([f for f, _ in out]), np.array([j for _, j in out])
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        return np.array([self.system.residual(z) for z in Z])
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        return np.array([self.system.retract(z, d) for z, d in zip(Z, dZ, strict=True)])
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return np.array([self.system.diff(a, b) for a, b in zip(Z0, Z1, strict=True)])
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return np.array([self.system.q_part(d) for d in dZ])
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return np.array([self.system.config(z) for z in Z])
+
+
+def as_batch(system: System | BatchSystem) -> BatchSystem:
+    """``system`` itself if it has the batched methods, else a row-by-row view of it."""
+    if hasattr(system, "evaluate_batch"):
+        return system  # type: ignore[return-value]
+    return _Rows(system)
+
+
+def _norms(F: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.einsum("ij,ij->i", F, F))
+
+
+def _solvers(A: np.ndarray, normal: bool) -> np.ndarray:
+    """The Gauss–Newton step operators of a stack of A: with ``normal`` (a bordered system --
+    the curve's equations and one row across it, full column rank at a regular point of the
     curve -- of a well-conditioned system) :func:`closedchain.linalg.lsq_operator`;
     otherwise the pseudo-inverse: for a projection onto the solution set (rank-deficient by
     the curve's dimension) its minimum-norm step does not drift along the set, and for the
     extended systems (finite-difference Jacobians, conditioning squared by the normal
     equations) it keeps the feet of perpendiculars to 1e-6."""
-    if normal and A.shape[0] >= A.shape[1]:
+    if normal and A.shape[-2] >= A.shape[-1]:
         return linalg.lsq_operator(A)
     return np.linalg.pinv(A)
 
 
-def tangent(system: System, z: np.ndarray, t_prev: np.ndarray | None = None,
-            J: np.ndarray | None = None) -> np.ndarray:
-    """Unit tangent of the solution curve at z (oriented along ``t_prev`` when given)."""
+def newton_batch(system: BatchSystem, Z: np.ndarray, *,
+                 extra: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-12,
+                 max_iter: int = 12, J0: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss–Newton on F(z) = 0 for each row of ``Z`` at once, optionally with one extra row
+    tᵀ(z ⊖ z_ref) = 0 per row (``extra = (T, Z_ref)``).
+
+    Each row starts from the Jacobian at its start (or the given ``J0``, ``(K, m, n)``) and
+    keeps it while the residual falls at least fourfold per step (chord method), refreshing
+    it where convergence is slower.
+
+    Returns:
+        (Z, residual norms ``(K,)``, converged ``(K,)`` bool)
+    """
+    Z = np.array(Z, dtype=float)
+    K = len(Z)
+    bordered = extra is not None
+    normal = bordered and system.normal_equations
+
+    def border(F: np.ndarray, Zs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        assert extra is not None
+        b = np.einsum("ij,ij->i", extra[0][idx], system.diff_batch(extra[1][idx], Zs))
+        return np.concatenate([F, b[:, None]], axis=1)
+
+    def full(Zs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        F, J = system.evaluate_batch(Zs)
+        if extra is not None:
+            F = border(F, Zs, idx)
+            J = np.concatenate([J, extra[0][idx][:, None, :]], axis=1)
+        return F, J
+
+    def res(Zs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        F = system.residual_batch(Zs)
+        return border(F, Zs, idx) if extra is not None else F
+
+    rows = np.arange(K)
+    if J0 is not None:
+        A = J0 if extra is None else np.concatenate([J0, extra[0][:, None, :]], axis=1)
+        op = _solvers(A, normal)
+        F = res(Z, rows)
+    else:
+        F, A = full(Z, rows)
+        op = _solvers(A, normal)
+    nrm = _norms(F)
+    failed = np.zeros(K, dtype=bool)
+    for _ in range(max_iter):
+        act = np.flatnonzero((nrm > tol) & ~failed)
+        if not len(act):
+            break
+        dz = -np.einsum("kij,kj->ki", op[act], F[act])
+        bad = ~np.isfinite(np.einsum("ij,ij->i", dz, dz))
+        if bad.any():
+            failed[act[bad]] = True
+            act, dz = act[~bad], dz[~bad]
+            if not len(act):
+                break
+        Zn = system.retract_batch(Z[act], dz)
+        Fn = res(Zn, act)
+        nn = _norms(Fn)
+        slow = (nn > 0.25 * nrm[act]) & (nn > tol)
+        if slow.any():  # slow: refresh the Jacobian
+            s_idx = act[slow]
+            F2, A2 = full(Zn[slow], s_idx)
+            op[s_idx] = _solvers(A2, normal)
+            Fn[slow], nn[slow] = F2, _norms(F2)
+        Z[act], F[act], nrm[act] = Zn, Fn, nn
+    return Z, nrm, (nrm <= tol) & ~failed
+
+
+def newton(system: System | BatchSystem, z: np.ndarray, *,
+           extra: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-12,
+           max_iter: int = 12, J0: np.ndarray | None = None
+           ) -> tuple[np.ndarray, float, bool]:
+    """:func:`newton_batch` for one start ``z``.
+
+    Returns:
+        (z, residual norm, converged)
+    """
+    bs = as_batch(system)
+    Z, nrm, ok = newton_batch(bs, z[None], extra=None if extra is None
+                              else (extra[0][None], extra[1][None]),
+                              tol=tol, max_iter=max_iter, J0=None if J0 is None else J0[None])
+    return Z[0], float(nrm[0]), bool(ok[0])
+
+
+def tangent_batch(system: BatchSystem, Z: np.ndarray, T_prev: np.ndarray | None = None,
+                  J: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangents ``(K, n)`` of the solution curves at the rows of ``Z`` (oriented along
+    the rows of ``T_prev`` when given)."""
     if J is None:
-        J = system.evaluate(z)[1]
-    if t_prev is None:
-        t = np.linalg.svd(J, full_matrices=True)[2][-1]
+        J = system.evaluate_batch(Z)[1]
+    if T_prev is None:
+        T = np.linalg.svd(J, full_matrices=True)[2][:, -1]
     else:
         # least squares of [J; t_prevᵀ] t = [0; 1]: the last column of the step operator
-        t = _solver(np.vstack([J, t_prev[None]]), system.normal_equations)[:, -1]
-    return t / math.sqrt(float(t @ t))
+        A = np.concatenate([J, T_prev[:, None, :]], axis=1)
+        T = _solvers(A, system.normal_equations)[:, :, -1]
+    return T / _norms(T)[:, None]
 
 
-def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_points: int = 20000,
-          in_limits=None, tol: float = 1e-12) -> Curve:
-    """Trace the solution curve through z0 along t0.
+def tangent(system: System | BatchSystem, z: np.ndarray, t_prev: np.ndarray | None = None,
+            J: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangent of the solution curve at z (oriented along ``t_prev`` when given)."""
+    return tangent_batch(as_batch(system), z[None], None if t_prev is None else t_prev[None],
+                         None if J is None else J[None])[0]
 
-    Per step: one Jacobian (at the accepted point, giving the tangent and the chord matrix of
-    the next corrector) and a few residual evaluations.
+
+def trace(system: System | BatchSystem, z0: np.ndarray, t0: np.ndarray, *, h: float,
+          max_points: int = 20000, in_limits: Callable[[np.ndarray], bool] | None = None,
+          tol: float = 1e-12) -> Curve:
+    """Trace the solution curve through z0 along t0 (:func:`trace_many` for one curve).
 
     Args:
         system: The equations.
@@ -186,68 +303,183 @@ def trace(system: System, z0: np.ndarray, t0: np.ndarray, *, h: float, max_point
         in_limits: Optional predicate on configurations; the curve ends where it fails.
         tol: Corrector tolerance on the residual norm.
     """
-    curve = Curve()
-    J = system.evaluate(z0)[1]
-    z, t = z0, tangent(system, z0, t0, J)
-    curve.points.append(z)
-    curve.tangents.append(t)
-    travelled = 0.0
-    step = h
-    while len(curve.points) < max_points:
-        tp = system.q_part(t)
-        tq = math.sqrt(float(tp @ tp))
-        if tq < 1e-9:
-            curve.end = "stationary"
-            return curve
-        zp = system.retract(z, (step / tq) * t)
-        zn, _, ok = newton(system, zp, extra=(t, zp), tol=tol,
-                           J0=None if system.cheap_jacobian else J)
-        if ok:
-            dq = system.q_part(system.diff(z, zn))
-            d = math.sqrt(float(dq @ dq))
-            ok = bool(d < 2.5 * step)  # no jump to another branch
-        if not ok:
-            if step > h / 64:
-                step /= 2
-                continue
-            curve.end = "failed"
-            return curve
-        if in_limits is not None and not in_limits(system.config(zn)):
-            if step > h / 64:  # close in on the limit: the curve ends within h/64 of it
-                step /= 2
-                continue
-            curve.end = "limit"
-            return curve
-        J = system.evaluate(zn)[1]
-        tn = tangent(system, zn, t, J)
-        travelled += d
-        z, t = zn, tn
-        # closed: back near the start, moving the same way
-        if travelled > 3 * h:
-            back = np.linalg.norm(system.q_part(system.diff(z0, z)))
-            if back < 0.75 * h and float(system.q_part(t) @ system.q_part(t0)) > 0:
-                curve.closed = True
-                curve.end = "closed"
-                return curve
-            j = _rejoined(system, curve, z, t, h)
-            if j is not None:  # on a cycle already traced: from sample j on it repeats
-                curve.closed = j <= 2  # within a few samples of the start: closed
-                curve.end = "closed" if curve.closed else "joined"
-                return curve
-        curve.points.append(z)
-        curve.tangents.append(t)
-        step = min(h, step * 2)
-    curve.end = "length"
-    return curve
+    lim = None if in_limits is None else getattr(in_limits, "batch", None) or (
+        lambda Q: np.array([in_limits(q) for q in Q], dtype=bool))
+    return trace_many(system, z0[None], t0[None], h=h, max_points=max_points, in_limits=lim,
+                      tol=tol)[0]
+
+
+#: See :func:`trace_many`'s ``hook``.
+Hook = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[Curve]],
+                list[tuple[np.ndarray, str]]]
+
+
+class _History:
+    """Every curve's samples as rows of growing arrays: the configurations' joint values
+    (for :func:`_rejoined`, vectorised over curves) and the tangents' joint parts."""
+
+    def __init__(self, K: int, coords: int, nt: int) -> None:
+        self.C = np.empty((K, 64, coords))
+        self.T = np.empty((K, 64, nt))
+        self.n = np.zeros(K, dtype=int)
+
+    def append(self, idx: np.ndarray, C: np.ndarray, T: np.ndarray) -> None:
+        top = int(self.n[idx].max()) + 1 if len(idx) else 0
+        if top > self.C.shape[1]:
+            cap = max(top, 2 * self.C.shape[1])
+            for name in ("C", "T"):
+                old = getattr(self, name)
+                new = np.empty((old.shape[0], cap, old.shape[2]))
+                new[:, :old.shape[1]] = old
+                setattr(self, name, new)
+        k = self.n[idx]
+        self.C[idx, k], self.T[idx, k] = C, T
+        self.n[idx] += 1
+
+
+def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, h: float,
+               max_points: int = 20000,
+               in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
+               tol: float = 1e-12, hook: Hook | None = None) -> list[Curve]:
+    """Trace the solution curves through the rows of ``Z0`` along ``T0``, all in lock-step.
+
+    Per step and curve: a predictor along the tangent, a corrector (:func:`newton_batch`,
+    bordered by the tangent: pseudo-arclength), the next tangent from the bordered system;
+    the curves still running advance together, so each Pinocchio pass and each stacked
+    solve serves them all. A curve's step halves where its corrector fails, jumps
+    (a step landing farther than 2.5 steps away: another branch), or leaves the limits, and
+    doubles back to ``h`` after each accepted step; it ends ``"failed"`` or ``"limit"``
+    when the step would drop below h/64 (see :class:`Curve` for every end).
+
+    Args:
+        system: The equations (rows; a :class:`System` is evaluated row by row).
+        Z0: Solutions, shape ``(K, nz)``.
+        T0: Initial directions, shape ``(K, n)``.
+        h: Step length (nondimensional joint space).
+        max_points: Sample limit per curve.
+        in_limits: Optional predicate on rows of configurations ``(k, nq) -> (k,)`` bool;
+            a curve ends where it fails.
+        tol: Corrector tolerance on the residual norm.
+        hook: Called after every lock-step with the curves just advanced (indices), every
+            curve's current sample and tangent ``(K, nz)``, ``(K, n)``, the lengths
+            travelled ``(K,)``, which curves are still running ``(K,)`` and the curves; it
+            returns ``(indices, end)`` pairs of running curves to end (e.g. two tracers of
+            one curve that met).
+    """
+    bs = as_batch(system)
+    Z0 = np.array(Z0, dtype=float)
+    K = len(Z0)
+    curves = [Curve() for _ in range(K)]
+    if not K:
+        return curves
+    J = bs.evaluate_batch(Z0)[1]
+    Z = Z0.copy()
+    T = tangent_batch(bs, Z0, np.asarray(T0, dtype=float), J)
+    T0 = T.copy()
+    Tq0 = bs.q_part_batch(T0)
+    metric = getattr(bs, "metric", None)
+    coords = None if metric is None else metric[0]
+    hist = None
+    if coords is not None:
+        hist = _History(K, coords(bs.config_batch(Z0[:1])).shape[1], Tq0.shape[1])
+        hist.append(np.arange(K), coords(bs.config_batch(Z0)), Tq0)
+    for i, c in enumerate(curves):
+        c.points.append(Z0[i])
+        c.tangents.append(T[i])
+    step = np.full(K, float(h))
+    travelled = np.zeros(K)
+    active = np.ones(K, dtype=bool)
+    if max_points <= 1:
+        for c in curves:
+            c.end = "length"
+        return curves
+
+    def end(idx: np.ndarray, why: str) -> None:
+        for i in idx.tolist():
+            curves[i].end = why
+            curves[i].closed = why == "closed"
+        active[idx] = False
+
+    while active.any():
+        A = np.flatnonzero(active)
+        tq = _norms(bs.q_part_batch(T[A]))
+        still = tq < 1e-9
+        if still.any():
+            end(A[still], "stationary")
+            A, tq = A[~still], tq[~still]
+            if not len(A):
+                break
+        Zp = bs.retract_batch(Z[A], (step[A] / tq)[:, None] * T[A])
+        Zn, _, ok = newton_batch(bs, Zp, extra=(T[A], Zp), tol=tol,
+                                 J0=None if bs.cheap_jacobian else J[A])
+        d = _norms(bs.q_part_batch(bs.diff_batch(Z[A], Zn)))
+        ok &= d < 2.5 * step[A]  # no jump to another branch
+        if ok.any() and in_limits is not None:
+            inside = np.ones(len(A), dtype=bool)
+            inside[ok] = in_limits(bs.config_batch(Zn[ok]))
+        else:
+            inside = np.ones(len(A), dtype=bool)
+        for bad, why in ((~ok, "failed"), (ok & ~inside, "limit")):
+            if bad.any():  # halve the step and retry; at h/64 the curve ends here
+                idx = A[bad]
+                small = step[idx] <= h / 64
+                step[idx[~small]] /= 2
+                end(idx[small], why)
+        acc = ok & inside
+        if not acc.any():
+            continue
+        A, Zn, d = A[acc], Zn[acc], d[acc]
+        Jn = bs.evaluate_batch(Zn)[1]
+        Tn = tangent_batch(bs, Zn, T[A], Jn)
+        travelled[A] += d
+        Z[A], T[A] = Zn, Tn
+        if not bs.cheap_jacobian:
+            J[A] = Jn
+        stop = np.zeros(len(A), dtype=bool)
+        far = travelled[A] > 3 * h
+        if far.any():
+            # closed: back near the start, moving the same way
+            fi = np.flatnonzero(far)
+            Tq = bs.q_part_batch(Tn[fi])
+            back = _norms(bs.q_part_batch(bs.diff_batch(Z0[A[fi]], Zn[fi])))
+            closed = (back < 0.75 * h) & (np.einsum("ij,ij->i", Tq, Tq0[A[fi]]) > 0)
+            if closed.any():
+                end(A[fi[closed]], "closed")
+                stop[fi[closed]] = True
+            rest = fi[~closed]
+            if len(rest):
+                j = _rejoined(bs, hist, curves, A[rest], Zn[rest], Tq[~closed], h)
+                for r, jj in zip(rest.tolist(), j.tolist(), strict=True):
+                    if jj >= 0:  # on a cycle already traced: from sample jj on it repeats
+                        end(A[r:r + 1], "closed" if jj <= 2 else "joined")
+                        stop[r] = True
+        go = ~stop
+        A, Zn, Tn = A[go], Zn[go], Tn[go]
+        for i, z, t in zip(A.tolist(), Zn, Tn, strict=True):
+            curves[i].points.append(z)
+            curves[i].tangents.append(t)
+        if hist is not None and len(A):
+            assert coords is not None
+            hist.append(A, coords(bs.config_batch(Zn)), bs.q_part_batch(Tn))
+        step[A] = np.minimum(h, 2 * step[A])
+        full = np.array([len(curves[i].points) >= max_points for i in A.tolist()], dtype=bool)
+        if full.any():
+            end(A[full], "length")
+        if hook is not None:
+            for idx, why in hook(A, Z, T, travelled, active, curves):
+                idx = np.asarray(idx, dtype=int)
+                end(idx[active[idx]], why)
+    return curves
 
 
 #: Samples just behind the tracer that :func:`_rejoined` ignores.
 _RECENT = 8
 
 
-def _rejoined(system: System, curve: Curve, z: np.ndarray, t: np.ndarray, h: float
-              ) -> int | None:
-    """The earlier sample the tracer has come back to, moving the same way, if any.
+def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
+              idx: np.ndarray, Zn: np.ndarray, Tq: np.ndarray, h: float) -> np.ndarray:
+    """For each curve ``idx`` at its new sample, the earlier sample it has come back to,
+    moving the same way (-1 if none).
 
     A curve that reaches a cycle not through its start (after crossing, within the jump
     guard, onto another branch near a singular point) would otherwise go round it until
@@ -255,18 +487,43 @@ def _rejoined(system: System, curve: Curve, z: np.ndarray, t: np.ndarray, h: flo
     the samples more than :data:`_RECENT` steps back, within h/2 and with tangents
     within 25° (so a crossing branch is not taken for the same one).
     """
-    dist = getattr(system, "distances", None)
-    n = len(curve.points) - _RECENT
-    if dist is None or n <= 0:
-        return None
-    d = dist(system.config(z), curve.configs(system, n))
-    j = int(np.argmin(d))
-    if d[j] >= 0.5 * h:
-        return None
-    a, b = system.q_part(t), system.q_part(curve.tangents[j])
-    if float(a @ b) <= 0.9 * float(np.linalg.norm(a) * np.linalg.norm(b)):
-        return None
-    return j
+    out = np.full(len(idx), -1)
+    metric = getattr(system, "metric", None)
+    if metric is not None and hist is not None:
+        coords, wrap, scale = metric
+        n = hist.n[idx] - _RECENT
+        m = int(n.max())
+        if m <= 0:
+            return out
+        D = hist.C[idx, :m] - coords(system.config_batch(Zn))[:, None, :]
+        if len(wrap):
+            D[:, :, wrap] = (D[:, :, wrap] + math.pi) % (2 * math.pi) - math.pi
+        D *= scale
+        dist = np.sqrt(np.einsum("kjc,kjc->kj", D, D))
+        dist[np.arange(m)[None, :] >= n[:, None]] = np.inf
+        j = np.argmin(dist, axis=1)
+        rows = np.arange(len(idx))
+        near = dist[rows, j] < 0.5 * h
+        b = hist.T[idx, j]
+        same = np.einsum("ij,ij->i", Tq, b) > 0.9 * _norms(Tq) * _norms(b)
+        out[near & same] = j[near & same]
+        return out
+    dist_fn = getattr(system, "distances", None)
+    if dist_fn is None:
+        return out
+    for r, i in enumerate(idx.tolist()):
+        c = curves[i]
+        n1 = len(c.points) - _RECENT
+        if n1 <= 0:
+            continue
+        d = dist_fn(system.config_batch(Zn[r:r + 1])[0], c.configs(system, n1))
+        j1 = int(np.argmin(d))
+        if d[j1] >= 0.5 * h:
+            continue
+        a, b1 = Tq[r], system.q_part_batch(c.tangents[j1][None])[0]
+        if float(a @ b1) > 0.9 * float(np.linalg.norm(a) * np.linalg.norm(b1)):
+            out[r] = j1
+    return out
 
 
 class Equations(Protocol):
@@ -289,6 +546,8 @@ class Equations(Protocol):
 class LoopSystem:
     """The loop equations with some joint coordinates held: unknowns are the free ones.
 
+    Scalar (:class:`System`) and batched (:class:`BatchSystem`) at once.
+
     Args:
         mech: The mechanism.
         held_v: Tangent indices kept fixed (a slice of the C-space).
@@ -308,27 +567,53 @@ class LoopSystem:
         self.free = free
         self.n = int(free.sum())
         self._vs = mech.v_scale
+        #: For :func:`_rejoined`: joint values, their angle columns and scales (the metric
+        #: of :meth:`Mechanism.distances`), where every joint has one degree of freedom.
+        self.metric = (mech.coordinates, mech.angle_columns, mech.v_scale) \
+            if mech.scalar_joints else None
 
-    def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r, H, _ = scaled_single(self.mech, z)
-        if self.extra is not None:  # on the Jacobians scaled_single left in the workspace
-            rh, Jh = self.extra.evaluate(z, self.mech.workspace())
-            r, H = np.concatenate([r, rh]), np.vstack([H, Jh])
-        return r, H[:, self.free]
+    # batched
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = kinematics_batch(self.mech, Z, scaled=True)
+        r, H = k.residual, k.H
+        if self.extra is not None:
+            rh, Jh = _extra_evaluate(self.extra, Z, k.end_effector)
+            r, H = np.concatenate([r, rh], axis=1), np.concatenate([H, Jh], axis=1)
+        return r, H[:, :, self.free]
 
-    def residual(self, z: np.ndarray) -> np.ndarray:
-        r = scaled_residual(self.mech, z)
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        r, ee = residual_batch(self.mech, Z)
         if self.extra is None:
             return r
-        return np.concatenate([r, self.extra.residual(z, self.mech.workspace())])
+        return np.concatenate([r, _extra_residual(self.extra, Z, ee)], axis=1)
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        V = np.zeros((len(Z), self.mech.nv))
+        V[:, self.free] = dZ / self._vs[self.free]
+        return self.mech.integrate_batch(Z, V)
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return (self.mech.wrapped_difference_batch(Z0, Z1) * self._vs)[:, self.free]
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return dZ
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return Z
+
+    # one at a time
+    def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r, H = self.evaluate_batch(z[None])
+        return r[0], H[0]
+
+    def residual(self, z: np.ndarray) -> np.ndarray:
+        return self.residual_batch(z[None])[0]
 
     def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
-        v = np.zeros(self.mech.nv)
-        v[self.free] = dz / self._vs[self.free]
-        return self.mech.integrate(z, v)
+        return self.retract_batch(z[None], dz[None])[0]
 
     def diff(self, z0: np.ndarray, z1: np.ndarray) -> np.ndarray:
-        return (self.mech.wrapped_difference(z0, z1) * self._vs)[self.free]
+        return self.diff_batch(z0[None], z1[None])[0]
 
     def q_part(self, dz: np.ndarray) -> np.ndarray:
         return dz
@@ -341,7 +626,27 @@ class LoopSystem:
         return self.mech.distances(q, Q)
 
     def full_tangent(self, dz: np.ndarray) -> np.ndarray:
-        """Embed a free-coordinate tangent into the full (nondimensional) tangent space."""
-        v = np.zeros(self.mech.nv)
-        v[self.free] = dz
+        """Embed free-coordinate tangents (rows, or one) into the full (nondimensional)
+        tangent space."""
+        dz = np.asarray(dz)
+        v = np.zeros((*dz.shape[:-1], self.mech.nv))
+        v[..., self.free] = dz
         return v
+
+
+def _extra_evaluate(extra: Equations, Z: np.ndarray, ee: FrameBatch | None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Extra equations' residuals and Jacobians at the rows of ``Z`` (batched where the
+    equations are, e.g. :class:`closedchain.holds.HoldEquations`)."""
+    fn = getattr(extra, "evaluate_batch", None)
+    if fn is not None:
+        return fn(Z, ee)
+    out = [extra.evaluate(z) for z in Z]
+    return np.array([r for r, _ in out]), np.array([J for _, J in out])
+
+
+def _extra_residual(extra: Equations, Z: np.ndarray, ee: FrameBatch | None) -> np.ndarray:
+    fn = getattr(extra, "residual_batch", None)
+    if fn is not None:
+        return fn(Z, ee)
+    return np.array([extra.residual(z) for z in Z])

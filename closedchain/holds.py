@@ -23,8 +23,9 @@ import pinocchio as pin
 
 from . import linalg
 from .classify import GenericRanks
-from .constraints import kinematics_batch
+from .constraints import kinematics_batch, residual_batch
 from .exceptions import ConfigurationError
+from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -101,21 +102,40 @@ def as_holds(hold: Sequence[Hold] | Mapping[str, float], mech: Mechanism,
     return tuple(hold)
 
 
+def rpy_batch(R: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] of rotations ``(N, 3, 3)`` with R = Rz(yaw)·Ry(pitch)·Rx(roll),
+    pitch in [−π/2, π/2]: Pinocchio's ``rpy.matrixToRpy`` except exactly at pitch = ±π/2,
+    where only roll ∓ yaw is defined and Pinocchio splits it its own way."""
+    return np.stack([np.arctan2(R[:, 2, 1], R[:, 2, 2]),
+                     np.arctan2(-R[:, 2, 0], np.hypot(R[:, 2, 1], R[:, 2, 2])),
+                     np.arctan2(R[:, 1, 0], R[:, 0, 0])], axis=1)
+
+
+def rpy_rates_batch(rpy: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """d(roll, pitch, yaw) from world angular velocities: rows ``rpy`` ``(N, 3)``, ``omega``
+    ``(N, 3, k)`` -> ``(N, 3, k)``; the inverse of ω = E(rpy)·d(rpy) with
+    E = [[cp·cy, −sy, 0], [cp·sy, cy, 0], [−sp, 0, 1]] (Pinocchio's
+    ``computeRpyJacobianInverse(rpy, WORLD)``; singular at pitch = ±π/2)."""
+    sp, cp = np.sin(rpy[:, 1]), np.cos(rpy[:, 1])
+    sy, cy = np.sin(rpy[:, 2]), np.cos(rpy[:, 2])
+    Ei = np.zeros((len(rpy), 3, 3))
+    Ei[:, 0, 0], Ei[:, 0, 1] = cy / cp, sy / cp
+    Ei[:, 1, 0], Ei[:, 1, 1] = -sy, cy
+    Ei[:, 2, 0], Ei[:, 2, 1], Ei[:, 2, 2] = cy * sp / cp, sy * sp / cp, 1.0
+    return Ei @ omega
+
+
 def pose_coordinates(M: pin.SE3) -> np.ndarray:
     """``(x, y, z, roll, pitch, yaw)`` of a world placement [m, rad]."""
-    return np.concatenate([M.translation, pin.rpy.matrixToRpy(M.rotation)])
+    return np.concatenate([M.translation, rpy_batch(M.rotation[None])[0]])
 
 
 def ee_poses(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
     """:func:`pose_coordinates` of the end-effector frame at each row of ``Q``, shape
     ``(N, 6)``."""
-    data = mech.model.createData()
-    Q = np.atleast_2d(Q)
-    out = np.empty((len(Q), 6))
-    for i, q in enumerate(Q):
-        pin.forwardKinematics(mech.model, data, q)
-        out[i] = pose_coordinates(pin.updateFramePlacement(mech.model, data, mech.ee_frame_id))
-    return out
+    ee = residual_batch(mech, np.atleast_2d(Q))[1]
+    assert ee is not None
+    return np.concatenate([ee.p, rpy_batch(ee.R)], axis=1)
 
 
 class HoldEquations:
@@ -145,81 +165,89 @@ class HoldEquations:
         self._angle_rows = np.flatnonzero(self._angle).tolist()
         L = mech.length_scale
         self._scale = np.where(self._angle, 1.0, 1.0 / L)
-        self._data = mech.model.createData()
 
     @property
     def angles(self) -> np.ndarray:
         """Which holds are angles (wrapped residuals), shape ``(size,)`` bool."""
         return self._angle
 
-    def _pose_of(self, q: np.ndarray, jacobian: bool, data: pin.Data | None
-                 ) -> tuple[np.ndarray, np.ndarray | None]:
-        model, fid = self.mech.model, self.mech.ee_frame_id
-        if data is None:
-            data = self._data
-            if jacobian:
-                pin.computeJointJacobians(model, data, q)
-            else:
-                pin.forwardKinematics(model, data, q)
-        c = pose_coordinates(pin.updateFramePlacement(model, data, fid))
-        if not jacobian:
-            return c, None
-        J = pin.getFrameJacobian(model, data, fid, _LWA)
-        Jr = pin.rpy.computeRpyJacobianInverse(c[3:], pin.WORLD) @ J[3:]
-        return c, np.vstack([J[:3], Jr])
-
-    def _read(self, q: np.ndarray, pose: np.ndarray | None) -> np.ndarray:
-        out = np.zeros(self.size)
+    def _read(self, Q: np.ndarray, ee: FrameBatch | None) -> tuple[np.ndarray,
+                                                                     np.ndarray | None]:
+        """The held values at the rows of ``Q`` ``(N, size)``, and the pose rows' RPY."""
+        out = np.zeros((len(Q), self.size))
         for i, j in self._joints:
-            out[i] = math.atan2(q[j.idx_q + 1], q[j.idx_q]) if j.kind == "continuous" \
-                else q[j.idx_q]
-        if pose is not None:
+            out[:, i] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q]) if j.kind == "continuous" \
+                else Q[:, j.idx_q]
+        rpy = None
+        if self._pose:
+            if ee is None:
+                ee = residual_batch(self.mech, Q)[1]
+                assert ee is not None
+            rpy = rpy_batch(ee.R)
+            pose = np.concatenate([ee.p, rpy], axis=1)
             for i, k in self._pose:
-                out[i] = pose[k]
-        return out
+                out[:, i] = pose[:, k]
+        return out, rpy
 
     def _residual(self, values: np.ndarray) -> np.ndarray:
         d = values - self._values
-        for i in self._angle_rows:  # wrapped into [-π, π)
-            d[i] = (float(d[i]) + math.pi) % (2 * math.pi) - math.pi
+        if self._angle_rows:  # wrapped into [-π, π)
+            d[:, self._angle_rows] = (d[:, self._angle_rows] + math.pi) % (2 * math.pi) - math.pi
         return d * self._scale
 
-    def values(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
-        """The held coordinates' values at ``q`` [m, rad] (angles as the joints or the RPY
-        convention give them).
+    def values_batch(self, Q: np.ndarray, ee: FrameBatch | None = None) -> np.ndarray:
+        """The held coordinates' values at the rows of ``Q`` [m, rad], shape ``(N, size)``
+        (angles as the joints or the RPY convention give them).
 
         Args:
-            q: Configuration, shape ``(nq,)``.
-            data: A ``pin.Data`` of the mechanism already holding ``q``'s joint placements
-                (``forwardKinematics``), to reuse; default: computed here.
+            Q: Configurations, shape ``(N, nq)``.
+            ee: The end-effector frame's placements at ``Q`` if already computed.
         """
-        pose = self._pose_of(q, False, data)[0] if self._pose else None
-        return self._read(q, pose)
+        return self._read(np.atleast_2d(Q), ee)[0]
+
+    def values(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
+        """:meth:`values_batch` at one configuration ``(nq,)`` (``data`` is not used: kept
+        for callers that pass Pinocchio's workspace)."""
+        return self.values_batch(q[None])[0]
+
+    def residual_batch(self, Q: np.ndarray, ee: FrameBatch | None = None) -> np.ndarray:
+        """h at the rows of ``Q``, nondimensional, shape ``(N, size)``."""
+        return self._residual(self._read(np.atleast_2d(Q), ee)[0])
 
     def residual(self, q: np.ndarray, data: pin.Data | None = None) -> np.ndarray:
-        """h(q), nondimensional (``data`` as in :meth:`values`)."""
-        return self._residual(self.values(q, data))
+        """h(q), nondimensional."""
+        return self.residual_batch(q[None])[0]
+
+    def evaluate_batch(self, Q: np.ndarray, ee: FrameBatch | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """h and its Jacobian at the rows of ``Q``: ``(N, size)`` and ``(N, size, nv)``
+        (columns: nondimensional tangent coordinates).
+
+        Args:
+            Q: Configurations, shape ``(N, nq)``.
+            ee: The end-effector frame's placements and Jacobians at ``Q`` if already
+                computed (:attr:`closedchain.constraints.Kinematics.end_effector`).
+        """
+        Q = np.atleast_2d(Q)
+        if self._pose and (ee is None or ee.J is None):
+            ee = kinematics_batch(self.mech, Q).end_effector
+        values, rpy = self._read(Q, ee)
+        J = np.zeros((len(Q), self.size, self.mech.nv))
+        for i, j in self._joints:
+            J[:, i, j.idx_v] = 1.0
+        if self._pose:
+            assert ee is not None and ee.J is not None and rpy is not None
+            Jp = np.concatenate([ee.J[:, :3], rpy_rates_batch(rpy, ee.J[:, 3:])], axis=1)
+            for i, k in self._pose:
+                J[:, i] = Jp[:, k]
+        J *= self._scale[:, None] / self.mech.v_scale[None, :]
+        return self._residual(values), J
 
     def evaluate(self, q: np.ndarray, data: pin.Data | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:
-        """h(q) and its Jacobian (rows: holds; columns: nondimensional tangent coordinates).
-
-        Args:
-            q: Configuration, shape ``(nq,)``.
-            data: A ``pin.Data`` already holding ``q``'s joint Jacobians
-                (``computeJointJacobians``), to reuse; default: computed here.
-        """
-        J = np.zeros((self.size, self.mech.nv))
-        for i, j in self._joints:
-            J[i, j.idx_v] = 1.0
-        pose = None
-        if self._pose:
-            pose, Jp = self._pose_of(q, True, data)
-            assert Jp is not None
-            for i, k in self._pose:
-                J[i] = Jp[k]
-        J = J * self._scale[:, None] / self.mech.v_scale[None, :]
-        return self._residual(self._read(q, pose)), J
+        """h(q) and its Jacobian at one configuration (:meth:`evaluate_batch`)."""
+        r, J = self.evaluate_batch(q[None])
+        return r[0], J[0]
 
 
 def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold], *,

@@ -286,7 +286,7 @@ def quotient_idle(mech: Mechanism, *, samples: int = 4, seed: int = 0,
     if chosen is None:
         return IdleFreedoms(count, joints, {}, len(closed))
     by_v = {j.idx_v: j.name for j in mech.joints}
-    locked = {by_v[v]: lock_value(mech, by_v[v]) for v in chosen}
+    locked = {by_v[v]: lock_value(mech, by_v[v]) for v in sorted(chosen)}  # joint order
     return IdleFreedoms(count, joints, locked, len(closed))
 
 

@@ -34,7 +34,8 @@ def null_space(vt: np.ndarray, rank: np.ndarray | int) -> np.ndarray:
 
 
 def lsq_operator(A: np.ndarray) -> np.ndarray:
-    """P (n × m) with P b the least-squares solution of A x = b, for one small A (m × n).
+    """P (n × m) with P b the least-squares solution of A x = b, for a small A (m × n) or a
+    stack of them (leading axis N).
 
     The corrector's and tangent's linear algebra: P = (AᵀA + λI)⁻¹Aᵀ, the normal equations
     with a Tikhonov term λ = 1e-15·tr(AᵀA) (so an A without full column rank, e.g. at a
@@ -42,9 +43,11 @@ def lsq_operator(A: np.ndarray) -> np.ndarray:
     it equals the pseudo-inverse to ≈ cond(A)²·1e-16 relative, and costs one small inverse
     instead of an SVD: a Newton step needs no more (it converges on the residual).
     """
-    M = A.T @ A
-    M.flat[:: M.shape[0] + 1] += 1e-15 * float(np.trace(M)) + 1e-300  # the diagonal
-    return np.linalg.inv(M) @ A.T
+    At = np.swapaxes(A, -1, -2)
+    M = At @ A
+    diag = np.einsum("...ii->...i", M)  # a writable view of the diagonals
+    diag += 1e-15 * diag.sum(axis=-1, keepdims=True) + 1e-300
+    return np.linalg.inv(M) @ At
 
 
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:

@@ -272,7 +272,15 @@ class Mechanism:
         self.scalar_joints = all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous")
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
-        self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
+        #: Columns of :meth:`coordinates` that are angles (compared modulo 2π).
+        self.angle_columns = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
+        #: The Lie-group operations are vectorised over rows (every joint one coordinate or
+        #: a unit complex number, no mimic joints); otherwise Pinocchio row by row.
+        self._flat = self.scalar_joints and not self.mimics
+        self._lin_q = np.array([j.idx_q for j in joints if j.nq == 1], dtype=int)
+        self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
+        self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
+        self._cont_v = np.array([j.idx_v for j in joints if j.kind == "continuous"], dtype=int)
 
         body_frames = [fr.name for fr in model.frames if fr.type == pin.BODY]
         other_frames = [fr.name for fr in model.frames if fr.type != pin.BODY]
@@ -635,13 +643,50 @@ class Mechanism:
         """Tangent vector ``v`` with ``q0 ⊕ v = q1`` (physical units)."""
         return pin.difference(self.model, q0, q1)
 
+    def integrate_batch(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """:meth:`integrate` row by row: ``Q`` ``(N, nq)``, ``V`` ``(N, nv)`` physical."""
+        Q, V = np.atleast_2d(Q), np.atleast_2d(V)
+        if not self._flat or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
+            return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)])
+        out = Q.copy()
+        if len(self._lin_q):
+            out[:, self._lin_q] += V.take(self._lin_v, axis=1)
+        if len(self._cont_q):  # unit complex numbers, as Pinocchio's SO(2) integrate
+            c, s = Q.take(self._cont_q, axis=1), Q.take(self._cont_q + 1, axis=1)
+            a = V.take(self._cont_v, axis=1)
+            ca, sa = np.cos(a), np.sin(a)
+            c1, s1 = c * ca - s * sa, s * ca + c * sa
+            k = 0.5 * (3.0 - (c1 * c1 + s1 * s1))  # first-order renormalisation
+            out[:, self._cont_q], out[:, self._cont_q + 1] = c1 * k, s1 * k
+        return out
+
+    def difference_batch(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
+        """:meth:`difference` row by row (``Q0`` may be one row), shape ``(N, nv)``."""
+        Q0, Q1 = np.atleast_2d(Q0), np.atleast_2d(Q1)
+        if not self._flat or len(Q1) == 1:
+            Q0 = np.broadcast_to(Q0, Q1.shape)
+            return np.array([pin.difference(self.model, a, b)
+                             for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), -1)
+        out = np.empty((max(len(Q0), len(Q1)), len(self.v_scale)))
+        if len(self._lin_q):
+            out[:, self._lin_v] = Q1.take(self._lin_q, axis=1) - Q0.take(self._lin_q, axis=1)
+        if len(self._cont_q):
+            c0, s0 = Q0.take(self._cont_q, axis=1), Q0.take(self._cont_q + 1, axis=1)
+            c1, s1 = Q1.take(self._cont_q, axis=1), Q1.take(self._cont_q + 1, axis=1)
+            out[:, self._cont_v] = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+        return out
+
+    def wrapped_difference_batch(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
+        """:meth:`wrapped_difference` row by row (``Q0`` may be one row)."""
+        d = self.difference_batch(Q0, Q1)
+        if len(self._revolute_v):
+            d[:, self._revolute_v] = (d[:, self._revolute_v] + math.pi) % (2 * math.pi) - math.pi
+        return d
+
     def wrapped_difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """:meth:`difference` with revolute angles taken modulo 2π (into [-π, π)), so that
         configurations one turn apart are the same physical configuration."""
-        d = self.difference(q0, q1)
-        if len(self._revolute_v):
-            d[self._revolute_v] = (d[self._revolute_v] + math.pi) % (2 * math.pi) - math.pi
-        return d
+        return self.wrapped_difference_batch(q0, q1)[0]
 
     def distance(self, q0: np.ndarray, q1: np.ndarray) -> float:
         """Nondimensional joint-space distance (angles modulo 2π, lengths divided by L)."""
@@ -662,7 +707,7 @@ class Mechanism:
             A = np.broadcast_to(A, B.shape)
             return np.array([self.distance(a, b) for a, b in zip(A, B, strict=True)])
         d = self.coordinates(B) - self.coordinates(A)
-        d[:, self._angle_cols] = (d[:, self._angle_cols] + math.pi) % (2 * math.pi) - math.pi
+        d[:, self.angle_columns] = (d[:, self.angle_columns] + math.pi) % (2 * math.pi) - math.pi
         return np.linalg.norm(d * self.v_scale, axis=1)
 
     def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
@@ -770,6 +815,18 @@ class Mechanism:
         x = np.asarray(q, dtype=float)[idx]
         x = np.where(angle, wrap_angle(x, lo, hi), x)
         return bool(np.all((x >= lo - margin) & (x <= hi + margin)))
+
+    def in_limits_batch(self, Q: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """:meth:`in_limits` of each row of ``Q``, shape ``(N,)`` bool."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        if self._mimic_limits:
+            return np.array([self.in_limits(q, margin) for q in Q], dtype=bool)
+        idx, lo, hi, angle = self._limit_table
+        if not len(idx):
+            return np.ones(len(Q), dtype=bool)
+        x = Q[:, idx]
+        x = np.where(angle, wrap_angle(x, lo, hi), x)
+        return np.all((x >= lo - margin) & (x <= hi + margin), axis=1)
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A random configuration within the joint limits, not assembled.

@@ -232,11 +232,11 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                                             "(six actuated prismatic legs between a base "
                                             "point and a platform point) with its six legs "
                                             "held")
-    from .scan.cover import cover_curves  # the scan package imports this module's users
+    from .scan.cover import JointLimits, cover_curves  # the scan package imports modes
 
     k = _released(mech, generic, holds, seed)
     released, rest = holds[k], holds[:k] + holds[k + 1:]
-    lim = (lambda q: mech.in_limits(q)) if limits else None
+    lim = JointLimits(mech) if limits else None
     h = 2 * math.pi / (resolution or DEFAULT_RESOLUTION)
     rng = np.random.default_rng(seed)
     cov = cover_curves(mech, generic, rng, h, lim, n_seeds=SEEDS, fixed=joint_holds(rest),
@@ -270,6 +270,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                 continue
             found.append(res.q)
     solutions = len(found)
+    found = _canonical_order(mech, found)
     found = _without_twins(mech, found)
     twins = solutions - len(found)
     Qm = mech.wrap(np.array(found)) if found else np.zeros((0, mech.nq))
@@ -283,6 +284,16 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                          "curves traced, crossings refined", nearest, cov.n_curves,
                          distinct_outputs(mech, Qm), mech.stamp, twins=twins)
     return mode_aspects(mech, generic, result, seed, limits, tol) if aspects else result
+
+
+def _canonical_order(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:
+    """The solutions in lexicographic order of their joint values (wrapped, to 1e-6), so
+    that the numbering does not depend on the order the curves were traced in."""
+    if len(found) < 2:
+        return found
+    X = np.round(mech.coordinates(mech.wrap(np.array(found)), wrapped=True), 6) \
+        if mech.scalar_joints else np.round(mech.wrap(np.array(found)), 6)
+    return [found[i] for i in np.lexsort(X.T[::-1])]
 
 
 def _without_twins(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:

@@ -10,6 +10,7 @@ from conftest import shipped_specs
 import closedchain as cc
 from closedchain.loops import loop_type as loop_type_of
 from closedchain.loops import names as loop_type_names
+from closedchain.loops.base import frame_batch
 
 
 def fd_loop_jacobian(mech: cc.Mechanism, q: np.ndarray, eps: float = 1e-6) -> np.ndarray:
@@ -124,3 +125,62 @@ def test_mimic_joints_follow_their_joint(tmp_path):
     np.testing.assert_allclose(cc.kinematics(mech, q).J_e, fd_ee_jacobian(mech, q), atol=1e-7)
     with pytest.raises(cc.ConfigurationError, match="mimics 'panda_finger_joint1'"):
         mech.q_from_values({"panda_finger_joint2": 0.01}, "--q", require_all=False)
+
+
+@pytest.mark.parametrize("spec", shipped_specs(), ids=lambda p: p.stem)
+def test_batched_kinematics_equal_pinocchio_one_configuration_at_a_time(spec):
+    """The batch pass (joint Jacobians moved to frame origins, placements composed from
+    parent joints) against Pinocchio's own frame placements and frame Jacobians, per
+    configuration; and the batched Lie-group operations and limits against Pinocchio's."""
+    mech = cc.load(spec)
+    rng = np.random.default_rng(5)
+    Q = np.array([mech.random_configuration(rng) for _ in range(7)])
+    k = cc.kinematics_batch(mech, Q)
+    model, data = mech.model, mech.model.createData()
+    for i, q in enumerate(Q):
+        pin.computeJointJacobians(model, data, q)
+        for lp in mech.loops:
+            if lp.kind.batched:  # reference: Pinocchio's frames, the type's own formula
+                A, B = (frame_batch(model, data, f, True) for f in lp.frame_ids)
+                r, H = lp.kind.evaluate_batch(A, B)
+                np.testing.assert_allclose(k.residual[i, lp.rows], r[0], atol=1e-12)
+                np.testing.assert_allclose(k.H[i, lp.rows], H[0], atol=1e-12)
+        if mech.ee_frame_id is not None:
+            M = pin.updateFramePlacement(model, data, mech.ee_frame_id)
+            J = pin.getFrameJacobian(model, data, mech.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
+            np.testing.assert_allclose(k.J_e[i], J[mech.ee_rows], atol=1e-12)
+            np.testing.assert_allclose(k.end_effector.p[i], M.translation, atol=1e-12)
+            np.testing.assert_allclose(k.end_effector.R[i], M.rotation, atol=1e-12)
+    r, _ = cc.constraints.residual_batch(mech, Q, scaled=False)
+    np.testing.assert_allclose(r, k.residual, atol=1e-12)
+    V = rng.normal(size=(7, mech.nv))
+    np.testing.assert_allclose(mech.integrate_batch(Q, V),
+                               [pin.integrate(model, q, v) for q, v in zip(Q, V, strict=True)],
+                               atol=1e-12)
+    Q1 = mech.integrate_batch(Q, V)
+    np.testing.assert_allclose(mech.difference_batch(Q, Q1),
+                               [pin.difference(model, a, b) for a, b in zip(Q, Q1, strict=True)],
+                               atol=1e-12)
+    assert mech.in_limits_batch(Q).tolist() == [mech.in_limits(q) for q in Q]
+
+
+def test_batched_rpy_and_rates_equal_pinocchio():
+    from closedchain.holds import rpy_batch, rpy_rates_batch
+
+    rng = np.random.default_rng(0)
+    R = np.array([pin.rpy.rpyToMatrix(*x) for x in rng.uniform(-3, 3, size=(20, 3))]
+                 + [pin.rpy.rpyToMatrix(0.3, np.pi / 2 - 1e-4, 0.2)])
+    rpy = rpy_batch(R)
+    np.testing.assert_allclose(rpy, [pin.rpy.matrixToRpy(r) for r in R], atol=1e-12)
+    W = rng.normal(size=(len(R), 3, 4))
+    ref = [pin.rpy.computeRpyJacobianInverse(x, pin.WORLD) @ w for x, w in
+           zip(rpy, W, strict=True)]
+    np.testing.assert_allclose(rpy_rates_batch(rpy, W), ref, rtol=1e-9, atol=1e-9)
+
+
+def test_stacked_least_squares_operator_equals_the_pseudo_inverse():
+    from closedchain.linalg import lsq_operator
+
+    A = np.random.default_rng(1).normal(size=(6, 5, 4))
+    np.testing.assert_allclose(lsq_operator(A), np.linalg.pinv(A), atol=1e-10)
+    np.testing.assert_allclose(lsq_operator(A[2]), np.linalg.pinv(A[2]), atol=1e-10)

@@ -67,8 +67,10 @@ def test_model_readme_console_commands(monkeypatch, capsys, tmp_path, cmd, expec
 
 def _roundoff(line: str) -> str:
     """The line with values at round-off level (below 1e-12, e.g. a lost σ printed as
-    2.3e-16, whose digits depend on the BLAS) written as ``≈0``."""
-    return re.sub(r"\b\d\.\d+e-(1[3-9]|[2-9]\d|\d{3})\b", "≈0", line)
+    2.3e-16, whose digits depend on the BLAS) written as ``≈0``, and angles of ±π written
+    as ``±π`` (a point refined onto an angle of π lands on either side of the wrap)."""
+    line = re.sub(r"\b\d\.\d+e-(1[3-9]|[2-9]\d|\d{3})\b", "≈0", line)
+    return re.sub(r"[+-]3\.1416\b", "±π", line)
 
 
 def test_readme_setup_commands_match_ci():

@@ -327,7 +327,7 @@ def test_sweep_of_slice_stacks_takes_each_designs_worst_slice(tmp_path):
     is the smallest of the standalone held scans at those slice values (a design's worst
     slice; the two designs' worst slices differ, first and last); resuming recomputes
     nothing, and a store made with other slices (or none) is refused."""
-    kw: dict = {"out": tmp_path, "workers": 2, "resolution": 16, "progress": False,
+    kw: dict = {"out": tmp_path, "workers": 2, "resolution": 24, "progress": False,
                 "metric": "free_radius"}
     ranges = [cc.Range("platform_b2", 1.6, 1.8, 2)]
     res = cc.sweep(SPEC, ranges, slices=SWEPT, **kw)
@@ -336,7 +336,7 @@ def test_sweep_of_slice_stacks_takes_each_designs_worst_slice(tmp_path):
     worst = []
     for r in res.records:
         mech.set_parameters({"platform_b2": r["params"]["platform_b2"]})
-        alone = {y: cc.scan(mech, hold=parse_holds([f"yaw={y!r}"], mech), resolution=16,
+        alone = {y: cc.scan(mech, hold=parse_holds([f"yaw={y!r}"], mech), resolution=24,
                             quiet=True).free_radius for y in (-0.4, -0.2, 0.0)}
         assert all(v is not None for v in alone.values())
         y_min = min(alone, key=lambda y: alone[y])

@@ -15,13 +15,38 @@ finite-difference test in ``tests/test_constraints.py`` runs over every register
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ClosedChainError
+
+
+@dataclass(frozen=True)
+class FrameBatch:
+    """One frame at K configurations: world placements and frame Jacobians.
+
+    Attributes:
+        p: Origins in the world, shape ``(K, 3)`` [m].
+        R: Orientations (world from frame), shape ``(K, 3, 3)``.
+        J: LOCAL_WORLD_ALIGNED frame Jacobians, shape ``(K, 6, nv)`` (rows: linear [m/s],
+            angular [rad/s]); ``None`` when only placements were computed.
+    """
+
+    p: np.ndarray
+    R: np.ndarray
+    J: np.ndarray | None = None
+
+
+def frame_batch(model: pin.Model, data: pin.Data, f: int, jacobian: bool) -> FrameBatch:
+    """Frame ``f`` at the one configuration ``data`` holds (joints placed; with ``jacobian``
+    after ``computeJointJacobians``), as a batch of one."""
+    M = pin.updateFramePlacement(model, data, f)
+    J = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)[None] if jacobian \
+        else None
+    return FrameBatch(M.translation[None], M.rotation[None], J)
 
 
 class UnknownLoopType(ClosedChainError):
@@ -38,8 +63,15 @@ class UnknownLoopType(ClosedChainError):
         super().__init__(f"unknown loop type {name!r}; valid: {', '.join(valid)}")
 
 
-class LoopType(ABC):
+class LoopType:
     """One kind of loop closure between frames A and B.
+
+    A type implements either the batched pair :meth:`residual_batch` / :meth:`evaluate_batch`
+    (numpy on the frames' placements and LOCAL_WORLD_ALIGNED Jacobians at K configurations:
+    the fast path of every tracer and classifier, ``batched = True``), or the one-configuration
+    pair :meth:`residual` / :meth:`evaluate` on Pinocchio's data (called once per
+    configuration). Each pair has a default in terms of the other where that is possible
+    (one formula per type).
 
     Class attributes:
         name: The spec's ``type`` value.
@@ -52,8 +84,27 @@ class LoopType(ABC):
     size: ClassVar[int]
     length_rows: ClassVar[tuple[int, ...]]
     summary: ClassVar[str]
+    #: The type implements the batched pair (set by :func:`register`).
+    batched: ClassVar[bool] = False
 
-    @abstractmethod
+    def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
+        """The residuals at K configurations, shape ``(K, size)`` [m, rad].
+
+        Args:
+            A: Frame A's placements (``J`` may be ``None``).
+            B: Frame B's placements.
+        """
+        raise NotImplementedError
+
+    def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals ``(K, size)`` and Jacobians ``(K, size, nv)`` at K configurations.
+
+        Args:
+            A: Frame A's placements and Jacobians.
+            B: Frame B's placements and Jacobians.
+        """
+        raise NotImplementedError
+
     def residual(self, model: pin.Model, data: pin.Data, a: int, b: int) -> np.ndarray:
         """The residual, shape ``(size,)`` [m, rad], after ``forwardKinematics``.
 
@@ -63,8 +114,9 @@ class LoopType(ABC):
             a: Frame index of A.
             b: Frame index of B.
         """
+        return self.residual_batch(frame_batch(model, data, a, False),
+                                   frame_batch(model, data, b, False))[0]
 
-    @abstractmethod
     def evaluate(self, model: pin.Model, data: pin.Data, a: int, b: int
                  ) -> tuple[np.ndarray, np.ndarray]:
         """Residual, shape ``(size,)``, and Jacobian, shape ``(size, nv)``, after
@@ -76,6 +128,9 @@ class LoopType(ABC):
             a: Frame index of A.
             b: Frame index of B.
         """
+        r, H = self.evaluate_batch(frame_batch(model, data, a, True),
+                                   frame_batch(model, data, b, True))
+        return r[0], H[0]
 
 
 def placements(model: pin.Model, data: pin.Data, a: int, b: int) -> tuple[pin.SE3, pin.SE3]:
@@ -95,6 +150,12 @@ _REGISTRY: dict[str, LoopType] = {}
 
 def register(cls: type[LoopType]) -> type[LoopType]:
     """Class decorator: make a loop type available under ``cls.name``."""
+    cls.batched = cls.evaluate_batch is not LoopType.evaluate_batch
+    if cls.batched != (cls.residual_batch is not LoopType.residual_batch) or (
+            not cls.batched and (cls.residual is LoopType.residual
+                                 or cls.evaluate is LoopType.evaluate)):
+        raise ValueError(f"loop type {cls.name!r}: implement residual_batch and "
+                         "evaluate_batch, or residual and evaluate")
     if cls.name in _REGISTRY:
         raise ValueError(f"loop type {cls.name!r} registered twice")
     if not all(0 <= r < cls.size for r in cls.length_rows):

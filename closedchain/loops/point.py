@@ -6,9 +6,8 @@ r = p_A − p_B (world) [m];  H = J_A,lin − J_B,lin (LOCAL_WORLD_ALIGNED frame
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from .base import LoopType, jacobians, placements, register
+from .base import FrameBatch, LoopType, register
 
 
 @register
@@ -18,11 +17,9 @@ class Point(LoopType):
     length_rows = (0, 1, 2)
     summary = "the two frame origins coincide (3 equations)"
 
-    def residual(self, model: pin.Model, data: pin.Data, a: int, b: int) -> np.ndarray:
-        oMa, oMb = placements(model, data, a, b)
-        return oMa.translation - oMb.translation
+    def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
+        return A.p - B.p
 
-    def evaluate(self, model: pin.Model, data: pin.Data, a: int, b: int
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        Ja, Jb = jacobians(model, data, a, b, pin.LOCAL_WORLD_ALIGNED)
-        return self.residual(model, data, a, b), Ja[:3] - Jb[:3]
+    def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
+        assert A.J is not None and B.J is not None
+        return A.p - B.p, A.J[:, :3] - B.J[:, :3]

@@ -7,14 +7,8 @@ r = (p_A − p_B, x_A·z_B, y_A·z_B); the angular rows' rates are (ω_A − ω_
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
-from .base import LoopType, jacobians, placements, register
-
-
-def _rows(oMa: pin.SE3, oMb: pin.SE3) -> np.ndarray:
-    Ra, zb = oMa.rotation, oMb.rotation[:, 2]
-    return np.concatenate([oMa.translation - oMb.translation, [Ra[:, 0] @ zb, Ra[:, 1] @ zb]])
+from .base import FrameBatch, LoopType, register
 
 
 @register
@@ -24,15 +18,14 @@ class Revolute(LoopType):
     length_rows = (0, 1, 2)
     summary = "origins coincide, z axes aligned (5 equations)"
 
-    def residual(self, model: pin.Model, data: pin.Data, a: int, b: int) -> np.ndarray:
-        return _rows(*placements(model, data, a, b))
+    def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
+        zb = B.R[:, :, 2]
+        return np.concatenate([A.p - B.p, np.einsum("kij,ki->kj", A.R[:, :, :2], zb)], axis=1)
 
-    def evaluate(self, model: pin.Model, data: pin.Data, a: int, b: int
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        oMa, oMb = placements(model, data, a, b)
-        Ja, Jb = jacobians(model, data, a, b, pin.LOCAL_WORLD_ALIGNED)
-        Ra, zb = oMa.rotation, oMb.rotation[:, 2]
-        dw = Ja[3:] - Jb[3:]
-        H = np.vstack([Ja[:3] - Jb[:3], np.cross(Ra[:, 0], zb) @ dw,
-                       np.cross(Ra[:, 1], zb) @ dw])
-        return _rows(oMa, oMb), H
+    def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
+        assert A.J is not None and B.J is not None
+        zb = B.R[:, :, 2]
+        dw = A.J[:, 3:] - B.J[:, 3:]
+        ax = np.cross(np.moveaxis(A.R[:, :, :2], 2, 1), zb[:, None, :])  # (K, 2, 3)
+        H = np.concatenate([A.J[:, :3] - B.J[:, :3], ax @ dw], axis=1)
+        return self.residual_batch(A, B), H

@@ -18,15 +18,38 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from .. import linalg
-from ..assembly import assemble, assemble_nominal
+from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import GenericRanks
 from ..constraints import kinematics_batch
-from ..continuation import Curve, Equations, LoopSystem, newton, tangent, trace
+from ..continuation import Curve, Equations, LoopSystem, newton_batch, tangent_batch, trace_many
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
 
 Limits = Callable[[np.ndarray], bool]
+
+
+class JointLimits:
+    """The mechanism's joint limits as a predicate on one configuration (``limits(q)``) and
+    on rows (``limits.batch(Q)``)."""
+
+    def __init__(self, mech: Mechanism) -> None:
+        self.mech = mech
+
+    def __call__(self, q: np.ndarray) -> bool:
+        return self.mech.in_limits(q)
+
+    def batch(self, Q: np.ndarray) -> np.ndarray:
+        return self.mech.in_limits_batch(Q)
+
+
+def _rows(limits: Limits | None) -> Callable[[np.ndarray], np.ndarray] | None:
+    """``limits`` on rows of configurations."""
+    if limits is None:
+        return None
+    batch = getattr(limits, "batch", None)
+    return batch if batch is not None else (
+        lambda Q: np.array([limits(q) for q in Q], dtype=bool))
 
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
@@ -66,43 +89,146 @@ class CoverBuilder:
         self.closed: dict[int, bool] = {}
         self.ends: dict[int, str] = {}
         self.n_curves = 0
+        self._group: list[int] = []  # per sample: the slice (group) of its curve
 
-    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "") -> None:
-        """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, and why its
+    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0
+            ) -> None:
+        """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, why its
         tracing ended (:attr:`closedchain.continuation.Curve.end`, ``"bwd/fwd"`` for a
-        curve traced both ways)."""
+        curve traced both ways) and its group (the slice it lies in)."""
         cid = self.n_curves
         self.n_curves += 1
         self.q += list(Q)
         self.frames += list(T)
         self.curve += [cid] * len(Q)
+        self._group += [group] * len(Q)
         self.closed[cid] = closed
         self.ends[cid] = end
 
-    def near(self, q: np.ndarray, radius: float, since: int = 0) -> bool:
-        """Whether a sample from index ``since`` on lies within ``radius`` of ``q``."""
-        if len(self.q) <= since:
-            return False
-        return bool(self.mech.distances(q, np.array(self.q[since:])).min() < radius)
+    def near(self, q: np.ndarray, radius: float, group: int | None = None) -> bool:
+        """Whether a sample (of ``group`` only, if given) lies within ``radius`` of ``q``."""
+        return bool(self.near_many(q[None], radius, None if group is None
+                                   else np.array([group]))[0])
+
+    def near_many(self, Q: np.ndarray, radius: float, groups: np.ndarray | None = None
+                  ) -> np.ndarray:
+        """:meth:`near` for each row of ``Q`` (with its group), shape ``(N,)`` bool."""
+        out = np.zeros(len(Q), dtype=bool)
+        if not self.q or not len(Q):
+            return out
+        S, G = np.array(self.q), np.array(self._group)
+        for i, q in enumerate(Q):
+            rows = S if groups is None else S[G == groups[i]]
+            out[i] = len(rows) > 0 and bool(self.mech.distances(q, rows).min() < radius)
+        return out
 
 
-def trace_both(mech: Mechanism, sysm: LoopSystem, q: np.ndarray, h: float,
-                limits: Limits | None) -> Curve:
-    """Trace the curve through q in both directions and join them into one ordered curve."""
-    t0 = tangent(sysm, q)
-    fwd = trace(sysm, q, t0, h=h, in_limits=limits)
-    if fwd.closed:
-        return fwd
-    bwd = trace(sysm, q, -t0, h=h, in_limits=limits)
-    out = Curve()
-    out.points = bwd.points[:0:-1] + fwd.points
-    out.tangents = [-t for t in bwd.tangents[:0:-1]] + fwd.tangents
-    out.end = f"{bwd.end}/{fwd.end}"
-    return out
+def _pairwise(mech: Mechanism, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Nondimensional joint-space distances between every row of ``A`` and of ``B``."""
+    if mech.scalar_joints:
+        a, b = mech.coordinates(A), mech.coordinates(B)
+        D = b[None, :, :] - a[:, None, :]
+        w = mech.angle_columns
+        D[:, :, w] = (D[:, :, w] + math.pi) % (2 * math.pi) - math.pi
+        D *= mech.v_scale
+        return np.sqrt(np.einsum("ijk,ijk->ij", D, D))
+    return np.array([mech.distances(a, B) for a in A]).reshape(len(A), len(B))
+
+
+def trace_seeds(mech: Mechanism, sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray,
+                h: float, limits: Limits | None) -> tuple[list[Curve | None], np.ndarray]:
+    """Trace the curves through the seeds ``Q`` (rows) in both directions, all in lock-step.
+
+    Two seeds of one group (slice) on the same curve trace it once: when a tracer passes
+    within 1.5 h of another seed of its group, along the same tangent line, the later seed
+    of the two is dropped. A seed's two tracers that meet head to head (a closed curve)
+    stop there and are joined into one closed curve.
+
+    Returns:
+        (per seed its curve, ordered from one end to the other, or ``None`` if dropped;
+        the dropped seeds' indices -- on a curve traced from an earlier seed, unless that
+        tracing stopped short of them: check them against the cover)
+    """
+    S = len(Q)
+    if not S:
+        return [], np.zeros(0, dtype=int)
+    T0 = tangent_batch(sysm, Q)
+    Z0 = np.repeat(Q, 2, axis=0)
+    Ts = np.empty((2 * S, T0.shape[1]))
+    Ts[0::2], Ts[1::2] = T0, -T0
+    live = np.ones(S, dtype=bool)
+    met = np.zeros(S, dtype=bool)
+    groups = np.asarray(groups)
+
+    def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
+             active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
+        ends: list[int] = []
+        # a seed's tracers: one closed alone, or the two met head to head
+        seed = A // 2
+        P = A ^ 1
+        pair = live[seed] & active[P] & (travelled[A] + travelled[P] > 4 * h) & (
+            np.einsum("ij,ij->i", T[A], T[P]) < -0.9)
+        if pair.any():
+            a, p = A[pair], P[pair]
+            hit = mech.row_distances(Z[a], Z[p]) < 1.25 * h
+            met[a[hit] // 2] = True
+            ends += a[hit].tolist() + p[hit].tolist()
+        for s_ in np.flatnonzero(live & (active[0::2] != active[1::2])).tolist():
+            f, b = 2 * s_, 2 * s_ + 1
+            if curves[f].closed or curves[b].closed:  # the other tracer would repeat it
+                ends.append(b if active[b] else f)
+        # absorption: a tracer passing another live seed of its group, along its line
+        cand = np.flatnonzero(live)
+        if len(cand) > 1:
+            D = _pairwise(mech, Z[A], Q[cand])
+            D[groups[seed][:, None] != groups[cand][None, :]] = np.inf
+            D[seed[:, None] == cand[None, :]] = np.inf
+            for r, c in zip(*np.nonzero(D < 1.5 * h), strict=True):
+                b = int(cand[c])
+                if abs(float(T[A[r]] @ T0[b])) <= 0.9:
+                    continue  # a crossing branch
+                loser = max(int(seed[r]), b)
+                if live[loser] and live[min(int(seed[r]), b)]:
+                    live[loser] = False
+                    ends += [2 * loser, 2 * loser + 1]
+        return [(np.array(ends, dtype=int), "absorbed")] if ends else []
+
+    curves = trace_many(sysm, Z0, Ts, h=h, in_limits=_rows(limits), hook=hook)
+    out: list[Curve | None] = []
+    for s_ in range(S):
+        fwd, bwd = curves[2 * s_], curves[2 * s_ + 1]
+        if not live[s_]:
+            out.append(None)
+            continue
+        if fwd.closed:
+            out.append(fwd)
+            continue
+        c = Curve()
+        c.points = bwd.points[:0:-1] + fwd.points
+        c.tangents = [-t for t in bwd.tangents[:0:-1]] + fwd.tangents
+        if met[s_]:  # joined head to head: trim the heads' overlap (they may have crossed)
+            fp, ft, bp, bt = list(fwd.points), list(fwd.tangents), list(bwd.points), \
+                list(bwd.tangents)
+            while len(fp) > 1 and len(bp) > 1 and float(
+                    sysm.diff(bp[-1], fp[-1]) @ ft[-1]) > 0:
+                fp.pop(), ft.pop()
+            while len(fp) > 1 and len(bp) > 1 and float(
+                    sysm.diff(fp[-1], bp[-1]) @ bt[-1]) > 0:
+                bp.pop(), bt.pop()
+            c.points = bp[:0:-1] + fp
+            c.tangents = [-t for t in bt[:0:-1]] + ft
+            c.closed, c.end = True, "closed"
+        elif bwd.closed:
+            c.points, c.tangents = c.points[:len(bwd.points)], c.tangents[:len(bwd.points)]
+            c.closed, c.end = True, "closed"
+        else:
+            c.end = f"{bwd.end}/{fwd.end}"
+        out.append(c)
+    return out, np.flatnonzero(~live)
 
 
 def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve,
-               held_v: np.ndarray | None, generic: GenericRanks) -> None:
+               held_v: np.ndarray | None, generic: GenericRanks, group: int = 0) -> None:
     """Add a traced curve to the cover with its continuously oriented tangent frames (of
     the C-space: on a held slice, bases of null(H) aligned from sample to sample)."""
     Q = np.array(curve.points)
@@ -111,7 +237,38 @@ def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve
         T = aligned_null_spaces(k.H, generic.constraint)
     else:
         T = tangent_frames(mech, sysm, curve, held_v, k.H, generic.constraint)
-    cov.add(Q, T, curve.closed, curve.end)
+    cov.add(Q, T, curve.closed, curve.end, group)
+
+
+def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: GenericRanks,
+                 seeds_: list[tuple[int, np.ndarray]], h: float, limits: Limits | None,
+                 held_v: np.ndarray | None,
+                 carry: Callable[[list[tuple[int, Curve]]], list[tuple[int, np.ndarray]]]
+                 | None = None, radius: float = 1.5) -> None:
+    """Trace every curve through the seeds ``(group, q)`` not already covered, in rounds
+    of lock-step tracing (:func:`trace_seeds`): a round's dropped seeds, and the seeds
+    ``carry`` makes from its new curves (the next slice's), are the next round's. A seed
+    within ``radius`` · h of a sample of its group is covered already."""
+    pending = seeds_
+    while pending:
+        G = np.array([g for g, _ in pending])
+        Q = np.array([q for _, q in pending])
+        keep = ~cov.near_many(Q, radius * h, G)
+        sel: list[int] = []
+        for i in np.flatnonzero(keep).tolist():  # one seed per spot
+            if not any(G[j] == G[i] and mech.distance(Q[i], Q[j]) < radius * h for j in sel):
+                sel.append(i)
+        if not sel:
+            return
+        curves, dropped = trace_seeds(mech, sysm, Q[sel], G[sel], h, limits)
+        new: list[tuple[int, Curve]] = []
+        for i, c in zip(sel, curves, strict=True):
+            if c is not None:
+                add_curve(cov, mech, sysm, c, held_v, generic, int(G[i]))
+                new.append((int(G[i]), c))
+        pending = [(int(G[sel[d]]), Q[sel[d]]) for d in dropped.tolist()]
+        if carry is not None:
+            pending += carry(new)
 
 
 def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
@@ -133,16 +290,26 @@ def seeds(mech: Mechanism, rng: np.random.Generator, n: int,
     """Assembled configurations from random guesses (the joints in ``hold``, by name, set and
     held; ``equations`` -- a slice's holds -- solved with the loops), inside the joint
     limits when ``limits`` is given."""
-    out = []
-    hold = hold or {}
-    for g in [*extra, *[mech.random_configuration(rng) for _ in range(n)]]:
-        if hold:
-            g = mech.q_from_values(hold, "scan", require_all=False, base=g)
-        res = assemble(mech, g, hold=list(hold), max_iter=60 if equations is None else 100,
-                       extra=equations)
-        if res.is_closed() and (limits is None or limits(res.q)):
-            out.append(res.q)
-    return out
+    guesses = [*extra, *[mech.random_configuration(rng) for _ in range(n)]]
+    return assemble_seeds(mech, guesses, dict(hold or {}), limits, equations)
+
+
+def assemble_seeds(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str, float],
+                   limits: Limits | None, equations: Equations | None = None,
+                   held: Sequence[str] = ()) -> list[np.ndarray]:
+    """The guesses (with ``hold``'s joints set, and they and ``held`` kept) assembled
+    together, those that close (inside the limits when given)."""
+    if not guesses:
+        return []
+    G = np.array([mech.q_from_values(hold, "scan", require_all=False, base=g) if hold else g
+                  for g in guesses])
+    Q, res = assemble_batch(mech, G, hold=[*hold, *held],
+                            max_iter=60 if equations is None else 100, extra=equations)
+    ok = res <= CLOSURE_TOL
+    lim = _rows(limits)
+    if lim is not None and ok.any():
+        ok[ok] = lim(Q[ok])
+    return list(Q[ok])
 
 
 def set_joint(mech: Mechanism, q: np.ndarray, name: str, value: float) -> np.ndarray:
@@ -179,8 +346,9 @@ def held_joint_seeds(mech: Mechanism, rng: np.random.Generator, limits: Limits |
             grid = np.linspace(-math.pi, math.pi, n, endpoint=False)
         else:
             grid = np.linspace(-2 * mech.length_scale, 2 * mech.length_scale, n)
-        for c in grid:
-            out += seeds(mech, rng, 1, {name: float(c)}, (), limits)
+        guesses = [set_joint(mech, mech.random_configuration(rng), name, float(c))
+                   for c in grid]
+        out += assemble_seeds(mech, guesses, {}, limits, held=[name])
     return out
 
 
@@ -198,9 +366,7 @@ def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     hold_rng = np.random.default_rng(rng.integers(2**63))
     if equations is None:
         pending += held_joint_seeds(mech, hold_rng, limits)
-    for q in pending:
-        if not cov.near(q, 1.5 * h):
-            add_curve(cov, mech, sysm, trace_both(mech, sysm, q, h, limits), None, generic)
+    cover_rounds(cov, mech, sysm, generic, [(0, q) for q in pending], h, limits, None)
     return cov
 
 
@@ -209,7 +375,12 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
                  fixed: Mapping[str, float] | None = None, equations: Equations | None = None
                  ) -> tuple[CoverBuilder, str]:
     """Mobility 2 (or a slice of mobility 2: ``fixed`` joint values and ``equations``
-    held): slices at a grid of one more joint, each traced on all its branches."""
+    held): slices at a grid of one more joint, each traced on all its branches.
+
+    Every slice is seeded from the nominal pose and ``n_seeds`` random guesses, and all
+    slices are traced together; then each slice's new curves seed the next slice (six
+    samples a curve, the slice joint moved on), until no slice gains a curve.
+    """
     fixed = dict(fixed or {})
     free = [j for j in mech.joints if j.nv == 1 and j.name not in fixed]
     slice_joint = next((j for j in free if j.actuated), free[0])
@@ -220,31 +391,54 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     held_v = np.array([slice_joint.idx_v])
     sysm = LoopSystem(mech, held_v, equations)
     cov = CoverBuilder(mech)
-    bar = progress_bar(n_slices, "scan: slices", "slice", quiet=quiet)
     nominal = assemble_nominal(mech).q
-    carry: list[np.ndarray] = [nominal]
-    for c in grid:
-        since = len(cov.q)
-        # on a held slice, a slice with nothing carried over is seeded from the nominal pose
-        # again: with several pose coordinates held random guesses rarely close, and one
-        # empty slice would leave every later one to them
-        start = [nominal] if equations is not None and not carry else carry
-        extra = [set_joint(mech, q, slice_joint.name, float(c)) for q in start]
-        found = seeds(mech, rng, n_seeds, {**fixed, slice_joint.name: float(c)}, extra, limits,
-                      equations)
-        new_carry = []
-        for q in found:
-            if cov.near(q, 1.5 * h, since):
-                continue
-            curve = trace_both(mech, sysm, q, h, limits)
-            add_curve(cov, mech, sysm, curve, held_v, generic)
-            new_carry += curve.points[:: max(1, len(curve.points) // 6)]
-        carry = new_carry
-        if bar is not None:
-            bar.update(1)
+    name = slice_joint.name
+    guesses: list[np.ndarray] = []
+    groups: list[int] = []
+    for k, c in enumerate(grid):
+        g = [set_joint(mech, nominal, name, float(c)),
+             *[set_joint(mech, mech.random_configuration(rng), name, float(c))
+               for _ in range(n_seeds)]]
+        guesses += g
+        groups += [k] * len(g)
+    start = _assembled(mech, guesses, groups, fixed, name, limits, equations)
+    bar = progress_bar(n_slices, "scan: slices", "slice", quiet=quiet)
+    done = np.zeros(n_slices, dtype=bool)
+
+    def carry(new: list[tuple[int, Curve]]) -> list[tuple[int, np.ndarray]]:
+        gs, qs = [], []
+        for k, c in new:
+            if k + 1 < n_slices:
+                for q in c.points[:: max(1, len(c.points) // 6)]:
+                    qs.append(set_joint(mech, q, name, float(grid[k + 1])))
+                    gs.append(k + 1)
+            if bar is not None and not done[k]:
+                done[k] = True
+                bar.update(1)
+        return _assembled(mech, qs, gs, fixed, name, limits, equations)
+
+    cover_rounds(cov, mech, sysm, generic, start, h, limits, held_v, carry)
     if bar is not None:
+        bar.update(int((~done).sum()))
         bar.close()
-    return cov, slice_joint.name
+    return cov, name
+
+
+def _assembled(mech: Mechanism, guesses: list[np.ndarray], groups: list[int],
+               fixed: Mapping[str, float], slice_joint: str, limits: Limits | None,
+               equations: Equations | None) -> list[tuple[int, np.ndarray]]:
+    """The guesses assembled with ``fixed`` and the slice joint held, with their groups."""
+    if not guesses:
+        return []
+    G = np.array([mech.q_from_values(fixed, "scan", require_all=False, base=g) if fixed
+                  else g for g in guesses])
+    Q, res = assemble_batch(mech, G, hold=[*fixed, slice_joint],
+                            max_iter=60 if equations is None else 100, extra=equations)
+    ok = res <= CLOSURE_TOL
+    lim = _rows(limits)
+    if lim is not None and ok.any():
+        ok[ok] = lim(Q[ok])
+    return [(groups[i], Q[i]) for i in np.flatnonzero(ok).tolist()]
 
 
 def cover_samples(mech: Mechanism, rng: np.random.Generator, n: int, limits: Limits | None,
@@ -272,18 +466,23 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
     """
     sysm = LoopSystem(mech)
     before = cov.n_curves
+    starts, origin = [], []
     for qs in points:
-        starts = [mech.integrate(qs, 2 * h * v / mech.v_scale)
-                  for v in tangent_cone(mech, qs, generic, tol=tol)]
-        starts += [mech.integrate(qs, 3 * h * v / mech.v_scale)
-                   for v in sphere_directions(mech, qs, generic, tol)]
-        for q0 in starts:
-            qn, _, ok = newton(sysm, q0)
-            if not ok or mech.distance(qs, qn) < 0.5 * h or (limits is not None
-                                                              and not limits(qn)):
-                continue  # back at the singular point itself, or outside the limits
-            if not cov.near(qn, 1.0 * h):
-                add_curve(cov, mech, sysm, trace_both(mech, sysm, qn, h, limits), None, generic)
+        s0 = [mech.integrate(qs, 2 * h * v / mech.v_scale)
+              for v in tangent_cone(mech, qs, generic, tol=tol)]
+        s0 += [mech.integrate(qs, 3 * h * v / mech.v_scale)
+               for v in sphere_directions(mech, qs, generic, tol)]
+        starts += s0
+        origin += [qs] * len(s0)
+    if not starts:
+        return 0
+    Qn, _, ok = newton_batch(sysm, np.array(starts))
+    ok &= mech.row_distances(np.array(origin), Qn) >= 0.5 * h  # not back at the point itself
+    lim = _rows(limits)
+    if lim is not None and ok.any():
+        ok[ok] = lim(Qn[ok])
+    cover_rounds(cov, mech, sysm, generic, [(0, q) for q in Qn[ok]], h, limits, None,
+                 radius=1.0)
     return cov.n_curves - before
 
 

@@ -18,6 +18,7 @@ from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
 from .cover import (
+    JointLimits,
     add_bifurcation_branches,
     branches_through,
     cover_curves,
@@ -85,7 +86,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
                 "mobility 1 or 2")
         eqs = HoldEquations(mech, hold)
     dim = ms if ms is not None else m
-    lim = (lambda q: mech.in_limits(q)) if limits else None
+    lim = JointLimits(mech) if limits else None
     R = resolution or (256 if dim == 1 else 48)
     h = 2 * math.pi / R
     slice_joint = None
