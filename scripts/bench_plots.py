@@ -26,7 +26,23 @@ unprofiled, 1.26 s the first call, + 0.52 s ``import matplotlib.pyplot``)::
     0.213  _draw (singular sets: one ``plot`` per segment between angle wraps)
     0.105  ee_poses (11 calls: the cover's outputs computed twice)
 
-Profile after: see ``git log`` of this file.
+Profile after (same machine and hour; 0.64–0.65 s per call, 0.66–0.67 s the first;
+``closedchain scan`` of the five-bar 9.4–9.5 s CPU against 10.0–10.2 s before and 8.1 s
+with ``--no-plots``)::
+
+    1.499  plot_all
+    1.146  savefig (4 calls)            -- of which Agg draw 0.98, PNG encode 0.16
+    0.330  Text.draw (185)              -- matplotlib 3.11 draws text glyph by glyph in
+                                           Python (~150 µs a glyph): titles, tick labels,
+                                           legends
+    0.253  ticks (axis._update_ticks)   -- 60 Tick objects built (3-D axes, the sheet, the
+                                           colour bar)
+    0.181  legends (3)
+    0.118  3-D grid lines
+    0.075  ee_poses (the cover's outputs, once)
+
+The target is not met: a bare 2-D picture (one line, a title, two axis labels, a one-entry
+legend) costs 85–95 ms here, so four of them already take 0.35 s; text is the largest part.
 """
 
 from __future__ import annotations
