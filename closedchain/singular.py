@@ -14,6 +14,14 @@ simple singular points, so Gauss–Newton converges quadratically onto the singu
 for mobility 2 their solution sets are the singular curves, traced by
 :mod:`closedchain.continuation`. Derivatives of H w (and J_e w) with respect to q are central
 differences of the exact Jacobians (error O(ε²) with ε = 1e-6).
+
+For the right forms on joints of one degree of freedom each (an abelian group: partial
+derivatives commute), ∂(H y)/∂q is one directional derivative, ∂(H y)/∂q_i = Σ_j y_j
+∂_i∂_j r = ∂_y H[:, i] (H is the derivative of the residual r), so the Jacobian costs three
+kinematics evaluations (q and q ⊕ ±εy) instead of 2·nv + 1; likewise the position rows of
+J_e (derivatives of the position). Angular rows of J_e (world angular velocities, not
+derivatives of any function of q) and other joints keep one central difference per
+coordinate (:meth:`ExtendedSystem.fd_jacobian` builds the full one for the tests).
 """
 
 from __future__ import annotations
@@ -34,7 +42,8 @@ FD_EPS = 1e-6
 class ExtendedSystem:
     """Loop equations plus a rank-loss condition; unknowns z = (q, y).
 
-    Its Jacobian needs 2·nv + 1 kinematics evaluations, so the tracer uses chord steps.
+    Its Jacobian needs 3 kinematics evaluations for the right forms on one-degree-of-freedom
+    joints, 2·nv + 1 otherwise; the tracer uses chord steps.
 
     Args:
         mech: The mechanism.
@@ -75,8 +84,16 @@ class ExtendedSystem:
             self.P = None
             self.ny = self.nv
         self.n = self.nv + self.ny
+        self._nq = mech.nq
+        #: rows of F: loops, rank-loss condition, normalisation, holds
+        c_rows = {"right": mech.nr + self.nm, "left": self.nv}.get(self.form, self.nv)
+        self._size = mech.nr + c_rows + 1 + (holds.size if holds is not None else 0)
         self._vs = mech.v_scale
         self._S = linalg.selection(mech.actuated_v, mech.nv)
+        #: ∂(H y)/∂q (and ∂(M y)/∂q) as the one directional derivative ∂_y [H; M]
+        self.directional = bool(
+            self.form == "right" and mech.scalar_joints
+            and (kind != "end_effector" or bool(np.all(mech.ee_rows < 3))))
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -99,24 +116,37 @@ class ExtendedSystem:
         return H.T @ (self.P @ y)
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        nq = self.mech.nq
-        return z[:nq], z[nq:]
+        return z[: self._nq], z[self._nq:]
 
     def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._evaluate(z, self.directional)
+
+    def fd_jacobian(self, z: np.ndarray) -> np.ndarray:
+        """The Jacobian with ∂c/∂q by one central difference per tangent coordinate, as for
+        any joints (what :meth:`evaluate`'s directional derivative must agree with)."""
+        return self._evaluate(z, False)[1]
+
+    def _evaluate(self, z: np.ndarray, directional: bool) -> tuple[np.ndarray, np.ndarray]:
         q, y = self.split(z)
         nv = self.nv
-        # the configuration and 2·nv finite-difference neighbours in one batch
-        Q = [q]
-        for i in range(nv):
-            e = np.zeros(nv)
-            e[i] = FD_EPS / self._vs[i]
-            Q += [self.mech.integrate(q, e), self.mech.integrate(q, -e)]
-        r, H, M = self._mats(np.array(Q))
-        c0 = self._cond(H[0], M[0], y)
-        dc_dq = np.empty((len(c0), nv))
-        for i in range(nv):
-            dc_dq[:, i] = (self._cond(H[1 + 2 * i], M[1 + 2 * i], y)
-                           - self._cond(H[2 + 2 * i], M[2 + 2 * i], y)) / (2 * FD_EPS)
+        if directional:  # the configuration and q ⊕ ±εy in one batch
+            e = FD_EPS * y / self._vs
+            r, H, M = self._mats(np.array([q, self.mech.integrate(q, e),
+                                           self.mech.integrate(q, -e)]))
+            c0 = self._cond(H[0], M[0], y)
+            dc_dq = np.vstack([H[1] - H[2], M[1] - M[2]]) / (2 * FD_EPS)
+        else:  # the configuration and 2·nv finite-difference neighbours in one batch
+            Q = [q]
+            for i in range(nv):
+                e = np.zeros(nv)
+                e[i] = FD_EPS / self._vs[i]
+                Q += [self.mech.integrate(q, e), self.mech.integrate(q, -e)]
+            r, H, M = self._mats(np.array(Q))
+            c0 = self._cond(H[0], M[0], y)
+            dc_dq = np.empty((len(c0), nv))
+            for i in range(nv):
+                dc_dq[:, i] = (self._cond(H[1 + 2 * i], M[1 + 2 * i], y)
+                               - self._cond(H[2 + 2 * i], M[2 + 2 * i], y)) / (2 * FD_EPS)
         if self.form == "right":
             dc_dy = np.vstack([H[0], M[0]])
             norm_y = y
@@ -126,21 +156,32 @@ class ExtendedSystem:
         else:
             dc_dy = H[0].T @ self.P
             norm_y = y
-        F = np.concatenate([r[0], c0, [0.5 * (norm_y @ norm_y - 1.0)]])
-        J = np.vstack([
-            np.hstack([H[0], np.zeros((len(r[0]), self.ny))]),
-            np.hstack([dc_dq, dc_dy]),
-            np.concatenate([np.zeros(nv), norm_y])[None],
-        ])
+        nr, nc = len(r[0]), len(c0)
+        F = np.empty(self._size)
+        J = np.zeros((self._size, self.n))
+        F[:nr], F[nr:nr + nc], F[nr + nc] = r[0], c0, 0.5 * (norm_y @ norm_y - 1.0)
+        J[:nr, :nv] = H[0]
+        J[nr:nr + nc, :nv] = dc_dq
+        J[nr:nr + nc, nv:] = dc_dy
+        J[nr + nc, nv:] = norm_y
         if self.holds is not None:
-            rh, Jh = self.holds.evaluate(q)
-            F = np.concatenate([F, rh])
-            J = np.vstack([J, np.hstack([Jh, np.zeros((len(rh), self.ny))])])
+            F[nr + nc + 1:], J[nr + nc + 1:, :nv] = self.holds.evaluate(q)
         return F, J
 
     def residual(self, z: np.ndarray) -> np.ndarray:
         q, y = self.split(z)
         r, H, Je = scaled_single(self.mech, q)
+        if self.form == "right":  # filled in place (the tracer's most frequent call)
+            nr = len(r)
+            F = np.empty(self._size)
+            F[:nr] = r
+            F[nr:2 * nr] = H @ y
+            k = 2 * nr + self.nm
+            F[2 * nr:k] = y[self.mech.actuated_v] if self.kind == "actuator" else Je @ y
+            F[k] = 0.5 * (y @ y - 1.0)
+            if self.holds is not None:  # scaled_single left q's placements in the workspace
+                F[k + 1:] = self.holds.residual(q, self.mech.workspace())
+            return F
         M = self._S if self.kind == "actuator" else (Je if self.kind == "end_effector" else
                                                       np.zeros((0, self.nv)))
         c = self._cond(H, M, y)

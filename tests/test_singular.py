@@ -1,0 +1,85 @@
+"""The extended systems' Jacobians against finite differences of their own residuals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import MODELS, spatial_urdf
+
+import closedchain as cc
+from closedchain.assembly import assemble_nominal
+from closedchain.classify import generic_ranks
+from closedchain.constraints import kinematics_batch
+from closedchain.linalg import row_space
+from closedchain.singular import ExtendedSystem
+
+
+def residual_fd(system: ExtendedSystem, z: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+    """Central differences of ``system.residual`` along each tangent coordinate (through
+    ``retract``): independent of how ``evaluate`` builds its Jacobian."""
+    cols = []
+    for k in range(system.n):
+        e = np.zeros(system.n)
+        e[k] = eps
+        cols.append((system.residual(system.retract(z, e))
+                     - system.residual(system.retract(z, -e))) / (2 * eps))
+    return np.column_stack(cols)
+
+
+def systems(mech: cc.Mechanism, kinds: tuple[str, ...]):
+    generic = generic_ranks(mech)
+    q = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q[None], scaled=True).H[0], generic.constraint)
+    rng = np.random.default_rng(1)
+    for kind in kinds:
+        system = ExtendedSystem(mech, kind, generic, P)
+        # a point near the loops, not on the singular set: the Jacobian is exact anywhere
+        z = system.retract(system.start(q), 0.05 * rng.normal(size=system.n))
+        yield kind, system, z
+
+
+@pytest.mark.parametrize("spec,kinds,directional", [
+    ("five_bar/five_bar.toml", ("actuator", "end_effector"), True),
+    ("five_bar/five_bar.toml", ("configuration_space",), False),
+    ("three_rpr/three_rpr.toml", ("actuator",), True),
+    ("three_rpr/three_rpr.toml", ("end_effector",), False),  # an angular output (rz)
+    ("slider_crank/slider_crank.toml", ("actuator", "configuration_space"), None),
+])
+def test_jacobian_matches_finite_differences(spec, kinds, directional):
+    mech = cc.load(MODELS / spec)
+    for kind, system, z in systems(mech, kinds):
+        if directional is not None:
+            assert system.directional is directional, kind
+        F, J = system.evaluate(z)
+        assert np.allclose(F, system.residual(z), atol=1e-12)
+        Jfd = residual_fd(system, z)
+        assert np.abs(J - Jfd).max() < 1e-7 * max(1.0, np.abs(Jfd).max()), kind
+        assert np.abs(J - system.fd_jacobian(z)).max() < 1e-7, kind
+
+
+@pytest.mark.parametrize("loop,actuated,outputs,directional", [
+    ("weld", ["aj0", "bj0"], None, {"actuator": True, "end_effector": False}),
+    ("revolute", ["aj0", "bj0", "aj1"], ["x", "y", "z"],
+     {"actuator": True, "end_effector": True}),
+    ("point", ["aj0", "bj0"], None, {"actuator": False, "end_effector": False}),
+])
+def test_jacobian_matches_finite_differences_spatial(tmp_path, loop, actuated, outputs,
+                                                     directional):
+    """A spatial chain (revolute, prismatic, continuous joints) with each loop type: the
+    directional derivative holds for every loop type's H (the derivative of its residual),
+    not only for point loops, and for the position rows of J_e."""
+    (tmp_path / "spatial.urdf").write_text(spatial_urdf(np.random.default_rng(0)))
+    (tmp_path / "spatial.toml").write_text(
+        'name = "spatial"\nurdf = "spatial.urdf"\n[[loops]]\nname = "cut"\n'
+        f'frames = ["a_tip", "b_tip"]\ntype = "{loop}"\n'
+        f'[actuation]\njoints = {json.dumps(actuated)}\n'
+        '[end_effector]\nframe = "a2"\n'
+        + (f"outputs = {json.dumps(outputs)}\n" if outputs else ""))
+    mech = cc.load(tmp_path / "spatial.toml")
+    for kind, system, z in systems(mech, ("actuator", "end_effector")):
+        assert system.directional is directional[kind], kind
+        J = system.evaluate(z)[1]
+        Jfd = residual_fd(system, z)
+        assert np.abs(J - Jfd).max() < 1e-7 * max(1.0, np.abs(Jfd).max()), (loop, kind)
