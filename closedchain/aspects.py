@@ -74,14 +74,20 @@ def actuator_values(mech: Mechanism, generic: GenericRanks, P: np.ndarray, Q: np
     Returns:
         ``(det, sigma)``, each of shape ``(N,)``.
     """
-    Q = np.atleast_2d(Q)
-    k = kinematics_batch(mech, Q, scaled=True)
-    PH = np.einsum("ri,nij->nrj", P.T, k.H)
+    return actuator_values_of(mech, generic, P, kinematics_batch(mech, np.atleast_2d(Q),
+                                                                  scaled=True).H)
+
+
+def actuator_values_of(mech: Mechanism, generic: GenericRanks, P: np.ndarray, H: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`actuator_values` from the configurations' nondimensional constraint
+    Jacobians ``H`` (shape ``(N, nr, nv)``; computed already by the scan's detection)."""
+    PH = np.einsum("ri,nij->nrj", P.T, H)
     S = np.zeros((len(mech.actuated_v), mech.nv))
     S[np.arange(len(mech.actuated_v)), mech.actuated_v] = 1.0
-    M = np.concatenate([PH, np.broadcast_to(S, (len(Q), *S.shape))], axis=1)
-    det = np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(Q), np.nan)
-    vt = np.linalg.svd(k.H, full_matrices=True)[2]
+    M = np.concatenate([PH, np.broadcast_to(S, (len(H), *S.shape))], axis=1)
+    det = np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(H), np.nan)
+    vt = np.linalg.svd(H, full_matrices=True)[2]
     T = linalg.null_space(vt, generic.constraint)
     sA = np.linalg.svd(T[:, mech.actuated_v, :], compute_uv=False)
     return det, linalg.relative_sigma(sA, T.shape[2], 1.0)
@@ -291,8 +297,8 @@ def singular_points(mech: Mechanism, result: ScanResult) -> np.ndarray:
     return np.array(pts) if pts else np.zeros((0, mech.nq))
 
 
-def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None
-                 ) -> AspectGraph:
+def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, *,
+                 H: np.ndarray | None = None) -> AspectGraph:
     """The aspects of the C-space (or held slice) that ``result`` scanned, on its cover.
 
     Args:
@@ -300,6 +306,9 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None
         result: A scan of it (with its cover: a :func:`closedchain.scan` result, not one
             read back from ``scan.json``, whose cover holds a summary only).
         tol: Relative singular-value tolerance (default: the scan's).
+        H: The nondimensional constraint Jacobians at the cover's samples, shape
+            ``(n, nr, nv)``, if the caller has them (the scan's detection does); else
+            computed.
 
     Raises:
         StaleError: ``result`` was scanned before the mechanism's parameters changed.
@@ -315,7 +324,9 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None
         return AspectGraph(None, none, (), none, reason, empty, np.zeros(0, bool),
                            np.zeros(n), np.zeros(n), cov.step)
     tol = float(result.options.get("tol", DEFAULT_TOL)) if tol is None else tol
-    det, sigma = actuator_values(mech, result.generic, result.row_space, Q)
+    det, sigma = actuator_values(mech, result.generic, result.row_space, Q) \
+        if H is None or len(H) != n else \
+        actuator_values_of(mech, result.generic, result.row_space, H)
     curve = np.asarray(cov.curve)
     along = []
     for cid in np.unique(curve).tolist():
@@ -513,6 +524,9 @@ def connect(mech: Mechanism, result: ScanResult, q_from: np.ndarray, q_to: np.nd
         q_to: The goal.
         graph: The aspect graph of ``result`` (built if not given).
         tol: Relative singular-value tolerance (default: the scan's).
+        H: The nondimensional constraint Jacobians at the cover's samples, shape
+            ``(n, nr, nv)``, if the caller has them (the scan's detection does); else
+            computed.
         where: How to name the two configurations in messages.
 
     Raises:

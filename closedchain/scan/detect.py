@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
 from .. import linalg
+from ..angles import wrap_angle
 from ..assembly import assemble
 from ..classify import TYPES, Classification, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
@@ -39,6 +41,13 @@ MIN_RUN = 3
 def sigmas(mech: Mechanism, generic: GenericRanks, Q: np.ndarray, T: np.ndarray | None
             ) -> dict[str, np.ndarray]:
     """σ_min (relative) of H, S_a T and J_e T, and signed determinants where square."""
+    return sigmas_and_jacobians(mech, generic, Q, T)[0]
+
+
+def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
+                         T: np.ndarray | None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """:func:`sigmas`, and the nondimensional constraint Jacobians H at the samples, shape
+    ``(N, nr, nv)`` (for the aspect graph: the kinematics once)."""
     k = kinematics_batch(mech, Q, scaled=True)
     sH = np.linalg.svd(k.H, compute_uv=False)
     rg = generic.constraint
@@ -64,7 +73,7 @@ def sigmas(mech: Mechanism, generic: GenericRanks, Q: np.ndarray, T: np.ndarray 
             out["end_effector_det"] = np.linalg.det(B)
         if len(mech.actuated_v) >= m:
             out["manipulability"] = linalg.manipulability_volume(T[:, mech.actuated_v, :], B, re)
-    return out
+    return out, k.H
 
 
 def candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[int, bool]
@@ -120,19 +129,49 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
                holds: Equations | None = None) -> list[tuple[str, np.ndarray]]:
     """Refine detections, smallest σ first; a detection within ``radius`` of a refined point
     of its kind is the same crossing seen from a neighbouring sample and is skipped."""
-    order = sorted(set(cands), key=lambda c: sig[c[0]][c[1]])
-    done: dict[str, list[np.ndarray]] = {k: [] for k in TYPES}
-    seeds: dict[str, list[np.ndarray]] = {k: [] for k in TYPES}
-    for kind, i in order:
-        if seeds[kind] and mech.distances(Q[i], np.array(seeds[kind])).min() < radius:
-            continue
-        qr = refine(mech, generic, kind, Q[i], P, holds)
-        if qr is None:
-            continue
-        seeds[kind].append(Q[i])
-        if not done[kind] or mech.distances(qr, np.array(done[kind])).min() >= 1e-6:
-            done[kind].append(qr)
-    return [(k, q) for k in TYPES for q in done[k]]
+    return list(Refinements(mech, generic, cands, Q, sig, P, radius, holds))
+
+
+class Refinements:
+    """The refined detections of :func:`refine_all`, in its order (by type in
+    :data:`~closedchain.classify.TYPES` order, then smallest σ first), refined one at a time
+    as they are taken, so that a consumer that already holds the set a detection lies on
+    (:func:`singular_sets`: a traced curve) can pass it over unrefined (:meth:`take`)."""
+
+    def __init__(self, mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
+                 Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float,
+                 holds: Equations | None = None) -> None:
+        self.mech, self.generic, self.Q, self.sig, self.P = mech, generic, Q, sig, P
+        self.radius, self.holds = radius, holds
+        self.cands = set(cands)
+
+    def __iter__(self) -> Iterator[tuple[str, np.ndarray]]:
+        return self.take()
+
+    def take(self, known: Callable[[str, np.ndarray], bool] | None = None
+             ) -> Iterator[tuple[str, np.ndarray]]:
+        """``(type, refined configuration)``, each new to 1e-6 among its type's; a detection
+        whose cover sample ``known(type, sample)`` says lies on a set found already is not
+        refined (and, as a refined one, hides its neighbours within the radius)."""
+        mech, Q = self.mech, self.Q
+        for kind in TYPES:  # the types are independent: their seeds and results apart
+            order = sorted((c for c in self.cands if c[0] == kind),
+                           key=lambda c: self.sig[c[0]][c[1]])
+            done: list[np.ndarray] = []
+            seeds: list[np.ndarray] = []
+            for _, i in order:
+                if seeds and mech.distances(Q[i], np.array(seeds)).min() < self.radius:
+                    continue
+                if known is not None and known(kind, Q[i]):
+                    seeds.append(Q[i])
+                    continue
+                qr = refine(mech, self.generic, kind, Q[i], self.P, self.holds)
+                if qr is None:
+                    continue
+                seeds.append(Q[i])
+                if not done or mech.distances(qr, np.array(done)).min() >= 1e-6:
+                    done.append(qr)
+                    yield kind, qr
 
 
 def trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray,
@@ -227,8 +266,20 @@ def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarra
             votes[classify_batch(mech, Bq[i:i + 1], generic, tol=tol,
                                  closure_tol=1e-9)[0].actuator_singularity] += 1
         sub = votes.most_common(1)[0][0]
-    return SingularBranch(types, sub, ga, tuple(mech.q_to_values(q) for q in Bq), closed,
-                          kind, Bq, source, ends)
+    return SingularBranch(types, sub, ga, values_of_rows(mech, Bq), closed, kind, Bq, source,
+                          ends)
+
+
+def values_of_rows(mech: Mechanism, Q: np.ndarray) -> tuple[dict[str, Any], ...]:
+    """:meth:`Mechanism.q_to_values` of each row of ``Q``, vectorised where every joint has
+    one degree of freedom (the same wrapping, :func:`closedchain.angles.wrap_angle`)."""
+    if not mech.scalar_joints or not len(Q):
+        return tuple(mech.q_to_values(q) for q in Q)
+    X = mech.coordinates(Q, wrapped=True)
+    cont = [c for c, j in enumerate(mech.joints) if j.kind == "continuous"]
+    X[:, cont] = wrap_angle(X[:, cont])
+    names = [j.name for j in mech.joints]
+    return tuple(dict(zip(names, row, strict=True)) for row in X.tolist())
 
 
 def nearest_on_branch(mech: Mechanism, result: ScanResult, branch: SingularBranch,
@@ -255,7 +306,8 @@ def nearest_on_branch(mech: Mechanism, result: ScanResult, branch: SingularBranc
     return system.config(z)
 
 
-def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, np.ndarray]],
+def singular_sets(mech: Mechanism, generic: GenericRanks,
+                  refined: Iterable[tuple[str, np.ndarray]],
                   P: np.ndarray, h: float, limits: Limits | None, tol: float,
                   known: list[SingularBranch] | None = None, *, dimension: int,
                   holds: Equations | None = None
@@ -267,7 +319,9 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
     Args:
         mech: The mechanism.
         generic: Its generic ranks.
-        refined: ``(type, configuration)`` from :func:`refine_all`.
+        refined: ``(type, configuration)`` from :func:`refine_all`, or the
+            :class:`Refinements` themselves: with ``dimension`` 2 a detection on a branch
+            traced already is then not refined at all.
         P: Generic row-space basis of H.
         h: Continuation step (nondimensional).
         limits: Joint-limit predicate, or ``None``.
@@ -281,23 +335,28 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
     Returns:
         The points, and the branches (``known`` first).
     """
-    confirmed: list[tuple[str, np.ndarray, Classification]] = []
-    if refined:
-        cls = classify_batch(mech, np.array([q for _, q in refined]), generic, tol=tol,
-                             closure_tol=1e-9)
-        confirmed = [(kind, q, c) for (kind, q), c in zip(refined, cls, strict=True)
-                     if kind in c.types]
     points: list[SingularPoint] = []
     branches: list[SingularBranch] = list(known or [])
     seen: list[np.ndarray] = []
+
+    def on_branch(kind: str, q: np.ndarray, radius: float) -> bool:
+        return any(b.traced == kind and min_distance(mech, q, b.q) < radius for b in branches)
+
+    confirmed: Iterable[tuple[str, np.ndarray, Classification]]
+    if isinstance(refined, Refinements) and dimension == 2:
+        # refined as they come: a detection whose cover sample is within h of a branch of
+        # its type (its refinement within 2h, below) is that branch and is not refined
+        confirmed = _confirmed(mech, generic, refined.take(
+            lambda kind, q: on_branch(kind, q, h)), tol)
+    else:
+        confirmed = _confirmed_batch(mech, generic, list(refined), tol)
     for kind, q, c in confirmed:
         if limits is not None and not limits(q):
             continue  # refined onto the singular set outside the joint limits
         # a detection the classifier finds C-space singular (an actuator detection on a
         # C-space singular curve, say) is on the C-space singular set: traced as that
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
-        if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
-               for b in branches):
+        if on_branch(trace_kind, q, 2 * h):
             continue  # on a singular curve found already
         if dimension == 2:
             Bq, closed, ends = trace_singular(mech, generic, trace_kind, q, P, h, limits,
@@ -311,6 +370,28 @@ def singular_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[st
         seen.append(q)
         points.append(SingularPoint(c))
     return points, branches
+
+
+def _confirmed_batch(mech: Mechanism, generic: GenericRanks,
+                     refined: list[tuple[str, np.ndarray]], tol: float
+                     ) -> list[tuple[str, np.ndarray, Classification]]:
+    """The refined detections the classifier confirms (one batch)."""
+    if not refined:
+        return []
+    cls = classify_batch(mech, np.array([q for _, q in refined]), generic, tol=tol,
+                         closure_tol=1e-9)
+    return [(kind, q, c) for (kind, q), c in zip(refined, cls, strict=True)
+            if kind in c.types]
+
+
+def _confirmed(mech: Mechanism, generic: GenericRanks,
+               refined: Iterable[tuple[str, np.ndarray]], tol: float
+               ) -> Iterator[tuple[str, np.ndarray, Classification]]:
+    """The refined detections the classifier confirms, one at a time."""
+    for kind, q in refined:
+        c = classify_batch(mech, q[None], generic, tol=tol, closure_tol=1e-9)[0]
+        if kind in c.types:
+            yield kind, q, c
 
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -26,12 +26,13 @@ from .cover import (
 )
 from .detect import (
     MINIMUM_THRESHOLD,
+    Refinements,
     candidates,
     free_radius,
     make_branch,
     min_distance,
     refine_all,
-    sigmas,
+    sigmas_and_jacobians,
     singular_runs,
     singular_sets,
 )
@@ -110,18 +111,20 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     switched: list[np.ndarray] = []
     for _ in range(MAX_ROUNDS):
         Q = np.array(cov.q)
-        sig = sigmas(mech, generic, Q, np.array(cov.frames) if method == "continuation"
-                     else None)
+        sig, H = sigmas_and_jacobians(mech, generic, Q, np.array(cov.frames)
+                                      if method == "continuation" else None)
         runs = singular_runs(sig, np.array(cov.curve), cov.closed, tol) \
             if method == "continuation" else []
         along = {(kind, i) for kind, idx, _ in runs for i in idx.tolist()}
         cands = candidates(sig, np.array(cov.curve), cov.closed) if method == "continuation" \
             else [(kind, i) for kind in TYPES if kind in sig
                   for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0].tolist()]
-        refined = refine_all(mech, generic, [c for c in cands if c not in along], Q, sig, P,
-                             2 * h, eqs)
-        if m != 1 or hold:
+        todo = [c for c in cands if c not in along]
+        if m != 1 or hold:  # refined as singular_sets takes them (some not at all)
+            refined: Iterable[tuple[str, np.ndarray]] = Refinements(
+                mech, generic, todo, Q, sig, P, 2 * h, eqs)
             break
+        refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs)
         new = [q for kind, q in refined if kind == "configuration_space"
                and (not switched or min_distance(mech, q, np.array(switched)) > 0.5 * h)]
         switched += new
@@ -129,7 +132,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             break
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
         Q = np.array(cov.q)
-        sig = sigmas(mech, generic, Q, np.array(cov.frames))
+        sig, H = sigmas_and_jacobians(mech, generic, Q, np.array(cov.frames))
 
     known = [make_branch(mech, generic, kind, Q[idx], closed, tol, source="cover")
              for kind, idx, closed in runs]
@@ -149,7 +152,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                         nearest_distances(mech, nominal, points, branches), options, P,
                         hold=tuple(hold), slice_mobility=ms, free_radius=radius)
-    graph = aspect_graph(mech, result, tol)
+    graph = aspect_graph(mech, result, tol, H=H)
     return replace(result, aspects=graph.count, aspects_note=graph.reason)
 
 
