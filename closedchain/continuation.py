@@ -472,6 +472,107 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
     return curves
 
 
+#: See :func:`trace_pairs`'s ``drop``.
+Drop = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], list[int]]
+
+
+def trace_pairs(system: System | BatchSystem, Z0: np.ndarray, *, h: float,
+                max_points: int = 20000,
+                in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
+                tol: float = 1e-12, drop: Drop | None = None) -> list[Curve | None]:
+    """Trace the curve through each row of ``Z0`` both ways, all in lock-step, and join each
+    row's two halves into one ordered curve.
+
+    A row's two tracers that meet head to head (having gone more than 4 h together, within
+    1.25 h and moving opposite ways) have closed the curve: they stop there and the overlap
+    of their last steps is trimmed; a tracer that closes alone stops the other.
+
+    Args:
+        system: The equations.
+        Z0: Solutions, shape ``(S, nz)``.
+        h: Step length (nondimensional joint space).
+        max_points: Sample limit per tracer.
+        in_limits: Optional predicate on rows of configurations.
+        tol: Corrector tolerance.
+        drop: Called after every lock-step with the tracers just advanced (indices ``2s``,
+            ``2s + 1`` for row s), every tracer's sample and tangent, and which rows are
+            still wanted; returns rows to give up (their curves are ``None``).
+
+    Returns:
+        Per row its curve (``end`` ``"closed"`` or ``"<backward end>/<forward end>"``), or
+        ``None`` where ``drop`` gave it up.
+    """
+    bs = as_batch(system)
+    Z0 = np.array(Z0, dtype=float)
+    S = len(Z0)
+    if not S:
+        return []
+    T0 = tangent_batch(bs, Z0)
+    Zs = np.repeat(Z0, 2, axis=0)
+    Ts = np.empty((2 * S, T0.shape[1]))
+    Ts[0::2], Ts[1::2] = T0, -T0
+    live = np.ones(S, dtype=bool)
+    met = np.zeros(S, dtype=bool)
+
+    def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
+             active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
+        ends: list[int] = []
+        P = A ^ 1
+        Tq = bs.q_part_batch(T)
+        pair = live[A // 2] & active[P] & (travelled[A] + travelled[P] > 4 * h) & (
+            np.einsum("ij,ij->i", Tq[A], Tq[P]) < -0.9 * _norms(Tq[A]) * _norms(Tq[P]))
+        if pair.any():
+            a, p = A[pair], P[pair]
+            hit = _norms(bs.q_part_batch(bs.diff_batch(Z[a], Z[p]))) < 1.25 * h
+            met[a[hit] // 2] = True
+            ends += a[hit].tolist() + p[hit].tolist()
+        for s_ in np.flatnonzero(live & (active[0::2] != active[1::2])).tolist():
+            f, b = 2 * s_, 2 * s_ + 1
+            if curves[f].closed or curves[b].closed:  # the other tracer would repeat it
+                ends.append(b if active[b] else f)
+        if drop is not None:
+            for s_ in drop(A, Z, T, live):
+                if live[s_]:
+                    live[s_] = False
+                    ends += [2 * s_, 2 * s_ + 1]
+        return [(np.array(ends, dtype=int), "absorbed")] if ends else []
+
+    curves = trace_many(bs, Zs, Ts, h=h, max_points=max_points, in_limits=in_limits, tol=tol,
+                        hook=hook)
+    out: list[Curve | None] = []
+    for s_ in range(S):
+        fwd, bwd = curves[2 * s_], curves[2 * s_ + 1]
+        if not live[s_]:
+            out.append(None)
+        elif fwd.closed:
+            out.append(fwd)
+        elif bwd.closed:
+            c = Curve()
+            c.points, c.tangents = bwd.points[::-1], [-t for t in bwd.tangents[::-1]]
+            c.closed, c.end = True, "closed"
+            out.append(c)
+        else:
+            fp, ft, bp, bt = (list(fwd.points), list(fwd.tangents), list(bwd.points),
+                              list(bwd.tangents))
+            if met[s_]:  # trim the heads' overlap (they may have crossed in the last step)
+                def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> bool:
+                    d = bs.q_part_batch(bs.diff_batch(z0[None], z1[None]))[0]
+                    return float(d @ bs.q_part_batch(t1[None])[0]) > 0
+                while len(fp) > 1 and len(bp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):
+                    fp.pop(), ft.pop()
+                while len(fp) > 1 and len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):
+                    bp.pop(), bt.pop()
+            c = Curve()
+            c.points = bp[:0:-1] + fp
+            c.tangents = [-t for t in bt[:0:-1]] + ft
+            if met[s_]:
+                c.closed, c.end = True, "closed"
+            else:
+                c.end = f"{bwd.end}/{fwd.end}"
+            out.append(c)
+    return out
+
+
 #: Samples just behind the tracer that :func:`_rejoined` ignores.
 _RECENT = 8
 
@@ -577,7 +678,7 @@ class LoopSystem:
         k = kinematics_batch(self.mech, Z, scaled=True)
         r, H = k.residual, k.H
         if self.extra is not None:
-            rh, Jh = _extra_evaluate(self.extra, Z, k.end_effector)
+            rh, Jh = extra_evaluate(self.extra, Z, k.end_effector)
             r, H = np.concatenate([r, rh], axis=1), np.concatenate([H, Jh], axis=1)
         return r, H[:, :, self.free]
 
@@ -585,7 +686,7 @@ class LoopSystem:
         r, ee = residual_batch(self.mech, Z)
         if self.extra is None:
             return r
-        return np.concatenate([r, _extra_residual(self.extra, Z, ee)], axis=1)
+        return np.concatenate([r, extra_residual(self.extra, Z, ee)], axis=1)
 
     def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
         V = np.zeros((len(Z), self.mech.nv))
@@ -634,7 +735,7 @@ class LoopSystem:
         return v
 
 
-def _extra_evaluate(extra: Equations, Z: np.ndarray, ee: FrameBatch | None
+def extra_evaluate(extra: Equations, Z: np.ndarray, ee: FrameBatch | None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Extra equations' residuals and Jacobians at the rows of ``Z`` (batched where the
     equations are, e.g. :class:`closedchain.holds.HoldEquations`)."""
@@ -645,7 +746,8 @@ def _extra_evaluate(extra: Equations, Z: np.ndarray, ee: FrameBatch | None
     return np.array([r for r, _ in out]), np.array([J for _, J in out])
 
 
-def _extra_residual(extra: Equations, Z: np.ndarray, ee: FrameBatch | None) -> np.ndarray:
+def extra_residual(extra: Equations, Z: np.ndarray, ee: FrameBatch | None) -> np.ndarray:
+    """Extra equations' residuals at the rows of ``Z`` (batched where they are)."""
     fn = getattr(extra, "residual_batch", None)
     if fn is not None:
         return fn(Z, ee)

@@ -31,8 +31,9 @@ import numpy as np
 from . import linalg
 from .classify import GenericRanks
 from .constraints import kinematics_batch, scaled_single
-from .continuation import Equations
+from .continuation import Equations, extra_evaluate, extra_residual
 from .linalg import row_space
+from .loops.base import FrameBatch
 from .mechanism import Mechanism
 from .second_order import polarize, quadratic_zeros, second_derivative
 
@@ -61,7 +62,6 @@ class ExtendedSystem:
         m = generic.mobility
         na, nout = len(mech.actuated_v), len(mech.outputs)
         self.nv = mech.nv
-        self.cheap_jacobian = False
         self.normal_equations = False
         if kind == "actuator":
             self.form = "right" if na >= m else "left"
@@ -94,6 +94,9 @@ class ExtendedSystem:
         self.directional = bool(
             self.form == "right" and mech.scalar_joints
             and (kind != "end_effector" or bool(np.all(mech.ee_rows < 3))))
+        #: With the directional derivative a Jacobian costs three kinematics: the corrector
+        #: takes it at its start (else the chord reuses the last accepted point's).
+        self.cheap_jacobian = self.directional
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -212,7 +215,89 @@ class ExtendedSystem:
     def config(self, z: np.ndarray) -> np.ndarray:
         return self.split(z)[0]
 
+    # ------------------------------------------------------------------ batched
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`evaluate` on rows: one kinematics pass for every row and its two
+        directional neighbours (other forms: row by row)."""
+        if not self.directional:
+            out = [self._evaluate(z, False) for z in Z]
+            return np.array([f for f, _ in out]), np.array([j for _, j in out])
+        K, nq, nv = len(Z), self._nq, self.nv
+        Q, Y = Z[:, :nq], Z[:, nq:]
+        E = FD_EPS * Y / self._vs
+        k = kinematics_batch(self.mech, np.concatenate([
+            Q, self.mech.integrate_batch(Q, E), self.mech.integrate_batch(Q, -E)]),
+            scaled=True)
+        H = k.H
+        M = (k.J_e if self.kind == "end_effector"
+             else np.broadcast_to(self._S, (3 * K, *self._S.shape)))
+        H0, M0 = H[:K], M[:K]
+        nr = self.mech.nr
+        nc = nr + self.nm
+        F = np.empty((K, self._size))
+        J = np.zeros((K, self._size, self.n))
+        F[:, :nr] = k.residual[:K]
+        F[:, nr:2 * nr] = np.einsum("kij,kj->ki", H0, Y)
+        F[:, 2 * nr:nr + nc] = np.einsum("kij,kj->ki", M0, Y)
+        F[:, nr + nc] = 0.5 * (np.einsum("ij,ij->i", Y, Y) - 1.0)
+        J[:, :nr, :nv] = H0
+        J[:, nr:2 * nr, :nv] = (H[K:2 * K] - H[2 * K:]) / (2 * FD_EPS)
+        J[:, 2 * nr:nr + nc, :nv] = (M[K:2 * K] - M[2 * K:]) / (2 * FD_EPS)
+        J[:, nr:2 * nr, nv:] = H0
+        J[:, 2 * nr:nr + nc, nv:] = M0
+        J[:, nr + nc, nv:] = Y
+        if self.holds is not None:
+            ee = k.end_effector
+            ee0 = None if ee is None else FrameBatch(ee.p[:K], ee.R[:K],
+                                                     None if ee.J is None else ee.J[:K])
+            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(self.holds, Q, ee0)
+        return F, J
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        """:meth:`residual` on rows (the right forms in one kinematics pass)."""
+        if self.form != "right":
+            return np.array([self.residual(z) for z in Z])
+        K, nq = len(Z), self._nq
+        Q, Y = Z[:, :nq], Z[:, nq:]
+        k = kinematics_batch(self.mech, Q, scaled=True)
+        nr = self.mech.nr
+        F = np.empty((K, self._size))
+        F[:, :nr] = k.residual
+        F[:, nr:2 * nr] = np.einsum("kij,kj->ki", k.H, Y)
+        j = 2 * nr + self.nm
+        F[:, 2 * nr:j] = Y[:, self.mech.actuated_v] if self.kind == "actuator" \
+            else np.einsum("kij,kj->ki", k.J_e, Y)
+        F[:, j] = 0.5 * (np.einsum("ij,ij->i", Y, Y) - 1.0)
+        if self.holds is not None:
+            F[:, j + 1:] = extra_residual(self.holds, Q, k.end_effector)
+        return F
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        nq, nv = self._nq, self.nv
+        return np.concatenate([self.mech.integrate_batch(Z[:, :nq], dZ[:, :nv] / self._vs),
+                               Z[:, nq:] + dZ[:, nv:]], axis=1)
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        nq = self._nq
+        return np.concatenate([
+            self.mech.wrapped_difference_batch(Z0[:, :nq], Z1[:, :nq]) * self._vs,
+            Z1[:, nq:] - Z0[:, nq:]], axis=1)
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return dZ[:, : self.nv]
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return Z[:, : self._nq]
+
     # ------------------------------------------------------------------ start values
+    def start_batch(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`start` for each row of ``Q`` (the right forms in one pass)."""
+        if self.form != "right":
+            return np.array([self.start(q) for q in Q])
+        _, H, M = self._mats(Q)
+        Y = np.linalg.svd(np.concatenate([H, M], axis=1))[2][:, -1]
+        return np.concatenate([Q, Y], axis=1)
+
     def start(self, q: np.ndarray) -> np.ndarray:
         """z = (q, y) with y the best rank-loss vector at q (smallest singular vector)."""
         _, H, M = self._mats(q[None])

@@ -11,11 +11,14 @@ Slices (issue #10): the shipped 3-RPR at constant orientation (``--hold yaw=0.5`
 < 1 s) and a 21-slice yaw stack on one worker (target < 10 s; CuikSuite: 157 s for the 3-RPR
 workspace with its singularities on this machine class), each with the split of its time by
 stage (from one profiled run: shares of the profiled total). Profile of the slice
-(2026-12-14, cProfile, tottime): the Pinocchio-and-Python work of one configuration at a
-time in the tracer -- ``constraints._compute`` (frame Jacobians), the loop types'
-``evaluate``/``residual``, the hold residuals and the 7 × 7 normal-equation inverses of the
-corrector -- each a few percent; no single hot spot. What is left to gain is batching
-(issue #13): advancing many curves per numpy call.
+(2026-12-15, cProfile, tottime, after the batched lock-step tracer): ``constraints._pass``
+(the per-configuration Pinocchio calls: computeJointJacobians and one placement read per
+moving parent joint, ≈ 10-15 µs a configuration, ≈ 1.4 µs of it each Boost.Python placement
+wrapper) ≈ 30 %, stacked SVDs ≈ 8 %, then many small numpy calls per lock-step. The cover
+evaluates ≈ 4.5 Jacobians and 5 residuals per accepted sample (predictor, chord corrector to
+1e-12, accepted point), and a mobility-1 curve is traced by at most two heads, so its
+lock-steps are serial: what is left is fewer evaluations per sample and more heads per
+curve.
 """
 
 from __future__ import annotations
@@ -143,6 +146,10 @@ def main() -> int:
                   f"{len(r.singular_points):>7d} {len(r.singular_branches):>8d}")
     if args.only is None:
         bench_slices(args.repeat)
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+    print(f"\npeak resident memory of this process: {peak:.0f} MiB")
     return 0
 
 

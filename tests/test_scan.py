@@ -198,3 +198,17 @@ def test_mobility_three_is_sampled_and_says_so(tmp_path):
     for name in ("j1", "j6"):
         col = C[:, mech.joint_names.index(name)]
         assert np.ptp(np.angle(np.exp(1j * col))) > 4.0, name
+
+
+def test_aligned_null_spaces_equal_step_by_step_procrustes():
+    """The stacked form (one SVD of all consecutive overlaps, a running product) against
+    rotating each raw null-space basis onto the previous aligned one, step by step."""
+    from closedchain import linalg
+    from closedchain.scan.cover import aligned_null_spaces
+
+    H = np.cumsum(np.random.default_rng(0).normal(size=(200, 4, 7)) * 0.05, axis=0)
+    T = linalg.null_space(np.linalg.svd(H, full_matrices=True)[2], 4).copy()
+    for i in range(1, len(T)):
+        U, _, Vt = np.linalg.svd(T[i].T @ T[i - 1])
+        T[i] = T[i] @ (U @ Vt)
+    np.testing.assert_allclose(aligned_null_spaces(H, 4), T, atol=1e-12)

@@ -20,8 +20,8 @@ import numpy as np
 from .. import linalg
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import GenericRanks
-from ..constraints import kinematics_batch
-from ..continuation import Curve, Equations, LoopSystem, newton_batch, tangent_batch, trace_many
+from ..constraints import Kinematics, kinematics_batch
+from ..continuation import Curve, Equations, LoopSystem, newton_batch, tangent_batch, trace_pairs
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
@@ -61,21 +61,16 @@ def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.n
         return t[:, :, None]
     vt = np.linalg.svd(H, full_matrices=True)[2]
     N = linalg.null_space(vt, rank_h)  # (n, nv, m) null space bases
-    out = np.empty((n, mech.nv, 2))
-    for i in range(n):
-        # the other frame vector: the component of null(H) orthogonal to the slice tangent,
-        # oriented so that the held coordinate increases along it
-        Ni = N[i]
-        c = Ni.T @ t[i]
-        rest = Ni @ (np.eye(Ni.shape[1]) - np.outer(c, c))  # null(H) without the tangent
-        u = rest[:, np.argmax(np.linalg.norm(rest, axis=0))]
-        u = u - t[i] * (t[i] @ u)
-        u /= np.linalg.norm(u)
-        if u[held_v[0]] < 0:
-            u = -u
-        out[i, :, 0] = t[i]
-        out[i, :, 1] = u
-    return out
+    # the other frame vector: the component of null(H) orthogonal to the slice tangent,
+    # oriented so that the held coordinate increases along it
+    c = np.einsum("nvk,nv->nk", N, t)
+    rest = N - np.einsum("nv,nk->nvk", np.einsum("nvk,nk->nv", N, c), c)  # null(H) ⊥ t
+    col = np.argmax(np.linalg.norm(rest, axis=1), axis=1)
+    u = rest[np.arange(n), :, col]
+    u = u - t * np.einsum("nv,nv->n", t, u)[:, None]
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    u[u[:, held_v[0]] < 0] *= -1
+    return np.stack([t, u], axis=2)
 
 
 class CoverBuilder:
@@ -90,20 +85,34 @@ class CoverBuilder:
         self.ends: dict[int, str] = {}
         self.n_curves = 0
         self._group: list[int] = []  # per sample: the slice (group) of its curve
+        self._H: list[np.ndarray] = []  # per curve: nondimensional H, J_e at its samples
+        self._Je: list[np.ndarray] = []
 
-    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0
-            ) -> None:
+    def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0,
+            kin: Kinematics | None = None) -> None:
         """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, why its
         tracing ended (:attr:`closedchain.continuation.Curve.end`, ``"bwd/fwd"`` for a
-        curve traced both ways) and its group (the slice it lies in)."""
+        curve traced both ways), its group (the slice it lies in) and, if computed, the
+        nondimensional kinematics at its samples."""
         cid = self.n_curves
         self.n_curves += 1
         self.q += list(Q)
         self.frames += list(T)
         self.curve += [cid] * len(Q)
         self._group += [group] * len(Q)
+        if kin is not None:
+            self._H.append(kin.H)
+            self._Je.append(kin.J_e)
         self.closed[cid] = closed
         self.ends[cid] = end
+
+    def kinematics(self) -> Kinematics | None:
+        """The nondimensional H and J_e at every sample, in order, if every curve came with
+        them (``residual`` is not kept: zeros)."""
+        if not self._H or sum(len(h) for h in self._H) != len(self.q):
+            return None
+        H = np.concatenate(self._H)
+        return Kinematics(np.zeros(H.shape[:2]), H, np.concatenate(self._Je))
 
     def near(self, q: np.ndarray, radius: float, group: int | None = None) -> bool:
         """Whether a sample (of ``group`` only, if given) lies within ``radius`` of ``q``."""
@@ -137,94 +146,43 @@ def _pairwise(mech: Mechanism, A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 def trace_seeds(mech: Mechanism, sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray,
                 h: float, limits: Limits | None) -> tuple[list[Curve | None], np.ndarray]:
-    """Trace the curves through the seeds ``Q`` (rows) in both directions, all in lock-step.
+    """Trace the curves through the seeds ``Q`` (rows) both ways, all in lock-step
+    (:func:`closedchain.continuation.trace_pairs`).
 
     Two seeds of one group (slice) on the same curve trace it once: when a tracer passes
     within 1.5 h of another seed of its group, along the same tangent line, the later seed
-    of the two is dropped. A seed's two tracers that meet head to head (a closed curve)
-    stop there and are joined into one closed curve.
+    of the two is dropped.
 
     Returns:
         (per seed its curve, ordered from one end to the other, or ``None`` if dropped;
         the dropped seeds' indices -- on a curve traced from an earlier seed, unless that
         tracing stopped short of them: check them against the cover)
     """
-    S = len(Q)
-    if not S:
+    if not len(Q):
         return [], np.zeros(0, dtype=int)
     T0 = tangent_batch(sysm, Q)
-    Z0 = np.repeat(Q, 2, axis=0)
-    Ts = np.empty((2 * S, T0.shape[1]))
-    Ts[0::2], Ts[1::2] = T0, -T0
-    live = np.ones(S, dtype=bool)
-    met = np.zeros(S, dtype=bool)
     groups = np.asarray(groups)
 
-    def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
-             active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
-        ends: list[int] = []
-        # a seed's tracers: one closed alone, or the two met head to head
-        seed = A // 2
-        P = A ^ 1
-        pair = live[seed] & active[P] & (travelled[A] + travelled[P] > 4 * h) & (
-            np.einsum("ij,ij->i", T[A], T[P]) < -0.9)
-        if pair.any():
-            a, p = A[pair], P[pair]
-            hit = mech.row_distances(Z[a], Z[p]) < 1.25 * h
-            met[a[hit] // 2] = True
-            ends += a[hit].tolist() + p[hit].tolist()
-        for s_ in np.flatnonzero(live & (active[0::2] != active[1::2])).tolist():
-            f, b = 2 * s_, 2 * s_ + 1
-            if curves[f].closed or curves[b].closed:  # the other tracer would repeat it
-                ends.append(b if active[b] else f)
-        # absorption: a tracer passing another live seed of its group, along its line
+    def drop(A: np.ndarray, Z: np.ndarray, T: np.ndarray, live: np.ndarray) -> list[int]:
         cand = np.flatnonzero(live)
-        if len(cand) > 1:
-            D = _pairwise(mech, Z[A], Q[cand])
-            D[groups[seed][:, None] != groups[cand][None, :]] = np.inf
-            D[seed[:, None] == cand[None, :]] = np.inf
-            for r, c in zip(*np.nonzero(D < 1.5 * h), strict=True):
-                b = int(cand[c])
-                if abs(float(T[A[r]] @ T0[b])) <= 0.9:
-                    continue  # a crossing branch
-                loser = max(int(seed[r]), b)
-                if live[loser] and live[min(int(seed[r]), b)]:
-                    live[loser] = False
-                    ends += [2 * loser, 2 * loser + 1]
-        return [(np.array(ends, dtype=int), "absorbed")] if ends else []
+        if len(cand) < 2:
+            return []
+        seed = A // 2
+        D = _pairwise(mech, Z[A], Q[cand])
+        D[groups[seed][:, None] != groups[cand][None, :]] = np.inf
+        D[seed[:, None] == cand[None, :]] = np.inf
+        out: list[int] = []
+        for r, c in zip(*np.nonzero(D < 1.5 * h), strict=True):
+            b = int(cand[c])
+            if abs(float(T[A[r]] @ T0[b])) <= 0.9:
+                continue  # a crossing branch
+            lo, hi = sorted((int(seed[r]), b))
+            if lo not in out:
+                out.append(hi)
+        return out
 
-    curves = trace_many(sysm, Z0, Ts, h=h, in_limits=_rows(limits), hook=hook)
-    out: list[Curve | None] = []
-    for s_ in range(S):
-        fwd, bwd = curves[2 * s_], curves[2 * s_ + 1]
-        if not live[s_]:
-            out.append(None)
-            continue
-        if fwd.closed:
-            out.append(fwd)
-            continue
-        c = Curve()
-        c.points = bwd.points[:0:-1] + fwd.points
-        c.tangents = [-t for t in bwd.tangents[:0:-1]] + fwd.tangents
-        if met[s_]:  # joined head to head: trim the heads' overlap (they may have crossed)
-            fp, ft, bp, bt = list(fwd.points), list(fwd.tangents), list(bwd.points), \
-                list(bwd.tangents)
-            while len(fp) > 1 and len(bp) > 1 and float(
-                    sysm.diff(bp[-1], fp[-1]) @ ft[-1]) > 0:
-                fp.pop(), ft.pop()
-            while len(fp) > 1 and len(bp) > 1 and float(
-                    sysm.diff(fp[-1], bp[-1]) @ bt[-1]) > 0:
-                bp.pop(), bt.pop()
-            c.points = bp[:0:-1] + fp
-            c.tangents = [-t for t in bt[:0:-1]] + ft
-            c.closed, c.end = True, "closed"
-        elif bwd.closed:
-            c.points, c.tangents = c.points[:len(bwd.points)], c.tangents[:len(bwd.points)]
-            c.closed, c.end = True, "closed"
-        else:
-            c.end = f"{bwd.end}/{fwd.end}"
-        out.append(c)
-    return out, np.flatnonzero(~live)
+    curves = trace_pairs(sysm, Q, h=h, in_limits=_rows(limits), drop=drop)
+    return curves, np.array([i for i, c in enumerate(curves) if c is None], dtype=int)
 
 
 def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve,
@@ -237,7 +195,7 @@ def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve
         T = aligned_null_spaces(k.H, generic.constraint)
     else:
         T = tangent_frames(mech, sysm, curve, held_v, k.H, generic.constraint)
-    cov.add(Q, T, curve.closed, curve.end, group)
+    cov.add(Q, T, curve.closed, curve.end, group, kin=k)
 
 
 def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: GenericRanks,
@@ -274,13 +232,24 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
 def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
     """Bases of null(H) along a curve (shape ``(n, nv, nv - rank)``), each rotated onto the
     previous one (orthogonal Procrustes), so determinants built on them change sign only
-    where the matrix really loses rank."""
+    where the matrix really loses rank.
+
+    With raw bases N_i and aligned ones T_i = N_i U_i, the Procrustes rotation onto T_{i-1}
+    is polar(N_iᵀ N_{i-1} U_{i-1}) = polar(N_iᵀ N_{i-1}) U_{i-1} (the polar factor of A U is
+    polar(A) U for orthogonal U): one stacked SVD, then a running product of small
+    matrices.
+    """
     vt = np.linalg.svd(H, full_matrices=True)[2]
-    T = linalg.null_space(vt, rank).copy()
-    for i in range(1, len(T)):
-        U, _, Vt = np.linalg.svd(T[i].T @ T[i - 1])
-        T[i] = T[i] @ (U @ Vt)
-    return T
+    N = linalg.null_space(vt, rank)
+    if len(N) < 2:
+        return N.copy()
+    W, _, Vt = np.linalg.svd(np.swapaxes(N[1:], 1, 2) @ N[:-1])
+    R = W @ Vt  # polar(N_iᵀ N_{i-1}), i = 1 .. n-1
+    U = np.empty((len(N), N.shape[2], N.shape[2]))
+    U[0] = np.eye(N.shape[2])
+    for i in range(1, len(N)):
+        U[i] = R[i - 1] @ U[i - 1]
+    return N @ U
 
 
 def seeds(mech: Mechanism, rng: np.random.Generator, n: int,

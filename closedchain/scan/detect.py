@@ -23,8 +23,8 @@ from .. import linalg
 from ..angles import wrap_angle
 from ..assembly import assemble
 from ..classify import TYPES, Classification, GenericRanks, classify_batch
-from ..constraints import kinematics_batch
-from ..continuation import Equations, newton, tangent, trace
+from ..constraints import Kinematics, kinematics_batch
+from ..continuation import Equations, newton, newton_batch, tangent, trace, trace_pairs
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
@@ -45,10 +45,13 @@ def sigmas(mech: Mechanism, generic: GenericRanks, Q: np.ndarray, T: np.ndarray 
 
 
 def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
-                         T: np.ndarray | None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+                         T: np.ndarray | None, kin: Kinematics | None = None
+                         ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """:func:`sigmas`, and the nondimensional constraint Jacobians H at the samples, shape
-    ``(N, nr, nv)`` (for the aspect graph: the kinematics once)."""
-    k = kinematics_batch(mech, Q, scaled=True)
+    ``(N, nr, nv)`` (for the aspect graph: the kinematics once; ``kin``: the samples'
+    nondimensional kinematics if the cover has them already)."""
+    k = kin if kin is not None and len(kin.H) == len(Q) else kinematics_batch(mech, Q,
+                                                                            scaled=True)
     sH = np.linalg.svd(k.H, compute_uv=False)
     rg = generic.constraint
     out: dict[str, np.ndarray] = {
@@ -124,6 +127,18 @@ def refine(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray, P: 
     return qz
 
 
+def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarray,
+                 P: np.ndarray, holds: Equations | None = None) -> list[np.ndarray | None]:
+    """:func:`refine` of each row of ``Q``, all in one batched Newton."""
+    if not len(Q):
+        return []
+    system = ExtendedSystem(mech, kind, generic, P, holds)
+    Z, _, ok = newton_batch(system, system.start_batch(Q), tol=1e-13, max_iter=40)
+    qz = system.config_batch(Z)
+    ok &= mech.row_distances(Q, qz) <= 0.5  # else converged somewhere else entirely
+    return [qz[i] if ok[i] else None for i in range(len(Q))]
+
+
 def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
                Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float,
                holds: Equations | None = None) -> list[tuple[str, np.ndarray]]:
@@ -159,13 +174,19 @@ class Refinements:
                            key=lambda c: self.sig[c[0]][c[1]])
             done: list[np.ndarray] = []
             seeds: list[np.ndarray] = []
+            # without ``known`` every detection's refinement is independent of the others':
+            # all at once (the order below still decides which are kept)
+            batch = dict(zip([i for _, i in order], refine_batch(
+                mech, self.generic, kind, Q[[i for _, i in order]], self.P, self.holds),
+                strict=True)) if known is None and order else {}
             for _, i in order:
                 if seeds and mech.distances(Q[i], np.array(seeds)).min() < self.radius:
                     continue
                 if known is not None and known(kind, Q[i]):
                     seeds.append(Q[i])
                     continue
-                qr = refine(mech, self.generic, kind, Q[i], self.P, self.holds)
+                qr = batch[i] if known is None else refine(mech, self.generic, kind, Q[i],
+                                                            self.P, self.holds)
                 if qr is None:
                     continue
                 seeds.append(Q[i])
@@ -188,13 +209,15 @@ def trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndar
     nullity = system.n - int(np.sum(s > 1e-7 * s[0]))
     if not ok or nullity != 1:
         return np.array([system.config(z0)]), False, ()
-    t0 = tangent(system, z0)
-    fwd = trace(system, z0, t0, h=h, in_limits=limits, tol=1e-12, max_points=5000)
-    if fwd.closed:
-        return np.array([system.config(z) for z in fwd.points]), True, ()
-    bwd = trace(system, z0, -t0, h=h, in_limits=limits, tol=1e-12, max_points=5000)
-    pts = bwd.points[:0:-1] + fwd.points
-    return np.array([system.config(z) for z in pts]), False, (bwd.end, fwd.end)
+    lim = None if limits is None else getattr(limits, "batch", None) or (
+        lambda Q: np.array([limits(q) for q in Q], dtype=bool))
+    curve = trace_pairs(system, z0[None], h=h, in_limits=lim, tol=1e-12, max_points=5000)[0]
+    assert curve is not None
+    pts = system.config_batch(np.array(curve.points))
+    if curve.closed:
+        return pts, True, ()
+    bwd, fwd = curve.end.split("/")
+    return pts, False, (bwd, fwd)
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
