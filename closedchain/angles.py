@@ -36,6 +36,8 @@ def wrap_angle(x, lower=-math.inf, upper=math.inf):
     turn of it.
     """
     scalar = np.ndim(x) == 0
+    if scalar and np.ndim(lower) == 0 and np.ndim(upper) == 0:
+        return _wrap_one(float(x), float(lower), float(upper))
     x = np.asarray(x, dtype=float)
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
@@ -49,3 +51,23 @@ def wrap_angle(x, lower=-math.inf, upper=math.inf):
         out = np.where(finite & (y > hi + LIMIT_SLACK) & (down >= lo - LIMIT_SLACK), down,
                        out)
     return float(out) if scalar else out
+
+
+def _wrap_one(x: float, lo: float, hi: float) -> float:
+    """:func:`wrap_angle` of one value (the same steps in ``math``: a hundred times faster
+    than numpy on a scalar; the tests compare the two)."""
+    y = x - TWO_PI * math.ceil((x - math.pi) / TWO_PI)
+    if y > math.pi:
+        y -= TWO_PI
+    elif y <= -math.pi:
+        y += TWO_PI
+    if math.isfinite(lo) and math.isfinite(hi):
+        if y < lo - LIMIT_SLACK:
+            up = y + TWO_PI * math.ceil((lo - LIMIT_SLACK - y) / TWO_PI)
+            if up <= hi + LIMIT_SLACK:
+                return up
+        elif y > hi + LIMIT_SLACK:
+            down = y - TWO_PI * math.ceil((y - hi - LIMIT_SLACK) / TWO_PI)
+            if down >= lo - LIMIT_SLACK:
+                return down
+    return y

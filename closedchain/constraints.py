@@ -89,6 +89,9 @@ class _Plan:
         self.ee = None if mech.ee_frame_id is None else self.index[mech.ee_frame_id]
 
 
+#: Batches of at most this many rows take Pinocchio's frame Jacobians row by row.
+SMALL_BATCH = 4
+
 _PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
 
 
@@ -112,8 +115,11 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     model, data = mech.model, mech.workspace()
     K, nv, nf = len(Q), mech.nv, len(plan.frames)
     TJ = np.empty((K, len(plan.joints), 4, 4))
-    Jw = np.empty((K, 6, nv)) if jacobians and not plan.exact else None
-    JF = np.empty((K, nf, 6, nv)) if jacobians and plan.exact else None
+    # a few rows: Pinocchio's own frame Jacobians cost less than the batch transform's
+    # fixed numpy overhead
+    exact = plan.exact or K <= SMALL_BATCH
+    Jw = np.empty((K, 6, nv)) if jacobians and not exact else None
+    JF = np.empty((K, nf, 6, nv)) if jacobians and exact else None
     r1 = np.zeros((K, mech.nr))
     H1 = np.zeros((K, mech.nr, nv)) if jacobians else r1
     frames, joints, single = plan.frames, plan.joints, plan.single

@@ -48,8 +48,8 @@ from closedchain.scan import scan  # noqa: E402
 from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
 
 #: The stages of a scan, by the function that does each (module, name).
-STAGES = [("closedchain/scan/cover.py", "seeds", "seeds (assembly)"),
-          ("closedchain/scan/cover.py", "trace_both", "cover (tracing)"),
+STAGES = [("closedchain/assembly.py", "assemble_batch", "seeds (assembly)"),
+          ("closedchain/scan/cover.py", "trace_seeds", "cover (tracing)"),
           ("closedchain/scan/cover.py", "add_curve", "cover (tangent frames)"),
           ("closedchain/scan/detect.py", "sigmas", "detection (sigma_min)"),
           ("closedchain/scan/detect.py", "refine_all", "refinement"),

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 import urdf_edit
 from conftest import MODELS
@@ -230,3 +231,13 @@ def test_curves_cut_by_the_limits_are_reported_as_cut_not_singular(tmp_path, cap
     for p in doc["singular_points"]:
         assert all(min(abs(p["q"][j] - lo), abs(p["q"][j] - hi)) > 1e-6
                    for j, (lo, hi) in LIMITS.items())
+
+
+def test_wrap_angle_of_one_value_equals_the_array_form():
+    """The scalar fast path against the elementwise numpy form, limits or none, values
+    many turns out and at the limits and ±π."""
+    rng = np.random.default_rng(0)
+    xs = np.concatenate([rng.uniform(-20, 20, 400), [np.pi, -np.pi, 0.0, 3 * np.pi, -1.0]])
+    for lo, hi in [(-np.inf, np.inf), (-1.0, 2.0), (0.5, 0.9), (-np.pi, np.pi), (2.0, 7.0)]:
+        arr = wrap_angle(xs, np.full(len(xs), lo), np.full(len(xs), hi))
+        assert [wrap_angle(float(x), lo, hi) for x in xs] == arr.tolist()
