@@ -33,6 +33,13 @@ if TYPE_CHECKING:
     from .viz.loft import Mesh
 
 
+def _closure_tol_option(p: argparse.ArgumentParser) -> None:
+    """``--closure-tol``, as analyze and connect take it."""
+    p.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
+                   help="loop residual accepted as closed, relative to the length scale "
+                        f"(default {CLOSURE_TOL:g})")
+
+
 def _positive_tol(text: str) -> float:
     try:
         x = float(text)
@@ -665,9 +672,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --assemble: starting values for the joints not held "
                          "(picks the assembly mode)")
     pa.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
-    pa.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
-                    help="loop residual accepted as closed, relative to the length scale "
-                         f"(default {CLOSURE_TOL:g})")
+    _closure_tol_option(pa)
     pa.add_argument("--ignore-limits", action="store_true",
                     help="with --assemble: accept an assembly outside the URDF joint limits")
     pa.add_argument("--json", action="store_true", help="print one JSON object")
@@ -818,9 +823,7 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     pc.add_argument("--ignore-limits", action="store_true", help="ignore URDF joint limits")
     pc.add_argument("--tol", type=_positive_tol, default=DEFAULT_TOL, help=tol_help)
-    pc.add_argument("--closure-tol", type=_positive_tol, default=CLOSURE_TOL,
-                    help="loop residual accepted as closed, relative to the length scale "
-                         f"(default {CLOSURE_TOL:g})")
+    _closure_tol_option(pc)
     pc.add_argument("--json", action="store_true",
                     help="with a path: a JSON list of its configurations; without: one object")
     pc.set_defaults(func=cmd_connect)

@@ -11,7 +11,6 @@ nondimensional joint-space part of z.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -303,10 +302,20 @@ def trace(system: System | BatchSystem, z0: np.ndarray, t0: np.ndarray, *, h: fl
         in_limits: Optional predicate on configurations; the curve ends where it fails.
         tol: Corrector tolerance on the residual norm.
     """
-    lim = None if in_limits is None else getattr(in_limits, "batch", None) or (
-        lambda Q: np.array([in_limits(q) for q in Q], dtype=bool))
-    return trace_many(system, z0[None], t0[None], h=h, max_points=max_points, in_limits=lim,
-                      tol=tol)[0]
+    return trace_many(system, z0[None], t0[None], h=h, max_points=max_points,
+                      in_limits=on_rows(in_limits), tol=tol)[0]
+
+
+def on_rows(predicate: Callable[[np.ndarray], bool] | None
+            ) -> Callable[[np.ndarray], np.ndarray] | None:
+    """A predicate on one configuration as one on rows ``(k, nq) -> (k,)`` bool: its own
+    ``batch`` method where it has one (:class:`closedchain.scan.cover.JointLimits`), else
+    called row by row."""
+    if predicate is None:
+        return None
+    batch = getattr(predicate, "batch", None)
+    return batch if batch is not None else (
+        lambda Q: np.array([predicate(q) for q in Q], dtype=bool))
 
 
 #: See :func:`trace_many`'s ``hook``.
@@ -414,11 +423,9 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
                                  J0=None if bs.cheap_jacobian else J[A])
         d = _norms(bs.q_part_batch(bs.diff_batch(Z[A], Zn)))
         ok &= d < 2.5 * step[A]  # no jump to another branch
+        inside = np.ones(len(A), dtype=bool)
         if ok.any() and in_limits is not None:
-            inside = np.ones(len(A), dtype=bool)
             inside[ok] = in_limits(bs.config_batch(Zn[ok]))
-        else:
-            inside = np.ones(len(A), dtype=bool)
         for bad, why in ((~ok, "failed"), (ok & ~inside, "limit")):
             if bad.any():  # halve the step and retry; at h/64 the curve ends here
                 idx = A[bad]
@@ -591,16 +598,12 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
     out = np.full(len(idx), -1)
     metric = getattr(system, "metric", None)
     if metric is not None and hist is not None:
-        coords, wrap, scale = metric
+        coords, distance = metric
         n = hist.n[idx] - _RECENT
         m = int(n.max())
         if m <= 0:
             return out
-        D = hist.C[idx, :m] - coords(system.config_batch(Zn))[:, None, :]
-        if len(wrap):
-            D[:, :, wrap] = (D[:, :, wrap] + math.pi) % (2 * math.pi) - math.pi
-        D *= scale
-        dist = np.sqrt(np.einsum("kjc,kjc->kj", D, D))
+        dist = distance(coords(system.config_batch(Zn))[:, None, :], hist.C[idx, :m])
         dist[np.arange(m)[None, :] >= n[:, None]] = np.inf
         j = np.argmin(dist, axis=1)
         rows = np.arange(len(idx))
@@ -668,9 +671,9 @@ class LoopSystem:
         self.free = free
         self.n = int(free.sum())
         self._vs = mech.v_scale
-        #: For :func:`_rejoined`: joint values, their angle columns and scales (the metric
+        #: For :func:`_rejoined`: joint values and the distance between them (the metric
         #: of :meth:`Mechanism.distances`), where every joint has one degree of freedom.
-        self.metric = (mech.coordinates, mech.angle_columns, mech.v_scale) \
+        self.metric = (mech.coordinates, mech.coordinate_distances) \
             if mech.scalar_joints else None
 
     # batched

@@ -272,8 +272,7 @@ class Mechanism:
         self.scalar_joints = all(j.nv == 1 and (j.nq == 1 or j.kind == "continuous")
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
-        #: Columns of :meth:`coordinates` that are angles (compared modulo 2π).
-        self.angle_columns = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
+        self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
         #: The Lie-group operations are vectorised over rows (every joint one coordinate or
         #: a unit complex number, no mimic joints); otherwise Pinocchio row by row.
         self._flat = self.scalar_joints and not self.mimics
@@ -706,9 +705,18 @@ class Mechanism:
         if not self.scalar_joints:
             A = np.broadcast_to(A, B.shape)
             return np.array([self.distance(a, b) for a, b in zip(A, B, strict=True)])
-        d = self.coordinates(B) - self.coordinates(A)
-        d[:, self.angle_columns] = (d[:, self.angle_columns] + math.pi) % (2 * math.pi) - math.pi
-        return np.linalg.norm(d * self.v_scale, axis=1)
+        return self.coordinate_distances(self.coordinates(A), self.coordinates(B))
+
+    def coordinate_distances(self, Ca: np.ndarray, Cb: np.ndarray) -> np.ndarray:
+        """:meth:`distance` between joint values ``Ca`` and ``Cb`` (rows of
+        :meth:`coordinates`, broadcast against each other: e.g. ``(n, 1, c)`` and
+        ``(1, m, c)`` give all pairs ``(n, m)``); mechanisms whose joints all have one degree
+        of freedom."""
+        d = Cb - Ca
+        w = self._angle_cols
+        d[..., w] = (d[..., w] + math.pi) % (2 * math.pi) - math.pi
+        d *= self.v_scale
+        return np.sqrt(np.einsum("...c,...c->...", d, d))
 
     def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
         """Joint values (angles [rad], lengths [m]) for rows of ``Q``, one column per joint;

@@ -14,7 +14,7 @@ stage (from one profiled run: shares of the profiled total). Profile of the slic
 (2026-12-15, cProfile, tottime, after the batched lock-step tracer): ``constraints._pass``
 (the per-configuration Pinocchio calls: computeJointJacobians and one placement read per
 moving parent joint, ≈ 10-15 µs a configuration, ≈ 1.4 µs of it each Boost.Python placement
-wrapper) ≈ 30 %, stacked SVDs ≈ 8 %, then many small numpy calls per lock-step. The cover
+wrapper) ≈ 25–30 %, stacked SVDs ≈ 8 %, then many small numpy calls per lock-step. The cover
 evaluates ≈ 4.5 Jacobians and 5 residuals per accepted sample (predictor, chord corrector to
 1e-12, accepted point), and a mobility-1 curve is traced by at most two heads, so its
 lock-steps are serial: what is left is fewer evaluations per sample and more heads per

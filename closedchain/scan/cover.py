@@ -21,7 +21,15 @@ from .. import linalg
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import GenericRanks
 from ..constraints import Kinematics, kinematics_batch
-from ..continuation import Curve, Equations, LoopSystem, newton_batch, tangent_batch, trace_pairs
+from ..continuation import (
+    Curve,
+    Equations,
+    LoopSystem,
+    newton_batch,
+    on_rows,
+    tangent_batch,
+    trace_pairs,
+)
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
@@ -41,15 +49,6 @@ class JointLimits:
 
     def batch(self, Q: np.ndarray) -> np.ndarray:
         return self.mech.in_limits_batch(Q)
-
-
-def _rows(limits: Limits | None) -> Callable[[np.ndarray], np.ndarray] | None:
-    """``limits`` on rows of configurations."""
-    if limits is None:
-        return None
-    batch = getattr(limits, "batch", None)
-    return batch if batch is not None else (
-        lambda Q: np.array([limits(q) for q in Q], dtype=bool))
 
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
@@ -135,12 +134,7 @@ class CoverBuilder:
 def _pairwise(mech: Mechanism, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Nondimensional joint-space distances between every row of ``A`` and of ``B``."""
     if mech.scalar_joints:
-        a, b = mech.coordinates(A), mech.coordinates(B)
-        D = b[None, :, :] - a[:, None, :]
-        w = mech.angle_columns
-        D[:, :, w] = (D[:, :, w] + math.pi) % (2 * math.pi) - math.pi
-        D *= mech.v_scale
-        return np.sqrt(np.einsum("ijk,ijk->ij", D, D))
+        return mech.coordinate_distances(mech.coordinates(A)[:, None], mech.coordinates(B)[None])
     return np.array([mech.distances(a, B) for a in A]).reshape(len(A), len(B))
 
 
@@ -181,7 +175,7 @@ def trace_seeds(mech: Mechanism, sysm: LoopSystem, Q: np.ndarray, groups: np.nda
                 out.append(hi)
         return out
 
-    curves = trace_pairs(sysm, Q, h=h, in_limits=_rows(limits), drop=drop)
+    curves = trace_pairs(sysm, Q, h=h, in_limits=on_rows(limits), drop=drop)
     return curves, np.array([i for i, c in enumerate(curves) if c is None], dtype=int)
 
 
@@ -268,17 +262,25 @@ def assemble_seeds(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping
                    held: Sequence[str] = ()) -> list[np.ndarray]:
     """The guesses (with ``hold``'s joints set, and they and ``held`` kept) assembled
     together, those that close (inside the limits when given)."""
-    if not guesses:
-        return []
+    Q, ok = _assemble(mech, guesses, hold, held, limits, equations)
+    return list(Q[ok])
+
+
+def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str, float],
+              held: Sequence[str], limits: Limits | None, equations: Equations | None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The assembled guesses ``(N, nq)`` and which of them close inside the limits."""
+    if not len(guesses):
+        return np.zeros((0, mech.nq)), np.zeros(0, dtype=bool)
     G = np.array([mech.q_from_values(hold, "scan", require_all=False, base=g) if hold else g
                   for g in guesses])
     Q, res = assemble_batch(mech, G, hold=[*hold, *held],
                             max_iter=60 if equations is None else 100, extra=equations)
     ok = res <= CLOSURE_TOL
-    lim = _rows(limits)
+    lim = on_rows(limits)
     if lim is not None and ok.any():
         ok[ok] = lim(Q[ok])
-    return list(Q[ok])
+    return Q, ok
 
 
 def set_joint(mech: Mechanism, q: np.ndarray, name: str, value: float) -> np.ndarray:
@@ -397,16 +399,7 @@ def _assembled(mech: Mechanism, guesses: list[np.ndarray], groups: list[int],
                fixed: Mapping[str, float], slice_joint: str, limits: Limits | None,
                equations: Equations | None) -> list[tuple[int, np.ndarray]]:
     """The guesses assembled with ``fixed`` and the slice joint held, with their groups."""
-    if not guesses:
-        return []
-    G = np.array([mech.q_from_values(fixed, "scan", require_all=False, base=g) if fixed
-                  else g for g in guesses])
-    Q, res = assemble_batch(mech, G, hold=[*fixed, slice_joint],
-                            max_iter=60 if equations is None else 100, extra=equations)
-    ok = res <= CLOSURE_TOL
-    lim = _rows(limits)
-    if lim is not None and ok.any():
-        ok[ok] = lim(Q[ok])
+    Q, ok = _assemble(mech, guesses, fixed, [slice_joint], limits, equations)
     return [(groups[i], Q[i]) for i in np.flatnonzero(ok).tolist()]
 
 
@@ -447,7 +440,7 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
         return 0
     Qn, _, ok = newton_batch(sysm, np.array(starts))
     ok &= mech.row_distances(np.array(origin), Qn) >= 0.5 * h  # not back at the point itself
-    lim = _rows(limits)
+    lim = on_rows(limits)
     if lim is not None and ok.any():
         ok[ok] = lim(Qn[ok])
     cover_rounds(cov, mech, sysm, generic, [(0, q) for q in Qn[ok]], h, limits, None,

@@ -24,7 +24,15 @@ from ..angles import wrap_angle
 from ..assembly import assemble
 from ..classify import TYPES, Classification, GenericRanks, classify_batch
 from ..constraints import Kinematics, kinematics_batch
-from ..continuation import Equations, newton, newton_batch, tangent, trace, trace_pairs
+from ..continuation import (
+    Equations,
+    newton,
+    newton_batch,
+    on_rows,
+    tangent,
+    trace,
+    trace_pairs,
+)
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
@@ -209,9 +217,8 @@ def trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndar
     nullity = system.n - int(np.sum(s > 1e-7 * s[0]))
     if not ok or nullity != 1:
         return np.array([system.config(z0)]), False, ()
-    lim = None if limits is None else getattr(limits, "batch", None) or (
-        lambda Q: np.array([limits(q) for q in Q], dtype=bool))
-    curve = trace_pairs(system, z0[None], h=h, in_limits=lim, tol=1e-12, max_points=5000)[0]
+    curve = trace_pairs(system, z0[None], h=h, in_limits=on_rows(limits), tol=1e-12,
+                        max_points=5000)[0]
     assert curve is not None
     pts = system.config_batch(np.array(curve.points))
     if curve.closed:
