@@ -42,7 +42,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -264,6 +264,27 @@ def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.n
     return np.vstack(out)
 
 
+def _order_key(mech: Mechanism, Q: np.ndarray, labels: np.ndarray
+               ) -> Callable[[int], tuple[float, ...]]:
+    """How aspects are numbered: by their mean joint values (circular means of the angles),
+    compared joint by joint -- where they lie, not the order the cover met them in, so the
+    numbers do not change with the tracing (a mechanism with multi-DoF joints: by first
+    sample)."""
+    if not mech.scalar_joints:
+        return lambda c: (float(np.nonzero(labels == c)[0][0]),)
+    X = mech.coordinates(Q)
+    angle = np.array([j.is_angle for j in mech.joints], dtype=bool)
+
+    def key(c: int) -> tuple[float, ...]:
+        x = X[labels == c]
+        m = x.mean(axis=0)
+        m[angle] = np.arctan2(np.sin(x[:, angle]).mean(axis=0),
+                              np.cos(x[:, angle]).mean(axis=0))
+        return tuple(np.round(m, 6).tolist())
+
+    return key
+
+
 def _union_find(n: int, edges: np.ndarray) -> np.ndarray:
     """Component labels (0, 1, ... in order of first appearance) of a graph on n nodes:
     hook each edge's larger root onto the smaller, then compress the pointers, until no
@@ -355,8 +376,7 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
     labels[~regular] = -1
     kept = [c for c in np.unique(labels[regular]).tolist()
             if int(np.sum(labels == c)) >= MIN_SAMPLES]
-    # aspects numbered by their first sample (deterministic for a given cover)
-    kept.sort(key=lambda c: int(np.nonzero(labels == c)[0][0]))
+    kept.sort(key=_order_key(mech, Q, labels))
     remap = np.full(int(labels.max()) + 2 if n else 1, -1)
     for k, c in enumerate(kept):
         remap[c] = k

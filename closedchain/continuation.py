@@ -11,6 +11,7 @@ nondimensional joint-space part of z.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -393,8 +394,8 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         hist = _History(K, coords(bs.config_batch(Z0[:1])).shape[1], Tq0.shape[1])
         hist.append(np.arange(K), coords(bs.config_batch(Z0)), Tq0)
     for i, c in enumerate(curves):
-        c.points.append(Z0[i])
-        c.tangents.append(T[i])
+        c.points.append(Z0[i].copy())
+        c.tangents.append(T[i].copy())  # T is updated in place
     step = np.full(K, float(h))
     travelled = np.zeros(K)
     active = np.ones(K, dtype=bool)
@@ -479,104 +480,416 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
     return curves
 
 
-#: See :func:`trace_pairs`'s ``drop``.
-Drop = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], list[int]]
+@dataclass
+class Linked:
+    """One curve stitched by :func:`trace_linked` from the pieces its seeds traced.
+
+    Attributes:
+        curve: The samples in order (``end`` ``"closed"`` or ``"<backward>/<forward>"``, the
+            ends of the first and last pieces; see :class:`Curve`).
+        seeds: The seeds on it (indices into ``Z0``), in curve order.
+    """
+
+    curve: Curve
+    seeds: list[int]
 
 
-def trace_pairs(system: System | BatchSystem, Z0: np.ndarray, *, h: float,
-                max_points: int = 20000,
-                in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
-                tol: float = 1e-12, drop: Drop | None = None) -> list[Curve | None]:
-    """Trace the curve through each row of ``Z0`` both ways, all in lock-step, and join each
-    row's two halves into one ordered curve.
+def _pair_distances(bs: BatchSystem, Za: np.ndarray, Zb: np.ndarray,
+                    Ca: np.ndarray | None = None, Cb: np.ndarray | None = None) -> np.ndarray:
+    """Nondimensional joint-space distances between the rows of ``Za`` and ``Zb`` (pairwise),
+    from the system's joint-value metric and the rows' values ``Ca``, ``Cb`` when it has
+    one."""
+    if not len(Za):
+        return np.zeros(0)
+    metric = getattr(bs, "metric", None)
+    if metric is not None and Ca is not None and Cb is not None:
+        return np.asarray(metric[1](Ca, Cb))
+    return _norms(bs.q_part_batch(bs.diff_batch(Za, Zb)))
 
-    A row's two tracers that meet head to head (having gone more than 4 h together, within
-    1.25 h and moving opposite ways) have closed the curve: they stop there and the overlap
-    of their last steps is trimmed; a tracer that closes alone stops the other.
+
+def _chord_cosines(bs: BatchSystem, Za: np.ndarray, Ta: np.ndarray, Zb: np.ndarray,
+                   Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For pairs of points with tangents on curves: the chord's length from a to b (joint
+    part, nondimensional) and its cosines with each tangent.
+
+    Two points of one smooth curve lie along their chord (each tangent within half the
+    turn between them of it) even where the tangents differ by tens of degrees, as on a
+    tightly curved singular curve; a crossing branch's point does not.
+    """
+    if not len(Za):
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    dq = bs.q_part_batch(bs.diff_batch(Za, Zb))
+    dn = np.maximum(_norms(dq), 1e-300)
+    ta, tb = bs.q_part_batch(Ta), bs.q_part_batch(Tb)
+    ca = np.einsum("ij,ij->i", dq, ta) / (dn * np.maximum(_norms(ta), 1e-300))
+    cb = np.einsum("ij,ij->i", dq, tb) / (dn * np.maximum(_norms(tb), 1e-300))
+    return dn, ca, cb
+
+
+#: Two tangents within this angle [rad] lie on one line (25°).
+_LINE = math.acos(0.9)
+
+
+def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: float,
+           bend: np.ndarray | None = None) -> np.ndarray:
+    """Pairs on one curve.
+
+    Tangents within 25° of one line, and both within 25° of the chord's line (unless closer
+    than h/4: a chord too short to say). Or, where the curve bends
+    (``bend``: the larger turning rate [rad per unit length] of the two tracers' last
+    steps), tangents further apart as long as the chord explains them: on an arc the
+    tangents turn by the bend times the distance, at a crossing of two curves they differ
+    by the crossing angle over any distance.
+    """
+    def angle(c: np.ndarray) -> np.ndarray:  # between lines [rad]
+        return np.arccos(np.clip(np.abs(c), 0.0, 1.0))
+
+    wide = 0.0 if bend is None else bend * dn  # an arc's turn over the chord
+    turn_ok = angle(ct) <= np.maximum(_LINE, 1.5 * wide + 0.05)
+    # on an arc, each tangent is half the turn off the chord
+    chord_ok = np.maximum(angle(ca), angle(cb)) <= np.maximum(_LINE, 0.75 * wide + 0.05)
+    return turn_ok & (chord_ok | (dn < 0.25 * h))
+
+
+def _bends(bs: BatchSystem, curves: list[Curve], idx: np.ndarray) -> np.ndarray:
+    """Each tracer's turning rate over its last step [rad per unit length] (0 before its
+    second sample)."""
+    uniq, inv = np.unique(idx, return_inverse=True)
+    out = np.zeros(len(uniq))
+    two = [k for k in uniq.tolist() if len(curves[k].points) >= 2]
+    if not two:
+        return out[inv]
+    Z1 = np.array([curves[k].points[-1] for k in two])
+    Z0 = np.array([curves[k].points[-2] for k in two])
+    T1 = bs.q_part_batch(np.array([curves[k].tangents[-1] for k in two]))
+    T0 = bs.q_part_batch(np.array([curves[k].tangents[-2] for k in two]))
+    c = np.einsum("ij,ij->i", T0, T1) / np.maximum(_norms(T0) * _norms(T1), 1e-300)
+    step = np.maximum(_norms(bs.q_part_batch(bs.diff_batch(Z0, Z1))), 1e-300)
+    pos = {k: i for i, k in enumerate(uniq.tolist())}
+    out[[pos[k] for k in two]] = np.arccos(np.clip(c, -1.0, 1.0)) / step
+    return out[inv]
+
+
+def _group_pairs(rows: np.ndarray, groups_rows: np.ndarray, cols: np.ndarray,
+                 groups_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair (row, col) of ``rows`` and ``cols`` in the same group, as two index arrays
+    (vectorised: no Python loop over rows)."""
+    order = np.argsort(groups_cols, kind="stable")
+    gs = groups_cols[order]
+    lo = np.searchsorted(gs, groups_rows, side="left")
+    cnt = np.searchsorted(gs, groups_rows, side="right") - lo
+    total = int(cnt.sum())
+    if not total:
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+    r = np.repeat(np.arange(len(rows)), cnt)
+    offset = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    return rows[r], cols[order[np.repeat(lo, cnt) + offset]]
+
+
+def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
+                 groups: np.ndarray | None = None, *, h: float, max_points: int = 20000,
+                 in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
+                 tol: float = 1e-12) -> list[Linked]:
+    """Trace the curves through the seeds ``Z0`` (rows), each seed both ways and all in
+    lock-step, and stitch the pieces into whole curves.
+
+    Seeds of one group (one slice) on the same curve share it out: each tracer (*head*)
+    stops where it meets a head of its group coming the other way along the same line
+    (within 1.25 h, tangents within 25° of opposite), or arrives within 0.6 h of a seed
+    whose own head that way has stopped; the heads' overlap is trimmed and the pieces are
+    joined, seed to seed, into one ordered curve. A curve with k seeds is thus traced in
+    about 1/k of the lock-steps one seed would take. The two heads of one seed meet only
+    after more than 4 h together (having gone round a closed curve); so do heads of two
+    seeds closer than 1.5 h that start off away from each other.
 
     Args:
         system: The equations.
         Z0: Solutions, shape ``(S, nz)``.
+        groups: Each seed's group ``(S,)`` int (heads of different groups never meet);
+            default: all one group.
         h: Step length (nondimensional joint space).
-        max_points: Sample limit per tracer.
+        max_points: Sample limit per head.
         in_limits: Optional predicate on rows of configurations.
         tol: Corrector tolerance.
-        drop: Called after every lock-step with the tracers just advanced (indices ``2s``,
-            ``2s + 1`` for row s), every tracer's sample and tangent, and which rows are
-            still wanted; returns rows to give up (their curves are ``None``).
 
     Returns:
-        Per row its curve (``end`` ``"closed"`` or ``"<backward end>/<forward end>"``), or
-        ``None`` where ``drop`` gave it up.
+        The stitched curves, in the order of their first seed.
     """
     bs = as_batch(system)
     Z0 = np.array(Z0, dtype=float)
-    S = len(Z0)
-    if not S:
+    if not len(Z0):
         return []
-    T0 = tangent_batch(bs, Z0)
+    G = np.zeros(len(Z0), dtype=int) if groups is None else np.asarray(groups, dtype=int)
+    metric = getattr(bs, "metric", None)
+    coords = None if metric is None else metric[0]
+    out: list[Linked] = []
+    _, sv, vt = np.linalg.svd(bs.evaluate_batch(Z0)[1], full_matrices=True)
+    T0 = vt[:, -1]
+    # a seed at a singular point of the curves (a bifurcation) has no tangent of its own:
+    # it is left to the seeds around it, and traced only if none of them reaches it
+    k = min(bs.n - 1, sv.shape[1])
+    singular = sv[:, k - 1] < 1e-6 * sv[:, 0] if k > 0 else np.zeros(len(Z0), dtype=bool)
+    todo = np.arange(len(Z0))
+    for rnd in range(_ROUNDS):
+        rep = _duplicates(bs, Z0[todo], G[todo], 1.5 * h)
+        if rnd == 0:
+            rep[singular[todo]] = -1
+        kept = todo[rep == np.arange(len(todo))]
+        new = _trace_linked(bs, Z0[kept], T0[kept], G[kept], h, max_points, in_limits, tol)
+        for lk in new:
+            lk.seeds = [int(kept[i]) for i in lk.seeds]
+        out += new
+        # a seed passed over for a neighbour may lie on another curve (a crossing one):
+        # those no traced sample of their group comes near are traced in another round
+        skipped = todo[rep != np.arange(len(todo))]
+        if not len(skipped):
+            break
+        P = [np.array(lk.curve.points) for lk in out]
+        PG = np.concatenate([np.full(len(p), G[lk.seeds[0]]) for p, lk in
+                             zip(P, out, strict=True)])
+        PI = np.concatenate([np.full(len(p), c) for c, p in enumerate(P)])
+        Pz = np.concatenate(P)
+        si, pj = _group_pairs(skipped, G[skipped], np.arange(len(Pz)), PG)
+        d = _pair_distances(bs, Z0[si], Pz[pj],
+                            None if coords is None else coords(bs.config_batch(Z0[si])),
+                            None if coords is None else coords(bs.config_batch(Pz[pj])))
+        near = d < 0.75 * h
+        on = dict(zip(si[near].tolist(), PI[pj[near]].tolist(), strict=True))
+        for k in skipped.tolist():
+            if k in on:
+                out[on[k]].seeds.append(k)
+        todo = np.array([k for k in skipped.tolist() if k not in on], dtype=int)
+        if not len(todo):
+            break
+    return out
+
+
+#: Rounds of :func:`trace_linked` for seeds passed over for a neighbour but not reached.
+_ROUNDS = 4
+
+
+def _duplicates(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, radius: float
+                ) -> np.ndarray:
+    """Per seed, the earlier seed of its group within ``radius`` it is passed over for (one
+    seed a spot: denser seeds would leave heads more than one neighbour to meet in a
+    step), or itself."""
+    S = len(Z0)
+    rep = np.arange(S)
+    si, sj = _group_pairs(np.arange(S), G, np.arange(S), G)
+    keep = si < sj
+    si, sj = si[keep], sj[keep]
+    if not len(si):
+        return rep
+    metric = getattr(bs, "metric", None)
+    C = None if metric is None else metric[0](bs.config_batch(Z0))
+    d = _pair_distances(bs, Z0[si], Z0[sj], None if C is None else C[si],
+                        None if C is None else C[sj])
+    sel = d < radius
+    for i, j in sorted(zip(si[sel].tolist(), sj[sel].tolist(), strict=True),
+                       key=lambda p: (p[1], p[0])):
+        if rep[i] == i and rep[j] == j:
+            rep[j] = i
+    return rep
+
+
+def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray, h: float,
+                  max_points: int, in_limits: Callable[[np.ndarray], np.ndarray] | None,
+                  tol: float) -> list[Linked]:
+    """:func:`trace_linked` of seeds no two of which duplicate each other."""
+    S = len(Z0)
     Zs = np.repeat(Z0, 2, axis=0)
     Ts = np.empty((2 * S, T0.shape[1]))
     Ts[0::2], Ts[1::2] = T0, -T0
-    live = np.ones(S, dtype=bool)
-    met = np.zeros(S, dtype=bool)
+    HG = np.repeat(G, 2)  # each head's group
+    Tq0 = bs.q_part_batch(T0)
+    Tq0 = Tq0 / np.maximum(_norms(Tq0), 1e-300)[:, None]
+    metric = getattr(bs, "metric", None)
+    coords = None if metric is None else metric[0]
+    C0 = None if coords is None else coords(bs.config_batch(Z0))
+    # seeds of a group closer than 2.5 h: their heads meet only if they set off towards
+    # each other (or after going round)
+    si, sj = _group_pairs(np.arange(S), G, np.arange(S), G)
+    keep = si < sj
+    si, sj = si[keep], sj[keep]
+    close: dict[tuple[int, int], bool] = {}
+    if len(si):
+        d = _pair_distances(bs, Z0[si], Z0[sj], None if C0 is None else C0[si],
+                            None if C0 is None else C0[sj])
+        near = d < 2.5 * h
+        si, sj = si[near], sj[near]
+        if len(si):
+            dq = bs.q_part_batch(bs.diff_batch(Z0[si], Z0[sj]))  # from seed i to seed j
+            ahead_i = np.einsum("ij,ij->i", dq, Tq0[si]) > 0  # j lies ahead of i's + head
+            ahead_j = np.einsum("ij,ij->i", -dq, Tq0[sj]) > 0
+            for a, b, ai, aj in zip(si.tolist(), sj.tolist(), ahead_i.tolist(),
+                                    ahead_j.tolist(), strict=True):
+                for da in (0, 1):
+                    for db in (0, 1):
+                        # head (a, da) faces (b, db) if each points towards the other seed
+                        close[(2 * a + da, 2 * b + db)] = close[(2 * b + db, 2 * a + da)] = \
+                            (ai == (da == 0)) and (aj == (db == 0))
+    link = np.full(2 * S, -1)
+    spent = np.zeros(2 * S, dtype=bool)  # closed alone, rejoined itself: never linked
+    started = [False]
+    still = np.zeros(2 * S, dtype=bool)  # stationary at the seed: passed over, not a port
 
     def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
              active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
         ends: list[int] = []
-        P = A ^ 1
-        Tq = bs.q_part_batch(T)
-        pair = live[A // 2] & active[P] & (travelled[A] + travelled[P] > 4 * h) & (
-            np.einsum("ij,ij->i", Tq[A], Tq[P]) < -0.9 * _norms(Tq[A]) * _norms(Tq[P]))
-        if pair.any():
-            a, p = A[pair], P[pair]
-            hit = _norms(bs.q_part_batch(bs.diff_batch(Z[a], Z[p]))) < 1.25 * h
-            met[a[hit] // 2] = True
-            ends += a[hit].tolist() + p[hit].tolist()
-        for s_ in np.flatnonzero(live & (active[0::2] != active[1::2])).tolist():
+        joined: list[int] = []
+        if not started[0]:  # a seed's head that could not move (its joint part stationary
+            started[0] = True  # there) is no port to arrive at
+            still[~active & (travelled == 0)] = True
+            spent[still] = True
+        for k in A.tolist():
+            if curves[k].closed or curves[k].end == "joined":
+                spent[k] = True
+        for s_ in np.flatnonzero(active[0::2] != active[1::2]).tolist():
             f, b = 2 * s_, 2 * s_ + 1
-            if curves[f].closed or curves[b].closed:  # the other tracer would repeat it
+            if curves[f].closed or curves[b].closed:  # the other head would repeat it
                 ends.append(b if active[b] else f)
-        if drop is not None:
-            for s_ in drop(A, Z, T, live):
-                if live[s_]:
-                    live[s_] = False
-                    ends += [2 * s_, 2 * s_ + 1]
-        return [(np.array(ends, dtype=int), "absorbed")] if ends else []
+                spent[f] = spent[b] = True
+        free = np.flatnonzero((link < 0) & ~spent)
+        a = A[(link[A] < 0) & ~spent[A]]
+        if not len(a) or len(free) < 2:
+            return [(np.array(ends, dtype=int), "linked")] if ends else []
+        Tq = bs.q_part_batch(T)
+        nT = np.maximum(_norms(Tq), 1e-300)
+        C = None if coords is None else coords(bs.config_batch(Z))
+        # heads meeting head to head
+        pa, pc = _group_pairs(a, HG[a], free, HG[free])
+        sel = pa != pc
+        pa, pc = pa[sel], pc[sel]
+        cos = np.einsum("ij,ij->i", Tq[pa], Tq[pc]) / (nT[pa] * nT[pc])
+        sel = cos < 0  # moving opposite ways
+        pa, pc, cos = pa[sel], pc[sel], cos[sel]
+        if len(pa):
+            d = _pair_distances(bs, Z[pa], Z[pc], None if C is None else C[pa],
+                                None if C is None else C[pc])
+            sel = d < 2.5 * h
+            pa, pc, cos = pa[sel], pc[sel], cos[sel]
+            # on one curve, and approaching within 1.25 h or crossed (each behind the
+            # other) in the last step
+            d, ca, cc = _chord_cosines(bs, Z[pa], T[pa], Z[pc], T[pc])
+            bend = np.maximum(_bends(bs, curves, pa), _bends(bs, curves, pc)) \
+                if len(pa) else np.zeros(0)
+            sel = _along(d, ca, cc, cos, h, bend) & (
+                (d < 0.25 * h) | ((ca > 0) & (cc < 0) & (d < 1.25 * h))
+                | ((ca < 0) & (cc > 0)))
+            pa, pc, d = pa[sel], pc[sel], d[sel]
+            for i, j in zip(pa[np.argsort(d)].tolist(), pc[np.argsort(d)].tolist(),
+                            strict=True):
+                if link[i] >= 0 or link[j] >= 0:
+                    continue
+                pair = (i, j) if i < j else (j, i)
+                if (i >> 1 == j >> 1 or not close.get(pair, True)) and \
+                        travelled[i] + travelled[j] <= 4 * h:
+                    continue  # set off away from each other: not met yet
+                link[i], link[j] = j, i
+                ends += [i, j]
+        # a head arriving at a seed whose own head that way has stopped
+        a = a[link[a] < 0]
+        if len(a):
+            pa, ps = _group_pairs(a, HG[a], np.arange(S), G)
+            sel = (pa >> 1) != ps
+            pa, ps = pa[sel], ps[sel]
+            d = _pair_distances(bs, Z[pa], Z0[ps], None if C is None else C[pa],
+                                None if C0 is None else C0[ps])
+            sel = d < 0.6 * h
+            pa, ps = pa[sel], ps[sel]
+            if len(pa):
+                cos = np.einsum("ij,ij->i", Tq[pa], Tq0[ps]) / nT[pa]
+                d, ca, cs = _chord_cosines(bs, Z[pa], T[pa], Z0[ps], T0[ps])
+                sel = _along(d, ca, cs, cos, h, _bends(bs, curves, pa))
+                for i, s_, c in zip(pa[sel].tolist(), ps[sel].tolist(), cos[sel].tolist(),
+                                    strict=True):
+                    port = 2 * s_ + (1 if c > 0 else 0)  # moving along +t: from s's back
+                    if link[i] >= 0 or active[port] or still[port]:
+                        continue
+                    if link[port] >= 0 or spent[port]:  # traced on from there already
+                        spent[i] = True
+                        joined.append(i)
+                        continue
+                    link[i], link[port] = port, i
+                    ends.append(i)
+        out = [(np.array(ends, dtype=int), "linked")] if ends else []
+        return [*out, (np.array(joined, dtype=int), "joined")] if joined else out
 
     curves = trace_many(bs, Zs, Ts, h=h, max_points=max_points, in_limits=in_limits, tol=tol,
                         hook=hook)
-    out: list[Curve | None] = []
-    for s_ in range(S):
-        fwd, bwd = curves[2 * s_], curves[2 * s_ + 1]
-        if not live[s_]:
-            out.append(None)
-        elif fwd.closed:
-            out.append(fwd)
-        elif bwd.closed:
-            c = Curve()
-            c.points, c.tangents = bwd.points[::-1], [-t for t in bwd.tangents[::-1]]
-            c.closed, c.end = True, "closed"
-            out.append(c)
-        else:
-            fp, ft, bp, bt = (list(fwd.points), list(fwd.tangents), list(bwd.points),
-                              list(bwd.tangents))
-            if met[s_]:  # trim the heads' overlap (they may have crossed in the last step)
-                def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> bool:
-                    d = bs.q_part_batch(bs.diff_batch(z0[None], z1[None]))[0]
-                    return float(d @ bs.q_part_batch(t1[None])[0]) > 0
-                while len(fp) > 1 and len(bp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):
-                    fp.pop(), ft.pop()
-                while len(fp) > 1 and len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):
-                    bp.pop(), bt.pop()
-            c = Curve()
-            c.points = bp[:0:-1] + fp
-            c.tangents = [-t for t in bt[:0:-1]] + ft
-            if met[s_]:
-                c.closed, c.end = True, "closed"
+    return _stitch(bs, curves, link, S)
+
+
+def _stitch(bs: BatchSystem, curves: list[Curve], link: np.ndarray, S: int) -> list[Linked]:
+    """Join the heads of :func:`trace_linked` (head 2s forward and 2s + 1 backward from seed
+    s; ``link[k]`` the head that head k met, or -1) into ordered curves."""
+
+    def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> bool:
+        d = bs.q_part_batch(bs.diff_batch(z0[None], z1[None]))[0]
+        return float(d @ bs.q_part_batch(t1[None])[0]) > 0
+
+    def joined(k: int, j: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Head k's samples then head j's reversed (k met j): the overlap trimmed."""
+        fp, ft = list(curves[k].points), list(curves[k].tangents)
+        bp, bt = list(curves[j].points), list(curves[j].tangents)
+        while len(fp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):
+            fp.pop(), ft.pop()
+        while len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):
+            bp.pop(), bt.pop()
+        return fp + bp[::-1], ft + [-t for t in bt[::-1]]
+
+    out: list[Linked] = []
+    seen = np.zeros(S, dtype=bool)
+    for s0 in range(S):
+        if seen[s0]:
+            continue
+        f, b = curves[2 * s0], curves[2 * s0 + 1]
+        if (f.closed or b.closed) and link[2 * s0] < 0 and link[2 * s0 + 1] < 0:
+            seen[s0] = True
+            c = Curve(closed=True, end="closed")
+            if f.closed:
+                c.points, c.tangents = f.points, f.tangents
             else:
-                c.end = f"{bwd.end}/{fwd.end}"
-            out.append(c)
+                c.points, c.tangents = b.points[::-1], [-t for t in b.tangents[::-1]]
+            out.append(Linked(c, [s0]))
+            continue
+        # back along the chain to its first seed (or round a cycle to s0)
+        o, cycle = 2 * s0 + 1, False
+        while link[o] >= 0:
+            j = int(link[o])
+            o = j ^ 1
+            if j >> 1 == s0:
+                cycle = True
+                break
+        start = 2 * s0 if cycle else o ^ 1  # the head leaving the first seed forwards
+        pts: list[np.ndarray] = []
+        tgs: list[np.ndarray] = []
+        if not cycle:  # the first seed's backward head, reversed
+            tail = curves[start ^ 1]
+            pts, tgs = tail.points[:0:-1], [-t for t in tail.tangents[:0:-1]]
+        seeds: list[int] = []
+        k, end_fwd = start, ""
+        while True:
+            seeds.append(k >> 1)
+            seen[k >> 1] = True
+            j = int(link[k])
+            if j < 0:
+                pts += curves[k].points
+                tgs += curves[k].tangents
+                end_fwd = curves[k].end
+                break
+            p, t = joined(k, j)
+            nxt = j ^ 1
+            if cycle and j >> 1 == s0:  # back at the first seed: drop its repeat
+                pts += p[:-1]
+                tgs += t[:-1]
+                break
+            pts += p[:-1]  # the next seed starts the next piece
+            tgs += t[:-1]
+            k = nxt
+        c = Curve(points=pts, tangents=tgs, closed=cycle)
+        c.end = "closed" if cycle else f"{curves[start ^ 1].end}/{end_fwd}"
+        out.append(Linked(c, seeds))
     return out
 
 

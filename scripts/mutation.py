@@ -151,7 +151,7 @@ MUTANTS: list[Mutant] = [
     M("scan-min-run", "closedchain/scan/detect.py", "MIN_RUN = 3", "MIN_RUN = 10**6",
       "singular branches along a cover curve never recognised"),
     M("scan-refine-far", "closedchain/scan/detect.py",
-      "if mech.distance(q, qz) > 0.5:", "if mech.distance(q, qz) > 0.0:",
+      "ok &= mech.row_distances(Q, qz) <= 0.5", "ok &= mech.row_distances(Q, qz) < 0.0",
       "every refined detection rejected"),
     M("scan-nearest", "closedchain/scan/run.py",
       "nearest[kind] = min(ds) if ds else None", "nearest[kind] = max(ds) if ds else None",

@@ -24,11 +24,11 @@ from ..constraints import Kinematics, kinematics_batch
 from ..continuation import (
     Curve,
     Equations,
+    Linked,
     LoopSystem,
     newton_batch,
     on_rows,
-    tangent_batch,
-    trace_pairs,
+    trace_linked,
 )
 from ..mechanism import Mechanism
 from ..progress import progress_bar
@@ -131,52 +131,18 @@ class CoverBuilder:
         return out
 
 
-def _pairwise(mech: Mechanism, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Nondimensional joint-space distances between every row of ``A`` and of ``B``."""
-    if mech.scalar_joints:
-        return mech.coordinate_distances(mech.coordinates(A)[:, None], mech.coordinates(B)[None])
-    return np.array([mech.distances(a, B) for a in A]).reshape(len(A), len(B))
-
-
-def trace_seeds(mech: Mechanism, sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray,
-                h: float, limits: Limits | None) -> tuple[list[Curve | None], np.ndarray]:
-    """Trace the curves through the seeds ``Q`` (rows) both ways, all in lock-step
-    (:func:`closedchain.continuation.trace_pairs`).
-
-    Two seeds of one group (slice) on the same curve trace it once: when a tracer passes
-    within 1.5 h of another seed of its group, along the same tangent line, the later seed
-    of the two is dropped.
+def trace_seeds(sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray, h: float,
+                limits: Limits | None) -> list[Linked]:
+    """Trace the curves through the seeds ``Q`` (rows) both ways, all in lock-step: seeds
+    of one group (slice) on one curve share it out, each tracing up to where it meets
+    its neighbours' tracers (:func:`closedchain.continuation.trace_linked`).
 
     Returns:
-        (per seed its curve, ordered from one end to the other, or ``None`` if dropped;
-        the dropped seeds' indices -- on a curve traced from an earlier seed, unless that
-        tracing stopped short of them: check them against the cover)
+        The curves, each ordered from one end to the other, with its seeds.
     """
     if not len(Q):
-        return [], np.zeros(0, dtype=int)
-    T0 = tangent_batch(sysm, Q)
-    groups = np.asarray(groups)
-
-    def drop(A: np.ndarray, Z: np.ndarray, T: np.ndarray, live: np.ndarray) -> list[int]:
-        cand = np.flatnonzero(live)
-        if len(cand) < 2:
-            return []
-        seed = A // 2
-        D = _pairwise(mech, Z[A], Q[cand])
-        D[groups[seed][:, None] != groups[cand][None, :]] = np.inf
-        D[seed[:, None] == cand[None, :]] = np.inf
-        out: list[int] = []
-        for r, c in zip(*np.nonzero(D < 1.5 * h), strict=True):
-            b = int(cand[c])
-            if abs(float(T[A[r]] @ T0[b])) <= 0.9:
-                continue  # a crossing branch
-            lo, hi = sorted((int(seed[r]), b))
-            if lo not in out:
-                out.append(hi)
-        return out
-
-    curves = trace_pairs(sysm, Q, h=h, in_limits=on_rows(limits), drop=drop)
-    return curves, np.array([i for i, c in enumerate(curves) if c is None], dtype=int)
+        return []
+    return trace_linked(sysm, Q, np.asarray(groups), h=h, in_limits=on_rows(limits))
 
 
 def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve,
@@ -198,8 +164,8 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
                  carry: Callable[[list[tuple[int, Curve]]], list[tuple[int, np.ndarray]]]
                  | None = None, radius: float = 1.5) -> None:
     """Trace every curve through the seeds ``(group, q)`` not already covered, in rounds
-    of lock-step tracing (:func:`trace_seeds`): a round's dropped seeds, and the seeds
-    ``carry`` makes from its new curves (the next slice's), are the next round's. A seed
+    of lock-step tracing (:func:`trace_seeds`): the seeds ``carry`` makes from a round's
+    new curves (the next slice's) are the next round's. A seed
     within ``radius`` · h of a sample of its group is covered already."""
     pending = seeds_
     while pending:
@@ -212,15 +178,13 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
                 sel.append(i)
         if not sel:
             return
-        curves, dropped = trace_seeds(mech, sysm, Q[sel], G[sel], h, limits)
+        Gs = G[sel]
         new: list[tuple[int, Curve]] = []
-        for i, c in zip(sel, curves, strict=True):
-            if c is not None:
-                add_curve(cov, mech, sysm, c, held_v, generic, int(G[i]))
-                new.append((int(G[i]), c))
-        pending = [(int(G[sel[d]]), Q[sel[d]]) for d in dropped.tolist()]
-        if carry is not None:
-            pending += carry(new)
+        for lk in trace_seeds(sysm, Q[sel], Gs, h, limits):
+            g = int(Gs[lk.seeds[0]])
+            add_curve(cov, mech, sysm, lk.curve, held_v, generic, g)
+            new.append((g, lk.curve))
+        pending = carry(new) if carry is not None else []
 
 
 def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
@@ -276,6 +240,7 @@ def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str,
                   for g in guesses])
     Q, res = assemble_batch(mech, G, hold=[*hold, *held],
                             max_iter=60 if equations is None else 100, extra=equations)
+    Q = mech.wrap(Q)  # an angle some turns out lands in the turn its limits allow
     ok = res <= CLOSURE_TOL
     lim = on_rows(limits)
     if lim is not None and ok.any():

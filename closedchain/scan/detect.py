@@ -5,7 +5,7 @@ oriented continuously along the curve) and local minima of every σ_min
 (:func:`candidates`). Each detection is refined onto the singular set with an extended
 system (:mod:`closedchain.singular`, :func:`refine_all`) and kept only if the core
 classifier confirms it. For mobility 2 the singular curves are then traced themselves
-(continuation of the extended system, :func:`trace_singular`), so every branch sample lies
+(continuation of the extended system, all of a type's at once), so every branch sample lies
 on the singular set to round-off; degenerate actuator singularities are traced as the
 self-motion curves they are.
 """
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ from ..continuation import (
     on_rows,
     tangent,
     trace,
-    trace_pairs,
+    trace_linked,
 )
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
@@ -121,20 +121,6 @@ def candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[i
     return out
 
 
-def refine(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray, P: np.ndarray,
-           holds: Equations | None = None) -> np.ndarray | None:
-    """Refine a detection onto the singular set of ``kind`` (within the slice of ``holds``);
-    None if it does not converge."""
-    system = ExtendedSystem(mech, kind, generic, P, holds)
-    z, _res, ok = newton(system, system.start(q), tol=1e-13, max_iter=40)
-    if not ok:
-        return None
-    qz = system.config(z)
-    if mech.distance(q, qz) > 0.5:  # converged somewhere else entirely
-        return None
-    return qz
-
-
 def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarray,
                  P: np.ndarray, holds: Equations | None = None) -> list[np.ndarray | None]:
     """:func:`refine` of each row of ``Q``, all in one batched Newton."""
@@ -150,81 +136,33 @@ def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarra
 def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
                Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float,
                holds: Equations | None = None) -> list[tuple[str, np.ndarray]]:
-    """Refine detections, smallest σ first; a detection within ``radius`` of a refined point
-    of its kind is the same crossing seen from a neighbouring sample and is skipped."""
-    return list(Refinements(mech, generic, cands, Q, sig, P, radius, holds))
+    """Refine detections (``(type, sample index)`` into ``Q``) onto their singular sets:
+    ``(type, refined configuration)``, by type in :data:`~closedchain.classify.TYPES`
+    order, then smallest σ first, each new to 1e-6 among its type's.
 
-
-class Refinements:
-    """The refined detections of :func:`refine_all`, in its order (by type in
-    :data:`~closedchain.classify.TYPES` order, then smallest σ first), refined one at a time
-    as they are taken, so that a consumer that already holds the set a detection lies on
-    (:func:`singular_sets`: a traced curve) can pass it over unrefined (:meth:`take`)."""
-
-    def __init__(self, mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
-                 Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float,
-                 holds: Equations | None = None) -> None:
-        self.mech, self.generic, self.Q, self.sig, self.P = mech, generic, Q, sig, P
-        self.radius, self.holds = radius, holds
-        self.cands = set(cands)
-
-    def __iter__(self) -> Iterator[tuple[str, np.ndarray]]:
-        return self.take()
-
-    def take(self, known: Callable[[str, np.ndarray], bool] | None = None
-             ) -> Iterator[tuple[str, np.ndarray]]:
-        """``(type, refined configuration)``, each new to 1e-6 among its type's; a detection
-        whose cover sample ``known(type, sample)`` says lies on a set found already is not
-        refined (and, as a refined one, hides its neighbours within the radius)."""
-        mech, Q = self.mech, self.Q
-        for kind in TYPES:  # the types are independent: their seeds and results apart
-            order = sorted((c for c in self.cands if c[0] == kind),
-                           key=lambda c: self.sig[c[0]][c[1]])
-            done: list[np.ndarray] = []
-            seeds: list[np.ndarray] = []
-            # without ``known`` every detection's refinement is independent of the others':
-            # all at once (the order below still decides which are kept)
-            batch = dict(zip([i for _, i in order], refine_batch(
-                mech, self.generic, kind, Q[[i for _, i in order]], self.P, self.holds),
-                strict=True)) if known is None and order else {}
-            for _, i in order:
-                if seeds and mech.distances(Q[i], np.array(seeds)).min() < self.radius:
-                    continue
-                if known is not None and known(kind, Q[i]):
-                    seeds.append(Q[i])
-                    continue
-                qr = batch[i] if known is None else refine(mech, self.generic, kind, Q[i],
-                                                            self.P, self.holds)
-                if qr is None:
-                    continue
-                seeds.append(Q[i])
-                if not done or mech.distances(qr, np.array(done)).min() >= 1e-6:
-                    done.append(qr)
-                    yield kind, qr
-
-
-def trace_singular(mech: Mechanism, generic: GenericRanks, kind: str, q: np.ndarray,
-                   P: np.ndarray, h: float, limits: Limits | None,
-                   holds: Equations | None = None
-                   ) -> tuple[np.ndarray, bool, tuple[str, ...]]:
-    """Trace the singular curve of ``kind`` through q (mobility 2, or a slice of mobility
-    2 within ``holds``): its samples, whether it closed, and how its tracing ended at each
-    end if not (``limit`` where the joint limits cut it)."""
-    system = ExtendedSystem(mech, kind, generic, P, holds)
-    z0, _, ok = newton(system, system.start(q), tol=1e-13, max_iter=40)
-    _, J = system.evaluate(z0)
-    s = np.linalg.svd(J, compute_uv=False)
-    nullity = system.n - int(np.sum(s > 1e-7 * s[0]))
-    if not ok or nullity != 1:
-        return np.array([system.config(z0)]), False, ()
-    curve = trace_pairs(system, z0[None], h=h, in_limits=on_rows(limits), tol=1e-12,
-                        max_points=5000)[0]
-    assert curve is not None
-    pts = system.config_batch(np.array(curve.points))
-    if curve.closed:
-        return pts, True, ()
-    bwd, fwd = curve.end.split("/")
-    return pts, False, (bwd, fwd)
+    Each type's detections are refined in one batched Newton (:func:`refine_batch`); a
+    detection whose sample lies within ``radius`` of the sample of one refined before it
+    is the same crossing seen from a neighbouring sample and is passed over.
+    """
+    out: list[tuple[str, np.ndarray]] = []
+    for kind in TYPES:  # the types are independent: their seeds and results apart
+        order = sorted((c for c in set(cands) if c[0] == kind), key=lambda c: sig[kind][c[1]])
+        if not order:
+            continue
+        rows = [i for _, i in order]
+        refined = refine_batch(mech, generic, kind, Q[rows], P, holds)
+        done: list[np.ndarray] = []
+        seeds: list[np.ndarray] = []
+        for i, qr in zip(rows, refined, strict=True):
+            if seeds and mech.distances(Q[i], np.array(seeds)).min() < radius:
+                continue
+            if qr is None:
+                continue
+            seeds.append(Q[i])
+            if not done or mech.distances(qr, np.array(done)).min() >= 1e-6:
+                done.append(qr)
+                out.append((kind, qr))
+    return out
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
@@ -349,9 +287,7 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
     Args:
         mech: The mechanism.
         generic: Its generic ranks.
-        refined: ``(type, configuration)`` from :func:`refine_all`, or the
-            :class:`Refinements` themselves: with ``dimension`` 2 a detection on a branch
-            traced already is then not refined at all.
+        refined: ``(type, configuration)`` from :func:`refine_all`.
         P: Generic row-space basis of H.
         h: Continuation step (nondimensional).
         limits: Joint-limit predicate, or ``None``.
@@ -372,33 +308,76 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
     def on_branch(kind: str, q: np.ndarray, radius: float) -> bool:
         return any(b.traced == kind and min_distance(mech, q, b.q) < radius for b in branches)
 
-    confirmed: Iterable[tuple[str, np.ndarray, Classification]]
-    if isinstance(refined, Refinements) and dimension == 2:
-        # refined as they come: a detection whose cover sample is within h of a branch of
-        # its type (its refinement within 2h, below) is that branch and is not refined
-        confirmed = _confirmed(mech, generic, refined.take(
-            lambda kind, q: on_branch(kind, q, h)), tol)
-    else:
-        confirmed = _confirmed_batch(mech, generic, list(refined), tol)
-    for kind, q, c in confirmed:
+    if dimension == 2:
+        return _traced_sets(mech, generic, list(refined), P, h, limits, tol, branches,
+                            holds)
+    for kind, q, c in _confirmed_batch(mech, generic, list(refined), tol):
+        if limits is not None and not limits(q):
+            continue  # refined onto the singular set outside the joint limits
+        trace_kind = "configuration_space" if "configuration_space" in c.types else kind
+        if on_branch(trace_kind, q, 2 * h):
+            continue  # on a singular set found already
+        if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
+            continue
+        seen.append(q)
+        points.append(SingularPoint(c))
+    return points, branches
+
+
+def _traced_sets(mech: Mechanism, generic: GenericRanks,
+                 refined: list[tuple[str, np.ndarray]], P: np.ndarray, h: float,
+                 limits: Limits | None, tol: float, branches: list[SingularBranch],
+                 holds: Equations | None
+                 ) -> tuple[list[SingularPoint], list[SingularBranch]]:
+    """:func:`singular_sets` of a two-dimensional cover: every confirmed detection seeds
+    the continuation of its singular curve, and each type's curves are traced together
+    (:func:`closedchain.continuation.trace_linked`: the detections on one curve -- one per
+    cover slice crossing it -- share it out)."""
+    points: list[SingularPoint] = []
+    seen: list[np.ndarray] = []
+    by_kind: dict[str, list[tuple[np.ndarray, Classification]]] = {}
+    for kind, q, c in _confirmed_batch(mech, generic, refined, tol):
         if limits is not None and not limits(q):
             continue  # refined onto the singular set outside the joint limits
         # a detection the classifier finds C-space singular (an actuator detection on a
         # C-space singular curve, say) is on the C-space singular set: traced as that
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
-        if on_branch(trace_kind, q, 2 * h):
-            continue  # on a singular curve found already
-        if dimension == 2:
-            Bq, closed, ends = trace_singular(mech, generic, trace_kind, q, P, h, limits,
-                                              holds)
-            if len(Bq) >= 3:
-                branches.append(make_branch(mech, generic, trace_kind, Bq, closed, tol,
-                                            ends=ends))
-                continue
-        if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
+        if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
+               for b in branches):
+            continue  # on a singular curve found already (along the cover)
+        by_kind.setdefault(trace_kind, []).append((q, c))
+    for kind in TYPES:
+        found = by_kind.get(kind, [])
+        if not found:
             continue
-        seen.append(q)
-        points.append(SingularPoint(c))
+        Qs = np.array([q for q, _ in found])
+        system = ExtendedSystem(mech, kind, generic, P, holds)
+        Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
+        s = np.linalg.svd(system.evaluate_batch(Z0)[1], compute_uv=False)
+        ok &= system.n - np.sum(s > 1e-7 * s[:, :1], axis=1) == 1
+        curves = trace_linked(system, Z0[ok], h=h, in_limits=on_rows(limits), tol=1e-12,
+                              max_points=5000) if ok.any() else []
+        idx = np.flatnonzero(ok)
+        lone = np.flatnonzero(~ok).tolist()
+        mine: list[SingularBranch] = []
+        for lk in sorted(curves, key=lambda lk: -len(lk.curve.points)):
+            seeds = [int(idx[i]) for i in lk.seeds]
+            if len(lk.curve.points) < 3:
+                lone += seeds
+                continue
+            if any(all(min_distance(mech, Qs[i], b.q) < 2 * h for i in seeds) for b in mine):
+                continue  # the same curve, traced twice
+            Bq = system.config_batch(np.array(lk.curve.points))
+            ends: tuple[str, ...] = () if lk.curve.closed else tuple(lk.curve.end.split("/"))
+            mine.append(make_branch(mech, generic, kind, Bq, lk.curve.closed, tol, ends=ends))
+        branches += mine
+        for i in sorted(lone):
+            if any(b.traced == kind and min_distance(mech, Qs[i], b.q) < 2 * h for b in mine):
+                continue
+            if seen and mech.distances(Qs[i], np.array(seen)).min() < 1e-6:
+                continue
+            seen.append(Qs[i])
+            points.append(SingularPoint(found[i][1]))
     return points, branches
 
 
@@ -412,18 +391,6 @@ def _confirmed_batch(mech: Mechanism, generic: GenericRanks,
                          closure_tol=1e-9)
     return [(kind, q, c) for (kind, q), c in zip(refined, cls, strict=True)
             if kind in c.types]
-
-
-def _confirmed(mech: Mechanism, generic: GenericRanks,
-               refined: Iterable[tuple[str, np.ndarray]], tol: float
-               ) -> Iterator[tuple[str, np.ndarray, Classification]]:
-    """The refined detections the classifier confirms, one at a time."""
-    for kind, q in refined:
-        c = classify_batch(mech, q[None], generic, tol=tol, closure_tol=1e-9)[0]
-        if kind in c.types:
-            yield kind, q, c
-
-
 
 
 def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -27,7 +27,6 @@ from .cover import (
 )
 from .detect import (
     MINIMUM_THRESHOLD,
-    Refinements,
     candidates,
     free_radius,
     make_branch,
@@ -122,11 +121,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             else [(kind, i) for kind in TYPES if kind in sig
                   for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0].tolist()]
         todo = [c for c in cands if c not in along]
-        if m != 1 or hold:  # refined as singular_sets takes them (some not at all)
-            refined: Iterable[tuple[str, np.ndarray]] = Refinements(
-                mech, generic, todo, Q, sig, P, 2 * h, eqs)
-            break
         refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs)
+        if m != 1 or hold:
+            break
         new = [q for kind, q in refined if kind == "configuration_space"
                and (not switched or min_distance(mech, q, np.array(switched)) > 0.5 * h)]
         switched += new

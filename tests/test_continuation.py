@@ -1,0 +1,177 @@
+"""The lock-step tracer on plane curves with closed forms (circles, a lemniscate, a line cut
+by limits): :func:`closedchain.continuation.trace_linked` must give each curve once, whole and
+in order, however many seeds share it, and in fewer lock-steps the more seeds there are."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from closedchain.continuation import trace_linked
+
+H = 2 * math.pi / 48  # the scan's step at its default mobility-2 resolution
+
+
+class PlaneCurve:
+    """F(x, y) = 0 in the plane as a :class:`~closedchain.continuation.BatchSystem`."""
+
+    n = 2
+    cheap_jacobian = True
+    normal_equations = True
+
+    def __init__(self, f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                 grad: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> None:
+        self.f, self.grad = f, grad
+        self.evaluations = 0  # batched calls: each lock-step makes a few
+
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        self.evaluations += 1
+        return self.f(Z[:, 0], Z[:, 1])[:, None], self.grad(Z[:, 0], Z[:, 1])[:, None, :]
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        self.evaluations += 1
+        return self.f(Z[:, 0], Z[:, 1])[:, None]
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        return Z + dZ
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return Z1 - Z0
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return dZ
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return Z
+
+
+def circle(cx: float = 0.0, r: float = 1.0) -> PlaneCurve:
+    return PlaneCurve(lambda x, y: (x - cx) ** 2 + y ** 2 - r ** 2,
+                      lambda x, y: np.stack([2 * (x - cx), 2 * y], axis=-1))
+
+
+def ellipse(a: float, b: float) -> PlaneCurve:
+    return PlaneCurve(lambda x, y: (x / a) ** 2 + (y / b) ** 2 - 1,
+                      lambda x, y: np.stack([2 * x / a ** 2, 2 * y / b ** 2], axis=-1))
+
+
+def lemniscate() -> PlaneCurve:
+    """Bernoulli's (x² + y²)² = 2(x² − y²): two lobes crossing at right angles at 0."""
+    return PlaneCurve(
+        lambda x, y: (x ** 2 + y ** 2) ** 2 - 2 * (x ** 2 - y ** 2),
+        lambda x, y: np.stack([4 * x * (x ** 2 + y ** 2) - 4 * x,
+                               4 * y * (x ** 2 + y ** 2) + 4 * y], axis=-1))
+
+
+def turning(P: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """The signed angle steps about ``centre`` between consecutive rows of ``P`` [rad]."""
+    a = np.unwrap(np.arctan2(P[:, 1] - centre[1], P[:, 0] - centre[0]))
+    return np.diff(a)
+
+
+def seeds_on(a: np.ndarray, *, cx: float = 0.0, r: float = 1.0) -> np.ndarray:
+    return np.column_stack([cx + r * np.cos(a), r * np.sin(a)])
+
+
+@pytest.mark.parametrize("n_seeds", [1, 3, 12, 40])
+def test_seeds_on_one_circle_give_it_once_whole_and_in_order(n_seeds):
+    rng = np.random.default_rng(n_seeds)
+    sysm = circle()
+    out = trace_linked(sysm, seeds_on(rng.uniform(-math.pi, math.pi, n_seeds)), h=H)
+    assert len(out) == 1
+    lk = out[0]
+    assert lk.curve.closed and lk.curve.end == "closed"
+    assert sorted(lk.seeds) == list(range(n_seeds))
+    P = np.array(lk.curve.points)
+    assert np.abs(np.hypot(P[:, 0], P[:, 1]) - 1).max() < 1e-10  # on the circle
+    steps = turning(np.vstack([P, P[:1]]), np.zeros(2))
+    # one way round, no step back, no gap, no overlap: the turns add up to one full turn
+    assert (np.sign(steps) == np.sign(steps[0])).all()
+    assert np.abs(steps).max() < 1.3 * H
+    assert abs(abs(steps.sum()) - 2 * math.pi) < 1e-9
+    T = np.array(lk.curve.tangents)
+    assert (np.einsum("ij,ij->i", T[1:], P[1:] - P[:-1]) > 0).all()  # tangents point on
+
+
+def test_more_seeds_take_fewer_lock_steps():
+    one, many = circle(), circle()
+    trace_linked(one, seeds_on(np.array([0.3])), h=H)
+    trace_linked(many, seeds_on(np.linspace(0, 2 * math.pi, 16, endpoint=False) + 0.3), h=H)
+    # one seed: half the circle per head, ≈ 24 lock-steps; sixteen: about one each
+    assert many.evaluations * 6 < one.evaluations
+
+
+def test_two_circles_and_their_seeds():
+    sysm = PlaneCurve(lambda x, y: (x ** 2 + y ** 2 - 1) * ((x - 3) ** 2 + y ** 2 - 1),
+                      lambda x, y: np.stack([
+                          2 * x * ((x - 3) ** 2 + y ** 2 - 1) + 2 * (x - 3) * (x ** 2 + y ** 2 - 1),
+                          2 * y * ((x - 3) ** 2 + y ** 2 - 1) + 2 * y * (x ** 2 + y ** 2 - 1)],
+                          axis=-1))
+    a = np.linspace(0.1, 2 * math.pi, 5, endpoint=False)
+    Z = np.vstack([seeds_on(a), seeds_on(a + 0.5, cx=3.0)])
+    out = trace_linked(sysm, Z, h=H)
+    assert sorted(sorted(lk.seeds) for lk in out) == [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]]
+    for lk in out:
+        P = np.array(lk.curve.points)
+        c = np.array([0.0 if lk.seeds[0] < 5 else 3.0, 0.0])
+        assert lk.curve.closed
+        assert np.abs(np.hypot(*(P - c).T) - 1).max() < 1e-10
+        assert abs(abs(turning(np.vstack([P, P[:1]]), c).sum()) - 2 * math.pi) < 1e-9
+
+
+def test_groups_are_traced_apart():
+    a = np.linspace(0, 2 * math.pi, 8, endpoint=False)
+    out = trace_linked(circle(), seeds_on(a), np.arange(8) % 2, h=H)
+    assert sorted(sorted(lk.seeds) for lk in out) == [[0, 2, 4, 6], [1, 3, 5, 7]]
+    assert all(lk.curve.closed for lk in out)
+
+
+def test_an_open_curve_ends_at_its_limits_both_ways():
+    sysm = PlaneCurve(lambda x, y: y - 0.5, lambda x, y: np.stack(
+        [np.zeros_like(x), np.ones_like(y)], axis=-1))
+    rng = np.random.default_rng(3)
+    Z = np.column_stack([rng.uniform(-1.5, 1.5, 7), np.full(7, 0.5)])
+    out = trace_linked(sysm, Z, h=H, in_limits=lambda Q: np.abs(Q[:, 0]) < 2)
+    assert len(out) == 1
+    lk = out[0]
+    assert not lk.curve.closed and lk.curve.end == "limit/limit"
+    x = np.array(lk.curve.points)[:, 0]
+    dx = np.diff(x)
+    assert (np.sign(dx) == np.sign(dx[0])).all() and np.abs(dx).max() < 1.3 * H
+    assert 2 - H / 32 < max(abs(x[0]), abs(x[-1])) and min(abs(x[0]), abs(x[-1])) > 2 - H
+
+
+def test_a_tightly_curved_ellipse_with_dense_seeds_is_one_curve():
+    """Seeds about a step apart where the curve turns through tens of degrees per step:
+    the tangents at neighbouring seeds differ by more than 25°, their chord does not."""
+    a, b = 1.0, 0.45  # radius of curvature b²/a ≈ 1.5 H at (±1, 0): 37° a step
+    sysm = ellipse(a, b)
+    t = np.linspace(0, 2 * math.pi, 60, endpoint=False) + 0.01
+    out = trace_linked(sysm, np.column_stack([a * np.cos(t), b * np.sin(t)]), h=H)
+    assert len(out) == 1 and out[0].curve.closed
+    P = np.array(out[0].curve.points)
+    steps = turning(np.vstack([P, P[:1]]), np.zeros(2))
+    assert abs(abs(steps.sum()) - 2 * math.pi) < 1e-9
+    assert (np.sign(steps) == np.sign(steps[0])).all()
+
+
+def test_the_lemniscate_is_covered_through_its_crossing():
+    """Seeds on both lobes: every point of the figure eight lies near a sample, every sample
+    lies on it, and no curve jumps (consecutive samples within 1.3 h)."""
+    sysm = lemniscate()
+    s = np.linspace(0, 2 * math.pi, 2000, endpoint=False)  # x = √2 cos s / (1 + sin² s)
+    ref = np.column_stack([math.sqrt(2) * np.cos(s), math.sqrt(2) * np.cos(s) * np.sin(s)]
+                          ) / (1 + np.sin(s) ** 2)[:, None]
+    seeds = ref[[150, 420, 700, 1300, 1650, 1900]]
+    out = trace_linked(sysm, seeds, h=H)
+    P = np.vstack([np.array(lk.curve.points) for lk in out])
+    assert np.abs(sysm.f(P[:, 0], P[:, 1])).max() < 1e-10
+    d = np.linalg.norm(ref[:, None] - P[None], axis=2).min(axis=1)
+    assert d.max() < 0.75 * H
+    for lk in out:
+        Q = np.array(lk.curve.points)
+        assert np.linalg.norm(np.diff(Q, axis=0), axis=1).max() < 1.3 * H
+    assert sorted(i for lk in out for i in lk.seeds) == list(range(6))
