@@ -96,6 +96,17 @@ def test_seeds_on_one_circle_give_it_once_whole_and_in_order(n_seeds):
     assert (np.einsum("ij,ij->i", T[1:], P[1:] - P[:-1]) > 0).all()  # tangents point on
 
 
+def test_tracers_that_cross_in_a_step_are_trimmed_back():
+    """14 seeds evenly round: neighbours 3.4 h apart, so facing tracers pass each other in
+    their second step; their overlap is cut, and the curve never steps back."""
+    a = np.linspace(0, 2 * math.pi, 14, endpoint=False) + 0.2
+    (lk,) = trace_linked(circle(), seeds_on(a), h=H)
+    P = np.array(lk.curve.points)
+    steps = turning(np.vstack([P, P[:1]]), np.zeros(2))
+    assert lk.curve.closed and (np.sign(steps) == np.sign(steps[0])).all()
+    assert abs(abs(steps.sum()) - 2 * math.pi) < 1e-9
+
+
 def test_more_seeds_take_fewer_lock_steps():
     one, many = circle(), circle()
     trace_linked(one, seeds_on(np.array([0.3])), h=H)

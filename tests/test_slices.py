@@ -368,3 +368,22 @@ def test_bad_sweep_slices_exit_2_before_any_design(tmp_path, capsys, argv, messa
     err = capsys.readouterr().err
     assert rc == 2 and message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "s").exists()
+
+
+def test_singular_curves_of_a_compact_slice_are_closed_and_traced_once():
+    """The 3-RRR (revolute joints without limits: a compact C-space) at constant orientation:
+    every singular set of the slice is a closed curve, traced as one closed branch -- not in
+    pieces, not twice. Its curves turn sharply in joint space, tens of degrees a step, and
+    the tracers from neighbouring detections on them must still meet."""
+    mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    r = cc.scan(mech, hold={"yaw": 0.0})
+    h = r.cover.step
+    assert {t for b in r.singular_branches for t in b.types} == {"actuator", "end_effector"}
+    for b in r.singular_branches:
+        assert b.closed and not b.ends, (b.types, b.ends)
+        assert mech.row_distances(b.q[:-1], b.q[1:]).max() < 2.5 * h
+    for i, a in enumerate(r.singular_branches):
+        for b in r.singular_branches[i + 1:]:
+            if a.traced == b.traced:
+                shared = np.mean([mech.distances(x, b.q).min() < 0.5 * h for x in a.q])
+                assert shared < 0.2  # two curves may cross; one is not traced twice
