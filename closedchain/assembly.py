@@ -21,6 +21,9 @@ from .mechanism import Mechanism
 
 #: Default closure tolerance: norm of the nondimensional residual (lengths / L).
 CLOSURE_TOL = 1e-9
+#: Accepted steps in a row, each lowering the cost by less than 0.1 %, after which
+#: :func:`assemble_batch` gives a start up (a local minimum of the residual that is not 0).
+STALLED = 4
 #: Random starts within the joint limits tried when a requested assembly closes outside
 #: them (:func:`assemble_request`).
 LIMIT_STARTS = 32
@@ -135,7 +138,8 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
 
     Levenberg–Marquardt per row, every row advanced together: a rejected trial raises that
     row's damping tenfold and is retried in the next pass; a row stops when it closes to
-    ``tol``, after ``max_iter`` accepted steps, or after 30 rejections in a row.
+    ``tol``, after ``max_iter`` accepted steps, after 30 rejections in a row, or after
+    :data:`STALLED` accepted steps in a row that each lower its cost by less than 0.1 %.
 
     Args:
         mech: The mechanism.
@@ -163,9 +167,11 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
     lam = np.full(len(Q), 1e-3)
     steps = np.zeros(len(Q), dtype=int)
     rejected = np.zeros(len(Q), dtype=int)
+    stalled = np.zeros(len(Q), dtype=int)
     eye = np.eye(sysm.n)
     while True:
-        A = np.flatnonzero((cost > tol * tol) & (steps < max_iter) & (rejected < 30))
+        A = np.flatnonzero((cost > tol * tol) & (steps < max_iter) & (rejected < 30)
+                           & (stalled < STALLED))
         if not len(A):
             break
         Jt = np.swapaxes(J[A], 1, 2)
@@ -178,6 +184,9 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
         cn = np.einsum("ij,ij->i", rn, rn)
         better = cn < cost[A]
         b, w = A[better], A[~better]
+        # an accepted step that barely lowers the cost: at a local minimum that does not
+        # close (a held value out of reach), not on the way to one that does
+        stalled[b] = np.where(cn[better] > (1 - 1e-3) * cost[b], stalled[b] + 1, 0)
         Q[b], r[b], J[b], cost[b] = Qn[better], rn[better], Jn[better], cn[better]
         lam[b] = np.maximum(lam[b] / 10.0, 1e-12)
         steps[b] += 1

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from . import linalg
-from .assembly import CLOSURE_TOL, assemble
+from .assembly import CLOSURE_TOL, assemble_batch
 from .constraints import kinematics_batch
 from .degeneracy import locked_motion_test
 from .exceptions import NotAssembled
@@ -215,18 +215,14 @@ def generic_ranks(mech: Mechanism, *, samples: int = 32, seed: int = 0,
     """
     rng = np.random.default_rng(seed)
     guesses = [mech.nominal()] + [mech.random_configuration(rng) for _ in range(samples)]
-    closed, best, best_q = [], math.inf, guesses[0]
-    for g in guesses:
-        res = assemble(mech, g)
-        if res.scaled_residual < best:
-            best, best_q = res.scaled_residual, res.q
-        if res.is_closed():
-            closed.append(res.q)
-    if not closed:
+    A, res = assemble_batch(mech, np.array(guesses))
+    closed = res <= CLOSURE_TOL
+    if not closed.any():
         from .diagnose import cannot_assemble
 
-        raise cannot_assemble(mech, guesses, best_q, best * mech.length_scale)
-    Q = np.array(closed)
+        i = int(np.argmin(res))
+        raise cannot_assemble(mech, guesses, A[i], float(res[i]) * mech.length_scale)
+    Q = A[closed]
     k = kinematics_batch(mech, Q, scaled=True)
     _, s, vt = np.linalg.svd(k.H, full_matrices=True)
     rH = linalg.rank(s, tol)
@@ -241,7 +237,8 @@ def generic_ranks(mech: Mechanism, *, samples: int = 32, seed: int = 0,
     if mech.ee_frame_id is not None:
         re = int(linalg.rank(np.linalg.svd(k.J_e[reg] @ T, compute_uv=False), tol,
                              linalg.top_singular_value(k.J_e[reg])).max())
-    return GenericRanks(rg, mech.nv - rg, ra, re, len(guesses), len(closed), tol, mech.stamp)
+    return GenericRanks(rg, mech.nv - rg, ra, re, len(guesses), int(closed.sum()), tol,
+                        mech.stamp)
 
 
 def classify(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *,

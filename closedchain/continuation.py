@@ -196,6 +196,16 @@ def newton_batch(system: BatchSystem, Z: np.ndarray, *,
     Returns:
         (Z, residual norms ``(K,)``, converged ``(K,)`` bool)
     """
+    Z, nrm, ok, _ = _newton_batch(system, Z, extra=extra, tol=tol, max_iter=max_iter, J0=J0)
+    return Z, nrm, ok
+
+
+def _newton_batch(system: BatchSystem, Z: np.ndarray, *,
+                  extra: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-12,
+                  max_iter: int = 12, J0: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`newton_batch`, and each row's last Jacobian of F (evaluated at the start or at
+    a later iterate; ``None`` if it was ``J0`` throughout)."""
     Z = np.array(Z, dtype=float)
     K = len(Z)
     bordered = extra is not None
@@ -206,8 +216,14 @@ def newton_batch(system: BatchSystem, Z: np.ndarray, *,
         b = np.einsum("ij,ij->i", extra[0][idx], system.diff_batch(extra[1][idx], Zs))
         return np.concatenate([F, b[:, None]], axis=1)
 
+    last: list[np.ndarray | None] = [None]
+
     def full(Zs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         F, J = system.evaluate_batch(Zs)
+        buf = last[0]
+        if buf is None:
+            buf = last[0] = np.empty((K, *J.shape[1:]))
+        buf[idx] = J
         if extra is not None:
             F = border(F, Zs, idx)
             J = np.concatenate([J, extra[0][idx][:, None, :]], axis=1)
@@ -248,7 +264,7 @@ def newton_batch(system: BatchSystem, Z: np.ndarray, *,
             op[s_idx] = _solvers(A2, normal)
             Fn[slow], nn[slow] = F2, _norms(F2)
         Z[act], F[act], nrm[act] = Zn, Fn, nn
-    return Z, nrm, (nrm <= tol) & ~failed
+    return Z, nrm, (nrm <= tol) & ~failed, last[0]
 
 
 def newton(system: System | BatchSystem, z: np.ndarray, *,
@@ -350,7 +366,8 @@ class _History:
 def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, h: float,
                max_points: int = 20000,
                in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
-               tol: float = 1e-12, hook: Hook | None = None) -> list[Curve]:
+               tol: float = 1e-12, hook: Hook | None = None,
+               sample_tangents: bool = True) -> list[Curve]:
     """Trace the solution curves through the rows of ``Z0`` along ``T0``, all in lock-step.
 
     Per step and curve: a predictor along the tangent, a corrector (:func:`newton_batch`,
@@ -375,6 +392,11 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             travelled ``(K,)``, which curves are still running ``(K,)`` and the curves; it
             returns ``(indices, end)`` pairs of running curves to end (e.g. two tracers of
             one curve that met).
+        sample_tangents: Each sample's tangent from the Jacobian at the sample itself
+            (``False``: from the corrector's last one, a point within the predictor's
+            error of it -- enough to steer by, one evaluation a step less, for callers
+            that take the tangents they keep from elsewhere; systems whose Jacobian is
+            cheap only).
     """
     bs = as_batch(system)
     Z0 = np.array(Z0, dtype=float)
@@ -420,8 +442,8 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             if not len(A):
                 break
         Zp = bs.retract_batch(Z[A], (step[A] / tq)[:, None] * T[A])
-        Zn, _, ok = newton_batch(bs, Zp, extra=(T[A], Zp), tol=tol,
-                                 J0=None if bs.cheap_jacobian else J[A])
+        Zn, _, ok, Jc = _newton_batch(bs, Zp, extra=(T[A], Zp), tol=tol,
+                                      J0=None if bs.cheap_jacobian else J[A])
         d = _norms(bs.q_part_batch(bs.diff_batch(Z[A], Zn)))
         ok &= d < 2.5 * step[A]  # no jump to another branch
         inside = np.ones(len(A), dtype=bool)
@@ -436,8 +458,14 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         acc = ok & inside
         if not acc.any():
             continue
+        if not sample_tangents and bs.cheap_jacobian and Jc is not None:
+            # the next tangent from the corrector's last Jacobian (a point within the
+            # predictor's error of the sample): it steers the tracer only -- the cover's
+            # frames come from H at the samples themselves
+            Jn = Jc[acc]
+        else:
+            Jn = bs.evaluate_batch(Zn[acc])[1]
         A, Zn, d = A[acc], Zn[acc], d[acc]
-        Jn = bs.evaluate_batch(Zn)[1]
         Tn = tangent_batch(bs, Zn, T[A], Jn)
         travelled[A] += d
         Z[A], T[A] = Zn, Tn
@@ -589,7 +617,7 @@ def _group_pairs(rows: np.ndarray, groups_rows: np.ndarray, cols: np.ndarray,
 def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
                  groups: np.ndarray | None = None, *, h: float, max_points: int = 20000,
                  in_limits: Callable[[np.ndarray], np.ndarray] | None = None,
-                 tol: float = 1e-12) -> list[Linked]:
+                 tol: float = 1e-12, sample_tangents: bool = True) -> list[Linked]:
     """Trace the curves through the seeds ``Z0`` (rows), each seed both ways and all in
     lock-step, and stitch the pieces into whole curves.
 
@@ -611,6 +639,7 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
         max_points: Sample limit per head.
         in_limits: Optional predicate on rows of configurations.
         tol: Corrector tolerance.
+        sample_tangents: See :func:`trace_many`.
 
     Returns:
         The stitched curves, in the order of their first seed.
@@ -635,7 +664,8 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
         if rnd == 0:
             rep[singular[todo]] = -1
         kept = todo[rep == np.arange(len(todo))]
-        new = _trace_linked(bs, Z0[kept], T0[kept], G[kept], h, max_points, in_limits, tol)
+        new = _trace_linked(bs, Z0[kept], T0[kept], G[kept], h, max_points, in_limits, tol,
+                            sample_tangents)
         for lk in new:
             lk.seeds = [int(kept[i]) for i in lk.seeds]
         out += new
@@ -694,7 +724,7 @@ def _duplicates(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, radius: float
 
 def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray, h: float,
                   max_points: int, in_limits: Callable[[np.ndarray], np.ndarray] | None,
-                  tol: float) -> list[Linked]:
+                  tol: float, sample_tangents: bool) -> list[Linked]:
     """:func:`trace_linked` of seeds no two of which duplicate each other."""
     S = len(Z0)
     Zs = np.repeat(Z0, 2, axis=0)
@@ -816,7 +846,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
         return [*out, (np.array(joined, dtype=int), "joined")] if joined else out
 
     curves = trace_many(bs, Zs, Ts, h=h, max_points=max_points, in_limits=in_limits, tol=tol,
-                        hook=hook)
+                        hook=hook, sample_tangents=sample_tangents)
     return _stitch(bs, curves, link, S)
 
 

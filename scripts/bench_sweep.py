@@ -2,10 +2,16 @@
 """Benchmark ``sweep``: designs per second for a five-bar sweep with 1 and 2 workers.
 
     python scripts/bench_sweep.py [--designs-per-axis N] [--resolution R]
+    python scripts/bench_sweep.py --four-bar-1000 [--workers N]
 
 The per-design cost should be the analysis (scan + metrics), not process start-up or
 serialisation: each worker loads the model once and changes placements per design. The
 script prints the in-worker analysis time per design next to the wall time per design.
+
+``--four-bar-1000`` (issue #13, points 5 and 6): the crank-rocker swept over a 40 × 25
+grid of crank and ground lengths at the default resolution, with 2 workers; it prints the
+wall time, designs/s and the peak resident memory of this process and of its largest
+worker (target: under a minute, 500 MB).
 """
 
 from __future__ import annotations
@@ -27,7 +33,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs-per-axis", type=int, default=4)
     ap.add_argument("--resolution", type=int, default=32)
+    ap.add_argument("--four-bar-1000", action="store_true",
+                    help="1,000 crank-rocker designs instead (time and memory)")
+    ap.add_argument("--workers", type=int, default=2, help="workers for --four-bar-1000")
     args = ap.parse_args()
+    if args.four_bar_1000:
+        return four_bar_1000(args.workers)
     n = args.designs_per_axis
     spec = ROOT / "models/five_bar/five_bar.toml"
     ranges = [Range("L2", 0.9, 1.2, n), Range("base", 1.1, 1.4, n)]
@@ -46,6 +57,25 @@ def main() -> int:
         print(f"{workers:>7} {wall:>8.2f} {rates[workers]:>10.2f} {analysis:>18.3f} "
               f"{wall * workers / len(res.records):>14.3f}")
     print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}x")
+    return 0
+
+
+def four_bar_1000(workers: int) -> int:
+    """1,000 crank-rocker designs: wall time and peak memory."""
+    import resource
+
+    spec = ROOT / "models/four_bar/crank_rocker.toml"
+    ranges = [Range("crank", 0.2, 1.2, 40), Range("ground", 0.4, 1.2, 25)]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        res = sweep(spec, ranges, out=tmp, workers=workers, progress=False)
+        wall = time.perf_counter() - t0
+    ok = sum(1 for r in res.records if r.get("status", "ok") == "ok")
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    print(f"four-bar sweep: {len(res.records)} designs ({ok} ok), {workers} workers: "
+          f"{wall:.1f} s, {len(res.records) / wall:.1f} designs/s")
+    print(f"peak resident memory: this process {own:.0f} MiB, largest worker {kids:.0f} MiB")
     return 0
 
 

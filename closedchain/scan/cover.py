@@ -53,10 +53,21 @@ class JointLimits:
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
             H: np.ndarray, rank_h: int) -> np.ndarray:
-    """Continuously oriented tangent frames T (nv × m) of the C-space along a curve."""
+    """Continuously oriented tangent frames T (nv × m) of the C-space along a curve.
+
+    The curve's tangent at each sample is the tracer's projected onto the null space of
+    H there (and of the held coordinates): exact at the sample, oriented as the tracer
+    went (whose own tangent came from a nearby corrector iterate)."""
     n = len(curve.points)
     t = np.array([sysm.full_tangent(x) for x in curve.tangents])
-    if held_v is None or len(held_v) == 0:
+    held = np.zeros(0, dtype=int) if held_v is None else np.asarray(held_v, dtype=int)
+    E = np.zeros((n, len(held), H.shape[2]))
+    E[:, np.arange(len(held)), held] = 1.0
+    vt = np.linalg.svd(np.concatenate([H, E], axis=1), full_matrices=True)[2]
+    R = vt[:, :rank_h + len(held)]  # the rows' (generic) span
+    t = t - np.einsum("nkv,nk->nv", R, np.einsum("nkv,nv->nk", R, t))
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    if not len(held):
         return t[:, :, None]
     vt = np.linalg.svd(H, full_matrices=True)[2]
     N = linalg.null_space(vt, rank_h)  # (n, nv, m) null space bases
@@ -68,7 +79,7 @@ def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.n
     u = rest[np.arange(n), :, col]
     u = u - t * np.einsum("nv,nv->n", t, u)[:, None]
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    u[u[:, held_v[0]] < 0] *= -1
+    u[u[:, held[0]] < 0] *= -1
     return np.stack([t, u], axis=2)
 
 
@@ -142,7 +153,8 @@ def trace_seeds(sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray, h: float,
     """
     if not len(Q):
         return []
-    return trace_linked(sysm, Q, np.asarray(groups), h=h, in_limits=on_rows(limits))
+    return trace_linked(sysm, Q, np.asarray(groups), h=h, in_limits=on_rows(limits),
+                        sample_tangents=False)  # the frames come from H: add_curve
 
 
 def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve,
@@ -171,12 +183,8 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
     while pending:
         G = np.array([g for g, _ in pending])
         Q = np.array([q for _, q in pending])
-        keep = ~cov.near_many(Q, radius * h, G)
-        sel: list[int] = []
-        for i in np.flatnonzero(keep).tolist():  # one seed per spot
-            if not any(G[j] == G[i] and mech.distance(Q[i], Q[j]) < radius * h for j in sel):
-                sel.append(i)
-        if not sel:
+        sel = np.flatnonzero(~cov.near_many(Q, radius * h, G))  # (one seed a spot: the
+        if not len(sel):  # tracer's own rule)
             return
         Gs = G[sel]
         new: list[tuple[int, Curve]] = []
