@@ -13,13 +13,13 @@
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from .. import linalg
-from ..assembly import assemble, assemble_nominal
+from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import GenericRanks
 from ..constraints import kinematics_batch
 from ..mechanism import Mechanism
@@ -77,12 +77,15 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     P = linalg.row_space(k0.H[0], generic.constraint)
     S = linalg.selection(mech.actuated_v, mech.nv)
 
-    def det_sign(q: np.ndarray) -> float:
-        """Sign of det [Pᵀ H; S_a] at q (changes across an actuator singularity)."""
-        H = kinematics_batch(mech, q[None], scaled=True).H[0]
-        return float(np.sign(np.linalg.det(np.vstack([P.T @ H, S]))))
+    def det_signs(Q: np.ndarray) -> np.ndarray:
+        """Signs of det [Pᵀ H; S_a] at the rows of Q (they change across an actuator
+        singularity)."""
+        H = kinematics_batch(mech, Q, scaled=True).H
+        M = np.concatenate([np.einsum("rk,nrv->nkv", P, H),
+                            np.broadcast_to(S, (len(Q), *S.shape))], axis=1)
+        return np.sign(np.linalg.det(M))
 
-    s0 = det_sign(q0)
+    s0 = float(det_signs(q0[None])[0])
     if s0 == 0:
         return none
     start = cell_of(mech.coordinates(q0[None])[0, acols])
@@ -105,38 +108,61 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
                 blocked.add(cell_of(a0 + t * d))
     blocked.discard(start)
     region: dict[tuple[int, ...], np.ndarray] = {}
+    reach_step = 4 * max(step)
 
-    def at(cell: tuple[int, ...], guess: np.ndarray) -> np.ndarray | None:
-        vals = {a: float(axes[k][cell[k]]) for k, a in enumerate(mech.actuated)}
-        g = mech.q_from_values(vals, "metrics", require_all=False, base=guess)
-        res = assemble(mech, g, hold=mech.actuated, max_iter=40)
-        if not res.is_closed() or mech.distance(guess, res.q) > 4 * max(step):
-            return None
-        return res.q
+    def at(cells: list[tuple[int, ...]], guesses: np.ndarray, near: bool = True
+           ) -> list[np.ndarray | None]:
+        """Each cell's configuration continued from its guess (its neighbour's in the
+        region): assembled with the actuators at the cell, with the nominal determinant
+        sign and (``near``) within ``reach_step`` of the guess; ``None`` where not (all
+        cells in one batch)."""
+        G = np.array([mech.q_from_values(
+            {a: float(axes[k][c[k]]) for k, a in enumerate(mech.actuated)}, "metrics",
+            require_all=False, base=g) for c, g in zip(cells, guesses, strict=True)])
+        Q, res = assemble_batch(mech, G, hold=mech.actuated, max_iter=40)
+        ok = res <= CLOSURE_TOL
+        if near:
+            ok &= mech.row_distances(guesses, Q) <= reach_step
+        if ok.any():
+            ok[ok] = det_signs(Q[ok]) == s0
+        return [Q[i] if ok[i] else None for i in range(len(cells))]
 
-    q_start = at(start, q0)
-    if q_start is None or det_sign(q_start) != s0:
+    (q_start,) = at([start], q0[None])
+    if q_start is None:
         return none
     region[start] = q_start
-    todo = deque([start])
-    while todo:
-        c = todo.popleft()
-        for k in range(na):
-            for d in (-1, 1):
-                nb = list(c)
-                nb[k] += d
-                if periodic[k]:
-                    nb[k] %= n
-                elif not 0 <= nb[k] < n:
-                    continue
-                nb_t = tuple(nb)
-                if nb_t in region or nb_t in blocked:
-                    continue
-                q = at(nb_t, region[c])
-                if q is None or det_sign(q) != s0:
-                    continue
-                region[nb_t] = q
-                todo.append(nb_t)
+    if na == 1:
+        _grow_line(mech, generic, region, start, n, step[0], periodic[0], blocked, reach_step,
+                   at)
+    # grown breadth first, a whole front at a time: each cell from the first cell of the
+    # front next to it, and where that fails from the next one, and so on
+    front = [start] if na > 1 else []
+    while front:
+        cand: dict[tuple[int, ...], list[np.ndarray]] = {}
+        for c in front:
+            for k in range(na):
+                for d in (-1, 1):
+                    nb = list(c)
+                    nb[k] += d
+                    if periodic[k]:
+                        nb[k] %= n
+                    elif not 0 <= nb[k] < n:
+                        continue
+                    nb_t = tuple(nb)
+                    if nb_t not in region and nb_t not in blocked:
+                        cand.setdefault(nb_t, []).append(region[c])
+        front = []
+        r = 0
+        while True:
+            todo = [c for c, ps in cand.items() if c not in region and len(ps) > r]
+            if not todo:
+                break
+            got = at(todo, np.array([cand[c][r] for c in todo]))
+            for c, q in zip(todo, got, strict=True):
+                if q is not None:
+                    region[c] = q
+            r += 1
+        front = [c for c in cand if c in region]
     reach |= set(region)
     Q = np.array(list(region.values()))
     out = dict(none)
@@ -156,10 +182,80 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     return out
 
 
+#: Cells of a one-actuator line assembled in one batch, ahead of the last one reached.
+AHEAD = 32
+
+
+def _grow_line(mech: Mechanism, generic: GenericRanks, region: dict[tuple[int, ...], np.ndarray],
+               start: tuple[int, ...], n: int, cell_step: float, periodic: bool,
+               blocked: set[tuple[int, ...]], reach_step: float,
+               at: Callable[..., list[np.ndarray | None]]) -> None:
+    """One actuator: the region is an arc of cells, grown from ``start`` both ways.
+
+    The next :data:`AHEAD` cells of each way are assembled together, each from the last
+    configuration reached moved on along the C-space tangent (first) or by the last step
+    (then), once per cell; the cells up to the first that fails (not assembled, farther
+    than ``reach_step`` from the one before it, another determinant sign) join the region,
+    and that way goes on from the last of them. A way ends at a blocked cell, one in the
+    region already, or one that fails even from the configuration next to it (as the
+    breadth-first growth of two actuators would try it)."""
+    H = kinematics_batch(mech, region[start][None], scaled=True).H[0]
+    t = linalg.null_space(np.linalg.svd(H[None], full_matrices=True)[2],
+                          generic.constraint)[0, :, 0] / mech.v_scale
+    a = mech.actuated_v[0]
+    if abs(t[a]) < 1e-12:
+        return
+    ends: dict[int, tuple[int, np.ndarray, np.ndarray]] = {
+        d: (start[0], region[start], d * cell_step * t / t[a]) for d in (-1, 1)}
+    while ends:
+        cells: list[tuple[int, ...]] = []
+        guesses: list[np.ndarray] = []
+        runs: list[tuple[int, int, bool]] = []
+        for d, (i0, q, v) in ends.items():
+            k, cut = 0, False
+            for j in range(1, AHEAD + 1):
+                i = i0 + d * j
+                if periodic:
+                    i %= n
+                if not 0 <= i < n or (i,) in region or (i,) in blocked or (i,) in cells:
+                    cut = True
+                    break
+                cells.append((i,))
+                guesses.append(mech.integrate(q, j * v))
+                k += 1
+            runs.append((d, k, cut))
+        if not cells:
+            return
+        got = at(cells, np.array(guesses), near=False)
+        nxt: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+        pos = 0
+        for d, k, cut in runs:
+            i0, prev, v = ends[d]
+            for j in range(k):
+                qj = got[pos + j]
+                if qj is None or mech.distance(prev, qj) > reach_step:
+                    if j:  # ahead of a cell reached: go on from there next time
+                        cut = False
+                        break
+                    # the next cell itself: from the last configuration, as one step would
+                    (qj,) = at([cells[pos]], prev[None])
+                    if qj is None:
+                        cut = True
+                        break
+                region[cells[pos + j]] = qj
+                v = mech.difference(prev, qj)
+                i0, prev = cells[pos + j][0], qj
+            pos += k
+            if not cut:
+                nxt[d] = (i0, prev, v)
+        ends = nxt
+
+
 @register
 class FreeRegion(Metric):
     name = "free_region"
-    version = 1
+    version = 2  # 2: the region grown a front at a time (each cell's guess: its first
+    # neighbour in the front, not the first one dequeued)
     keys = KEYS
 
     def compute(self, mech: Mechanism, generic: GenericRanks, result: ScanResult
