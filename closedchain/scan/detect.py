@@ -30,8 +30,8 @@ from ..continuation import (
     newton_batch,
     on_rows,
     tangent,
-    trace,
     trace_linked,
+    trace_many,
 )
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
@@ -462,12 +462,9 @@ def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch,
     if not ok:
         return math.inf
     t0 = tangent(system, z0)
-    pts = []
-    for sgn in (-1.0, 1.0):
-        cur = trace(system, z0, sgn * t0, h=h / 16, tol=1e-12, max_points=40)
-        pts += cur.points[1:] if sgn > 0 else cur.points[:0:-1]
-        if sgn < 0:
-            pts.append(z0)
+    bwd, fwd = trace_many(system, np.array([z0, z0]), np.array([-t0, t0]), h=h / 16,
+                          tol=1e-12, max_points=40)  # both ways in lock-step
+    pts = [*bwd.points[:0:-1], z0, *fwd.points[1:]]
     if len(pts) < 3:
         return math.inf
     Q = np.array([system.config(z) for z in pts])
