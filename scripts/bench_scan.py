@@ -10,15 +10,23 @@ the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: 
 Slices (issue #10): the shipped 3-RPR at constant orientation (``--hold yaw=0.5``, target
 < 1 s) and a 21-slice yaw stack on one worker (target < 10 s; CuikSuite: 157 s for the 3-RPR
 workspace with its singularities on this machine class), each with the split of its time by
-stage (from one profiled run: shares of the profiled total). Profile of the slice
-(2026-12-15, cProfile, tottime, after the batched lock-step tracer): ``constraints._pass``
-(the per-configuration Pinocchio calls: computeJointJacobians and one placement read per
-moving parent joint, ≈ 10-15 µs a configuration, ≈ 1.4 µs of it each Boost.Python placement
-wrapper) ≈ 25–30 %, stacked SVDs ≈ 8 %, then many small numpy calls per lock-step. The cover
-evaluates ≈ 4.5 Jacobians and 5 residuals per accepted sample (predictor, chord corrector to
-1e-12, accepted point), and a mobility-1 curve is traced by at most two heads, so its
-lock-steps are serial: what is left is fewer evaluations per sample and more heads per
-curve.
+stage (from one profiled run: shares of the profiled total).
+
+Profile (2026-12-15, cProfile, tottime, five-bar analysis 1.96 s profiled, after seeds on
+one curve share it out -- ``continuation.trace_linked``)::
+
+    ncalls  tottime  function
+      1160    0.558  constraints._pass   (Pinocchio: computeJointJacobians + placements)
+       419    0.188  numpy.linalg.svd    (stacked: tangents, frames, σ_min, pinv)
+      2402    0.065  Mechanism.coordinates
+      1949    0.054  Mechanism.difference_batch
+        79    0.034  continuation._trace_linked.hook
+
+The Pinocchio pass is ≈ 10 µs a configuration through Python (≈ 1.4 µs each placement
+read); the five-bar's scan passes ≈ 54,000 configurations for its 5,958 cover samples,
+≈ 9 a sample: ≈ 3.7 corrector residuals, 1.6 corrector Jacobians, the frames' H (1), seeds
+and singular curves. What is left: fewer evaluations a sample, and the per-configuration
+Python cost of the Pinocchio calls.
 """
 
 from __future__ import annotations

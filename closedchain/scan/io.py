@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 from ..classify import TYPES
 from ..exceptions import ConfigurationError, OutputError
 from ..mechanism import Mechanism
+from .detect import values_of_rows
 from .results import ScanResult
 from .stack import SliceStack
 
@@ -72,8 +73,7 @@ class CoverCSV(OutputFormat):
         kinds = [k for k in TYPES if k in result.cover.sigma]
         extra = ["manipulability"] if "manipulability" in result.cover.sigma else []
         w.writerow(["curve", *names, *[f"sigma_{k}" for k in kinds], *extra])
-        for i, q in enumerate(result.cover.q):
-            vals = mech.q_to_values(q)
+        for i, vals in enumerate(values_of_rows(mech, result.cover.q)):
             w.writerow([int(result.cover.curve[i]), *[_csv(vals[n]) for n in names],
                         *[f"{result.cover.sigma[k][i]:.6g}" for k in (*kinds, *extra)]])
         return buf.getvalue()
