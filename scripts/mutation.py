@@ -138,7 +138,8 @@ MUTANTS: list[Mutant] = [
       "        while False and len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):",
       "the overlap of two tracers that crossed is kept (the curve steps back)"),
     M("cont-newton-tol", "closedchain/continuation.py",
-      "tol: float = 1e-12, hook: Hook | None = None", "tol: float = 1e-6, hook: Hook | None = None",
+      "tol: float = 1e-12, sample_tangents: bool = True) -> list[Linked]:",
+      "tol: float = 1e-6, sample_tangents: bool = True) -> list[Linked]:",
       "the tracer's corrector stops at 1e-6"),
     # --- scan
     M("scan-no-det-sign-change", "closedchain/scan/detect.py",
