@@ -134,8 +134,11 @@ MUTANTS: list[Mutant] = [
       "    return (np.abs(ct) > 0.9) & (chord_ok | (dn < 0.25 * h))",
       "tracers on a sharply turning curve never meet (tangents within 25° only)"),
     M("cont-no-overlap-trim", "closedchain/continuation.py",
-      "        while len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):",
-      "        while False and len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):",
+      "        while len(fp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):\n"
+      "            fp.pop(), ft.pop()\n"
+      "        while len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):\n"
+      "            bp.pop(), bt.pop()\n",
+      "        pass\n",
       "the overlap of two tracers that crossed is kept (the curve steps back)"),
     M("cont-newton-tol", "closedchain/continuation.py",
       "tol: float = 1e-12, sample_tangents: bool = True) -> list[Linked]:",
