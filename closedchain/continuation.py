@@ -622,13 +622,21 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
     lock-step, and stitch the pieces into whole curves.
 
     Seeds of one group (one slice) on the same curve share it out: each tracer (*head*)
-    stops where it meets a head of its group coming the other way along the same line
-    (within 1.25 h, tangents within 25° of opposite), or arrives within 0.6 h of a seed
-    whose own head that way has stopped; the heads' overlap is trimmed and the pieces are
+    stops where it meets a head of its group coming the other way on the same curve
+    (within 1.25 h, or crossed in the last step), or arrives within 0.6 h of a seed whose
+    own head that way has stopped; the heads' overlap is trimmed and the pieces are
     joined, seed to seed, into one ordered curve. A curve with k seeds is thus traced in
-    about 1/k of the lock-steps one seed would take. The two heads of one seed meet only
-    after more than 4 h together (having gone round a closed curve); so do heads of two
-    seeds closer than 1.5 h that start off away from each other.
+    about 1/k of the lock-steps one seed would take. Two heads are on the same curve when
+    their tangents lie along the chord between them, within 25° -- or, where the heads'
+    own paths bend, within the turn that bend explains over the chord (:func:`_along`), so
+    a sharply turning curve links and a crossing one does not. The two heads of one seed
+    meet only after more than 4 h together (having gone round a closed curve); so do heads
+    of two seeds less than 2.5 h apart that start off away from each other.
+
+    Seeds of a group within 1.5 h of an earlier one are passed over (denser seeds would
+    leave a head more than one neighbour to meet in a step); one that no traced sample then
+    comes within 0.75 h of is traced in a further round. A seed at a singular point of the
+    curves (a bifurcation: no tangent of its own) is left to the seeds around it first.
 
     Args:
         system: The equations.
