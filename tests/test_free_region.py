@@ -104,3 +104,28 @@ def test_free_region_equals_the_cell_by_cell_definition(spec, params, cells):
     got = free_region(mech, generic, result, cells=cells)
     assert got["region_cells"] == region_cell_by_cell(mech, generic, result, cells)
     assert 0 < got["free_fraction"] <= 1
+
+
+def test_a_cell_failing_ahead_does_not_end_the_line(monkeypatch):
+    """One actuator: a cell that fails only in a batch ahead of the last cell reached (its
+    guess extrapolated too far) is reached again from there; the region is the same."""
+    import closedchain.metrics.free_region as fr
+
+    mech = cc.load(MODELS / "four_bar/crank_rocker.toml")
+    mech.set_parameters({"crank": 0.7384615, "ground": 0.9})  # a triple rocker: the arc
+    generic = cc.generic_ranks(mech)  # ends at singularities both ways, no way round
+    result = scan(mech, generic)
+    whole = free_region(mech, generic, result)["region_cells"]
+    real, failed = fr.assemble_batch, []
+
+    def flaky(m, G, **kw):
+        Q, res = real(m, G, **kw)
+        if len(G) > 8 and not failed:  # the first batch ahead: its fifth cell fails
+            res = res.copy()
+            res[4] = 1.0
+            failed.append(True)
+        return Q, res
+
+    monkeypatch.setattr(fr, "assemble_batch", flaky)
+    assert free_region(mech, generic, result)["region_cells"] == whole
+    assert failed
