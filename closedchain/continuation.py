@@ -706,25 +706,28 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
 _ROUNDS = 4
 
 
+def _seed_pairs(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, C: np.ndarray | None,
+                radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``i < j`` of seeds of one group less than ``radius`` apart (``C``: their
+    joint values, where the system has that metric)."""
+    si, sj = _group_pairs(np.arange(len(Z0)), G, np.arange(len(Z0)), G)
+    keep = si < sj
+    si, sj = si[keep], sj[keep]
+    d = _pair_distances(bs, Z0[si], Z0[sj], None if C is None else C[si],
+                        None if C is None else C[sj])
+    return si[d < radius], sj[d < radius]
+
+
 def _duplicates(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, radius: float
                 ) -> np.ndarray:
     """Per seed, the earlier seed of its group within ``radius`` it is passed over for (one
     seed a spot: denser seeds would leave heads more than one neighbour to meet in a
     step), or itself."""
-    S = len(Z0)
-    rep = np.arange(S)
-    si, sj = _group_pairs(np.arange(S), G, np.arange(S), G)
-    keep = si < sj
-    si, sj = si[keep], sj[keep]
-    if not len(si):
-        return rep
+    rep = np.arange(len(Z0))
     metric = getattr(bs, "metric", None)
     C = None if metric is None else metric[0](bs.config_batch(Z0))
-    d = _pair_distances(bs, Z0[si], Z0[sj], None if C is None else C[si],
-                        None if C is None else C[sj])
-    sel = d < radius
-    for i, j in sorted(zip(si[sel].tolist(), sj[sel].tolist(), strict=True),
-                       key=lambda p: (p[1], p[0])):
+    si, sj = _seed_pairs(bs, Z0, G, C, radius)
+    for i, j in sorted(zip(si.tolist(), sj.tolist(), strict=True), key=lambda p: (p[1], p[0])):
         if rep[i] == i and rep[j] == j:
             rep[j] = i
     return rep
@@ -746,47 +749,39 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
     C0 = None if coords is None else coords(bs.config_batch(Z0))
     # seeds of a group closer than 2.5 h: their heads meet only if they set off towards
     # each other (or after going round)
-    si, sj = _group_pairs(np.arange(S), G, np.arange(S), G)
-    keep = si < sj
-    si, sj = si[keep], sj[keep]
+    si, sj = _seed_pairs(bs, Z0, G, C0, 2.5 * h)
     close: dict[tuple[int, int], bool] = {}
     if len(si):
-        d = _pair_distances(bs, Z0[si], Z0[sj], None if C0 is None else C0[si],
-                            None if C0 is None else C0[sj])
-        near = d < 2.5 * h
-        si, sj = si[near], sj[near]
-        if len(si):
-            dq = bs.q_part_batch(bs.diff_batch(Z0[si], Z0[sj]))  # from seed i to seed j
-            ahead_i = np.einsum("ij,ij->i", dq, Tq0[si]) > 0  # j lies ahead of i's + head
-            ahead_j = np.einsum("ij,ij->i", -dq, Tq0[sj]) > 0
-            for a, b, ai, aj in zip(si.tolist(), sj.tolist(), ahead_i.tolist(),
-                                    ahead_j.tolist(), strict=True):
-                for da in (0, 1):
-                    for db in (0, 1):
-                        # head (a, da) faces (b, db) if each points towards the other seed
-                        close[(2 * a + da, 2 * b + db)] = close[(2 * b + db, 2 * a + da)] = \
-                            (ai == (da == 0)) and (aj == (db == 0))
+        dq = bs.q_part_batch(bs.diff_batch(Z0[si], Z0[sj]))  # from seed i to seed j
+        ahead_i = np.einsum("ij,ij->i", dq, Tq0[si]) > 0  # j lies ahead of i's + head
+        ahead_j = np.einsum("ij,ij->i", -dq, Tq0[sj]) > 0
+        for a, b, ai, aj in zip(si.tolist(), sj.tolist(), ahead_i.tolist(), ahead_j.tolist(),
+                                strict=True):
+            for da in (0, 1):
+                for db in (0, 1):
+                    # head (a, da) faces (b, db) if each points towards the other seed
+                    close[(2 * a + da, 2 * b + db)] = close[(2 * b + db, 2 * a + da)] = \
+                        (ai == (da == 0)) and (aj == (db == 0))
     link = np.full(2 * S, -1)
     spent = np.zeros(2 * S, dtype=bool)  # closed alone, rejoined itself: never linked
-    started = [False]
     still = np.zeros(2 * S, dtype=bool)  # stationary at the seed: passed over, not a port
+    running = np.ones(2 * S, dtype=bool)  # as at the hook's last call
 
     def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
              active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
         ends: list[int] = []
         joined: list[int] = []
-        if not started[0]:  # a seed's head that could not move (its joint part stationary
-            started[0] = True  # there) is no port to arrive at
-            still[~active & (travelled == 0)] = True
-            spent[still] = True
-        for k in A.tolist():
-            if curves[k].closed or curves[k].end == "joined":
+        for k in np.flatnonzero(running & ~active).tolist():  # ended since the last call
+            c = curves[k]
+            if c.end == "stationary" and travelled[k] == 0:
+                still[k] = spent[k] = True  # could not move from its seed: no port
+            elif c.closed or c.end == "joined":
                 spent[k] = True
-        for s_ in np.flatnonzero(active[0::2] != active[1::2]).tolist():
-            f, b = 2 * s_, 2 * s_ + 1
-            if curves[f].closed or curves[b].closed:  # the other head would repeat it
-                ends.append(b if active[b] else f)
-                spent[f] = spent[b] = True
+                if c.closed:  # alone: the seed's other head would repeat it
+                    spent[k ^ 1] = True
+                    if active[k ^ 1]:
+                        ends.append(k ^ 1)
+        running[:] = active
         free = np.flatnonzero((link < 0) & ~spent)
         a = A[(link[A] < 0) & ~spent[A]]
         if not len(a) or len(free) < 2:
@@ -809,8 +804,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
             # on one curve, and approaching within 1.25 h or crossed (each behind the
             # other) in the last step
             d, ca, cc = _chord_cosines(bs, Z[pa], T[pa], Z[pc], T[pc])
-            bend = np.maximum(_bends(bs, curves, pa), _bends(bs, curves, pc)) \
-                if len(pa) else np.zeros(0)
+            bend = np.maximum(_bends(bs, curves, pa), _bends(bs, curves, pc))
             sel = _along(d, ca, cc, cos, h, bend) & (
                 (d < 0.25 * h) | ((ca > 0) & (cc < 0) & (d < 1.25 * h))
                 | ((ca < 0) & (cc > 0)))
