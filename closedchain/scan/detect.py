@@ -123,7 +123,9 @@ def candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[i
 
 def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarray,
                  P: np.ndarray, holds: Equations | None = None) -> list[np.ndarray | None]:
-    """:func:`refine` of each row of ``Q``, all in one batched Newton."""
+    """Refine each row of ``Q`` onto the singular set of ``kind`` (within the slice of
+    ``holds``), all in one batched Newton on the extended system; ``None`` where it does not
+    converge, or converges farther than 0.5 away (somewhere else entirely)."""
     if not len(Q):
         return []
     system = ExtendedSystem(mech, kind, generic, P, holds)
@@ -301,56 +303,61 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
     Returns:
         The points, and the branches (``known`` first).
     """
-    points: list[SingularPoint] = []
     branches: list[SingularBranch] = list(known or [])
-    seen: list[np.ndarray] = []
-
-    def on_branch(kind: str, q: np.ndarray, radius: float) -> bool:
-        return any(b.traced == kind and min_distance(mech, q, b.q) < radius for b in branches)
-
+    found = _new_sets(mech, generic, list(refined), h, limits, tol, branches)
     if dimension == 2:
-        return _traced_sets(mech, generic, list(refined), P, h, limits, tol, branches,
-                            holds)
-    for kind, q, c in _confirmed_batch(mech, generic, list(refined), tol):
-        if limits is not None and not limits(q):
-            continue  # refined onto the singular set outside the joint limits
-        trace_kind = "configuration_space" if "configuration_space" in c.types else kind
-        if on_branch(trace_kind, q, 2 * h):
-            continue  # on a singular set found already
-        if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
-            continue
-        seen.append(q)
-        points.append(SingularPoint(c))
+        return _traced_sets(mech, generic, found, P, h, limits, tol, branches, holds)
+    points: list[SingularPoint] = []
+    seen: list[np.ndarray] = []
+    for _, q, c in found:
+        _add_point(mech, points, seen, q, c)
     return points, branches
 
 
-def _traced_sets(mech: Mechanism, generic: GenericRanks,
-                 refined: list[tuple[str, np.ndarray]], P: np.ndarray, h: float,
-                 limits: Limits | None, tol: float, branches: list[SingularBranch],
-                 holds: Equations | None
-                 ) -> tuple[list[SingularPoint], list[SingularBranch]]:
-    """:func:`singular_sets` of a two-dimensional cover: every confirmed detection seeds
-    the continuation of its singular curve, and each type's curves are traced together
-    (:func:`closedchain.continuation.trace_linked`: the detections on one curve -- one per
-    cover slice crossing it -- share it out)."""
-    points: list[SingularPoint] = []
-    seen: list[np.ndarray] = []
-    by_kind: dict[str, list[tuple[np.ndarray, Classification]]] = {}
+def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, np.ndarray]],
+              h: float, limits: Limits | None, tol: float, branches: list[SingularBranch]
+              ) -> list[tuple[str, np.ndarray, Classification]]:
+    """The refined detections the classifier confirms, inside the limits and not on a
+    branch found already (within 2h), as ``(type traced, configuration, classification)``:
+    a detection the classifier finds C-space singular (an actuator detection on a C-space
+    singular curve, say) is on the C-space singular set, and traced as that."""
+    out = []
     for kind, q, c in _confirmed_batch(mech, generic, refined, tol):
         if limits is not None and not limits(q):
             continue  # refined onto the singular set outside the joint limits
-        # a detection the classifier finds C-space singular (an actuator detection on a
-        # C-space singular curve, say) is on the C-space singular set: traced as that
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
         if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
                for b in branches):
-            continue  # on a singular curve found already (along the cover)
-        by_kind.setdefault(trace_kind, []).append((q, c))
+            continue  # on a singular set found already
+        out.append((trace_kind, q, c))
+    return out
+
+
+def _add_point(mech: Mechanism, points: list[SingularPoint], seen: list[np.ndarray],
+               q: np.ndarray, c: Classification) -> None:
+    """``c`` (at ``q``) as a singular point, unless one lies within 1e-6 of it already."""
+    if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
+        return
+    seen.append(q)
+    points.append(SingularPoint(c))
+
+
+def _traced_sets(mech: Mechanism, generic: GenericRanks,
+                 found: list[tuple[str, np.ndarray, Classification]], P: np.ndarray,
+                 h: float, limits: Limits | None, tol: float, branches: list[SingularBranch],
+                 holds: Equations | None
+                 ) -> tuple[list[SingularPoint], list[SingularBranch]]:
+    """:func:`singular_sets` of a two-dimensional cover: every new confirmed detection
+    (:func:`_new_sets`) seeds the continuation of its singular curve, and each type's
+    curves are traced together (:func:`closedchain.continuation.trace_linked`: the
+    detections on one curve -- one per cover slice crossing it -- share it out)."""
+    points: list[SingularPoint] = []
+    seen: list[np.ndarray] = []
     for kind in TYPES:
-        found = by_kind.get(kind, [])
-        if not found:
+        of_kind = [(q, c) for k, q, c in found if k == kind]
+        if not of_kind:
             continue
-        Qs = np.array([q for q, _ in found])
+        Qs = np.array([q for q, _ in of_kind])
         system = ExtendedSystem(mech, kind, generic, P, holds)
         Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
         s = np.linalg.svd(system.evaluate_batch(Z0)[1], compute_uv=False)
@@ -372,12 +379,8 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
             mine.append(make_branch(mech, generic, kind, Bq, lk.curve.closed, tol, ends=ends))
         branches += mine
         for i in sorted(lone):
-            if any(b.traced == kind and min_distance(mech, Qs[i], b.q) < 2 * h for b in mine):
-                continue
-            if seen and mech.distances(Qs[i], np.array(seen)).min() < 1e-6:
-                continue
-            seen.append(Qs[i])
-            points.append(SingularPoint(found[i][1]))
+            if not any(min_distance(mech, Qs[i], b.q) < 2 * h for b in mine):
+                _add_point(mech, points, seen, Qs[i], of_kind[i][1])
     return points, branches
 
 
