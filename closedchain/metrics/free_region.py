@@ -151,7 +151,6 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
                     nb_t = tuple(nb)
                     if nb_t not in region and nb_t not in blocked:
                         cand.setdefault(nb_t, []).append(region[c])
-        front = []
         r = 0
         while True:
             todo = [c for c, ps in cand.items() if c not in region and len(ps) > r]
