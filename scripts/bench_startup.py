@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark start-up: ``closedchain info`` on a shipped model as a whole process, and its
 split by stage measured inside one process (CPU seconds, one core); and the whole
-``closedchain scan`` of the crank-rocker with and without its pictures (CPU seconds of the
-process, so that the figure holds on a busy machine).
+``closedchain scan`` of the crank-rocker and of the five-bar with and without their
+pictures (CPU seconds of the process, so that the figure holds on a busy machine).
 
     python scripts/bench_startup.py [--runs N] [--spec SPEC]
 
@@ -71,19 +71,21 @@ def main() -> int:
         col = [s[k] for s in splits]
         print(f"  {n:<22} {statistics.median(col):.3f} s CPU (median)")
     print(f"  heavy packages imported by info: {extra}")
-    rocker = str(ROOT / "models" / "four_bar" / "crank_rocker.toml")
-    for flags in ([], ["--no-plots"]):
-        cpu = []
-        with tempfile.TemporaryDirectory() as tmp:
-            for _ in range(args.runs):
-                before = resource.getrusage(resource.RUSAGE_CHILDREN)
-                subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", rocker,
-                                "--quiet", "--out", tmp, *flags],
-                               check=True, capture_output=True, cwd="/")
-                after = resource.getrusage(resource.RUSAGE_CHILDREN)
-                cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-        print(f"closedchain scan crank_rocker.toml {' '.join(flags) or '(with pictures)'}: "
-              f"{min(cpu):.2f} / {statistics.median(cpu):.2f} / {max(cpu):.2f} s CPU")
+    for model in ("four_bar/crank_rocker.toml", "five_bar/five_bar.toml"):
+        spec = str(ROOT / "models" / model)
+        for flags in ([], ["--no-plots"]):
+            cpu = []
+            with tempfile.TemporaryDirectory() as tmp:
+                for _ in range(args.runs):
+                    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", spec,
+                                    "--quiet", "--out", tmp, *flags],
+                                   check=True, capture_output=True, cwd="/")
+                    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    cpu.append(after.ru_utime + after.ru_stime - before.ru_utime
+                               - before.ru_stime)
+            print(f"closedchain scan {Path(model).name} {' '.join(flags) or '(with pictures)'}: "
+                  f"{min(cpu):.2f} / {statistics.median(cpu):.2f} / {max(cpu):.2f} s CPU")
     return 0
 
 
