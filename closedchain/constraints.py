@@ -114,33 +114,55 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     plan = _plan(mech)
     model, data = mech.model, mech.workspace()
     K, nv, nf = len(Q), mech.nv, len(plan.frames)
-    TJ = np.empty((K, len(plan.joints), 4, 4))
     # a few rows: Pinocchio's own frame Jacobians cost less than the batch transform's
     # fixed numpy overhead
     exact = plan.exact or K <= SMALL_BATCH
-    Jw = np.empty((K, 6, nv)) if jacobians and not exact else None
+    Jw: np.ndarray | None = None
     JF = np.empty((K, nf, 6, nv)) if jacobians and exact else None
     r1 = np.zeros((K, mech.nr))
     H1 = np.zeros((K, mech.nr, nv)) if jacobians else r1
-    frames, joints, single = plan.frames, plan.joints, plan.single
-    oMi = data.oMi
-    for i in range(K):
-        if Jw is not None:
-            Jw[i] = pin.computeJointJacobians(model, data, Q[i])
-        elif jacobians:
-            pin.computeJointJacobians(model, data, Q[i])
+    frames, single = plan.frames, plan.single
+    # live references into data.oMi: each read is one conversion, not a lookup and a
+    # conversion (≈ 1 µs a placement less through Boost.Python)
+    refs = [data.oMi[j] for j in plan.joints]
+    if JF is None and not single:
+        # the hot path: one Pinocchio call and one list of placements a configuration
+        placed: list[list[np.ndarray]] = []
+        keep = placed.append
+        if jacobians:
+            jac, rates = pin.computeJointJacobians, list[np.ndarray]()
+            rate = rates.append
+            for q in Q:
+                rate(jac(model, data, q))
+                keep([m.homogeneous for m in refs])
+            Jw = np.array(rates).reshape(K, 6, nv)
         else:
-            pin.forwardKinematics(model, data, Q[i])
-        for k, j in enumerate(joints):
-            TJ[i, k] = oMi[j].homogeneous
-        if JF is not None:
-            for k, f in enumerate(frames):
-                JF[i, k] = pin.getFrameJacobian(model, data, f, _LWA)
-        for lp in single:
-            if jacobians:
-                r1[i, lp.rows], H1[i, lp.rows] = lp.kind.evaluate(model, data, *lp.frame_ids)
+            fk = pin.forwardKinematics
+            for q in Q:
+                fk(model, data, q)
+                keep([m.homogeneous for m in refs])
+        TJ = np.array(placed).reshape(K, len(refs), 4, 4)
+    else:
+        TJ = np.empty((K, len(refs), 4, 4))
+        Jw = np.empty((K, 6, nv)) if jacobians and JF is None else None
+        for i in range(K):
+            if Jw is not None:
+                Jw[i] = pin.computeJointJacobians(model, data, Q[i])
+            elif jacobians:
+                pin.computeJointJacobians(model, data, Q[i])
             else:
-                r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
+                pin.forwardKinematics(model, data, Q[i])
+            for k, m in enumerate(refs):
+                TJ[i, k] = m.homogeneous
+            if JF is not None:
+                for k, f in enumerate(frames):
+                    JF[i, k] = pin.getFrameJacobian(model, data, f, _LWA)
+            for lp in single:
+                if jacobians:
+                    r1[i, lp.rows], H1[i, lp.rows] = lp.kind.evaluate(model, data,
+                                                                      *lp.frame_ids)
+                else:
+                    r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
     T = np.empty((K, nf, 4, 4))
     fixed = plan.of_joint < 0
     if fixed.any():
