@@ -258,21 +258,24 @@ def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold]
     Raises:
         CannotAssemble: No sample closed the loops.
     """
-    from .assembly import assemble
+    from .assembly import CLOSURE_TOL, assemble_batch
 
     eqs = HoldEquations(mech, holds)
     rng = np.random.default_rng(seed)
-    best = 0
-    for g in [mech.nominal()] + [mech.random_configuration(rng) for _ in range(samples)]:
-        res = assemble(mech, g)
-        if not res.is_closed():
-            continue
-        H = kinematics_batch(mech, res.q[None], scaled=True).H[0]
-        T = linalg.tangent_basis(H, generic.constraint)
-        A = eqs.evaluate(res.q)[1] @ T
-        s = np.linalg.svd(A, compute_uv=False)
-        best = max(best, int(linalg.rank(s[None], generic.tol, 1.0)[0]) if len(s) else 0)
-    return generic.mobility - best
+    guesses = np.array([mech.nominal()] + [mech.random_configuration(rng)
+                                           for _ in range(samples)])
+    Q, res = assemble_batch(mech, guesses)
+    Q = Q[res <= CLOSURE_TOL]
+    if not len(Q):
+        return generic.mobility
+    k = kinematics_batch(mech, Q, scaled=True)
+    vt = np.linalg.svd(k.H, full_matrices=True)[2]
+    T = linalg.null_space(vt, generic.constraint)  # (n, nv, m) C-space tangent bases
+    A = eqs.evaluate_batch(Q, k.end_effector)[1] @ T
+    if not A.shape[1]:
+        return generic.mobility
+    s = np.linalg.svd(A, compute_uv=False)
+    return generic.mobility - int(linalg.rank(s, generic.tol, 1.0).max())
 
 
 def holds_json(holds: Sequence[Hold]) -> dict[str, float]:

@@ -18,7 +18,7 @@ import functools
 import math
 import uuid
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -280,6 +280,16 @@ class Mechanism:
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
         self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
         self._cont_v = np.array([j.idx_v for j in joints if j.kind == "continuous"], dtype=int)
+        # for coordinates(): the columns of one-coordinate joints, of continuous ones, and
+        # of revolute ones with their limits
+        self._plain_cols = np.array([c for c, j in enumerate(joints) if j.nq == 1], dtype=int)
+        self._plain_q = np.array([j.idx_q for j in joints if j.nq == 1], dtype=int)
+        self._cont_cols = np.array([c for c, j in enumerate(joints) if j.kind == "continuous"],
+                                   dtype=int)
+        rev = [(c, j) for c, j in enumerate(joints) if j.kind == "revolute"]
+        self._rev_cols = np.array([c for c, _ in rev], dtype=int)
+        self._rev_limits = (np.array([j.lower for _, j in rev]),
+                            np.array([j.upper for _, j in rev]))
 
         body_frames = [fr.name for fr in model.frames if fr.type == pin.BODY]
         other_frames = [fr.name for fr in model.frames if fr.type != pin.BODY]
@@ -612,6 +622,32 @@ class Mechanism:
                            "--assemble to solve for the missing ones)")
         return self.normalize(q)
 
+    def set_values_batch(self, Q: np.ndarray, names: Sequence[str], values: np.ndarray
+                         ) -> np.ndarray:
+        """Rows of ``Q`` with the one-DoF joints ``names`` set to the columns of ``values``
+        (shape ``(N, len(names))`` [rad or m]), normalised: :meth:`q_from_values` with each
+        row as ``base``, vectorised.
+
+        Raises:
+            ConfigurationError: As :meth:`q_from_values`.
+        """
+        Q = np.array(np.atleast_2d(Q), dtype=float)
+        values = np.asarray(values, dtype=float).reshape(len(Q), len(names))
+        if not self._flat or not np.all(np.isfinite(values)) or any(
+                n not in self._joint_by_name or n in self.idle.locked
+                or self._joint_by_name[n].nv != 1 for n in names):
+            return np.array([self.q_from_values(dict(zip(names, v, strict=True)), "values",
+                                                require_all=False, base=q)
+                             for q, v in zip(Q, values.tolist(), strict=True)]
+                            ).reshape(Q.shape)
+        for c, name in enumerate(names):
+            j = self._joint_by_name[name]
+            if j.kind == "continuous":
+                Q[:, j.idx_q], Q[:, j.idx_q + 1] = np.cos(values[:, c]), np.sin(values[:, c])
+            else:
+                Q[:, j.idx_q] = values[:, c]
+        return np.array([self.normalize(q) for q in Q]).reshape(Q.shape)
+
     def q_to_values(self, q: np.ndarray) -> dict[str, Any]:
         """Joint values by name (inverse of :meth:`q_from_values`), angles wrapped
         (:func:`closedchain.angles.wrap_angle`): revolute ones into their limit range where
@@ -724,13 +760,21 @@ class Mechanism:
         angles as :meth:`q_to_values` writes them (else as stored)."""
         Q = np.atleast_2d(Q)
         out = np.empty((len(Q), len(self.joints)))
-        for c, j in enumerate(self.joints):
-            if j.kind == "continuous":
-                out[:, c] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q])
-            elif wrapped and j.kind == "revolute":
-                out[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
-            else:
-                out[:, c] = Q[:, j.idx_q]
+        if not self.scalar_joints:  # (a joint of several coordinates: its first)
+            for c, j in enumerate(self.joints):
+                if j.kind == "continuous":
+                    out[:, c] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q])
+                elif wrapped and j.kind == "revolute":
+                    out[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
+                else:
+                    out[:, c] = Q[:, j.idx_q]
+            return out
+        out[:, self._plain_cols] = Q.take(self._plain_q, axis=1)
+        if len(self._cont_cols):
+            out[:, self._cont_cols] = np.arctan2(Q.take(self._cont_q + 1, axis=1),
+                                                 Q.take(self._cont_q, axis=1))
+        if wrapped and len(self._rev_cols):
+            out[:, self._rev_cols] = wrap_angle(out[:, self._rev_cols], *self._rev_limits)
         return out
 
     def wrap(self, q: np.ndarray) -> np.ndarray:

@@ -116,9 +116,9 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
         region): assembled with the actuators at the cell, with the nominal determinant
         sign and (``near``) within ``reach_step`` of the guess; ``None`` where not (all
         cells in one batch)."""
-        G = np.array([mech.q_from_values(
-            {a: float(axes[k][c[k]]) for k, a in enumerate(mech.actuated)}, "metrics",
-            require_all=False, base=g) for c, g in zip(cells, guesses, strict=True)])
+        idx = np.array(cells, dtype=int).reshape(len(cells), na)
+        G = mech.set_values_batch(guesses, mech.actuated, np.column_stack(
+            [axes[k][idx[:, k]] for k in range(na)]))
         Q, res = assemble_batch(mech, G, hold=mech.actuated, max_iter=40)
         ok = res <= CLOSURE_TOL
         if near:
@@ -226,13 +226,17 @@ def _grow_line(mech: Mechanism, generic: GenericRanks, region: dict[tuple[int, .
         if not cells:
             return
         got = at(cells, np.array(guesses), near=False)
+        far = _far_from_previous(mech, got, runs, ends, reach_step)
         nxt: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
         pos = 0
         for d, k, cut in runs:
             i0, prev, v = ends[d]
+            before = prev
+            moved = False  # the first cell came from a step of its own
             for j in range(k):
                 qj = got[pos + j]
-                if qj is None or mech.distance(prev, qj) > reach_step:
+                if qj is None or (mech.distance(prev, qj) > reach_step if moved
+                                  else far[pos + j]):
                     if j:  # ahead of a cell reached: go on from there next time
                         cut = False
                         break
@@ -241,13 +245,45 @@ def _grow_line(mech: Mechanism, generic: GenericRanks, region: dict[tuple[int, .
                     if qj is None:
                         cut = True
                         break
+                    moved = True
                 region[cells[pos + j]] = qj
-                v = mech.difference(prev, qj)
-                i0, prev = cells[pos + j][0], qj
+                before, i0, prev = prev, cells[pos + j][0], qj
+            if prev is not ends[d][1]:
+                v = mech.difference(before, prev)
             pos += k
             if not cut:
                 nxt[d] = (i0, prev, v)
         ends = nxt
+
+
+def _far_from_previous(mech: Mechanism, got: list[np.ndarray | None],
+                       runs: list[tuple[int, int, bool]],
+                       ends: dict[int, tuple[int, np.ndarray, np.ndarray]], reach_step: float
+                       ) -> list[bool]:
+    """Per cell of the runs of :func:`_grow_line`: whether its configuration lies farther than
+    ``reach_step`` from the one before it in its run (the way's last one for the first
+    cell), all in one batch; ``True`` where either is missing."""
+    far = [True] * len(got)
+    A: list[np.ndarray] = []
+    B: list[np.ndarray] = []
+    where: list[int] = []
+    pos = 0
+    for d, k, _ in runs:
+        prev = ends[d][1]
+        for j in range(k):
+            qj = got[pos + j]
+            if qj is None:
+                break
+            A.append(prev)
+            B.append(qj)
+            where.append(pos + j)
+            prev = qj
+        pos += k
+    if where:
+        for i, f in zip(where, (mech.row_distances(np.array(A), np.array(B)) > reach_step
+                                ).tolist(), strict=True):
+            far[i] = f
+    return far
 
 
 @register
