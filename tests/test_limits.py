@@ -241,3 +241,32 @@ def test_wrap_angle_of_one_value_equals_the_array_form():
     for lo, hi in [(-np.inf, np.inf), (-1.0, 2.0), (0.5, 0.9), (-np.pi, np.pi), (2.0, 7.0)]:
         arr = wrap_angle(xs, np.full(len(xs), lo), np.full(len(xs), hi))
         assert [wrap_angle(float(x), lo, hi) for x in xs] == arr.tolist()
+
+
+@pytest.mark.parametrize("model", ["five_bar/five_bar.toml", "slider_crank/slider_crank.toml",
+                                   "three_rpr/three_rpr.toml"])
+def test_vectorised_joint_values_equal_the_one_row_forms(tmp_path, model):
+    """``coordinates`` and ``set_values_batch`` (index arrays over rows) against
+    ``q_to_values`` / ``q_from_values`` one row at a time, on limited revolute, continuous
+    and prismatic joints."""
+    import closedchain as cc
+
+    spec = limited_five_bar(tmp_path) if model.startswith("five_bar") else MODELS / model
+    mech = cc.load(spec)
+    rng = np.random.default_rng(3)
+    Q = np.array([mech.normalize(mech.random_configuration(rng) * 3) for _ in range(40)])
+    for wrapped in (False, True):
+        C = mech.coordinates(Q, wrapped=wrapped)
+        for q, row in zip(Q, C, strict=True):
+            ref = mech.q_to_values(q)
+            for j, x in zip(mech.joints, row, strict=True):
+                if wrapped or j.kind == "continuous":
+                    assert x == pytest.approx(ref[j.name], abs=1e-12)
+                else:  # as stored
+                    assert x == q[j.idx_q]
+    names = [j.name for j in mech.joints[:2]]
+    V = rng.uniform(-3, 3, size=(len(Q), 2))
+    got = mech.set_values_batch(Q, names, V)
+    want = np.array([mech.q_from_values(dict(zip(names, v, strict=True)), require_all=False,
+                                        base=q) for q, v in zip(Q, V.tolist(), strict=True)])
+    np.testing.assert_allclose(got, want, atol=1e-15)
