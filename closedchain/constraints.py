@@ -126,22 +126,24 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     # conversion (≈ 1 µs a placement less through Boost.Python)
     refs = [data.oMi[j] for j in plan.joints]
     if JF is None and not single:
-        # the hot path: one Pinocchio call and one list of placements a configuration
-        placed: list[list[np.ndarray]] = []
-        keep = placed.append
+        # the hot path: one Pinocchio call a configuration and its placements appended to
+        # one flat list (joined once: np.concatenate costs half what np.array does)
+        placed: list[np.ndarray] = []
+        keep = placed.extend
         if jacobians:
             jac, rates = pin.computeJointJacobians, list[np.ndarray]()
             rate = rates.append
             for q in Q:
                 rate(jac(model, data, q))
                 keep([m.homogeneous for m in refs])
-            Jw = np.array(rates).reshape(K, 6, nv)
+            Jw = np.concatenate(rates).reshape(K, 6, nv) if K else np.empty((0, 6, nv))
         else:
             fk = pin.forwardKinematics
             for q in Q:
                 fk(model, data, q)
                 keep([m.homogeneous for m in refs])
-        TJ = np.array(placed).reshape(K, len(refs), 4, 4)
+        TJ = np.concatenate(placed).reshape(K, len(refs), 4, 4) if placed \
+            else np.empty((K, len(refs), 4, 4))
     else:
         TJ = np.empty((K, len(refs), 4, 4))
         Jw = np.empty((K, 6, nv)) if jacobians and JF is None else None

@@ -98,6 +98,9 @@ class SliceStack:
 
 
 _MECH: dict[str, Mechanism] = {}
+#: Per process: the generic ranks of each loaded mechanism, by (spec, tol, seed) -- every
+#: slice of a stack shares them (its parameters never change here).
+_GENERIC: dict[tuple[str, float, int], Any] = {}
 
 
 def _scan_one(spec: str, holds: Sequence[str], options: dict[str, Any]
@@ -114,7 +117,11 @@ def _scan_one(spec: str, holds: Sequence[str], options: dict[str, Any]
         mech = _MECH[spec] = load(spec)
     try:
         hold = parse_holds(holds, mech)
-        generic = generic_ranks(mech, tol=options["tol"], seed=options["seed"])
+        key = (spec, options["tol"], options["seed"])  # one mechanism, one measurement
+        generic = _GENERIC.get(key)
+        if generic is None or generic.stamp != mech.stamp:
+            generic = _GENERIC[key] = generic_ranks(mech, tol=options["tol"],
+                                                    seed=options["seed"])
         return scan(mech, generic, hold=hold, **options).to_json(mech)
     except ClosedChainError as exc:
         return str(exc)
