@@ -10,14 +10,16 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .constraints import kinematics
-from .continuation import Equations
 from .exceptions import NotAssembled, OutsideLimits
 from .mechanism import Mechanism
+
+if TYPE_CHECKING:  # (the tracer's module: not imported by `closedchain info`)
+    from .continuation import Equations
 
 #: Default closure tolerance: norm of the nondimensional residual (lengths / L).
 CLOSURE_TOL = 1e-9

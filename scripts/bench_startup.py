@@ -10,11 +10,19 @@ Stages: the interpreter with numpy and Pinocchio imported (the floor no closedch
 moves), closedchain's own imports (``closedchain.cli``: the scan, sweep, modes and plotting
 machinery are imported on first use), loading the spec and building the model, the generic
 ranks (33 assemblies) and the report. Target (issue #13): ``closedchain info`` ≤ 0.4 s.
+
+Every process runs with Python's bytecode caches, as an installed closedchain does
+(``pip install .`` compiles them; an editable install writes them on first import): the
+variable ``PYTHONDONTWRITEBYTECODE`` is removed from the children's environment and one
+unmeasured ``info`` and ``scan`` write the caches first. With it set (as on the
+workplace's machines) every process compiles closedchain's ~60 modules from source:
++0.08 s for ``info``, +0.15–0.2 s for a whole ``scan``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import subprocess
@@ -53,13 +61,17 @@ def main() -> int:
     ap.add_argument("--spec", default=str(ROOT / "models" / "five_bar" / "five_bar.toml"))
     args = ap.parse_args()
     walls, splits = [], []
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    with tempfile.TemporaryDirectory() as tmp:  # the bytecode caches, as installed
+        subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", args.spec, "--quiet",
+                        "--out", tmp], check=True, capture_output=True, cwd="/", env=env)
     for _ in range(args.runs):
         t = time.perf_counter()
         subprocess.run([sys.executable, "-m", "closedchain.cli", "info", args.spec],
-                       check=True, capture_output=True, cwd="/")
+                       check=True, capture_output=True, cwd="/", env=env)
         walls.append(time.perf_counter() - t)
         out = subprocess.run([sys.executable, "-c", STAGES, args.spec], check=True,
-                             capture_output=True, text=True, cwd="/").stdout.split()
+                             capture_output=True, text=True, cwd="/", env=env).stdout.split()
         splits.append([float(x) for x in out[:5]])
         extra = out[5] if len(out) > 5 else "(none)"
     print(f"closedchain info {Path(args.spec).name}: wall {min(walls):.3f} / "
@@ -80,7 +92,7 @@ def main() -> int:
                     before = resource.getrusage(resource.RUSAGE_CHILDREN)
                     subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", spec,
                                     "--quiet", "--out", tmp, *flags],
-                                   check=True, capture_output=True, cwd="/")
+                                   check=True, capture_output=True, cwd="/", env=env)
                     after = resource.getrusage(resource.RUSAGE_CHILDREN)
                     cpu.append(after.ru_utime + after.ru_stime - before.ru_utime
                                - before.ru_stime)
