@@ -37,8 +37,10 @@ from .assembly import (
 from .classify import (
     DEFAULT_TOL,
     Classification,
+    ClassificationArrays,
     GenericRanks,
     classify,
+    classify_arrays,
     classify_batch,
     generic_ranks,
     tangent_space,
@@ -105,13 +107,15 @@ class _Package(_types.ModuleType):
 _sys.modules[__name__].__class__ = _Package
 
 __all__ = [
-    "DEFAULT_TOL", "AssemblyResult", "CannotAssemble", "Classification", "ClosedChainError",
+    "DEFAULT_TOL", "AssemblyResult", "CannotAssemble", "Classification",
+    "ClassificationArrays", "ClosedChainError",
     "ConfigurationError", "FrameNotFound", "GenericRanks", "JointNotFound", "Kinematics",
     "LoopType", "Mechanism", "MechanismInfo", "MechanismSpec", "ModesResult", "NotAssembled",
     "OutputError", "OutsideLimits", "ParameterError", "Range", "ScanResult", "SpecError",
     "StaleError",
     "StructureError", "SweepError", "SweepResult", "URDFError", "UnknownLoopType", "assemble",
-    "assemble_nominal", "assemble_request", "classify", "classify_batch", "closure_residual",
+    "assemble_nominal", "assemble_request", "classify", "classify_arrays", "classify_batch",
+    "closure_residual",
     "constraint_jacobian", "describe", "end_effector_jacobian", "generic_ranks", "kinematics",
     "kinematics_batch", "load", "load_spec", "modes", "read_results", "read_scan", "residual",
     "scan", "sweep", "tangent_space",

@@ -38,12 +38,14 @@ degenerate test and the Gosselin–Angeles type are not reported, and a note say
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from . import linalg
+from .angles import wrap_angle
+from .arrays import readonly
 from .assembly import CLOSURE_TOL, assemble_batch
 from .constraints import kinematics_batch
 from .degeneracy import locked_motion_test
@@ -249,13 +251,123 @@ def classify(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *,
                           degeneracy=degeneracy)[0]
 
 
+@dataclass(frozen=True, eq=False)
+class ClassificationArrays:
+    """The classification of N configurations as columns: read-only arrays, leading axis N.
+
+    What :func:`classify_arrays` returns, and what the records of :func:`classify_batch`
+    are built from: record ``i`` holds row ``i`` of every array. Where a record says
+    ``None`` an array holds NaN (undefined) or inf (an infinite condition number). The
+    degenerate/nondegenerate test, the self-motion and the lost output directions are per
+    configuration and in the records only.
+
+    Attributes:
+        mechanism: Mechanism name.
+        generic: The generic ranks used (mobility, generic constraint and end-effector
+            ranks).
+        residual: Loop residual norm, shape ``(N,)`` [m, rad].
+        configuration_space: Configuration-space singular, shape ``(N,)``, bool.
+        actuator: Actuator singular, shape ``(N,)``, bool.
+        end_effector: End-effector singular, shape ``(N,)``, bool.
+        rank_constraint: rank H, shape ``(N,)``, int.
+        tangent_dimension: dim null(H) = nv − rank H, shape ``(N,)``, int.
+        rank_actuator: rank S_a T, shape ``(N,)``, int.
+        rank_actuator_full: rank S_a T has without an actuator singularity, shape ``(N,)``,
+            int.
+        rank_end_effector: rank J_e T, shape ``(N,)``, int (−1 without an end effector).
+        sigma_constraint: σ_{r_H}(H)/σ₁(H), shape ``(N,)`` (see :class:`SigmaMin`).
+        sigma_actuator: σ_{dim T}(S_a T) (σ_{n_a} if under-actuated), shape ``(N,)``.
+        sigma_end_effector: σ_{r_e}(J_e T)/σ₁(J_e), shape ``(N,)``.
+        condition_number: λ₁/λₙ (paper eq. 4, nondimensional), shape ``(N,)``.
+        volume: (λ₁⋯λₙ)^½ (paper eq. 3, nondimensional), shape ``(N,)``.
+        gosselin_angeles: Gosselin–Angeles type, shape ``(N,)``, int: 0 none, 1 ``"I"``,
+            2 ``"II"``, 3 ``"III"``.
+    """
+
+    mechanism: str
+    generic: GenericRanks
+    residual: np.ndarray
+    configuration_space: np.ndarray
+    actuator: np.ndarray
+    end_effector: np.ndarray
+    rank_constraint: np.ndarray
+    tangent_dimension: np.ndarray
+    rank_actuator: np.ndarray
+    rank_actuator_full: np.ndarray
+    rank_end_effector: np.ndarray
+    sigma_constraint: np.ndarray
+    sigma_actuator: np.ndarray
+    sigma_end_effector: np.ndarray
+    condition_number: np.ndarray
+    volume: np.ndarray
+    gosselin_angeles: np.ndarray
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                object.__setattr__(self, f.name, readonly(v))
+
+    def __len__(self) -> int:
+        return len(self.residual)
+
+    @property
+    def singular(self) -> np.ndarray:
+        """Whether any singularity type holds, shape ``(N,)``, bool."""
+        return self.configuration_space | self.actuator | self.end_effector
+
+
+#: Gosselin–Angeles type by :attr:`ClassificationArrays.gosselin_angeles` code.
+GOSSELIN_ANGELES = (None, "I", "II", "III")
+
+
+class _Group:
+    """The configurations of one rank of H, with what their records need beyond the arrays:
+    the tangent frames T, V^T of S_a T and U of J_e T (row ``j`` is configuration
+    ``idx[j]``)."""
+
+    __slots__ = ("T", "cs", "dim", "full", "idx", "rank", "uE", "vtA")
+
+    def __init__(self, idx: np.ndarray, rank: int, dim: int, full: int, cs: bool,
+                 T: np.ndarray, vtA: np.ndarray | None, uE: np.ndarray | None) -> None:
+        self.idx, self.rank, self.dim, self.full, self.cs = idx, rank, dim, full, cs
+        self.T, self.vtA, self.uE = T, vtA, uE
+
+
+def classify_arrays(mech: Mechanism, Q: np.ndarray, generic: GenericRanks, *,
+                    tol: float = DEFAULT_TOL, closure_tol: float | None = CLOSURE_TOL
+                    ) -> ClassificationArrays:
+    """Classify assembled configurations into columns (no per-configuration records).
+
+    The same numbers as :func:`classify_batch` (whose records are built from these arrays),
+    without the degenerate/nondegenerate test, the self-motions and the lost output
+    directions: the batched part of the classification only, for many configurations.
+
+    Args:
+        mech: The mechanism.
+        Q: Configurations, shape ``(N, nq)``.
+        generic: Generic ranks from :func:`generic_ranks`.
+        tol: Relative singular-value tolerance for rank decisions.
+        closure_tol: Refuse configurations whose nondimensional loop residual exceeds this
+            (``None``: do not check).
+
+    Returns:
+        The classification, arrays of shape ``(N,)``.
+
+    Raises:
+        NotAssembled: A configuration is off the loops.
+        StaleError: ``generic`` was measured for another mechanism or older parameters.
+    """
+    return _analyze(mech, Q, generic, tol, closure_tol)[0]
+
+
 def classify_batch(mech: Mechanism, Q: np.ndarray, generic: GenericRanks, *,
                    tol: float = DEFAULT_TOL, closure_tol: float | None = CLOSURE_TOL,
                    degeneracy: bool = True) -> list[Classification]:
     """Classify assembled configurations (rows of ``Q``, shape ``(N, nq)``).
 
-    The linear algebra is batched (stacked SVDs); only the degenerate/nondegenerate test at
-    actuator singularities runs per configuration.
+    The linear algebra is batched (stacked SVDs, :func:`classify_arrays`); only the
+    degenerate/nondegenerate test at actuator singularities runs per configuration.
 
     Args:
         mech: The mechanism.
@@ -270,7 +382,15 @@ def classify_batch(mech: Mechanism, Q: np.ndarray, generic: GenericRanks, *,
         NotAssembled: A configuration is off the loops.
         StaleError: ``generic`` was measured for another mechanism or older parameters.
     """
-    mech.check_current(generic.stamp, "the generic ranks")
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    arrays, groups = _analyze(mech, Q, generic, tol, closure_tol)
+    return _records(mech, Q, arrays, groups, tol, degeneracy)
+
+
+def _analyze(mech: Mechanism, Q: np.ndarray, g: GenericRanks, tol: float,
+             closure_tol: float | None) -> tuple[ClassificationArrays, list[_Group]]:
+    """The batched classification, and per rank of H what the records need."""
+    mech.check_current(g.stamp, "the generic ranks")
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     N = Q.shape[0]
     k = kinematics_batch(mech, Q, scaled=True)
@@ -283,151 +403,217 @@ def classify_batch(mech: Mechanism, Q: np.ndarray, generic: GenericRanks, *,
                            f"configuration #{i} of the batch")
     _, sH, vtH = np.linalg.svd(k.H, full_matrices=True)
     rankH = linalg.rank(sH, tol)
-    rg = generic.constraint
-    sig_c = linalg.relative_sigma(sH, rg)
-    out: list[Classification | None] = [None] * N
-    for rank in np.unique(rankH).tolist():
-        idx = np.nonzero(rankH == rank)[0]
-        dimT = mech.nv - rank
-        T = linalg.null_space(vtH[idx], rank)  # (n, nv, dimT)
-        for j, c in zip(idx.tolist(), _classify_group(
-                mech, Q[idx], k.J_e[idx], T, rank, dimT, sig_c[idx], res_scaled[idx], generic,
-                tol, degeneracy), strict=True):
-            out[j] = c
-    return [c for c in out if c is not None]
-
-
-def _classify_group(mech: Mechanism, Q: np.ndarray, Je: np.ndarray, T: np.ndarray, rank_h: int,
-                    dimT: int, sig_c: np.ndarray, res_scaled: np.ndarray, g: GenericRanks,
-                    tol: float, degeneracy: bool) -> list[Classification]:
-    n = Q.shape[0]
-    m = g.mobility
-    cs = rank_h < g.constraint
+    rg, m = g.constraint, g.mobility
     na = len(mech.actuated_v)
-    # actuator matrix S_a T. With n_a >= m the test is rank [H; S_a] < nv, i.e. the locked
-    # mechanism keeps a first-order motion: rank(S_a T) < dim null(H) (so every C-space
-    # singularity is also an actuator singularity, lecture §3). Under-actuated: the actuators
-    # cannot be moved independently, rank(S_a T) < n_a.
-    k_full = dimT if na >= m else min(na, dimT)
-    if na:
-        A = T[:, mech.actuated_v, :]
-        _, sA, vtA = np.linalg.svd(A, full_matrices=True)
-        rankA = linalg.rank(sA, tol, 1.0)
-        sig_a = linalg.relative_sigma(sA, k_full, 1.0)
-    else:
-        A = np.zeros((n, 0, dimT))
-        rankA = np.zeros(n, dtype=int)
-        sig_a = np.full(n, np.nan)
-        vtA = np.zeros((n, dimT, dimT))
-    act_sing = (rankA < k_full) if na else np.zeros(n, dtype=bool)
-    # end-effector matrix J_e T
     has_ee = mech.ee_frame_id is not None and g.end_effector is not None
     re = g.end_effector or 0
-    if has_ee:
-        B = Je @ T
-        uE, sE, _ = np.linalg.svd(B, full_matrices=True)
-        ee_scale = linalg.top_singular_value(Je)
-        rankE = linalg.rank(sE, tol, ee_scale)
-        sig_e = linalg.relative_sigma(sE, re, ee_scale)
-        ee_sing = rankE < re
-    else:
-        B = np.zeros((n, 0, dimT))
-        rankE = np.zeros(n, dtype=int)
-        sig_e = np.full(n, np.nan)
-        ee_sing = np.zeros(n, dtype=bool)
-        uE = np.zeros((n, 0, 0))
-    # manipulability where G = AᵀA is invertible (not at actuator / C-space singularities)
-    cond = np.full(n, np.nan)
-    vol = np.full(n, np.nan)
-    ok = (~act_sing) & (na >= dimT) & (not cs) & has_ee & (re > 0)
-    if ok.any():
-        c, v = linalg.manipulability(A[ok], B[ok], re)
-        sing = ee_sing[ok]
-        vol[ok] = np.where(sing, 0.0, v)
-        cond[ok] = np.where(sing, np.nan, c)
+    act = np.zeros(N, dtype=bool)
+    ee = np.zeros(N, dtype=bool)
+    rank_a = np.zeros(N, dtype=int)
+    full_a = np.zeros(N, dtype=int)
+    rank_e = np.full(N, -1 if not has_ee else 0, dtype=int)
+    sig_a, sig_e = np.full(N, np.nan), np.full(N, np.nan)
+    cond, vol = np.full(N, np.nan), np.full(N, np.nan)
+    groups = []
+    for rank in np.unique(rankH).tolist():
+        # one rank of H, one dimension of T: the common case is the whole batch (no copies)
+        sel = rankH == rank
+        whole = bool(sel.all())
+        idx = np.arange(N) if whole else np.nonzero(sel)[0]
+        n, dimT, cs = len(idx), mech.nv - rank, rank < rg
+        T = linalg.null_space(vtH if whole else vtH[idx], rank)  # (n, nv, dimT)
+        # actuator matrix S_a T. With n_a >= m the test is rank [H; S_a] < nv, i.e. the
+        # locked mechanism keeps a first-order motion: rank(S_a T) < dim null(H) (so every
+        # C-space singularity is also an actuator singularity, lecture §3). Under-actuated:
+        # the actuators cannot be moved independently, rank(S_a T) < n_a.
+        k_full = dimT if na >= m else min(na, dimT)
+        full_a[idx] = k_full
+        vtA = None
+        A, a_sing = np.zeros((n, 0, dimT)), np.zeros(n, dtype=bool)
+        if na:
+            A = T[:, mech.actuated_v, :]
+            _, sA, vtA = np.linalg.svd(A, full_matrices=True)
+            rA = linalg.rank(sA, tol, 1.0)
+            rank_a[idx] = rA
+            sig_a[idx] = linalg.relative_sigma(sA, k_full, 1.0)
+            a_sing = rA < k_full
+            act[idx] = a_sing
+        # end-effector matrix J_e T
+        uE = None
+        if has_ee:
+            Je = k.J_e if whole else k.J_e[idx]
+            B = Je @ T
+            uE, sE, _ = np.linalg.svd(B, full_matrices=True)
+            ee_scale = linalg.top_singular_value(Je)
+            rE = linalg.rank(sE, tol, ee_scale)
+            rank_e[idx] = rE
+            sig_e[idx] = linalg.relative_sigma(sE, re, ee_scale)
+            e_sing = rE < re
+            ee[idx] = e_sing
+            # manipulability where G = AᵀA is invertible (not at actuator / C-space
+            # singularities)
+            if na >= dimT and not cs and re > 0:
+                ok = ~a_sing
+                if ok.any():
+                    every = bool(ok.all())
+                    c, v = linalg.manipulability(A if every else A[ok], B if every else B[ok],
+                                                 re)
+                    rows, sing = idx[ok], e_sing[ok]
+                    vol[rows] = np.where(sing, 0.0, v)
+                    cond[rows] = np.where(sing, np.nan, c)
+        groups.append(_Group(idx, rank, dimT, k_full, cs, T, vtA, uE))
+    cs_all = rankH < rg
+    ga = np.zeros(N, dtype=int)
+    if na == m and len(mech.outputs) == m and re == m:
+        ga = np.where(~cs_all & (act | ee), 2 * act + ee, 0)
+    arrays = ClassificationArrays(
+        mech.name, g, res_scaled * mech.length_scale, cs_all, act, ee, rankH, mech.nv - rankH,
+        rank_a, full_a, rank_e, linalg.relative_sigma(sH, rg), sig_a, sig_e, cond, vol, ga)
+    return arrays, groups
 
+
+def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: list[_Group],
+             tol: float, degeneracy: bool) -> list[Classification]:
+    """The records of :func:`classify_batch` from its arrays.
+
+    A regular configuration's record is filled in without the frozen dataclasses'
+    ``__init__`` (one ``object.__setattr__`` a field: most of a record's cost); the records
+    at singularities, rare, are built as usual. Records of one rank of H share their
+    (immutable) :class:`Ranks`.
+    """
+    g = a.generic
+    name, m = mech.name, g.mobility
+    has_ee = mech.ee_frame_id is not None and g.end_effector is not None
     # Python scalars once per array (cheaper than converting element by element)
-    sig_c_l, sig_a_l, sig_e_l = _nums(sig_c), _nums(sig_a), _nums(sig_e)
-    cond_l, vol_l = _nums(cond), _nums(vol)
-    rankA_l, rankE_l = rankA.tolist(), rankE.tolist()
-    act_l, ee_l = act_sing.tolist(), ee_sing.tolist()
-    res_l = (res_scaled * mech.length_scale).tolist()
+    sig_c, sig_a, sig_e = _nums(a.sigma_constraint), _nums(a.sigma_actuator), \
+        _nums(a.sigma_end_effector)
+    cond, vol = _nums(a.condition_number), _nums(a.volume)
+    rank_a, rank_e = a.rank_actuator.tolist(), a.rank_end_effector.tolist()
+    act, ee = a.actuator.tolist(), a.end_effector.tolist()
+    ga = a.gosselin_angeles.tolist()
+    res = a.residual.tolist()
     qvals = _values(mech, Q)
-    results = []
-    for i in range(n):
-        types = []
-        if cs:
-            types.append("configuration_space")
-        if act_l[i]:
-            types.append("actuator")
-        if ee_l[i]:
-            types.append("end_effector")
-        notes: list[str] = []
-        kind = None
-        self_motion = None
-        deg_info = None
-        if cs:
-            notes.append(
-                f"configuration-space singularity: null(H) has dimension {dimT} > mobility {m}; "
-                "the actuator and end-effector tests are evaluated on null(H), which is not "
-                "a tangent space here, and no degenerate/Gosselin–Angeles type is given")
-        elif act_l[i] and na >= m:
-            kernel = T[i] @ vtA[i, rankA[i]:, :].T  # locked first-order motions (nondim.)
-            if degeneracy:
-                t = locked_motion_test(mech, Q[i], kernel, tol=tol)
-                kind = "degenerate" if t.degenerate else "nondegenerate"
-                if t.direction is not None:
-                    self_motion = values_to_tangent(mech, t.direction)
-                deg_info = {"kernel_dimension": t.kernel_dimension,
-                            "second_order": t.second_order, "traced": t.traced}
-        elif act_l[i]:
-            notes.append("under-actuated: the actuated joints cannot be moved independently "
-                         "here; degeneracy is not defined with fewer actuators than m")
-        ga = None
-        if (not cs and na == m and len(mech.outputs) == m and re == m
-                and (act_l[i] or ee_l[i])):
-            ga = "III" if (act_l[i] and ee_l[i]) else ("II" if act_l[i] else "I")
-        lost: list[dict[str, float]] = []
-        if has_ee and rankE_l[i] < re:
-            for col in range(rankE_l[i], re):
-                u = uE[i][:, col] / mech.out_scale
-                u /= np.linalg.norm(u)
-                if u[np.argmax(np.abs(u))] < 0:
-                    u = -u
-                lost.append({o: float(x) for o, x in zip(mech.outputs, u, strict=True)})
-        results.append(Classification(
-            mechanism=mech.name,
-            q=qvals[i],
-            residual=res_l[i],
-            mobility=m,
-            singular=bool(types),
-            types=tuple(types),
-            actuator_singularity=kind,
-            gosselin_angeles=ga,
-            ranks=Ranks(rank_h, g.constraint, dimT, rankA_l[i], k_full,
-                        rankE_l[i] if has_ee else None, g.end_effector),
-            sigma_min=SigmaMin(sig_c_l[i], sig_a_l[i], sig_e_l[i]),
-            manipulability=Manipulability(cond_l[i], vol_l[i]),
-            self_motion=self_motion,
-            lost_output_directions=tuple(lost),
-            degeneracy=deg_info,
-            notes=tuple(notes),
-        ))
-    return results
+    out: list[Classification] = [None] * len(res)  # type: ignore[list-item]
+    new, put = object.__new__, object.__setattr__
+    for grp in groups:
+        shared: dict[tuple[int, int], Ranks] = {}
+        cs = grp.cs
+        for j, i in enumerate(grp.idx.tolist()):
+            key = (rank_a[i], rank_e[i])
+            ranks = shared.get(key)
+            if ranks is None:
+                ranks = shared[key] = Ranks(grp.rank, g.constraint, grp.dim, rank_a[i],
+                                            grp.full, rank_e[i] if has_ee else None,
+                                            g.end_effector)
+            sigma = new(SigmaMin)
+            put(sigma, "__dict__", {"constraint": sig_c[i], "actuator": sig_a[i],
+                                    "end_effector": sig_e[i]})
+            manip = new(Manipulability)
+            put(manip, "__dict__", {"condition_number": cond[i], "volume": vol[i]})
+            if cs or act[i] or ee[i]:
+                out[i] = _singular(mech, Q[i], grp, j, act[i], ee[i], GOSSELIN_ANGELES[ga[i]],
+                                   tol, degeneracy, {
+                                       "mechanism": name, "q": qvals[i], "residual": res[i],
+                                       "mobility": m, "ranks": ranks, "sigma_min": sigma,
+                                       "manipulability": manip})
+                continue
+            c = new(Classification)
+            put(c, "__dict__", {
+                "mechanism": name, "q": qvals[i], "residual": res[i], "mobility": m,
+                "singular": False, "types": (), "actuator_singularity": None,
+                "gosselin_angeles": None, "ranks": ranks, "sigma_min": sigma,
+                "manipulability": manip, "self_motion": None, "lost_output_directions": (),
+                "degeneracy": None, "notes": ()})
+            out[i] = c
+    return out
+
+
+def _singular(mech: Mechanism, q: np.ndarray, grp: _Group, j: int, act: bool, ee: bool,
+              ga: str | None, tol: float, degeneracy: bool, common: dict[str, Any]
+              ) -> Classification:
+    """The record at a singularity: its types and notes, the degeneracy test, the lost
+    output directions (``j``: the configuration's row in its group)."""
+    m, ranks = common["mobility"], common["ranks"]
+    na = len(mech.actuated_v)
+    types = tuple(t for t, on in zip(TYPES, (grp.cs, act, ee), strict=True) if on)
+    notes: list[str] = []
+    kind = None
+    self_motion = None
+    deg_info = None
+    if grp.cs:
+        notes.append(
+            f"configuration-space singularity: null(H) has dimension {grp.dim} > mobility "
+            f"{m}; the actuator and end-effector tests are evaluated on null(H), which is not "
+            "a tangent space here, and no degenerate/Gosselin–Angeles type is given")
+    elif act and na >= m:
+        assert grp.vtA is not None
+        kernel = grp.T[j] @ grp.vtA[j, ranks.actuator:, :].T  # locked first-order motions
+        if degeneracy:
+            t = locked_motion_test(mech, q, kernel, tol=tol)
+            kind = "degenerate" if t.degenerate else "nondegenerate"
+            if t.direction is not None:
+                self_motion = values_to_tangent(mech, t.direction)
+            deg_info = {"kernel_dimension": t.kernel_dimension,
+                        "second_order": t.second_order, "traced": t.traced}
+    elif act:
+        notes.append("under-actuated: the actuated joints cannot be moved independently "
+                     "here; degeneracy is not defined with fewer actuators than m")
+    lost: list[dict[str, float]] = []
+    if ee:  # rank J_e T below its generic rank
+        assert grp.uE is not None
+        for col in range(ranks.end_effector, ranks.end_effector_generic):
+            u = grp.uE[j][:, col] / mech.out_scale
+            u /= np.linalg.norm(u)
+            if u[np.argmax(np.abs(u))] < 0:
+                u = -u
+            lost.append({o: float(x) for o, x in zip(mech.outputs, u, strict=True)})
+    return Classification(
+        **common, singular=True, types=types, actuator_singularity=kind, gosselin_angeles=ga,
+        self_motion=self_motion, lost_output_directions=tuple(lost), degeneracy=deg_info,
+        notes=tuple(notes))
 
 
 def _nums(a: np.ndarray) -> list[float | None]:
     """Python floats, ``None`` for NaN / inf."""
-    return [x if math.isfinite(x) else None for x in np.asarray(a, dtype=float).tolist()]
+    a = np.asarray(a, dtype=float)
+    out: list[float | None] = a.tolist()
+    bad = ~np.isfinite(a)
+    if bad.any():
+        for i in np.flatnonzero(bad).tolist():
+            out[i] = None
+    return out
 
 
 def _values(mech: Mechanism, Q: np.ndarray) -> list[dict[str, Any]]:
-    """Joint values by name for each row of Q (batched where every joint has one DoF)."""
-    if not mech.scalar_joints:
-        return [mech.q_to_values(q) for q in Q]
+    """Joint values by name for each row of Q: :meth:`~closedchain.mechanism.Mechanism.\
+q_to_values` of each row, computed a joint (a column) at a time."""
     names = mech.joint_names
-    return [dict(zip(names, row, strict=True))
-            for row in mech.coordinates(Q, wrapped=True).tolist()]
+    if mech.scalar_joints:
+        return [dict(zip(names, row, strict=False))  # (one value a name by construction)
+                for row in mech.coordinates(Q, wrapped=True).tolist()]
+    # one column per joint; a joint with several coordinates (free flyer, ball) gets its
+    # list after, in its place in the dict
+    cols = np.zeros((len(Q), len(names)))
+    several = []
+    for c, j in enumerate(mech.joints):  # q_to_values's cases, in its order
+        if j.kind == "continuous":
+            # math.atan2 as q_to_values (numpy's may differ in the last bit); the array
+            # wrap_angle gives its scalar version's numbers
+            cols[:, c] = wrap_angle(np.array(
+                [math.atan2(y, x) for x, y in zip(Q[:, j.idx_q].tolist(),
+                                                  Q[:, j.idx_q + 1].tolist(), strict=True)],
+                dtype=float))
+        elif j.kind == "revolute":
+            cols[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
+        elif j.nq == 1:
+            cols[:, c] = Q[:, j.idx_q]
+        else:
+            several.append(j)
+    out = [dict(zip(names, row, strict=False)) for row in cols.tolist()]
+    for j in several:
+        for d, v in zip(out, Q[:, j.idx_q:j.idx_q + j.nq].tolist(), strict=True):
+            d[j.name] = v
+    return out
 
 
 def tangent_space(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *,

@@ -265,3 +265,53 @@ def test_random_regular_four_bar_and_slider_crank():
             c = cc.classify(mech, res.q, g)
             assert c.types == (), (spec.stem, v, c.types)
             checked += 1
+
+
+def _finite_or_none(x):
+    return float(x) if math.isfinite(x) else None
+
+
+@pytest.mark.parametrize("tol", [cc.DEFAULT_TOL, 0.3])  # 0.3: every type, C-space too
+@pytest.mark.parametrize("form", ["five_bar", "five_bar_weld", "panda_welded"])
+def test_classify_arrays_are_the_records_fields(five_bars, form, tol):
+    """``classify_arrays``'s columns are the records' fields, row by row; the records built
+    in bulk equal records built by their constructors."""
+    from closedchain.classify import GOSSELIN_ANGELES, TYPES, Manipulability, Ranks, SigmaMin
+
+    if form == "panda_welded":  # no end effector
+        mech = cc.load(MODELS / "panda_welded" / "panda_welded.toml")
+        g = cc.generic_ranks(mech)
+        q0 = cc.assemble_nominal(mech).q
+        Q = np.array([cc.assemble(mech, mech.integrate(q0, v)).q for v in
+                      np.random.default_rng(3).normal(scale=0.05, size=(6, mech.nv))])
+    else:
+        mech, g, to_q = five_bars[form]
+        Q = np.array([mech.q_from_values(to_q(*pos), "t") for pos, *_ in
+                      G.five_bar_cases().values()])
+    recs = cc.classify_batch(mech, Q, g, tol=tol, degeneracy=False, closure_tol=None)
+    a = cc.classify_arrays(mech, Q, g, tol=tol, closure_tol=None)
+    assert isinstance(a, cc.ClassificationArrays) and len(a) == len(Q) == len(recs)
+    assert a.mechanism == mech.name and a.generic == g
+    for i, c in enumerate(recs):
+        flags = (a.configuration_space[i], a.actuator[i], a.end_effector[i])
+        assert c.types == tuple(t for t, on in zip(TYPES, flags, strict=True) if on)
+        assert c.singular == bool(a.singular[i])
+        assert c.residual == a.residual[i]
+        assert c.ranks == Ranks(
+            int(a.rank_constraint[i]), g.constraint, int(a.tangent_dimension[i]),
+            int(a.rank_actuator[i]), int(a.rank_actuator_full[i]),
+            None if a.rank_end_effector[i] < 0 else int(a.rank_end_effector[i]),
+            g.end_effector)
+        assert c.sigma_min == SigmaMin(*(_finite_or_none(x[i]) for x in (
+            a.sigma_constraint, a.sigma_actuator, a.sigma_end_effector)))
+        assert c.manipulability == Manipulability(_finite_or_none(a.condition_number[i]),
+                                                  _finite_or_none(a.volume[i]))
+        assert c.gosselin_angeles == GOSSELIN_ANGELES[a.gosselin_angeles[i]]
+        # the bulk-built record is the constructor's, field for field
+        rebuilt = cc.Classification.from_json(c.to_json(), mech.n_actuated)
+        assert rebuilt == c and repr(rebuilt) == repr(c)
+    if tol > 0.1 and form != "panda_welded":
+        assert a.configuration_space.any() and (a.singular & ~a.configuration_space).any()
+    assert (a.rank_end_effector < 0).all() == (form == "panda_welded")
+    with pytest.raises(ValueError, match="read-only"):
+        a.volume[0] = 1.0
