@@ -476,10 +476,10 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
              tol: float, degeneracy: bool) -> list[Classification]:
     """The records of :func:`classify_batch` from its arrays.
 
-    A regular configuration's record is filled in without the frozen dataclasses'
-    ``__init__`` (one ``object.__setattr__`` a field: most of a record's cost); the records
-    at singularities, rare, are built as usual. Records of one rank of H share their
-    (immutable) :class:`Ranks`.
+    A regular configuration's record is filled in here: the ``object.__setattr__`` a field
+    of the frozen dataclasses' ``__init__``, without its global lookups and call (a third of
+    the cost; the same instances). The records at singularities, rare, are built by the
+    constructors. Records of one rank of H share their (immutable) :class:`Ranks`.
     """
     g = a.generic
     name, m = mech.name, g.mobility
@@ -506,10 +506,12 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
                                             grp.full, rank_e[i] if has_ee else None,
                                             g.end_effector)
             sigma = new(SigmaMin)
-            put(sigma, "__dict__", {"constraint": sig_c[i], "actuator": sig_a[i],
-                                    "end_effector": sig_e[i]})
+            put(sigma, "constraint", sig_c[i])
+            put(sigma, "actuator", sig_a[i])
+            put(sigma, "end_effector", sig_e[i])
             manip = new(Manipulability)
-            put(manip, "__dict__", {"condition_number": cond[i], "volume": vol[i]})
+            put(manip, "condition_number", cond[i])
+            put(manip, "volume", vol[i])
             if cs or act[i] or ee[i]:
                 out[i] = _singular(mech, Q[i], grp, j, act[i], ee[i], GOSSELIN_ANGELES[ga[i]],
                                    tol, degeneracy, {
@@ -518,12 +520,21 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
                                        "manipulability": manip})
                 continue
             c = new(Classification)
-            put(c, "__dict__", {
-                "mechanism": name, "q": qvals[i], "residual": res[i], "mobility": m,
-                "singular": False, "types": (), "actuator_singularity": None,
-                "gosselin_angeles": None, "ranks": ranks, "sigma_min": sigma,
-                "manipulability": manip, "self_motion": None, "lost_output_directions": (),
-                "degeneracy": None, "notes": ()})
+            put(c, "mechanism", name)
+            put(c, "q", qvals[i])
+            put(c, "residual", res[i])
+            put(c, "mobility", m)
+            put(c, "singular", False)
+            put(c, "types", ())
+            put(c, "actuator_singularity", None)
+            put(c, "gosselin_angeles", None)
+            put(c, "ranks", ranks)
+            put(c, "sigma_min", sigma)
+            put(c, "manipulability", manip)
+            put(c, "self_motion", None)
+            put(c, "lost_output_directions", ())
+            put(c, "degeneracy", None)
+            put(c, "notes", ())
             out[i] = c
     return out
 

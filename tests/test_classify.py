@@ -307,7 +307,8 @@ def test_classify_arrays_are_the_records_fields(five_bars, form, tol):
         assert c.manipulability == Manipulability(_finite_or_none(a.condition_number[i]),
                                                   _finite_or_none(a.volume[i]))
         assert c.gosselin_angeles == GOSSELIN_ANGELES[a.gosselin_angeles[i]]
-        # the bulk-built record is the constructor's, field for field
+        # the bulk-built record is the constructor's, field for field (a field added to
+        # Classification and not filled by classify._records fails here)
         rebuilt = cc.Classification.from_json(c.to_json(), mech.n_actuated)
         assert rebuilt == c and repr(rebuilt) == repr(c)
     if tol > 0.1 and form != "panda_welded":
