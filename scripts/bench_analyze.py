@@ -1,12 +1,60 @@
 #!/usr/bin/env python3
 """Benchmark ``classify_batch``: configurations classified per second, one core, degenerate
-test excluded, with the cost split into Jacobians (Pinocchio), linear algebra (batched
-numpy) and the rest (Python: building the records).
+test excluded, with the cost split into Jacobians (``kinematics_batch``), the share of it
+spent inside Pinocchio, the batched linear algebra and the rest (Python: building the
+records); and the columnar ``classify_arrays``.
 
-    python scripts/bench_analyze.py [--n N]
+    python scripts/bench_analyze.py [--n N] [--repeat R]
 
-Targets (issue #6): ≥ 20,000 configurations/s for the five-bar, ≥ 2,000/s for the Stewart
-platform, and Talos in double support for scale.
+Targets (issue #13): ≥ 100,000 configurations/s for the five-bar, ≥ 10,000/s for the
+Gough–Stewart platform, ≥ 5,000/s for TALOS in double support, with the share spent inside
+Pinocchio printed.
+
+Columns (each time the best of ``--repeat`` runs over the same N configurations):
+
+* ``configs/s``, ``µs/config``: ``classify_batch(..., degeneracy=False)``.
+* ``arrays/s``: ``classify_arrays`` (the same numbers, no records).
+* ``Jacobians``: ``kinematics_batch``'s share of ``classify_batch``.
+* ``Pinocchio``: the share of a plain loop of the Pinocchio calls the kinematics makes over
+  the same configurations: ``computeJointJacobians`` and the joint placement reads, plus
+  ``getFrameJacobian`` of each frame for mechanisms with mimic joints and the ``evaluate``
+  of loop types that are evaluated one configuration at a time (TALOS: two welds, whose
+  ``evaluate`` also does two small numpy products: an upper bound there).
+* ``lin. alg.``: ``classify_arrays`` minus the kinematics (stacked SVDs of H, S_a T,
+  J_e T and J_e, the manipulability's solve and eigenvalues).
+* ``Python``: ``classify_batch`` minus ``classify_arrays`` (building the records).
+
+Measured (2 shared cores, OPENBLAS_NUM_THREADS=1, N = 5000, --repeat 3; range over 3 runs):
+
+    model                 configs/s      arrays/s       Jacobians  Pinocchio  lin. alg.  Python
+    five_bar              41,400-41,900  62,000-62,500  26-27 %    12 %       40-41 %    32-34 %
+    stewart_gough          7,330-7,380    7,950-8,000   22 %        4 %       70-71 %     7-8 %
+    talos_double_support   4,330-4,380    4,680-4,720   24-25 %    19 %       68-69 %     7-8 %
+
+Before issue #13 (the previous ``classify_batch`` measured the same way, in one process with
+the new one): 33,200-33,400, 6,910-6,930 and 1,900-1,910 configurations/s, the records then
+46 %, 13 % and 60 % of the time (TALOS: ``q_to_values`` row by row).
+
+The targets are not reached and cannot be with these numbers: the kinematics and the linear
+algebra alone, before any record, cost about 16, 125 and 212 µs a configuration (the
+``arrays/s`` column bounds ``configs/s``: ≈ 62,000, 8,000 and 4,700/s). The stacked SVDs
+are most of it, and they are the classification's numbers: the reduced or values-only SVDs
+give different last bits here, so they are not used. Pinocchio itself is ≈ 3 µs a
+configuration for the five-bar and ≈ 5 µs for the Stewart platform: it does not dominate.
+For TALOS it is ≤ 43 µs, of which ``computeJointJacobians`` 3.5 µs and the two welds'
+one-configuration ``evaluate`` (``loops/weld.py``: placements, LOCAL frame Jacobians,
+log6, Jlog6 through Boost.Python, two small numpy products) 36 µs.
+
+Profile of ``classify_batch`` (cProfile, the largest tottimes, N = 5000):
+
+    five_bar:  numpy svd (4 calls) 44 ms, classify._records 35 ms, constraints._pass 18 ms,
+               ndarray.tolist 15 ms (the garbage collector's passes over the new records
+               land here: 1 ms with gc disabled), _values' dicts 8 ms
+    stewart:   numpy svd 466 ms, constraints._pass 124 ms, _records 34 ms,
+               kinematics_batch 30 ms, _values' dicts 17 ms, eigvalsh 17 ms
+    talos:     numpy svd 768 ms, weld.evaluate (10,000 calls) 152 ms, constraints._pass
+               124 ms, classify._analyze 74 ms, solve 58 ms, _records 37 ms,
+               loops.base.jacobians 30 ms
 """
 
 from __future__ import annotations
@@ -18,9 +66,11 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
 
 import closedchain as cc  # noqa: E402
 from closedchain.scan import scan  # noqa: E402
@@ -49,34 +99,73 @@ def configurations(mech: cc.Mechanism, n: int) -> np.ndarray:
     return np.tile(Q, (reps, 1))[:n]
 
 
+def pinocchio_calls(mech: cc.Mechanism) -> Callable[[np.ndarray], None]:
+    """A plain loop over configurations of the Pinocchio calls ``kinematics_batch`` makes
+    for ``mech`` (see the module docstring)."""
+    model, data = mech.model, mech.workspace()
+    batched = [lp for lp in mech.loops if lp.kind.batched]
+    single = [lp for lp in mech.loops if not lp.kind.batched]
+    fids = [f for lp in batched for f in lp.frame_ids]
+    if mech.ee_frame_id is not None:
+        fids.append(mech.ee_frame_id)
+    frames = list(dict.fromkeys(fids))
+    joints = [j for j in dict.fromkeys(model.frames[f].parentJoint for f in frames) if j > 0]
+    refs = [data.oMi[j] for j in joints]
+    exact = bool(mech.mimics)
+    jac, frame_jac, lwa = pin.computeJointJacobians, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+
+    def run(Q: np.ndarray) -> None:
+        for q in Q:
+            jac(model, data, q)
+            [m.homogeneous for m in refs]
+            if exact:
+                for f in frames:
+                    frame_jac(model, data, f, lwa)
+            for lp in single:
+                lp.kind.evaluate(model, data, *lp.frame_ids)
+
+    return run
+
+
+def best(repeat: int, f: Callable[..., object], *args: object, **kwargs: object) -> float:
+    """The shortest of ``repeat`` wall-clock times of ``f(*args, **kwargs)`` [s]."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f(*args, **kwargs)
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def row(mech: cc.Mechanism, n: int, repeat: int) -> str:
+    """One model's line of the table."""
+    g = cc.generic_ranks(mech)
+    Q = configurations(mech, n)
+    n = len(Q)
+    cc.classify_batch(mech, Q[:50], g, degeneracy=False)  # warm-up
+    total = best(repeat, cc.classify_batch, mech, Q, g, degeneracy=False, closure_tol=None)
+    t_arr = best(repeat, cc.classify_arrays, mech, Q, g, closure_tol=None)
+    t_jac = best(repeat, cc.kinematics_batch, mech, Q, scaled=True)
+    t_pin = best(repeat, pinocchio_calls(mech), Q)
+
+    def share(t: float, width: int = 10) -> str:
+        return f"{100 * max(t, 0.0) / total:>{width - 1}.0f}%"
+
+    return (f"{mech.name:<22} {mech.nv:>3} {n / total:>10.0f} {1e6 * total / n:>10.1f} "
+            f"{n / t_arr:>9.0f} {share(t_jac)} {share(t_pin)} {share(t_arr - t_jac)} "
+            f"{share(total - t_arr, 8)}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=5000, help="configurations per model")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs of each measurement; the best is kept (a noisy machine)")
     args = ap.parse_args()
-    print(f"{'model':<22} {'nv':>3} {'configs/s':>10} {'µs/config':>10} {'Jacobians':>10} "
-          f"{'lin. alg.':>10} {'Python':>8}")
+    print(f"{'model':<22} {'nv':>3} {'configs/s':>10} {'µs/config':>10} {'arrays/s':>9} "
+          f"{'Jacobians':>10} {'Pinocchio':>10} {'lin. alg.':>10} {'Python':>8}")
     for rel in MODELS:
-        mech = cc.load(ROOT / "models" / rel)
-        g = cc.generic_ranks(mech)
-        Q = configurations(mech, args.n)
-        cc.classify_batch(mech, Q[:50], g, degeneracy=False)  # warm-up
-        t0 = time.perf_counter()
-        cc.classify_batch(mech, Q, g, degeneracy=False, closure_tol=None)
-        total = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        k = cc.kinematics_batch(mech, Q, scaled=True)
-        t_jac = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        vt = np.linalg.svd(k.H, full_matrices=True)[2]
-        T = np.swapaxes(vt[:, g.constraint:, :], 1, 2)
-        np.linalg.svd(T[:, mech.actuated_v, :], compute_uv=False)
-        if len(mech.outputs):
-            np.linalg.svd(k.J_e @ T, compute_uv=False)
-        t_lin = time.perf_counter() - t0
-        n = len(Q)
-        print(f"{mech.name:<22} {mech.nv:>3} {n / total:>10.0f} {1e6 * total / n:>10.1f} "
-              f"{100 * t_jac / total:>9.0f}% {100 * t_lin / total:>9.0f}% "
-              f"{100 * max(total - t_jac - t_lin, 0) / total:>7.0f}%")
+        print(row(cc.load(ROOT / "models" / rel), args.n, args.repeat), flush=True)
     return 0
 
 
