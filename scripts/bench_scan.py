@@ -12,21 +12,24 @@ Slices (issue #10): the shipped 3-RPR at constant orientation (``--hold yaw=0.5`
 workspace with its singularities on this machine class), each with the split of its time by
 stage (from one profiled run: shares of the profiled total).
 
-Profile (2026-12-15, cProfile, tottime, five-bar analysis 1.96 s profiled, after seeds on
-one curve share it out -- ``continuation.trace_linked``)::
+Profile (2026-12-15, cProfile, tottime, five-bar analysis 1.84 s profiled, 1.40–1.47 s
+not; after ``_pass`` reads its placements through live references into ``data.oMi`` and
+joins them once per batch)::
 
     ncalls  tottime  function
-      1160    0.558  constraints._pass   (Pinocchio: computeJointJacobians + placements)
-       419    0.188  numpy.linalg.svd    (stacked: tangents, frames, σ_min, pinv)
+      1160    0.278  constraints._pass   (Pinocchio: computeJointJacobians + placements)
+       419    0.180  numpy.linalg.svd    (stacked: tangents, frames, σ_min, pinv)
       2402    0.065  Mechanism.coordinates
       1949    0.054  Mechanism.difference_batch
-        79    0.034  continuation._trace_linked.hook
+        79    0.030  continuation._trace_linked.hook
 
-The Pinocchio pass is ≈ 10 µs a configuration through Python (≈ 1.4 µs each placement
-read); the five-bar's scan passes ≈ 54,000 configurations for its 5,958 cover samples,
-≈ 9 a sample: ≈ 3.7 corrector residuals, 1.6 corrector Jacobians, the frames' H (1), seeds
-and singular curves. What is left: fewer evaluations a sample, and the per-configuration
-Python cost of the Pinocchio calls.
+The Pinocchio pass is now ≈ 6.5 µs a configuration with Jacobians, 4.5 µs without (it was
+≈ 10 and 7.6); the five-bar's scan passes ≈ 54,000 configurations for its 5,958 cover
+samples, ≈ 9 a sample. The rest is spread thin: each of the 79 lock-steps of the tracer
+costs ≈ 3–5 ms of numpy calls whatever its number of curves, and at
+``--resolution 16`` (8× fewer cover samples) the 3-RPR slice still takes 0.77 s of its
+1.67 s. What is left: fewer lock-steps (a curve's tracers run as long as its widest gap
+between seeds) and fewer numpy calls a lock-step.
 """
 
 from __future__ import annotations
