@@ -253,11 +253,8 @@ class HoldEquations:
 def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold], *,
                    samples: int = 16, seed: int = 0) -> int:
     """The mechanism's mobility minus the generic rank of the holds' differentials on the
-    C-space, maximised over assembled random samples.
-
-    Raises:
-        CannotAssemble: No sample closed the loops.
-    """
+    C-space, maximised over assembled random samples (the whole mobility where no sample
+    closes the loops: the scan then reports that it cannot assemble)."""
     from .assembly import CLOSURE_TOL, assemble_batch
 
     eqs = HoldEquations(mech, holds)
