@@ -370,7 +370,10 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
                sample_tangents: bool = True) -> list[Curve]:
     """Trace the solution curves through the rows of ``Z0`` along ``T0``, all in lock-step.
 
-    Per step and curve: a predictor along the tangent, a corrector (:func:`newton_batch`,
+    Per step and curve: a predictor along the tangent, bent by the tangent's turn over the
+    last step (second order: O(h³) off the curve instead of O(h²), about one corrector
+    evaluation a step less; a turn above 0.2 -- a bifurcation passed -- is not used), a
+    corrector (:func:`newton_batch`,
     bordered by the tangent: pseudo-arclength), the next tangent from the bordered system;
     the curves still running advance together, so each Pinocchio pass and each stacked
     solve serves them all. A curve's step halves where its corrector fails, jumps
@@ -419,6 +422,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         c.points.append(Z0[i].copy())
         c.tangents.append(T[i].copy())  # T is updated in place
     step = np.full(K, float(h))
+    bend = np.zeros_like(T)  # dt/ds: the last step's change of tangent per unit length
     travelled = np.zeros(K)
     active = np.ones(K, dtype=bool)
     if max_points <= 1:
@@ -441,7 +445,10 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             A, tq = A[~still], tq[~still]
             if not len(A):
                 break
-        Zp = bs.retract_batch(Z[A], (step[A] / tq)[:, None] * T[A])
+        # second-order predictor: along the tangent, bent by the tangent's last turn per
+        # unit length (the corrector's hyperplane is the same: the bend is across t)
+        sig = step[A] / tq
+        Zp = bs.retract_batch(Z[A], sig[:, None] * T[A] + (0.5 * sig**2)[:, None] * bend[A])
         Zn, _, ok, Jc = _newton_batch(bs, Zp, extra=(T[A], Zp), tol=tol,
                                       J0=None if bs.cheap_jacobian else J[A])
         d = _norms(bs.q_part_batch(bs.diff_batch(Z[A], Zn)))
@@ -468,6 +475,10 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         A, Zn, d = A[acc], Zn[acc], d[acc]
         Tn = tangent_batch(bs, Zn, T[A], Jn)
         travelled[A] += d
+        turn = Tn - T[A]
+        # a sharp turn (a bifurcation passed, a tangent flipped) predicts nothing
+        turn[_norms(turn) > 0.2] = 0.0
+        bend[A] = turn / sig[acc][:, None]
         Z[A], T[A] = Zn, Tn
         if not bs.cheap_jacobian:
             J[A] = Jn

@@ -19,9 +19,16 @@ For the right forms on joints of one degree of freedom each (an abelian group: p
 derivatives commute), ∂(H y)/∂q is one directional derivative, ∂(H y)/∂q_i = Σ_j y_j
 ∂_i∂_j r = ∂_y H[:, i] (H is the derivative of the residual r), so the Jacobian costs three
 kinematics evaluations (q and q ⊕ ±εy) instead of 2·nv + 1; likewise the position rows of
-J_e (derivatives of the position). Angular rows of J_e (world angular velocities, not
-derivatives of any function of q) and other joints keep one central difference per
-coordinate (:meth:`ExtendedSystem.fd_jacobian` builds the full one for the tests).
+J_e (derivatives of the position). Angular rows of J_e are world angular velocities, not
+derivatives of any function of q, and their partial derivatives do not commute; on a chain
+of one-degree-of-freedom joints the world axis ω_j of joint j turns only with the joints
+before it (∂ω_j/∂q_i = ω_i × ω_j for i before j, 0 otherwise), so
+
+    ∂(J_ω y)/∂q_i = ∂_y J_ω[:, i] + ω_i × (J_ω y),
+
+the directional derivative plus one cross product (the Lie bracket of the two motions).
+Other joints keep one central difference per coordinate (:meth:`ExtendedSystem.fd_jacobian`
+builds the full one for the tests).
 """
 
 from __future__ import annotations
@@ -90,16 +97,26 @@ class ExtendedSystem:
         self._size = mech.nr + c_rows + 1 + (holds.size if holds is not None else 0)
         self._vs = mech.v_scale
         self._S = linalg.selection(mech.actuated_v, mech.nv)
-        #: ∂(H y)/∂q (and ∂(M y)/∂q) as the one directional derivative ∂_y [H; M]
-        self.directional = bool(
-            self.form == "right" and mech.scalar_joints
-            and (kind != "end_effector" or bool(np.all(mech.ee_rows < 3))))
+        #: ∂(H y)/∂q (and ∂(M y)/∂q) as the one directional derivative ∂_y [H; M] (plus
+        #: the bracket term on J_e's angular rows, :meth:`_bracket`)
+        self.directional = bool(self.form == "right" and mech.scalar_joints)
+        #: J_e's angular rows: (their indices among the outputs, the world axis 0-2 of each)
+        ang = np.flatnonzero(mech.ee_rows >= 3) if kind == "end_effector" \
+            else np.zeros(0, dtype=int)
+        self._ang = (ang, mech.ee_rows[ang] - 3) if len(ang) else None
         #: With the directional derivative a Jacobian costs three kinematics: the corrector
         #: takes it at its start (else the chord reuses the last accepted point's).
         self.cheap_jacobian = self.directional
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r, H, M, _ = self._kinematics(Q)
+        return r, H, M
+
+    def _kinematics(self, Q: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, FrameBatch | None]:
+        """Residuals, H and M (S_a, J_e or nothing), nondimensional, and the end-effector
+        frame's placements and Jacobians [m, rad] at the rows of ``Q``."""
         k = kinematics_batch(self.mech, Q, scaled=True)
         if self.kind == "actuator":
             M = np.broadcast_to(self._S, (Q.shape[0], *self._S.shape))
@@ -107,7 +124,28 @@ class ExtendedSystem:
             M = k.J_e
         else:
             M = np.zeros((Q.shape[0], 0, self.nv))
-        return k.residual, k.H, M
+        return k.residual, k.H, M, k.end_effector
+
+    def _bracket(self, Jee: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """The angular rows' correction to the directional derivative of J_e y: ω_i × (J_ω y)
+        per tangent column i (module docstring), nondimensional like J_e.
+
+        Args:
+            Jee: The end-effector frame's LOCAL_WORLD_ALIGNED Jacobians [m, rad],
+                ``(K, 6, nv)``.
+            Y: The rank-loss vectors (nondimensional tangent coordinates), ``(K, nv)``.
+
+        Returns:
+            ``(K, n_out, nv)``: zero on the position rows.
+        """
+        assert self._ang is not None
+        rows, axes = self._ang
+        W = Jee[:, 3:]  # world axes ω_i [rad per unit of q_i]
+        w = np.einsum("kij,kj->ki", W, Y / self._vs)  # J_ω y
+        C = np.cross(W.transpose(0, 2, 1), w[:, None, :])  # (K, nv, 3): ω_i × w
+        out = np.zeros((len(Y), self.nm, self.nv))
+        out[:, rows] = C[:, :, axes].transpose(0, 2, 1) / self._vs
+        return out * self.mech.out_scale[:, None]
 
     def _cond(self, H: np.ndarray, M: np.ndarray, y: np.ndarray) -> np.ndarray:
         """The rank-loss residual (without the normalisation)."""
@@ -134,10 +172,14 @@ class ExtendedSystem:
         nv = self.nv
         if directional:  # the configuration and q ⊕ ±εy in one batch
             e = FD_EPS * y / self._vs
-            r, H, M = self._mats(np.array([q, self.mech.integrate(q, e),
-                                           self.mech.integrate(q, -e)]))
+            r, H, M, ee = self._kinematics(np.array([q, self.mech.integrate(q, e),
+                                                     self.mech.integrate(q, -e)]))
             c0 = self._cond(H[0], M[0], y)
-            dc_dq = np.vstack([H[1] - H[2], M[1] - M[2]]) / (2 * FD_EPS)
+            dM = (M[1] - M[2]) / (2 * FD_EPS)
+            if self._ang is not None:
+                assert ee is not None and ee.J is not None
+                dM = dM + self._bracket(ee.J[:1], y[None])[0]
+            dc_dq = np.vstack([(H[1] - H[2]) / (2 * FD_EPS), dM])
         else:  # the configuration and 2·nv finite-difference neighbours in one batch
             Q = [q]
             for i in range(nv):
@@ -243,6 +285,9 @@ class ExtendedSystem:
         J[:, :nr, :nv] = H0
         J[:, nr:2 * nr, :nv] = (H[K:2 * K] - H[2 * K:]) / (2 * FD_EPS)
         J[:, 2 * nr:nr + nc, :nv] = (M[K:2 * K] - M[2 * K:]) / (2 * FD_EPS)
+        if self._ang is not None:
+            assert k.end_effector is not None and k.end_effector.J is not None
+            J[:, 2 * nr:nr + nc, :nv] += self._bracket(k.end_effector.J[:K], Y)
         J[:, nr:2 * nr, nv:] = H0
         J[:, 2 * nr:nr + nc, nv:] = M0
         J[:, nr + nc, nv:] = Y

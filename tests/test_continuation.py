@@ -10,7 +10,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from closedchain.continuation import trace_linked
+from closedchain.continuation import trace_linked, trace_many
 
 H = 2 * math.pi / 48  # the scan's step at its default mobility-2 resolution
 
@@ -113,6 +113,17 @@ def test_more_seeds_take_fewer_lock_steps():
     trace_linked(many, seeds_on(np.linspace(0, 2 * math.pi, 16, endpoint=False) + 0.3), h=H)
     # one seed: half the circle per head, ≈ 24 lock-steps; sixteen: about one each
     assert many.evaluations * 6 < one.evaluations
+
+
+def test_the_predictor_follows_the_curvature():
+    """The predictor bends the tangent step by the tangent's last turn, so on a circle it
+    lands O(h³) from the curve and the corrector's chord steps converge in fewer
+    evaluations (a straight tangent step, O(h²) off: 7 a sample)."""
+    sysm = circle()
+    c = trace_many(sysm, np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]]), h=H)[0]
+    P = np.array(c.points)
+    assert c.closed and np.abs(np.hypot(P[:, 0], P[:, 1]) - 1).max() < 1e-10
+    assert sysm.evaluations < 4.5 * len(c.points)
 
 
 def test_two_circles_and_their_seeds():

@@ -44,7 +44,7 @@ def systems(mech: cc.Mechanism, kinds: tuple[str, ...]):
     ("five_bar/five_bar.toml", ("actuator", "end_effector"), True),
     ("five_bar/five_bar.toml", ("configuration_space",), False),
     ("three_rpr/three_rpr.toml", ("actuator",), True),
-    ("three_rpr/three_rpr.toml", ("end_effector",), False),  # an angular output (rz)
+    ("three_rpr/three_rpr.toml", ("end_effector",), True),  # an angular output (rz)
     ("slider_crank/slider_crank.toml", ("actuator", "configuration_space"), None),
 ])
 def test_jacobian_matches_finite_differences(spec, kinds, directional):
@@ -60,7 +60,7 @@ def test_jacobian_matches_finite_differences(spec, kinds, directional):
 
 
 @pytest.mark.parametrize("loop,actuated,outputs,directional", [
-    ("weld", ["aj0", "bj0"], None, {"actuator": True, "end_effector": False}),
+    ("weld", ["aj0", "bj0"], None, {"actuator": True, "end_effector": True}),
     ("revolute", ["aj0", "bj0", "aj1"], ["x", "y", "z"],
      {"actuator": True, "end_effector": True}),
     ("point", ["aj0", "bj0"], None, {"actuator": False, "end_effector": False}),
@@ -69,7 +69,8 @@ def test_jacobian_matches_finite_differences_spatial(tmp_path, loop, actuated, o
                                                      directional):
     """A spatial chain (revolute, prismatic, continuous joints) with each loop type: the
     directional derivative holds for every loop type's H (the derivative of its residual),
-    not only for point loops, and for the position rows of J_e."""
+    not only for point loops, and for J_e: its position rows, and its angular rows with the
+    bracket term ω_i × (J_ω y) (the weld's six outputs)."""
     (tmp_path / "spatial.urdf").write_text(spatial_urdf(np.random.default_rng(0)))
     (tmp_path / "spatial.toml").write_text(
         'name = "spatial"\nurdf = "spatial.urdf"\n[[loops]]\nname = "cut"\n'

@@ -255,8 +255,8 @@ def test_every_reachable_locus_point_is_near_a_traced_branch(sliced):
 def test_free_radius_is_the_distance_to_the_locus(sliced):
     """The largest singularity-free disk around the nominal (x, y): the distance to the
     reachable locus, minimised on det = 0 by SLSQP from the nearest locus points (to 1e-6
-    m: the code refines its nearest sample by tracing the locus in steps of h/16 and a
-    parabola through three of them)."""
+    m: the code refines its nearest sample to the foot of the perpendicular by Newton along
+    the locus)."""
     mech, r = sliced
     q0 = cc.assemble_nominal(mech).q
     t, _ = platform_pose(dict(zip(mech.joint_names, map(float, mech.coordinates(q0[None])[0]),

@@ -31,7 +31,6 @@ from ..continuation import (
     on_rows,
     tangent,
     trace_linked,
-    trace_many,
 )
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
@@ -189,6 +188,7 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
         :data:`~closedchain.classify.TYPES` order, and classified as a whole later.
     """
     found: list[tuple[str, np.ndarray, bool]] = []
+    cs = sig.get("configuration_space")
     for cid in np.unique(curve_ids).tolist():
         idx = np.nonzero(curve_ids == cid)[0]
         wrap = bool(closed.get(int(cid), False))
@@ -196,6 +196,12 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
             if kind not in sig:
                 continue
             low = sig[kind][idx] < tol
+            if cs is not None and kind != "configuration_space":
+                # a sample within σ_cs < √tol of a C-space singular point (a bifurcation
+                # the run passes through) has an ill-conditioned tangent: its other σ are
+                # round-off amplified by 1/σ_cs (a locked output's σ_e ≈ 1e-6 at σ_cs ≈
+                # 2e-5 on the rhombus four-bar), so it does not cut a run
+                low |= cs[idx] < math.sqrt(tol)
             if low.all() and len(idx) >= MIN_RUN:
                 found.append((kind, idx, wrap))
                 continue
@@ -231,10 +237,9 @@ def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarra
     ga = Counter(c.gosselin_angeles for c in cls).most_common(1)[0][0]
     sub = None
     if kind == "actuator":
-        votes: Counter[str | None] = Counter()
-        for i in sorted({len(Bq) // 4, len(Bq) // 2, (3 * len(Bq)) // 4}):
-            votes[classify_batch(mech, Bq[i:i + 1], generic, tol=tol,
-                                 closure_tol=1e-9)[0].actuator_singularity] += 1
+        at = sorted({len(Bq) // 4, len(Bq) // 2, (3 * len(Bq)) // 4})
+        votes = Counter(c.actuator_singularity for c in classify_batch(
+            mech, Bq[at], generic, tol=tol, closure_tol=1e-9))
         sub = votes.most_common(1)[0][0]
     return SingularBranch(types, sub, ga, values_of_rows(mech, Bq), closed, kind, Bq, source,
                           ends)
@@ -304,7 +309,10 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
         The points, and the branches (``known`` first).
     """
     branches: list[SingularBranch] = list(known or [])
-    found = _new_sets(mech, generic, list(refined), h, limits, tol, branches)
+    # a curve's seeds need only their types; the locked-motion test (the actuator sub-type)
+    # runs on the detections that stay points
+    found = _new_sets(mech, generic, list(refined), h, limits, tol, branches,
+                      degeneracy=dimension != 2)
     if dimension == 2:
         return _traced_sets(mech, generic, found, P, h, limits, tol, branches, holds)
     points: list[SingularPoint] = []
@@ -315,14 +323,16 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
 
 
 def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, np.ndarray]],
-              h: float, limits: Limits | None, tol: float, branches: list[SingularBranch]
-              ) -> list[tuple[str, np.ndarray, Classification]]:
+              h: float, limits: Limits | None, tol: float, branches: list[SingularBranch],
+              *, degeneracy: bool = True) -> list[tuple[str, np.ndarray, Classification]]:
     """The refined detections the classifier confirms, inside the limits and not on a
     branch found already (within 2h), as ``(type traced, configuration, classification)``:
     a detection the classifier finds C-space singular (an actuator detection on a C-space
-    singular curve, say) is on the C-space singular set, and traced as that."""
+    singular curve, say) is on the C-space singular set, and traced as that. Without
+    ``degeneracy`` the classifications lack the actuator sub-type (the types do not depend
+    on it)."""
     out = []
-    for kind, q, c in _confirmed_batch(mech, generic, refined, tol):
+    for kind, q, c in _confirmed_batch(mech, generic, refined, tol, degeneracy):
         if limits is not None and not limits(q):
             continue  # refined onto the singular set outside the joint limits
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
@@ -378,20 +388,24 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
             ends: tuple[str, ...] = () if lk.curve.closed else tuple(lk.curve.end.split("/"))
             mine.append(make_branch(mech, generic, kind, Bq, lk.curve.closed, tol, ends=ends))
         branches += mine
-        for i in sorted(lone):
-            if not any(min_distance(mech, Qs[i], b.q) < 2 * h for b in mine):
-                _add_point(mech, points, seen, Qs[i], of_kind[i][1])
+        alone = [i for i in sorted(lone)
+                 if not any(min_distance(mech, Qs[i], b.q) < 2 * h for b in mine)]
+        if alone:  # classified again, with the locked-motion test
+            cls = classify_batch(mech, Qs[alone], generic, tol=tol, closure_tol=1e-9)
+            for i, c in zip(alone, cls, strict=True):
+                _add_point(mech, points, seen, Qs[i], c)
     return points, branches
 
 
 def _confirmed_batch(mech: Mechanism, generic: GenericRanks,
-                     refined: list[tuple[str, np.ndarray]], tol: float
+                     refined: list[tuple[str, np.ndarray]], tol: float,
+                     degeneracy: bool = True
                      ) -> list[tuple[str, np.ndarray, Classification]]:
     """The refined detections the classifier confirms (one batch)."""
     if not refined:
         return []
     cls = classify_batch(mech, np.array([q for _, q in refined]), generic, tol=tol,
-                         closure_tol=1e-9)
+                         closure_tol=1e-9, degeneracy=degeneracy)
     return [(kind, q, c) for (kind, q), c in zip(refined, cls, strict=True)
             if kind in c.types]
 
@@ -416,9 +430,9 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
     centred at the nominal pose's, that holds no actuator-singular configuration of the
     slice: the distance to the nearest point of the actuator locus.
 
-    The nearest branch sample is refined onto the locus: the branch's extended system is
-    traced again from it in steps of h/16 and the minimum of the distance along those
-    locus points is located by a parabola through the three nearest.
+    The nearest branch sample is refined onto the locus: from it, Newton along the branch's
+    extended system finds the foot of the perpendicular from the centre
+    (:func:`_refined_distance`).
 
     Returns:
         The radius, or ``None`` when the free outputs are not two positions or the slice
@@ -459,23 +473,41 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
 
 def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch, i: int,
                       c: np.ndarray, axes: list[int], P: np.ndarray, h: float,
-                      holds: Equations | None) -> float:
+                      holds: Equations | None, max_iter: int = 30) -> float:
+    """The distance [m] from ``c`` to the locus of ``b`` near its sample ``i``, at the foot
+    of the perpendicular: the point where f(s) = |x(s) − c|² (x the free end-effector
+    positions, s the arclength of the extended system's solution curve) is stationary.
+
+    Newton on f'(s) = 2 (x − c)·x'(s) along the curve, its derivative by secant (the first
+    step from 2 |x'|², the curvature term left out); each step is a predictor along the
+    tangent and a corrector perpendicular to it. Steps that would leave the sample's
+    neighbourhood (3 h) stop it, and the nearest point met is returned.
+    """
     system = ExtendedSystem(mech, b.traced, generic, P, holds)
-    z0, _, ok = newton(system, system.start(b.q[i]), tol=1e-13, max_iter=40)
+    z, _, ok = newton(system, system.start(b.q[i]), tol=1e-13, max_iter=40)
     if not ok:
         return math.inf
-    t0 = tangent(system, z0)
-    bwd, fwd = trace_many(system, np.array([z0, z0]), np.array([-t0, t0]), h=h / 16,
-                          tol=1e-12, max_points=40)  # both ways in lock-step
-    pts = [*bwd.points[:0:-1], z0, *fwd.points[1:]]
-    if len(pts) < 3:
-        return math.inf
-    Q = np.array([system.config(z) for z in pts])
-    d2 = np.sum((ee_poses(mech, Q)[:, axes] - c) ** 2, axis=1)  # smooth along the locus
-    k = int(np.argmin(d2))
-    if 0 < k < len(d2) - 1:  # the vertex of the parabola through the three nearest
-        lo, mid, hi = float(d2[k - 1]), float(d2[k]), float(d2[k + 1])
-        den = lo - 2 * mid + hi
-        if den > 0 and abs(hi - lo) <= 2 * den:  # vertex between the neighbours
-            return math.sqrt(max(mid - (hi - lo) ** 2 / (8 * den), 0.0))
-    return float(math.sqrt(d2[k]))
+    best, t_prev = math.inf, None
+    s = 0.0
+    s_old = g_old = None
+    for _ in range(max_iter):
+        ee = kinematics_batch(mech, system.config(z)[None]).end_effector
+        assert ee is not None and ee.J is not None
+        t = tangent(system, z, t_prev)
+        e = ee.p[0, axes] - c
+        xt = ee.J[0, axes] @ (system.q_part(t) / mech.v_scale)  # dx/ds [m]
+        f, g = float(e @ e), float(2 * e @ xt)
+        best = min(best, f)
+        slope = 2 * float(xt @ xt) if s_old is None or s == s_old \
+            else (g - g_old) / (s - s_old)  # type: ignore[operator]
+        if slope <= 0:
+            break  # not near a minimum along the curve
+        ds = -g / slope
+        if abs(ds) < 1e-12 or abs(s + ds) > 3 * h:
+            break
+        zp = system.retract(z, ds * t)
+        zn, _, ok = newton(system, zp, extra=(t, zp), tol=1e-13, max_iter=20)
+        if not ok:
+            break
+        s_old, g_old, s, z, t_prev = s, g, s + ds, zn, t
+    return math.sqrt(best)
