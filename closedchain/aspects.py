@@ -82,15 +82,21 @@ def actuator_values_of(mech: Mechanism, generic: GenericRanks, P: np.ndarray, H:
                        ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`actuator_values` from the configurations' nondimensional constraint
     Jacobians ``H`` (shape ``(N, nr, nv)``; computed already by the scan's detection)."""
-    PH = np.einsum("ri,nij->nrj", P.T, H)
-    S = np.zeros((len(mech.actuated_v), mech.nv))
-    S[np.arange(len(mech.actuated_v)), mech.actuated_v] = 1.0
-    M = np.concatenate([PH, np.broadcast_to(S, (len(H), *S.shape))], axis=1)
-    det = np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(H), np.nan)
+    det = actuator_det_of(mech, P, H)
     vt = np.linalg.svd(H, full_matrices=True)[2]
     T = linalg.null_space(vt, generic.constraint)
     sA = np.linalg.svd(T[:, mech.actuated_v, :], compute_uv=False)
     return det, linalg.relative_sigma(sA, T.shape[2], 1.0)
+
+
+def actuator_det_of(mech: Mechanism, P: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """det [PᵀH; S_a] at each of the Jacobians ``H`` ``(N, nr, nv)`` (NaN unless square):
+    its sign is the same whatever the tangent basis, so it tells the aspects apart."""
+    PH = np.einsum("ri,nij->nrj", P.T, H)
+    S = np.zeros((len(mech.actuated_v), mech.nv))
+    S[np.arange(len(mech.actuated_v)), mech.actuated_v] = 1.0
+    M = np.concatenate([PH, np.broadcast_to(S, (len(H), *S.shape))], axis=1)
+    return np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(H), np.nan)
 
 
 @dataclass(frozen=True)
@@ -177,37 +183,54 @@ def _pairs_within(mech: Mechanism, Q: np.ndarray, r: float) -> np.ndarray:
 
 
 def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
-    """Pairs (i < j) of rows of ``E`` within Euclidean distance ``r``: sweep and prune along
-    the coordinate of widest spread (sorted; each row is compared only with the rows after
-    it within ``r`` in that coordinate), in numpy (scipy's k-d tree costs 0.4 s to import,
-    the whole of a four-bar's scan)."""
+    """Pairs (i < j) of rows of ``E`` within Euclidean distance ``r``, in numpy (scipy's k-d
+    tree costs 0.4 s to import, the whole of a four-bar's scan): a grid of cells of side
+    ``r`` on the (up to) three principal directions of the rows; each row is compared with
+    the rows after it in its own cell and with those of the 13 neighbouring cells ahead of
+    it (the other 13 look back), pruned on those directions, then on the distance.
+    Candidates are made in blocks of about ``chunk``."""
     n = len(E)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
-    spread = np.argsort(-np.ptp(E, axis=0))
-    c = int(spread[0])
-    order = np.argsort(E[:, c], kind="stable")
-    X = E[order]
-    hi = np.searchsorted(X[:, c], X[:, c] + r, side="right")
-    counts = hi - np.arange(n) - 1
-    out = []
-    start = 0
-    while start < n:  # rows in blocks of at most `chunk` candidate pairs
-        stop, total = start, 0
-        while stop < n and (total + counts[stop] <= chunk or stop == start):
-            total += int(counts[stop])
-            stop += 1
-        cnt = counts[start:stop]
-        i = np.repeat(np.arange(start, stop), cnt)
-        j = i + 1 + (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-        for d in spread[1:3]:  # prune on single coordinates (cheap gathers) first
-            near = np.abs(X[i, d] - X[j, d]) <= r
-            i, j = i[near], j[near]
-        keep = np.einsum("ij,ij->i", X[i] - X[j], X[i] - X[j]) <= r * r
-        out.append(np.column_stack([order[i[keep]], order[j[keep]]]))
-        start = stop
-    pairs = np.vstack(out)
-    return np.sort(pairs, axis=1)
+    # the grid on the (up to) three principal directions: an orthogonal projection never
+    # lengthens a distance, and a surface of samples spreads over them most evenly
+    C = E - E.mean(axis=0)
+    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
+    axes = np.arange(Y.shape[1])
+    side = r * (1 + 1e-9)  # (the projection's round-off must not lose a pair at r)
+    cells = np.floor((Y - Y.min(axis=0)) / side).astype(np.int64) + 1
+    width = cells.max(axis=0) + 2  # cells 0 .. max + 1 on each axis: no wrap-around
+    radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
+    key = cells @ radix
+    order = np.argsort(key, kind="stable")
+    X, Yo, ks = E[order], Y[order], key[order]
+    rows = np.arange(n)
+    spans = [(rows + 1, np.searchsorted(ks, ks, side="right"))]  # own cell, after the row
+    for off in itertools.product((-1, 0, 1), repeat=len(axes)):
+        if off <= (0,) * len(axes):
+            continue  # (the lexicographically positive offsets: each pair of cells once)
+        t = ks + int(np.dot(off, radix))
+        spans.append((np.searchsorted(ks, t, side="left"), np.searchsorted(ks, t, side="right")))
+    out = [np.zeros((0, 2), dtype=int)]
+    for first, stop in spans:
+        counts = np.maximum(stop - first, 0)
+        csum = np.cumsum(counts)
+        if not csum[-1]:
+            continue
+        # row blocks of about `chunk` candidates (a row with more is a block of its own)
+        cuts = np.unique(np.searchsorted(csum, np.arange(chunk, int(csum[-1]), chunk),
+                                         side="right"))
+        for start, end in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
+            cnt = counts[start:end]
+            i = np.repeat(np.arange(start, end), cnt)
+            j = np.repeat(first[start:end], cnt) + \
+                (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+            for d in axes.tolist():  # prune on single coordinates (cheap gathers) first
+                near = np.abs(Yo[i, d] - Yo[j, d]) <= side
+                i, j = i[near], j[near]
+            keep = np.einsum("ij,ij->i", X[i] - X[j], X[i] - X[j]) <= r * r
+            out.append(np.column_stack([order[i[keep]], order[j[keep]]]))
+    return np.sort(np.vstack(out), axis=1)
 
 
 def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarray:
@@ -217,13 +240,14 @@ def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarra
     return mech.row_distances(Q[edges[:, 0]], Q[edges[:, 1]])
 
 
-def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: float
-             ) -> np.ndarray:
-    """For each index of ``A``, an edge to its nearest index of ``B`` within ``r``."""
+def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: float,
+             E: np.ndarray | None) -> np.ndarray:
+    """For each index of ``A``, an edge to its nearest index of ``B`` within ``r`` (``E``:
+    the rows' :func:`_embedding`, ``None`` for multi-DoF joints)."""
     if not len(A) or not len(B):
         return np.zeros((0, 2), dtype=int)
-    EA, EB = _embedding(mech, Q[A]), _embedding(mech, Q[B])
-    if EA is not None and EB is not None:  # nearest by chord, kept by the true distance
+    if E is not None:  # nearest by chord, kept by the true distance
+        EA, EB = E[A], E[B]
         k = np.concatenate([np.argmin(np.einsum("ijk,ijk->ij", d, d), axis=1)
                             for d in (EA[s:s + 256, None, :] - EB[None, :, :]
                                       for s in range(0, len(EA), 256))])
@@ -258,9 +282,10 @@ def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.n
         pairs.append((len(values) - 1, 0))  # the grid wraps round
     r = 2.5 * max(spacing * float(mech.v_scale[j.idx_v]), result.cover.step)
     out = [np.zeros((0, 2), dtype=int)]
+    E = _embedding(mech, Q)
     for a, b in pairs:
-        out += [_nearest(mech, Q, members[a], members[b], r),
-                _nearest(mech, Q, members[b], members[a], r)]
+        out += [_nearest(mech, Q, members[a], members[b], r, E),
+                _nearest(mech, Q, members[b], members[a], r, E)]
     return np.vstack(out)
 
 
@@ -329,7 +354,8 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
         tol: Relative singular-value tolerance (default: the scan's).
         H: The nondimensional constraint Jacobians at the cover's samples, shape
             ``(n, nr, nv)``, if the caller has them (the scan's detection does); else
-            computed.
+            computed. With them, the actuator σ_min is the cover's own (``cover.sigma``),
+            not measured again.
 
     Raises:
         StaleError: ``result`` was scanned before the mechanism's parameters changed.
@@ -345,9 +371,14 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
         return AspectGraph(None, none, (), none, reason, empty, np.zeros(0, bool),
                            np.zeros(n), np.zeros(n), cov.step)
     tol = float(result.options.get("tol", DEFAULT_TOL)) if tol is None else tol
-    det, sigma = actuator_values(mech, result.generic, result.row_space, Q) \
-        if H is None or len(H) != n else \
-        actuator_values_of(mech, result.generic, result.row_space, H)
+    own = cov.sigma.get("actuator")
+    if H is not None and len(H) == n and own is not None and len(own) == n:
+        # the cover's own actuator σ (the same formula: exact actuation)
+        det, sigma = actuator_det_of(mech, result.row_space, H), np.asarray(own)
+    elif H is not None and len(H) == n:
+        det, sigma = actuator_values_of(mech, result.generic, result.row_space, H)
+    else:
+        det, sigma = actuator_values(mech, result.generic, result.row_space, Q)
     curve = np.asarray(cov.curve)
     along = []
     for cid in np.unique(curve).tolist():

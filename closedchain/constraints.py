@@ -71,9 +71,16 @@ class _Plan:
         # Pinocchio per distinct moving parent joint
         parents = [model.frames[f].parentJoint for f in self.frames]
         self.joints = [j for j in dict.fromkeys(parents) if j > 0]
-        self.of_joint = np.array([self.joints.index(j) if j > 0 else -1 for j in parents])
+        self.of_joint = np.array([self.joints.index(j) if j > 0 else -1 for j in parents],
+                                 dtype=int)
         self.placement = np.array([model.frames[f].placement.homogeneous
                                    for f in self.frames]).reshape(-1, 4, 4)
+        fixed = self.of_joint < 0
+        #: Frames on the world body (constant placements), and the moving ones' joints.
+        self.fixed = fixed if fixed.any() else None
+        self.moving = np.flatnonzero(~fixed)
+        self.moving_joint = self.of_joint[~fixed]
+        self.moving_placement = self.placement[~fixed]
         masks = np.zeros((len(self.frames), model.nv))
         for i, f in enumerate(self.frames):
             for jid in model.supports[model.frames[f].parentJoint]:
@@ -165,12 +172,13 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
                                                                       *lp.frame_ids)
                 else:
                     r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
-    T = np.empty((K, nf, 4, 4))
-    fixed = plan.of_joint < 0
-    if fixed.any():
-        T[:, fixed] = plan.placement[fixed]
-    if (~fixed).any():
-        T[:, ~fixed] = TJ[:, plan.of_joint[~fixed]] @ plan.placement[~fixed]
+    if plan.fixed is None:  # every frame moves: one stacked product
+        T = np.matmul(TJ.take(plan.moving_joint, axis=1), plan.moving_placement)
+    else:
+        T = np.empty((K, nf, 4, 4))
+        T[:, plan.fixed] = plan.placement[plan.fixed]
+        if len(plan.moving):
+            T[:, plan.moving] = TJ.take(plan.moving_joint, axis=1) @ plan.moving_placement
     P, R = T[:, :, :3, 3], T[:, :, :3, :3]
     J = JF
     if Jw is not None and J is None:

@@ -111,6 +111,15 @@ def rpy_batch(R: np.ndarray) -> np.ndarray:
                      np.arctan2(R[:, 1, 0], R[:, 0, 0])], axis=1)
 
 
+def _rpy_coordinate(R: np.ndarray, k: int) -> np.ndarray:
+    """Column ``k`` (0 roll, 1 pitch, 2 yaw) of :func:`rpy_batch`."""
+    if k == 0:
+        return np.arctan2(R[:, 2, 1], R[:, 2, 2])
+    if k == 1:
+        return np.arctan2(-R[:, 2, 0], np.hypot(R[:, 2, 1], R[:, 2, 2]))
+    return np.arctan2(R[:, 1, 0], R[:, 0, 0])
+
+
 def rpy_rates_batch(rpy: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """d(roll, pitch, yaw) from world angular velocities: rows ``rpy`` ``(N, 3)``, ``omega``
     ``(N, 3, k)`` -> ``(N, 3, k)``; the inverse of ω = E(rpy)·d(rpy) with
@@ -171,9 +180,11 @@ class HoldEquations:
         """Which holds are angles (wrapped residuals), shape ``(size,)`` bool."""
         return self._angle
 
-    def _read(self, Q: np.ndarray, ee: FrameBatch | None) -> tuple[np.ndarray,
-                                                                     np.ndarray | None]:
-        """The held values at the rows of ``Q`` ``(N, size)``, and the pose rows' RPY."""
+    def _read(self, Q: np.ndarray, ee: FrameBatch | None, *, rpy_all: bool = False
+              ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The held values at the rows of ``Q`` ``(N, size)``, and with ``rpy_all`` the end
+        effector's roll, pitch, yaw ``(N, 3)`` (else ``None``: only the held ones are
+        computed)."""
         out = np.zeros((len(Q), self.size))
         for i, j in self._joints:
             out[:, i] = np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q]) if j.kind == "continuous" \
@@ -183,10 +194,11 @@ class HoldEquations:
             if ee is None:
                 ee = residual_batch(self.mech, Q)[1]
                 assert ee is not None
-            rpy = rpy_batch(ee.R)
-            pose = np.concatenate([ee.p, rpy], axis=1)
-            for i, k in self._pose:
-                out[:, i] = pose[:, k]
+            if rpy_all:
+                rpy = rpy_batch(ee.R)
+            for i, k in self._pose:  # only the coordinates held
+                out[:, i] = ee.p[:, k] if k < 3 else rpy[:, k - 3] if rpy is not None \
+                    else _rpy_coordinate(ee.R, k - 3)
         return out, rpy
 
     def _residual(self, values: np.ndarray) -> np.ndarray:
@@ -231,7 +243,7 @@ class HoldEquations:
         Q = np.atleast_2d(Q)
         if self._pose and (ee is None or ee.J is None):
             ee = kinematics_batch(self.mech, Q).end_effector
-        values, rpy = self._read(Q, ee)
+        values, rpy = self._read(Q, ee, rpy_all=True)
         J = np.zeros((len(Q), self.size, self.mech.nv))
         for i, j in self._joints:
             J[:, i, j.idx_v] = 1.0
