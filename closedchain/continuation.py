@@ -211,35 +211,43 @@ def _newton_batch(system: BatchSystem, Z: np.ndarray, *,
     bordered = extra is not None
     normal = bordered and system.normal_equations
 
-    def border(F: np.ndarray, Zs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    # z ⊖ z_ref of each row: with an additive system (diff undoes retract exactly) the sum
+    # of the steps so far, else diff_batch at every iterate
+    additive = bordered and getattr(system, "additive", False)
+    S = system.diff_batch(extra[1], Z) if additive and extra is not None else None
+
+    def border(F: np.ndarray, Zs: np.ndarray, idx: np.ndarray,
+               Ss: np.ndarray | None = None) -> np.ndarray:
         assert extra is not None
-        b = np.einsum("ij,ij->i", extra[0][idx], system.diff_batch(extra[1][idx], Zs))
+        d = Ss if Ss is not None else system.diff_batch(extra[1][idx], Zs)
+        b = np.einsum("ij,ij->i", extra[0][idx], d)
         return np.concatenate([F, b[:, None]], axis=1)
 
     last: list[np.ndarray | None] = [None]
 
-    def full(Zs: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def full(Zs: np.ndarray, idx: np.ndarray, Ss: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
         F, J = system.evaluate_batch(Zs)
         buf = last[0]
         if buf is None:
             buf = last[0] = np.empty((K, *J.shape[1:]))
         buf[idx] = J
         if extra is not None:
-            F = border(F, Zs, idx)
+            F = border(F, Zs, idx, Ss)
             J = np.concatenate([J, extra[0][idx][:, None, :]], axis=1)
         return F, J
 
-    def res(Zs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    def res(Zs: np.ndarray, idx: np.ndarray, Ss: np.ndarray | None = None) -> np.ndarray:
         F = system.residual_batch(Zs)
-        return border(F, Zs, idx) if extra is not None else F
+        return border(F, Zs, idx, Ss) if extra is not None else F
 
     rows = np.arange(K)
     if J0 is not None:
         A = J0 if extra is None else np.concatenate([J0, extra[0][:, None, :]], axis=1)
         op = _solvers(A, normal)
-        F = res(Z, rows)
+        F = res(Z, rows, S)
     else:
-        F, A = full(Z, rows)
+        F, A = full(Z, rows, S)
         op = _solvers(A, normal)
     nrm = _norms(F)
     failed = np.zeros(K, dtype=bool)
@@ -255,15 +263,18 @@ def _newton_batch(system: BatchSystem, Z: np.ndarray, *,
             if not len(act):
                 break
         Zn = system.retract_batch(Z[act], dz)
-        Fn = res(Zn, act)
+        Sn = None if S is None else S[act] + dz
+        Fn = res(Zn, act, Sn)
         nn = _norms(Fn)
         slow = (nn > 0.25 * nrm[act]) & (nn > tol)
         if slow.any():  # slow: refresh the Jacobian
             s_idx = act[slow]
-            F2, A2 = full(Zn[slow], s_idx)
+            F2, A2 = full(Zn[slow], s_idx, None if Sn is None else Sn[slow])
             op[s_idx] = _solvers(A2, normal)
             Fn[slow], nn[slow] = F2, _norms(F2)
         Z[act], F[act], nrm[act] = Zn, Fn, nn
+        if S is not None and Sn is not None:
+            S[act] = Sn
     return Z, nrm, (nrm <= tol) & ~failed, last[0]
 
 
@@ -1021,6 +1032,9 @@ class LoopSystem:
                  extra: Equations | None = None) -> None:
         self.mech = mech
         self.extra = extra
+        #: diff_batch undoes retract_batch exactly (every joint one coordinate, vectorised):
+        #: the bordered corrector sums its steps instead of differencing each iterate
+        self.additive = bool(mech.scalar_joints and not mech.mimics)
         free = np.ones(mech.nv, dtype=bool)
         if held_v is not None and len(held_v):
             free[np.asarray(held_v)] = False

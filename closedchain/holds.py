@@ -120,18 +120,30 @@ def _rpy_coordinate(R: np.ndarray, k: int) -> np.ndarray:
     return np.arctan2(R[:, 1, 0], R[:, 0, 0])
 
 
-def rpy_rates_batch(rpy: np.ndarray, omega: np.ndarray) -> np.ndarray:
+def rpy_rates_batch(rpy: np.ndarray, omega: np.ndarray,
+                    rows: Sequence[int] = (0, 1, 2)) -> np.ndarray:
     """d(roll, pitch, yaw) from world angular velocities: rows ``rpy`` ``(N, 3)``, ``omega``
-    ``(N, 3, k)`` -> ``(N, 3, k)``; the inverse of ω = E(rpy)·d(rpy) with
+    ``(N, 3, k)`` -> ``(N, len(rows), k)``; the inverse of ω = E(rpy)·d(rpy) with
     E = [[cp·cy, −sy, 0], [cp·sy, cy, 0], [−sp, 0, 1]] (Pinocchio's
-    ``computeRpyJacobianInverse(rpy, WORLD)``; singular at pitch = ±π/2)."""
+    ``computeRpyJacobianInverse(rpy, WORLD)``; singular at pitch = ±π/2), only its
+    ``rows`` (0 roll, 1 pitch, 2 yaw):
+
+        d roll = (cy ω_x + sy ω_y)/cp,  d pitch = −sy ω_x + cy ω_y,
+        d yaw = (cy ω_x + sy ω_y)·sp/cp + ω_z.
+    """
     sp, cp = np.sin(rpy[:, 1]), np.cos(rpy[:, 1])
     sy, cy = np.sin(rpy[:, 2]), np.cos(rpy[:, 2])
-    Ei = np.zeros((len(rpy), 3, 3))
-    Ei[:, 0, 0], Ei[:, 0, 1] = cy / cp, sy / cp
-    Ei[:, 1, 0], Ei[:, 1, 1] = -sy, cy
-    Ei[:, 2, 0], Ei[:, 2, 1], Ei[:, 2, 2] = cy * sp / cp, sy * sp / cp, 1.0
-    return Ei @ omega
+    wx, wy, wz = omega[:, 0], omega[:, 1], omega[:, 2]
+    out = np.empty((len(rpy), len(rows), omega.shape[2]))
+    level = None
+    for n, r in enumerate(rows):
+        if r == 1:
+            out[:, n] = cy[:, None] * wy - sy[:, None] * wx
+            continue
+        if level is None:  # ω's horizontal part along the yaw direction
+            level = cy[:, None] * wx + sy[:, None] * wy
+        out[:, n] = level / cp[:, None] if r == 0 else level * (sp / cp)[:, None] + wz
+    return out
 
 
 def pose_coordinates(M: pin.SE3) -> np.ndarray:
@@ -167,6 +179,7 @@ class HoldEquations:
                         if h.kind == "joint"]
         self._pose = [(i, POSE_COORDINATES.index(h.name)) for i, h in enumerate(self.holds)
                       if h.kind == "pose"]
+        self._angular = [(i, k) for i, k in self._pose if k >= 3]  # roll, pitch, yaw held
         self._values = np.array([h.value for h in self.holds])
         self._angle = np.array([(h.kind == "pose" and POSE_COORDINATES.index(h.name) >= 3)
                                 or (h.kind == "joint" and mech.joint(h.name).is_angle)
@@ -243,15 +256,20 @@ class HoldEquations:
         Q = np.atleast_2d(Q)
         if self._pose and (ee is None or ee.J is None):
             ee = kinematics_batch(self.mech, Q).end_effector
-        values, rpy = self._read(Q, ee, rpy_all=True)
+        values, rpy = self._read(Q, ee, rpy_all=bool(self._angular))
         J = np.zeros((len(Q), self.size, self.mech.nv))
         for i, j in self._joints:
             J[:, i, j.idx_v] = 1.0
         if self._pose:
-            assert ee is not None and ee.J is not None and rpy is not None
-            Jp = np.concatenate([ee.J[:, :3], rpy_rates_batch(rpy, ee.J[:, 3:])], axis=1)
+            assert ee is not None and ee.J is not None
             for i, k in self._pose:
-                J[:, i] = Jp[:, k]
+                if k < 3:
+                    J[:, i] = ee.J[:, k]
+            if self._angular:
+                assert rpy is not None
+                rates = rpy_rates_batch(rpy, ee.J[:, 3:], [k - 3 for _, k in self._angular])
+                for n, (i, _) in enumerate(self._angular):
+                    J[:, i] = rates[:, n]
         J *= self._scale[:, None] / self.mech.v_scale[None, :]
         return self._residual(values), J
 

@@ -107,6 +107,9 @@ class ExtendedSystem:
         #: With the directional derivative a Jacobian costs three kinematics: the corrector
         #: takes it at its start (else the chord reuses the last accepted point's).
         self.cheap_jacobian = self.directional
+        #: diff_batch undoes retract_batch exactly (:class:`closedchain.continuation.
+        #: LoopSystem`'s ``additive``)
+        self.additive = bool(mech.scalar_joints and not mech.mimics)
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -176,6 +176,9 @@ def test_batched_rpy_and_rates_equal_pinocchio():
     ref = [pin.rpy.computeRpyJacobianInverse(x, pin.WORLD) @ w for x, w in
            zip(rpy, W, strict=True)]
     np.testing.assert_allclose(rpy_rates_batch(rpy, W), ref, rtol=1e-9, atol=1e-9)
+    for rows in ([2], [0], [1, 2], [2, 0]):  # only some rows, in any order
+        np.testing.assert_allclose(rpy_rates_batch(rpy, W, rows), np.array(ref)[:, rows],
+                                   rtol=1e-9, atol=1e-9)
 
 
 def test_stacked_least_squares_operator_equals_the_pseudo_inverse():
