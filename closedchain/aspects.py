@@ -51,7 +51,7 @@ import numpy as np
 from . import linalg
 from .classify import DEFAULT_TOL, GenericRanks
 from .constraints import kinematics_batch
-from .continuation import LoopSystem, newton
+from .continuation import LoopSystem, newton, newton_batch
 from .holds import Hold, HoldEquations, holds_json
 from .mechanism import Mechanism
 
@@ -393,18 +393,40 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
     edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else empty
     components = _union_find(n, edges)
     regular = sigma >= tol
+    cs = cov.sigma.get("configuration_space")
+    if cs is not None and len(cs) == n:
+        # a C-space singular sample is actuator singular (its σ here, on m of the more
+        # than m directions of null(H), says nothing)
+        regular &= np.asarray(cs) >= tol
     cut = ~regular[edges[:, 0]] | ~regular[edges[:, 1]] | \
         (np.sign(det[edges[:, 0]]) != np.sign(det[edges[:, 1]]))
     points = singular_points(mech, result)
     cut |= _through_points(mech, Q, edges, points)
+    across = curve[edges[:, 0]] != curve[edges[:, 1]]
     if len(points) and len(edges):
         # two curves pass close to each other near a singular point where branches cross:
         # there, nearness is no connection (each branch is cut at the point itself)
         dp = np.min([mech.distances(p, Q) for p in points], axis=0)
-        across = curve[edges[:, 0]] != curve[edges[:, 1]]
         cut |= across & (np.minimum(dp[edges[:, 0]], dp[edges[:, 1]]) < 2 * cov.step)
+    if across.any():
+        # likewise along a curve of C-space singularities, where sheets of the C-space
+        # cross (a parallelogram's branches times a free joint): two samples near each
+        # other on different sheets have tangent spaces the crossing angle apart
+        ends = np.unique(edges[across])
+        Hs = H[ends] if H is not None and len(H) == n else \
+            kinematics_batch(mech, Q[ends], scaled=True).H
+        T = np.zeros((n, mech.nv, result.generic.mobility))
+        T[ends] = linalg.null_space(np.linalg.svd(Hs, full_matrices=True)[2],
+                                    result.generic.constraint)
+        cut[across] |= ~_same_sheet(T, edges[across])
     labels = _union_find(n, edges[~cut])
     labels[~regular] = -1
+    bridges = _bridges(mech, result, Q, labels, det, tol, points)
+    if len(bridges):  # components the nearest-neighbour edges missed joining
+        edges = np.vstack([edges, bridges])
+        cut = np.concatenate([cut, np.zeros(len(bridges), dtype=bool)])
+        labels = _union_find(n, edges[~cut])
+        labels[~regular] = -1
     kept = [c for c in np.unique(labels[regular]).tolist()
             if int(np.sum(labels == c)) >= MIN_SAMPLES]
     kept.sort(key=_order_key(mech, Q, labels))
@@ -415,6 +437,140 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
     sizes = tuple(int(np.sum(out == k)) for k in range(len(kept)))
     return AspectGraph(len(kept), out, sizes, components, None, edges, cut, det, sigma,
                        cov.step)
+
+
+#: Bridges between components are looked for within this many cover steps.
+BRIDGE_RADIUS = 4.0
+#: Candidate bridges checked per pair of components (the shortest first).
+BRIDGE_TRIES = 3
+
+
+def _bridges(mech: Mechanism, result: ScanResult, Q: np.ndarray, labels: np.ndarray,
+             det: np.ndarray, tol: float, points: np.ndarray) -> np.ndarray:
+    """Edges between regular samples of different components of the cut graph that a
+    regular path joins: the straight chord, densified to :data:`PATH_STEP` steps and each
+    point projected onto the loops and holds, stays regular with the determinant's sign
+    and does not jump (:meth:`_Projector.links`).
+
+    The graph's edges go to nearest neighbours only, and near a fold of the singular curve
+    (a slice that crosses it twice, close together) a sample's nearest neighbour in the
+    next slice can lie across the curve while a sample on its own side is a little
+    farther: the sliver between the crossings was then an aspect of its own, and the count
+    changed with the seed. Here every same-sign pair within :data:`BRIDGE_RADIUS` steps is
+    a candidate, the :data:`BRIDGE_TRIES` shortest per pair of components are checked, and
+    a component is joined to another only through a checked path that keeps a step clear
+    of where branches of the C-space cross (singular points, C-space singular branches:
+    branches crossing there are joined only through the crossing, and a projection near
+    it can slip from one branch onto the other without a jump); its ends keep two steps
+    clear.
+
+    Returns:
+        The bridges, shape ``(E, 2)``.
+    """
+    empty = np.zeros((0, 2), dtype=int)
+    step = result.cover.step
+    reg = np.flatnonzero(labels >= 0)
+    E = _embedding(mech, Q[reg])
+    if E is None or len(np.unique(labels[reg])) < 2:
+        return empty
+    r = BRIDGE_RADIUS * step
+    sign = np.sign(det[reg])
+    near = _mixed_cells(E, labels[reg], sign, r)  # rows that can have a partner at all
+    reg, E = reg[near], E[near]
+    pr = close_pairs(E, r)
+    a, b = reg[pr[:, 0]], reg[pr[:, 1]]
+    keep = (labels[a] != labels[b]) & (np.sign(det[a]) == np.sign(det[b]))
+    a, b = a[keep], b[keep]
+    avoid = _crossings(mech, result, points)
+    if len(avoid) and len(a):
+        far = _far_from(mech, Q, avoid, 2 * step)
+        keep = far[a] & far[b]
+        a, b = a[keep], b[keep]
+    if not len(a):
+        return empty
+    d = mech.row_distances(Q[a], Q[b])
+    la, lb = np.minimum(labels[a], labels[b]), np.maximum(labels[a], labels[b])
+    order = np.lexsort((d, lb, la))  # by pair of components, shortest first
+    la, lb = la[order], lb[order]
+    first = np.r_[True, (la[1:] != la[:-1]) | (lb[1:] != lb[:-1])]
+    rank = np.arange(len(order)) - np.maximum.accumulate(np.where(first, np.arange(len(order)),
+                                                                  0))
+    pick = order[(rank < BRIDGE_TRIES) & (d[order] < r)]
+    a, b = a[pick], b[pick]
+    ok = _Projector(mech, result, tol).links(Q[a], Q[b], np.sign(det[a]), PATH_STEP * step,
+                                             avoid=avoid, clearance=step)
+    return np.column_stack([a[ok], b[ok]])
+
+
+#: Tangent spaces of two samples on one sheet of the C-space are closer than this [rad].
+SHEET_ANGLE = math.radians(30.0)
+
+
+def _same_sheet(frames: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Whether the tangent spaces at each edge's two samples (orthonormal bases ``frames``
+    ``(n, nv, m)``) lie within :data:`SHEET_ANGLE` of each other: their largest principal
+    angle, from the smallest singular value of T_aᵀ T_b."""
+    if not len(edges):
+        return np.zeros(0, dtype=bool)
+    C = np.swapaxes(frames[edges[:, 0]], 1, 2) @ frames[edges[:, 1]]
+    return np.linalg.svd(C, compute_uv=False)[:, -1] >= math.cos(SHEET_ANGLE)
+
+
+def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float
+                 ) -> np.ndarray:
+    """Which rows of ``E`` have, in their own or a neighbouring cell of a grid of side
+    ``r`` (on the rows' three principal directions), a row of another label and the same
+    sign: the only rows that can be within ``r`` of one (a cell-level test, so that the
+    pairs are then looked for among few rows)."""
+    n = len(E)
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    C = E - E.mean(axis=0)
+    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
+    cells = np.floor((Y - Y.min(axis=0)) / (r * (1 + 1e-9))).astype(np.int64) + 1
+    width = cells.max(axis=0) + 2
+    radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
+    cell = cells @ radix
+    s = (sign > 0).astype(np.int64)
+    L = int(labels.max()) + 1
+    # (cell, sign) and (cell, sign, label) as single sortable keys
+    cs, csl = cell * 2 + s, (cell * 2 + s) * L + labels
+    ucs, ucsl = np.unique(cs), np.unique(csl)
+    # distinct labels per (cell, sign)
+    per = np.searchsorted(ucsl // L, ucs, side="right") - np.searchsorted(ucsl // L, ucs)
+    ok = np.zeros(n, dtype=bool)
+    for off in itertools.product((-1, 0, 1), repeat=cells.shape[1]):
+        t = cs + 2 * int(np.dot(off, radix))  # the neighbouring cell, the same sign
+        k = np.searchsorted(ucs, t)
+        there = (k < len(ucs)) & (ucs[np.minimum(k, len(ucs) - 1)] == t)
+        count = np.where(there, per[np.minimum(k, len(ucs) - 1)], 0)
+        tl = t * L + labels  # is this row's own label among them?
+        j = np.searchsorted(ucsl, tl)
+        mine = (j < len(ucsl)) & (ucsl[np.minimum(j, len(ucsl) - 1)] == tl)
+        ok |= count - mine > 0
+    return ok
+
+
+def _crossings(mech: Mechanism, result: ScanResult, points: np.ndarray) -> np.ndarray:
+    """Where branches of the C-space may cross, which a bridge keeps clear of: the singular
+    points and the samples of the C-space singular branches, shape ``(k, nq)``."""
+    cs = [b.q for b in result.singular_branches if "configuration_space" in b.types]
+    return np.concatenate([points.reshape(-1, mech.nq), *cs]) if cs else \
+        points.reshape(-1, mech.nq)
+
+
+def _far_from(mech: Mechanism, Q: np.ndarray, avoid: np.ndarray, r: float) -> np.ndarray:
+    """Which rows of ``Q`` lie at least ``r`` from every row of ``avoid`` (chord distances
+    in :func:`_embedding`, never longer than the joint-space ones, where it exists)."""
+    if not len(avoid) or not len(Q):
+        return np.ones(len(Q), dtype=bool)
+    EQ, EA = _embedding(mech, Q), _embedding(mech, avoid)
+    if EQ is None or EA is None:
+        return np.array([mech.distances(q, avoid).min() >= r for q in Q], dtype=bool)
+    d2 = np.concatenate([np.min(np.einsum("ijk,ijk->ij", d, d), axis=1)
+                         for d in (EQ[s:s + 256, None, :] - EA[None, :, :]
+                                   for s in range(0, len(EQ), 256))])
+    return d2 >= r * r
 
 
 def _through_points(mech: Mechanism, Q: np.ndarray, edges: np.ndarray, points: np.ndarray
@@ -522,6 +678,40 @@ class _Projector:
         if np.any(sig < self.tol) or np.any(np.sign(det) != sign):
             return None
         return out
+
+
+    def links(self, QA: np.ndarray, QB: np.ndarray, signs: np.ndarray, max_step: float, *,
+              avoid: np.ndarray | None = None, clearance: float = 0.0) -> np.ndarray:
+        """:meth:`link` for the pairs of rows of ``QA`` and ``QB`` at once: whether each
+        pair is joined (one batched projection of every path's inner points), every path
+        point at least ``clearance`` from the rows of ``avoid``."""
+        mech = self.mech
+        P = len(QA)
+        if not P:
+            return np.zeros(0, dtype=bool)
+        d = mech.row_distances(QA, QB)
+        k = np.maximum(1, np.ceil(d / max_step)).astype(int)
+        V = mech.wrapped_difference_batch(QA, QB)
+        pid = np.repeat(np.arange(P), k)  # path points: k per pair, the last one QB
+        i = np.arange(len(pid)) - np.repeat(np.cumsum(k) - k, k) + 1
+        last = i == k[pid]
+        R = np.empty((len(pid), mech.nq))
+        R[last] = QB
+        inner = ~last
+        ok = np.ones(P, dtype=bool)
+        if inner.any():
+            G = mech.integrate_batch(QA[pid[inner]],
+                                     V[pid[inner]] * (i[inner] / k[pid[inner]])[:, None])
+            R[inner], _, conv = newton_batch(self.system, G, max_iter=20)
+            ok[pid[inner][~conv]] = False
+        prev = np.where(i[:, None] == 1, QA[pid], np.roll(R, 1, axis=0))
+        jump = mech.row_distances(prev, R) > 2.0 * d[pid] / k[pid] + 1e-9
+        det, sig = self.values(R)
+        bad = jump | (sig < self.tol) | (np.sign(det) != signs[pid])
+        if avoid is not None and len(avoid):
+            bad |= ~_far_from(mech, R, avoid, clearance)
+        ok[pid[bad]] = False
+        return ok
 
 
 def locate(mech: Mechanism, graph: AspectGraph, proj: _Projector, q: np.ndarray

@@ -260,3 +260,34 @@ def test_numpy_pairs_and_components_match_scipy():
         assert all(len(set(ref[lab == c])) == 1 for c in range(k))
         firsts = [int(np.nonzero(lab == c)[0][0]) for c in range(k)]
         assert firsts == sorted(firsts)
+
+
+def test_aspects_of_the_parallelogram_arm_lie_each_on_one_sheet():
+    """The parallelogram arm's C-space is two sheets -- the parallelogram (j3 = j1) and the
+    anti-parallelogram, each times the arm's circle -- crossing along the curves where all
+    four links are collinear. Samples of the two sheets come within a step of each other
+    near the crossing; an aspect must not join them there (it did, through nearness: half
+    of each large aspect on each sheet). Each large aspect lies on one sheet, and each sheet
+    holds two (its circle cut at the two crossings, times the arm's circle)."""
+    mech = cc.load(MODELS / "parallelogram_arm" / "parallelogram_arm.toml")
+    r = cc.scan(mech)
+    g = aspect_graph(mech, r)
+    X = mech.coordinates(np.asarray(r.cover.q))
+    j1, j3 = X[:, mech.joint_names.index("j1")], X[:, mech.joint_names.index("j3")]
+    sheet = np.abs(np.angle(np.exp(1j * (j3 - j1)))) < 1e-6  # the parallelogram's
+    large = [k for k, s in enumerate(g.sizes) if s > 0.1 * len(X)]
+    on = [bool(sheet[g.labels == k].all()) for k in large
+          if sheet[g.labels == k].all() or not sheet[g.labels == k].any()]
+    assert len(on) == len(large) == 4  # every large aspect on one sheet
+    assert sorted(on) == [False, False, True, True]
+
+
+def test_thin_regions_do_not_make_the_aspect_count_depend_on_the_seed():
+    """A 3-RRR at constant orientation: where a slice of the cover crosses a fold of the
+    Type II curve twice, close together, the samples between the crossings connect to
+    their region only through samples a few steps away (checked regular paths: bridges).
+    Without them each such sliver was an aspect of its own, 14 to 17 of them with the
+    seed; now the count is the same for every seed."""
+    mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    counts = {cc.scan(mech, seed=s, hold={"yaw": 0.3}).aspects for s in (0, 1, 2)}
+    assert len(counts) == 1 and counts.pop() <= 6

@@ -22,7 +22,14 @@ import numpy as np
 from .. import linalg
 from ..angles import wrap_angle
 from ..assembly import assemble
-from ..classify import TYPES, Classification, GenericRanks, classify_batch
+from ..classify import (
+    GOSSELIN_ANGELES,
+    TYPES,
+    Classification,
+    GenericRanks,
+    classify_arrays,
+    classify_batch,
+)
 from ..constraints import Kinematics, kinematics_batch
 from ..continuation import (
     Equations,
@@ -208,15 +215,11 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
             # a closed curve is cut where σ is above the tolerance, so no run wraps around
             order = np.roll(np.arange(len(idx)), -int(np.argmin(low))) if wrap else \
                 np.arange(len(idx))
-            flags = low[order].tolist()
-            i = 0
-            while i < len(flags):
-                j = i
-                while j < len(flags) and flags[j]:
-                    j += 1
-                if j - i >= MIN_RUN:
+            edges = np.diff(np.concatenate([[0], low[order].astype(np.int8), [0]]))
+            for i, j in zip(np.flatnonzero(edges == 1).tolist(),
+                            np.flatnonzero(edges == -1).tolist(), strict=True):
+                if j - i >= MIN_RUN:  # the run of low samples i .. j - 1
                     found.append((kind, idx[order[i:j]], False))
-                i = max(j, i + 1)
     out: list[tuple[str, np.ndarray, bool]] = []
     for kind, idx, wrap in found:
         mine = set(idx.tolist())
@@ -230,11 +233,13 @@ def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarra
                 ends: tuple[str, ...] = ()) -> SingularBranch:
     """A traced singular curve as a branch, typed by its classified samples (the actuator
     sub-type by the locked-motion test at three samples)."""
-    cls = classify_batch(mech, Bq, generic, tol=tol, closure_tol=1e-9, degeneracy=False)
-    types = Counter(c.types for c in cls).most_common(1)[0][0]
+    a = classify_arrays(mech, Bq, generic, tol=tol, closure_tol=1e-9)
+    flags = np.column_stack([getattr(a, t) for t in TYPES])
+    on = _most_common_row(flags)
+    types = tuple(t for t, f in zip(TYPES, on.tolist(), strict=True) if f)
     if kind not in types:
         types = tuple(t for t in TYPES if t in (*types, kind))
-    ga = Counter(c.gosselin_angeles for c in cls).most_common(1)[0][0]
+    ga = GOSSELIN_ANGELES[int(_most_common_row(a.gosselin_angeles[:, None])[0])]
     sub = None
     if kind == "actuator":
         at = sorted({len(Bq) // 4, len(Bq) // 2, (3 * len(Bq)) // 4})
@@ -243,6 +248,14 @@ def make_branch(mech: Mechanism, generic: GenericRanks, kind: str, Bq: np.ndarra
         sub = votes.most_common(1)[0][0]
     return SingularBranch(types, sub, ga, values_of_rows(mech, Bq), closed, kind, Bq, source,
                           ends)
+
+
+def _most_common_row(X: np.ndarray) -> np.ndarray:
+    """The row of ``X`` that occurs most often (ties: the one met first), as
+    ``Counter(rows).most_common(1)`` would give it."""
+    rows, first, counts = np.unique(X, axis=0, return_index=True, return_counts=True)
+    best = np.lexsort((first, -counts))[0]  # most counts, then earliest
+    return rows[best]
 
 
 def values_of_rows(mech: Mechanism, Q: np.ndarray) -> tuple[dict[str, Any], ...]:
