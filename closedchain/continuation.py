@@ -334,16 +334,31 @@ def trace(system: System | BatchSystem, z0: np.ndarray, t0: np.ndarray, *, h: fl
                       in_limits=on_rows(in_limits), tol=tol)[0]
 
 
-def on_rows(predicate: Callable[[np.ndarray], bool] | None
-            ) -> Callable[[np.ndarray], np.ndarray] | None:
+class RowLimits:
+    """A predicate on rows of configurations ``(k, nq) -> (k,)`` bool, and, if known, where
+    a straight move between two rows first leaves it (``fraction``, see
+    :meth:`closedchain.mechanism.Mechanism.limit_fraction`; ``None`` otherwise)."""
+
+    def __init__(self, rows: Callable[[np.ndarray], np.ndarray],
+                 fraction: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None
+                 ) -> None:
+        self.rows = rows
+        self.fraction = fraction
+
+    def __call__(self, Q: np.ndarray) -> np.ndarray:
+        return self.rows(Q)
+
+
+def on_rows(predicate: Callable[[np.ndarray], bool] | None) -> RowLimits | None:
     """A predicate on one configuration as one on rows ``(k, nq) -> (k,)`` bool: its own
-    ``batch`` method where it has one (:class:`closedchain.scan.cover.JointLimits`), else
-    called row by row."""
+    ``batch`` method where it has one (:class:`closedchain.scan.cover.JointLimits`, whose
+    ``fraction`` comes along), else called row by row."""
     if predicate is None:
         return None
     batch = getattr(predicate, "batch", None)
-    return batch if batch is not None else (
-        lambda Q: np.array([predicate(q) for q in Q], dtype=bool))
+    if batch is not None:
+        return RowLimits(batch, getattr(predicate, "fraction", None))
+    return RowLimits(lambda Q: np.array([predicate(q) for q in Q], dtype=bool))
 
 
 #: See :func:`trace_many`'s ``hook``.
@@ -388,9 +403,11 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
     bordered by the tangent: pseudo-arclength), the next tangent from the bordered system;
     the curves still running advance together, so each Pinocchio pass and each stacked
     solve serves them all. A curve's step halves where its corrector fails, jumps
-    (a step landing farther than 2.5 steps away: another branch), or leaves the limits, and
-    doubles back to ``h`` after each accepted step; it ends ``"failed"`` or ``"limit"``
-    when the step would drop below h/64 (see :class:`Curve` for every end).
+    (a step landing farther than 2.5 steps away: another branch), or leaves the limits --
+    there, when ``in_limits`` says where a straight move leaves them
+    (:class:`RowLimits` ``fraction``), it becomes the step that reaches them instead --
+    and doubles back to ``h`` after each accepted step; it ends ``"failed"`` or
+    ``"limit"`` when the step would drop below h/64 (see :class:`Curve` for every end).
 
     Args:
         system: The equations (rows; a :class:`System` is evaluated row by row).
@@ -398,8 +415,9 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         T0: Initial directions, shape ``(K, n)``.
         h: Step length (nondimensional joint space).
         max_points: Sample limit per curve.
-        in_limits: Optional predicate on rows of configurations ``(k, nq) -> (k,)`` bool;
-            a curve ends where it fails.
+        in_limits: Optional predicate on rows of configurations ``(k, nq) -> (k,)`` bool
+            (a :class:`RowLimits` may also say where a move leaves it); a curve ends where
+            it fails.
         tol: Corrector tolerance on the residual norm.
         hook: Called after every lock-step with the curves just advanced (indices), every
             curve's current sample and tangent ``(K, nz)``, ``(K, n)``, the lengths
@@ -413,6 +431,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             cheap only).
     """
     bs = as_batch(system)
+    fraction = getattr(in_limits, "fraction", None)
     Z0 = np.array(Z0, dtype=float)
     K = len(Z0)
     curves = [Curve() for _ in range(K)]
@@ -471,7 +490,16 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             if bad.any():  # halve the step and retry; at h/64 the curve ends here
                 idx = A[bad]
                 small = step[idx] <= h / 64
-                step[idx[~small]] /= 2
+                f = None if why == "failed" or fraction is None else \
+                    fraction(bs.config_batch(Z[idx]), bs.config_batch(Zn[bad]))
+                if f is not None:
+                    # a limit: the step that reaches it (joint values nearly straight over
+                    # a step), just short of it -- not bisection, a lock-step each
+                    new = step[idx] * 0.98 * f
+                    small = new < h / 64
+                    step[idx[~small]] = new[~small]
+                else:
+                    step[idx[~small]] /= 2
                 end(idx[small], why)
         acc = ok & inside
         if not acc.any():

@@ -880,6 +880,25 @@ class Mechanism:
         x = np.where(angle, wrap_angle(x, lo, hi), x)
         return np.all((x >= lo - margin) & (x <= hi + margin), axis=1)
 
+    def limit_fraction(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray | None:
+        """For each row, the fraction t ∈ [0, 1] of the way from ``Q0`` (inside the limits)
+        to ``Q1`` at which the joint values, moving in a straight line (angles the short
+        way), first reach a limit; 1 where ``Q1`` is inside. ``None`` with mimic joints."""
+        if self._mimic_limits:
+            return None
+        Q0, Q1 = np.atleast_2d(Q0), np.atleast_2d(Q1)
+        idx, lo, hi, angle = self._limit_table
+        if not len(idx):
+            return np.ones(len(Q1))
+        x0 = Q0[:, idx]
+        x0 = np.where(angle, wrap_angle(x0, lo, hi), x0)
+        d = Q1[:, idx] - Q0[:, idx]
+        d = np.where(angle, (d + math.pi) % (2 * math.pi) - math.pi, d)
+        x1 = x0 + d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(x1 > hi, (hi - x0) / d, np.where(x1 < lo, (lo - x0) / d, 1.0))
+        return np.clip(np.min(t, axis=1), 0.0, 1.0)
+
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """A random configuration within the joint limits, not assembled.
 

@@ -62,10 +62,11 @@ from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
 STAGES = [("closedchain/assembly.py", "assemble_batch", "seeds (assembly)"),
           ("closedchain/scan/cover.py", "trace_seeds", "cover (tracing)"),
           ("closedchain/scan/cover.py", "add_curve", "cover (tangent frames)"),
-          ("closedchain/scan/detect.py", "sigmas", "detection (sigma_min)"),
           ("closedchain/scan/detect.py", "refine_all", "refinement"),
           ("closedchain/scan/detect.py", "singular_sets", "singular curves"),
-          ("closedchain/scan/detect.py", "free_radius", "free radius")]
+          ("closedchain/scan/detect.py", "free_radius", "free radius"),
+          ("closedchain/scan/detect.py", "sigmas_and_jacobians", "detection (sigma_min)"),
+          ("closedchain/aspects.py", "aspect_graph", "aspects")]
 
 
 def stage_split(run: Callable[[], Any]) -> str:
@@ -108,6 +109,9 @@ def bench_slices(repeat: int) -> None:
           f"{len(r.singular_branches)} branches, "
           f"free radius {r.free_radius:.4f} m")
     print(f"  split: {stage_split(lambda: scan(mech, hold=hold))}")
+    dt, r = best_of(repeat, lambda: scan(mech, hold=hold, resolution=16))
+    print(f"  at --resolution 16: {dt:.2f} s, {len(r.cover.q)} cover samples "
+          "(what a slice costs beyond its samples: lock-steps and fixed work)")
     axis = SliceAxis("yaw", -1.0, 1.0, 21)
     dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1))
     print(f"3-RPR stack of 21 yaw slices, 1 worker: {dt:.1f} s "

@@ -10,7 +10,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from closedchain.continuation import trace_linked, trace_many
+from closedchain.continuation import RowLimits, trace_linked, trace_many
 
 H = 2 * math.pi / 48  # the scan's step at its default mobility-2 resolution
 
@@ -124,6 +124,30 @@ def test_the_predictor_follows_the_curvature():
     P = np.array(c.points)
     assert c.closed and np.abs(np.hypot(P[:, 0], P[:, 1]) - 1).max() < 1e-10
     assert sysm.evaluations < 4.5 * len(c.points)
+
+
+def test_a_curve_steps_onto_a_limit_instead_of_bisecting_towards_it():
+    """Tracing the circle up to the limit y ≤ 0.5: told where a straight move leaves the
+    limits (``RowLimits.fraction``), the tracer takes the step that reaches it -- its last
+    sample as close to it as bisection's, in fewer lock-steps."""
+    def inside(Q: np.ndarray) -> np.ndarray:
+        return Q[:, 1] <= 0.5
+
+    def fraction(Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(Q1[:, 1] > 0.5, (0.5 - Q0[:, 1]) / (Q1[:, 1] - Q0[:, 1]), 1.0)
+        return np.clip(t, 0.0, 1.0)
+
+    ends = {}
+    for name, limits in (("bisect", RowLimits(inside)), ("step", RowLimits(inside, fraction))):
+        sysm = circle()
+        c = trace_many(sysm, np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]]), h=H,
+                       in_limits=limits)[0]
+        assert c.end == "limit"
+        ends[name] = (sysm.evaluations, 0.5 - c.points[-1][1])
+    for _, gap in ends.values():
+        assert 0 <= gap < H / 64
+    assert ends["step"][0] + 8 < ends["bisect"][0]  # ≥ 2 lock-steps fewer
 
 
 def test_two_circles_and_their_seeds():

@@ -270,3 +270,52 @@ def test_vectorised_joint_values_equal_the_one_row_forms(tmp_path, model):
     want = np.array([mech.q_from_values(dict(zip(names, v, strict=True)), require_all=False,
                                         base=q) for q, v in zip(Q, V.tolist(), strict=True)])
     np.testing.assert_allclose(got, want, atol=1e-15)
+
+
+def test_limit_fraction_is_where_a_straight_move_meets_a_limit(tmp_path):
+    """Mechanism.limit_fraction against the limits written here: at the fraction t the
+    moved joint values touch a limit (or t = 1 and the end is inside), short of it they are
+    all inside -- checked on the values, not through closedchain's own limit test."""
+    import closedchain as cc
+
+    mech = cc.load(limited_five_bar(tmp_path))
+    rng = np.random.default_rng(4)
+    names = list(LIMITS)
+    cols = [mech.joint_names.index(n) for n in names]
+    lo = np.array([LIMITS[n][0] for n in names])
+    hi = np.array([LIMITS[n][1] for n in names])
+    Q0 = np.array([mech.random_configuration(rng) for _ in range(400)])
+    Q1 = mech.integrate_batch(Q0, rng.normal(scale=0.4, size=(len(Q0), mech.nv)))
+    t = mech.limit_fraction(Q0, Q1)
+    X0 = mech.coordinates(Q0)[:, cols]
+    D = mech.wrapped_difference_batch(Q0, Q1)[:, [mech.joint(n).idx_v for n in names]]
+    inside1 = np.all((X0 + D >= lo) & (X0 + D <= hi), axis=1)
+    assert np.array_equal(t == 1.0, inside1) and (t < 1).sum() > 50
+    at = X0 + t[:, None] * D
+    assert np.all((at >= lo - 1e-12) & (at <= hi + 1e-12))
+    touch = np.min(np.minimum(np.abs(at - lo), np.abs(at - hi)), axis=1)
+    assert np.all(touch[~inside1] < 1e-12)
+
+
+def test_a_traced_curve_ends_within_a_small_step_of_the_limit(tmp_path):
+    """The tracer steps onto a limit (the step that reaches it, not bisection): a curve
+    ended at a limit has its last sample within h/64 of it (h = 2π/32 here)."""
+    import closedchain as cc
+    from closedchain.scan import scan
+
+    mech = cc.load(limited_five_bar(tmp_path))
+    r = scan(mech, resolution=32)
+    names = list(LIMITS)
+    cols = [mech.joint_names.index(n) for n in names]
+    lo = np.array([LIMITS[n][0] for n in names])
+    hi = np.array([LIMITS[n][1] for n in names])
+    X = mech.coordinates(np.asarray(r.cover.q))[:, cols]
+    curve = np.asarray(r.cover.curve)
+    ended = [c for c, e in r.cover.ends.items() if "limit" in e.split("/")]
+    assert ended
+    for c in ended:
+        idx = np.flatnonzero(curve == c)
+        ends = [idx[0], idx[-1]] if "/" in r.cover.ends[c] else [idx[-1]]
+        gap = min(float(np.min(np.minimum(np.abs(X[i] - lo), np.abs(X[i] - hi))))
+                  for i in ends)
+        assert gap < 2 * math.pi / 32 / 64, (c, r.cover.ends[c], gap)

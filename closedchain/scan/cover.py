@@ -50,6 +50,10 @@ class JointLimits:
     def batch(self, Q: np.ndarray) -> np.ndarray:
         return self.mech.in_limits_batch(Q)
 
+    def fraction(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray | None:
+        """:meth:`closedchain.mechanism.Mechanism.limit_fraction`."""
+        return self.mech.limit_fraction(Q0, Q1)
+
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
             H: np.ndarray, rank_h: int) -> np.ndarray:
