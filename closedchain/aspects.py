@@ -344,7 +344,7 @@ def singular_points(mech: Mechanism, result: ScanResult) -> np.ndarray:
 
 
 def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, *,
-                 H: np.ndarray | None = None) -> AspectGraph:
+                 H: np.ndarray | None = None, T: np.ndarray | None = None) -> AspectGraph:
     """The aspects of the C-space (or held slice) that ``result`` scanned, on its cover.
 
     Args:
@@ -356,6 +356,8 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
             ``(n, nr, nv)``, if the caller has them (the scan's detection does); else
             computed. With them, the actuator σ_min is the cover's own (``cover.sigma``),
             not measured again.
+        T: Orthonormal bases of null(H) at the cover's samples, shape ``(n, nv, m)``, if
+            the caller has them (the scan's tangent frames); else computed where needed.
 
     Raises:
         StaleError: ``result`` was scanned before the mechanism's parameters changed.
@@ -412,12 +414,13 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
         # likewise along a curve of C-space singularities, where sheets of the C-space
         # cross (a parallelogram's branches times a free joint): two samples near each
         # other on different sheets have tangent spaces the crossing angle apart
-        ends = np.unique(edges[across])
-        Hs = H[ends] if H is not None and len(H) == n else \
-            kinematics_batch(mech, Q[ends], scaled=True).H
-        T = np.zeros((n, mech.nv, result.generic.mobility))
-        T[ends] = linalg.null_space(np.linalg.svd(Hs, full_matrices=True)[2],
-                                    result.generic.constraint)
+        if T is None or len(T) != n:
+            ends = np.unique(edges[across])
+            Hs = H[ends] if H is not None and len(H) == n else \
+                kinematics_batch(mech, Q[ends], scaled=True).H
+            T = np.zeros((n, mech.nv, result.generic.mobility))
+            T[ends] = linalg.null_space(np.linalg.svd(Hs, full_matrices=True)[2],
+                                        result.generic.constraint)
         cut[across] |= ~_same_sheet(T, edges[across])
     labels = _union_find(n, edges[~cut])
     labels[~regular] = -1

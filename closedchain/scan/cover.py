@@ -158,20 +158,28 @@ def trace_seeds(sysm: LoopSystem, Q: np.ndarray, groups: np.ndarray, h: float,
     if not len(Q):
         return []
     return trace_linked(sysm, Q, np.asarray(groups), h=h, in_limits=on_rows(limits),
-                        sample_tangents=False)  # the frames come from H: add_curve
+                        sample_tangents=False)  # the frames come from H: add_curves
 
 
-def add_curve(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, curve: Curve,
-               held_v: np.ndarray | None, generic: GenericRanks, group: int = 0) -> None:
-    """Add a traced curve to the cover with its continuously oriented tangent frames (of
-    the C-space: on a held slice, bases of null(H) aligned from sample to sample)."""
-    Q = np.array(curve.points)
-    k = kinematics_batch(mech, Q, scaled=True)
-    if sysm.extra is not None:
-        T = aligned_null_spaces(k.H, generic.constraint)
-    else:
-        T = tangent_frames(mech, sysm, curve, held_v, k.H, generic.constraint)
-    cov.add(Q, T, curve.closed, curve.end, group, kin=k)
+def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
+               curves: Sequence[tuple[int, Curve]], held_v: np.ndarray | None,
+               generic: GenericRanks) -> None:
+    """Add traced curves ``(group, curve)`` to the cover with their continuously oriented
+    tangent frames (of the C-space: on a held slice, bases of null(H) aligned from sample
+    to sample), one kinematics pass for all of them."""
+    if not curves:
+        return
+    parts = [np.array(c.points) for _, c in curves]
+    bounds = np.cumsum([0, *(len(p) for p in parts)])
+    k = kinematics_batch(mech, np.concatenate(parts), scaled=True)
+    aligned = aligned_null_spaces(k.H, generic.constraint, bounds[:-1]) \
+        if sysm.extra is not None else None
+    for n, ((group, curve), Q) in enumerate(zip(curves, parts, strict=True)):
+        a, b = int(bounds[n]), int(bounds[n + 1])
+        kin = Kinematics(k.residual[a:b], k.H[a:b], k.J_e[a:b])
+        T = aligned[a:b] if aligned is not None else \
+            tangent_frames(mech, sysm, curve, held_v, kin.H, generic.constraint)
+        cov.add(Q, T, curve.closed, curve.end, group, kin=kin)
 
 
 def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: GenericRanks,
@@ -191,18 +199,18 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
         if not len(sel):  # tracer's own rule)
             return
         Gs = G[sel]
-        new: list[tuple[int, Curve]] = []
-        for lk in trace_seeds(sysm, Q[sel], Gs, h, limits):
-            g = int(Gs[lk.seeds[0]])
-            add_curve(cov, mech, sysm, lk.curve, held_v, generic, g)
-            new.append((g, lk.curve))
+        new = [(int(Gs[lk.seeds[0]]), lk.curve) for lk in trace_seeds(sysm, Q[sel], Gs, h,
+                                                                      limits)]
+        add_curves(cov, mech, sysm, new, held_v, generic)
         pending = carry(new) if carry is not None else []
 
 
-def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
+def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.ndarray = (0,)
+                        ) -> np.ndarray:
     """Bases of null(H) along a curve (shape ``(n, nv, nv - rank)``), each rotated onto the
     previous one (orthogonal Procrustes), so determinants built on them change sign only
-    where the matrix really loses rank.
+    where the matrix really loses rank; ``starts``: where each of several curves, one
+    after the other in ``H``, begins (its first basis is not rotated).
 
     With raw bases N_i and aligned ones T_i = N_i U_i, the Procrustes rotation onto T_{i-1}
     is polar(N_iᵀ N_{i-1} U_{i-1}) = polar(N_iᵀ N_{i-1}) U_{i-1} (the polar factor of A U is
@@ -216,9 +224,12 @@ def aligned_null_spaces(H: np.ndarray, rank: int) -> np.ndarray:
     W, _, Vt = np.linalg.svd(np.swapaxes(N[1:], 1, 2) @ N[:-1])
     R = W @ Vt  # polar(N_iᵀ N_{i-1}), i = 1 .. n-1
     U = np.empty((len(N), N.shape[2], N.shape[2]))
-    U[0] = np.eye(N.shape[2])
-    for i in range(1, len(N)):
-        U[i] = R[i - 1] @ U[i - 1]
+    first = np.zeros(len(N), dtype=bool)
+    first[np.asarray(starts, dtype=int)] = True
+    first[0] = True
+    eye = np.eye(N.shape[2])
+    for i in range(len(N)):
+        U[i] = eye if first[i] else R[i - 1] @ U[i - 1]
     return N @ U
 
 

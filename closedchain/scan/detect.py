@@ -159,18 +159,30 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
             continue
         rows = [i for _, i in order]
         refined = refine_batch(mech, generic, kind, Q[rows], P, holds)
-        done: list[np.ndarray] = []
-        seeds: list[np.ndarray] = []
-        for i, qr in zip(rows, refined, strict=True):
-            if seeds and mech.distances(Q[i], np.array(seeds)).min() < radius:
+        near = _pairwise(mech, Q[rows]) < radius  # samples of one crossing
+        got = [k for k, qr in enumerate(refined) if qr is not None]
+        same = np.zeros((len(rows), len(rows)), dtype=bool)  # refined onto one point
+        if got:
+            same[np.ix_(got, got)] = _pairwise(mech, np.array([refined[k] for k in got])
+                                               ) < 1e-6
+        blocked = np.zeros(len(rows), dtype=bool)  # near a seed taken already
+        repeated = np.zeros(len(rows), dtype=bool)  # refined onto a point found already
+        for k, qr in enumerate(refined):
+            if blocked[k] or qr is None:
                 continue
-            if qr is None:
-                continue
-            seeds.append(Q[i])
-            if not done or mech.distances(qr, np.array(done)).min() >= 1e-6:
-                done.append(qr)
+            blocked |= near[k]
+            if not repeated[k]:
+                repeated |= same[k]
                 out.append((kind, qr))
     return out
+
+
+def _pairwise(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """Nondimensional joint-space distances between every two rows of ``Q``, ``(n, n)``."""
+    if mech.scalar_joints:
+        C = mech.coordinates(Q)
+        return mech.coordinate_distances(C[:, None, :], C[None, :, :])
+    return np.array([mech.distances(q, Q) for q in Q]).reshape(len(Q), len(Q))
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:

@@ -111,9 +111,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     switched: list[np.ndarray] = []
     for _ in range(MAX_ROUNDS):
         Q = np.array(cov.q)
-        sig, H = sigmas_and_jacobians(mech, generic, Q, np.array(cov.frames)
-                                      if method == "continuation" else None,
-                                      cov.kinematics())
+        frames = np.array(cov.frames) if method == "continuation" else None
+        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics())
         runs = singular_runs(sig, np.array(cov.curve), cov.closed, tol) \
             if method == "continuation" else []
         along = {(kind, i) for kind, idx, _ in runs for i in idx.tolist()}
@@ -131,8 +130,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             break
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
         Q = np.array(cov.q)
-        sig, H = sigmas_and_jacobians(mech, generic, Q, np.array(cov.frames),
-                                      cov.kinematics())
+        frames = np.array(cov.frames)
+        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics())
 
     known = [make_branch(mech, generic, kind, Q[idx], closed, tol, source="cover")
              for kind, idx, closed in runs]
@@ -152,7 +151,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                         nearest_distances(mech, nominal, points, branches), options, P,
                         hold=tuple(hold), slice_mobility=ms, free_radius=radius)
-    graph = aspect_graph(mech, result, tol, H=H)
+    graph = aspect_graph(mech, result, tol, H=H, T=frames)
     return replace(result, aspects=graph.count, aspects_note=graph.reason)
 
 
