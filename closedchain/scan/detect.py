@@ -357,8 +357,12 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
     ``degeneracy`` the classifications lack the actuator sub-type (the types do not depend
     on it)."""
     out = []
-    for kind, q, c in _confirmed_batch(mech, generic, refined, tol, degeneracy):
-        if limits is not None and not limits(q):
+    confirmed = _confirmed_batch(mech, generic, refined, tol, degeneracy)
+    lim = on_rows(limits)
+    inside = lim(np.array([q for _, q, _ in confirmed])) if lim is not None and confirmed \
+        else np.ones(len(confirmed), dtype=bool)
+    for (kind, q, c), ok in zip(confirmed, inside.tolist(), strict=True):
+        if not ok:
             continue  # refined onto the singular set outside the joint limits
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
         if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
