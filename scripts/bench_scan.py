@@ -12,24 +12,29 @@ Slices (issue #10): the shipped 3-RPR at constant orientation (``--hold yaw=0.5`
 workspace with its singularities on this machine class), each with the split of its time by
 stage (from one profiled run: shares of the profiled total).
 
-Profile (2026-12-15, cProfile, tottime, five-bar analysis 1.84 s profiled, 1.40–1.47 s
-not; after ``_pass`` reads its placements through live references into ``data.oMi`` and
-joins them once per batch)::
+Profile (2026-12-15, session 8, cProfile, tottime, five-bar analysis 1.47 s profiled,
+1.16–1.19 s not)::
 
     ncalls  tottime  function
-      1160    0.278  constraints._pass   (Pinocchio: computeJointJacobians + placements)
-       419    0.180  numpy.linalg.svd    (stacked: tangents, frames, σ_min, pinv)
-      2402    0.065  Mechanism.coordinates
-      1949    0.054  Mechanism.difference_batch
-        79    0.030  continuation._trace_linked.hook
+       816    0.219  constraints._pass   (Pinocchio: computeJointJacobians + placements)
+       278    0.161  numpy.linalg.svd    (stacked: tangents, frames, σ_min, pinv)
+      1414    0.041  Mechanism.difference_batch
+       615    0.040  Mechanism.coordinate_distances
+        85    0.035  continuation._newton_batch
 
-The Pinocchio pass is now ≈ 6.5 µs a configuration with Jacobians, 4.5 µs without (it was
-≈ 10 and 7.6); the five-bar's scan passes ≈ 54,000 configurations for its 5,958 cover
-samples, ≈ 9 a sample. The rest is spread thin: each of the 79 lock-steps of the tracer
-costs ≈ 3–5 ms of numpy calls whatever its number of curves, and at
-``--resolution 16`` (8× fewer cover samples) the 3-RPR slice still takes 0.77 s of its
-1.67 s. What is left: fewer lock-steps (a curve's tracers run as long as its widest gap
-between seeds) and fewer numpy calls a lock-step.
+What changed since the last profile: a second-order predictor (the tangent bent by its
+last turn: one corrector evaluation a step less), the bordered corrector summing its steps
+on additive systems instead of differencing each iterate, a curve stepping onto a joint
+limit instead of bisecting towards it (the 3-RPR slice: 607 rejected steps in 119 of its
+143 lock-steps before, 156 in 73 of 114 after), the free radius's foot of the
+perpendicular by Newton instead of 80 traced points, exact angular-row derivatives of
+J_e (the 3-RPR's end-effector system batched), aspects' close pairs on a principal-axes
+grid. What is left is spread thin: each configuration costs ≈ 6–7 µs through Pinocchio's
+Python bindings and ≈ 40 µs of tracer work all told (corrector passes, Jacobian, tangent,
+frames), and each lock-step ≈ 3 ms of numpy calls whatever its width (the 3-RPR slice
+still has ≈ 100; tracing the cover at 8× the step first to seed it densely cut them to
+≈ 30 but cost as much as it saved, so it is not done). At ``--resolution 16`` (449 cover
+samples instead of 3950) a slice takes 0.44 s.
 """
 
 from __future__ import annotations
@@ -61,7 +66,7 @@ from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
 #: The stages of a scan, by the function that does each (module, name).
 STAGES = [("closedchain/assembly.py", "assemble_batch", "seeds (assembly)"),
           ("closedchain/scan/cover.py", "trace_seeds", "cover (tracing)"),
-          ("closedchain/scan/cover.py", "add_curve", "cover (tangent frames)"),
+          ("closedchain/scan/cover.py", "add_curves", "cover (tangent frames)"),
           ("closedchain/scan/detect.py", "refine_all", "refinement"),
           ("closedchain/scan/detect.py", "singular_sets", "singular curves"),
           ("closedchain/scan/detect.py", "free_radius", "free radius"),
