@@ -443,7 +443,7 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
 
 
 #: Bridges between components are looked for within this many cover steps.
-BRIDGE_RADIUS = 4.0
+BRIDGE_RADIUS = 5.0
 #: Candidate bridges checked per pair of components (the shortest first).
 BRIDGE_TRIES = 3
 
@@ -459,13 +459,15 @@ def _bridges(mech: Mechanism, result: ScanResult, Q: np.ndarray, labels: np.ndar
     (a slice that crosses it twice, close together) a sample's nearest neighbour in the
     next slice can lie across the curve while a sample on its own side is a little
     farther: the sliver between the crossings was then an aspect of its own, and the count
-    changed with the seed. Here every same-sign pair within :data:`BRIDGE_RADIUS` steps is
-    a candidate, the :data:`BRIDGE_TRIES` shortest per pair of components are checked, and
-    a component is joined to another only through a checked path that keeps a step clear
-    of where branches of the C-space cross (singular points, C-space singular branches:
-    branches crossing there are joined only through the crossing, and a projection near
-    it can slip from one branch onto the other without a jump); its ends keep two steps
-    clear.
+    changed with the seed; and where a sheet is steep in the slice joint (the
+    parallelogram arm's anti-parallelogram sheet near its crossing) consecutive slices lie
+    4 steps apart, beyond the slice edges' reach. Here every same-sign pair within
+    :data:`BRIDGE_RADIUS` steps is a candidate, the :data:`BRIDGE_TRIES` shortest per
+    pair of components are checked, and a component is joined to another only through a
+    checked path that keeps a step clear of where branches of the C-space cross (singular
+    points, C-space singular branches: branches crossing there are joined only through
+    the crossing, and a projection near it can slip from one branch onto the other
+    without a jump); its ends keep two steps clear.
 
     Returns:
         The bridges, shape ``(E, 2)``.

@@ -267,19 +267,21 @@ def test_aspects_of_the_parallelogram_arm_lie_each_on_one_sheet():
     anti-parallelogram, each times the arm's circle -- crossing along the curves where all
     four links are collinear. Samples of the two sheets come within a step of each other
     near the crossing; an aspect must not join them there (it did, through nearness: half
-    of each large aspect on each sheet). Each large aspect lies on one sheet, and each sheet
-    holds two (its circle cut at the two crossings, times the arm's circle)."""
+    of each large aspect on each sheet). The aspects are 4, for any seed: each on one
+    sheet, each sheet holding two (its circle cut at the two crossings, times the arm's
+    circle; near the crossing the anti-parallelogram sheet is steep in the slice joint and
+    its slices lie 4 steps apart: a bridge joins them)."""
     mech = cc.load(MODELS / "parallelogram_arm" / "parallelogram_arm.toml")
-    r = cc.scan(mech)
-    g = aspect_graph(mech, r)
-    X = mech.coordinates(np.asarray(r.cover.q))
-    j1, j3 = X[:, mech.joint_names.index("j1")], X[:, mech.joint_names.index("j3")]
-    sheet = np.abs(np.angle(np.exp(1j * (j3 - j1)))) < 1e-6  # the parallelogram's
-    large = [k for k, s in enumerate(g.sizes) if s > 0.1 * len(X)]
-    on = [bool(sheet[g.labels == k].all()) for k in large
-          if sheet[g.labels == k].all() or not sheet[g.labels == k].any()]
-    assert len(on) == len(large) == 4  # every large aspect on one sheet
-    assert sorted(on) == [False, False, True, True]
+    for seed in (0, 3):
+        r = cc.scan(mech, seed=seed)
+        g = aspect_graph(mech, r)
+        X = mech.coordinates(np.asarray(r.cover.q))
+        j1, j3 = X[:, mech.joint_names.index("j1")], X[:, mech.joint_names.index("j3")]
+        sheet = np.abs(np.angle(np.exp(1j * (j3 - j1)))) < 1e-6  # the parallelogram's
+        on = [bool(sheet[g.labels == k].all()) for k in range(g.count)
+              if sheet[g.labels == k].all() or not sheet[g.labels == k].any()]
+        assert g.count == r.aspects == 4 and len(on) == 4, seed  # each on one sheet
+        assert sorted(on) == [False, False, True, True], seed
 
 
 def test_thin_regions_do_not_make_the_aspect_count_depend_on_the_seed():
