@@ -56,24 +56,28 @@ class JointLimits:
 
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
-            H: np.ndarray, rank_h: int) -> np.ndarray:
+                   H: np.ndarray, rank_h: int, *, vt: np.ndarray | None = None) -> np.ndarray:
     """Continuously oriented tangent frames T (nv × m) of the C-space along a curve.
 
     The curve's tangent at each sample is the tracer's projected onto the null space of
     H there (and of the held coordinates): exact at the sample, oriented as the tracer
-    went (whose own tangent came from a nearby corrector iterate)."""
+    went (whose own tangent came from a nearby corrector iterate). ``vt``: the right
+    singular vectors of ``H`` if computed already."""
     n = len(curve.points)
     t = np.array([sysm.full_tangent(x) for x in curve.tangents])
     held = np.zeros(0, dtype=int) if held_v is None else np.asarray(held_v, dtype=int)
-    E = np.zeros((n, len(held), H.shape[2]))
-    E[:, np.arange(len(held)), held] = 1.0
-    vt = np.linalg.svd(np.concatenate([H, E], axis=1), full_matrices=True)[2]
-    R = vt[:, :rank_h + len(held)]  # the rows' (generic) span
+    if vt is None:
+        vt = np.linalg.svd(H, full_matrices=True)[2]
+    vt_e = vt
+    if len(held):  # the span of H's rows and the held coordinates
+        E = np.zeros((n, len(held), H.shape[2]))
+        E[:, np.arange(len(held)), held] = 1.0
+        vt_e = np.linalg.svd(np.concatenate([H, E], axis=1), full_matrices=True)[2]
+    R = vt_e[:, :rank_h + len(held)]  # the rows' (generic) span
     t = t - np.einsum("nkv,nk->nv", R, np.einsum("nkv,nv->nk", R, t))
     t /= np.linalg.norm(t, axis=1, keepdims=True)
     if not len(held):
         return t[:, :, None]
-    vt = np.linalg.svd(H, full_matrices=True)[2]
     N = linalg.null_space(vt, rank_h)  # (n, nv, m) null space bases
     # the other frame vector: the component of null(H) orthogonal to the slice tangent,
     # oriented so that the held coordinate increases along it
@@ -101,9 +105,10 @@ class CoverBuilder:
         self._group: list[int] = []  # per sample: the slice (group) of its curve
         self._H: list[np.ndarray] = []  # per curve: nondimensional H, J_e at its samples
         self._Je: list[np.ndarray] = []
+        self._sH: list[np.ndarray] = []  # and the singular values of H
 
     def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0,
-            kin: Kinematics | None = None) -> None:
+            kin: Kinematics | None = None, sigma_h: np.ndarray | None = None) -> None:
         """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, why its
         tracing ended (:attr:`closedchain.continuation.Curve.end`, ``"bwd/fwd"`` for a
         curve traced both ways), its group (the slice it lies in) and, if computed, the
@@ -117,6 +122,8 @@ class CoverBuilder:
         if kin is not None:
             self._H.append(kin.H)
             self._Je.append(kin.J_e)
+            if sigma_h is not None:
+                self._sH.append(sigma_h)
         self.closed[cid] = closed
         self.ends[cid] = end
 
@@ -127,6 +134,13 @@ class CoverBuilder:
             return None
         H = np.concatenate(self._H)
         return Kinematics(np.zeros(H.shape[:2]), H, np.concatenate(self._Je))
+
+    def sigma_h(self) -> np.ndarray | None:
+        """The singular values of H at every sample ``(n, min(nr, nv))``, in order, if every
+        curve came with them (from the SVD its tangent frames were built on)."""
+        if not self._sH or sum(len(x) for x in self._sH) != len(self.q):
+            return None
+        return np.concatenate(self._sH)
 
     def near(self, q: np.ndarray, radius: float, group: int | None = None) -> bool:
         """Whether a sample (of ``group`` only, if given) lies within ``radius`` of ``q``."""
@@ -172,14 +186,15 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
     parts = [np.array(c.points) for _, c in curves]
     bounds = np.cumsum([0, *(len(p) for p in parts)])
     k = kinematics_batch(mech, np.concatenate(parts), scaled=True)
-    aligned = aligned_null_spaces(k.H, generic.constraint, bounds[:-1]) \
+    _, sH, vt = np.linalg.svd(k.H, full_matrices=True)  # one SVD: frames and σ(H)
+    aligned = aligned_null_spaces(k.H, generic.constraint, bounds[:-1], vt=vt) \
         if sysm.extra is not None else None
     for n, ((group, curve), Q) in enumerate(zip(curves, parts, strict=True)):
         a, b = int(bounds[n]), int(bounds[n + 1])
         kin = Kinematics(k.residual[a:b], k.H[a:b], k.J_e[a:b])
         T = aligned[a:b] if aligned is not None else \
-            tangent_frames(mech, sysm, curve, held_v, kin.H, generic.constraint)
-        cov.add(Q, T, curve.closed, curve.end, group, kin=kin)
+            tangent_frames(mech, sysm, curve, held_v, kin.H, generic.constraint, vt=vt[a:b])
+        cov.add(Q, T, curve.closed, curve.end, group, kin=kin, sigma_h=sH[a:b])
 
 
 def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: GenericRanks,
@@ -205,8 +220,8 @@ def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: 
         pending = carry(new) if carry is not None else []
 
 
-def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.ndarray = (0,)
-                        ) -> np.ndarray:
+def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.ndarray = (0,),
+                        *, vt: np.ndarray | None = None) -> np.ndarray:
     """Bases of null(H) along a curve (shape ``(n, nv, nv - rank)``), each rotated onto the
     previous one (orthogonal Procrustes), so determinants built on them change sign only
     where the matrix really loses rank; ``starts``: where each of several curves, one
@@ -215,9 +230,10 @@ def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.nda
     With raw bases N_i and aligned ones T_i = N_i U_i, the Procrustes rotation onto T_{i-1}
     is polar(N_iᵀ N_{i-1} U_{i-1}) = polar(N_iᵀ N_{i-1}) U_{i-1} (the polar factor of A U is
     polar(A) U for orthogonal U): one stacked SVD, then a running product of small
-    matrices.
+    matrices. ``vt``: the right singular vectors of ``H`` if computed already.
     """
-    vt = np.linalg.svd(H, full_matrices=True)[2]
+    if vt is None:
+        vt = np.linalg.svd(H, full_matrices=True)[2]
     N = linalg.null_space(vt, rank)
     if len(N) < 2:
         return N.copy()

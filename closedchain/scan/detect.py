@@ -59,14 +59,17 @@ def sigmas(mech: Mechanism, generic: GenericRanks, Q: np.ndarray, T: np.ndarray 
 
 
 def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
-                         T: np.ndarray | None, kin: Kinematics | None = None
+                         T: np.ndarray | None, kin: Kinematics | None = None,
+                         sigma_h: np.ndarray | None = None
                          ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """:func:`sigmas`, and the nondimensional constraint Jacobians H at the samples, shape
     ``(N, nr, nv)`` (for the aspect graph: the kinematics once; ``kin``: the samples'
-    nondimensional kinematics if the cover has them already)."""
+    nondimensional kinematics if the cover has them already, ``sigma_h`` the singular
+    values of their H)."""
     k = kin if kin is not None and len(kin.H) == len(Q) else kinematics_batch(mech, Q,
                                                                             scaled=True)
-    sH = np.linalg.svd(k.H, compute_uv=False)
+    sH = sigma_h if sigma_h is not None and k is kin and len(sigma_h) == len(Q) else \
+        np.linalg.svd(k.H, compute_uv=False)
     rg = generic.constraint
     out: dict[str, np.ndarray] = {
         "configuration_space": linalg.relative_sigma(sH, rg) if rg else np.ones(len(Q))}

@@ -112,7 +112,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     for _ in range(MAX_ROUNDS):
         Q = np.array(cov.q)
         frames = np.array(cov.frames) if method == "continuation" else None
-        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics())
+        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
+                                      cov.sigma_h())
         runs = singular_runs(sig, np.array(cov.curve), cov.closed, tol) \
             if method == "continuation" else []
         along = {(kind, i) for kind, idx, _ in runs for i in idx.tolist()}
@@ -131,7 +132,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
         Q = np.array(cov.q)
         frames = np.array(cov.frames)
-        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics())
+        sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
+                                      cov.sigma_h())
 
     known = [make_branch(mech, generic, kind, Q[idx], closed, tol, source="cover")
              for kind, idx, closed in runs]
