@@ -216,7 +216,9 @@ class HoldEquations:
 
     def _residual(self, values: np.ndarray) -> np.ndarray:
         d = values - self._values
-        if self._angle_rows:  # wrapped into [-π, π)
+        if len(self._angle_rows) == self.size:  # every hold an angle: wrapped into [-π, π)
+            return (d + math.pi) % (2 * math.pi) - math.pi
+        if self._angle_rows:
             d[:, self._angle_rows] = (d[:, self._angle_rows] + math.pi) % (2 * math.pi) - math.pi
         return d * self._scale
 

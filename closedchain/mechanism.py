@@ -877,7 +877,8 @@ class Mechanism:
         if not len(idx):
             return np.ones(len(Q), dtype=bool)
         x = Q[:, idx]
-        x = np.where(angle, wrap_angle(x, lo, hi), x)
+        if angle.any():  # (an angle is inside if some turn of it is)
+            x = np.where(angle, wrap_angle(x, lo, hi), x)
         return np.all((x >= lo - margin) & (x <= hi + margin), axis=1)
 
     def limit_fraction(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray | None:
@@ -891,9 +892,10 @@ class Mechanism:
         if not len(idx):
             return np.ones(len(Q1))
         x0 = Q0[:, idx]
-        x0 = np.where(angle, wrap_angle(x0, lo, hi), x0)
         d = Q1[:, idx] - Q0[:, idx]
-        d = np.where(angle, (d + math.pi) % (2 * math.pi) - math.pi, d)
+        if angle.any():
+            x0 = np.where(angle, wrap_angle(x0, lo, hi), x0)
+            d = np.where(angle, (d + math.pi) % (2 * math.pi) - math.pi, d)
         x1 = x0 + d
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(x1 > hi, (hi - x0) / d, np.where(x1 < lo, (lo - x0) / d, 1.0))
