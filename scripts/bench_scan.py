@@ -13,7 +13,7 @@ workspace with its singularities on this machine class), each with the split of 
 stage (from one profiled run: shares of the profiled total).
 
 Profile (2026-12-15, session 8, cProfile, tottime, five-bar analysis 1.47 s profiled,
-1.16–1.19 s not)::
+1.14–1.18 s not)::
 
     ncalls  tottime  function
        816    0.219  constraints._pass   (Pinocchio: computeJointJacobians + placements)
@@ -34,7 +34,8 @@ Python bindings and ≈ 40 µs of tracer work all told (corrector passes, Jacobi
 frames), and each lock-step ≈ 3 ms of numpy calls whatever its width (the 3-RPR slice
 still has ≈ 100; tracing the cover at 8× the step first to seed it densely cut them to
 ≈ 30 but cost as much as it saved, so it is not done). At ``--resolution 16`` (449 cover
-samples instead of 3950) a slice takes 0.44 s.
+samples instead of 3950) a slice takes 0.43 s; at the default, 1.04 s, and the 21-slice
+stack 21.7 s.
 """
 
 from __future__ import annotations
