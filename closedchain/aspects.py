@@ -51,7 +51,7 @@ import numpy as np
 from . import linalg
 from .classify import DEFAULT_TOL, GenericRanks
 from .constraints import kinematics_batch
-from .continuation import LoopSystem, newton, newton_batch
+from .continuation import LoopSystem, newton_batch
 from .holds import Hold, HoldEquations, holds_json
 from .mechanism import Mechanism
 
@@ -192,16 +192,8 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     n = len(E)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
-    # the grid on the (up to) three principal directions: an orthogonal projection never
-    # lengthens a distance, and a surface of samples spreads over them most evenly
-    C = E - E.mean(axis=0)
-    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
+    Y, key, radix, side = _grid(E, r)
     axes = np.arange(Y.shape[1])
-    side = r * (1 + 1e-9)  # (the projection's round-off must not lose a pair at r)
-    cells = np.floor((Y - Y.min(axis=0)) / side).astype(np.int64) + 1
-    width = cells.max(axis=0) + 2  # cells 0 .. max + 1 on each axis: no wrap-around
-    radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
-    key = cells @ radix
     order = np.argsort(key, kind="stable")
     X, Yo, ks = E[order], Y[order], key[order]
     rows = np.arange(n)
@@ -233,6 +225,26 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     return np.sort(np.vstack(out), axis=1)
 
 
+def _grid(E: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """A grid of cells of side ``r`` on the (up to) three principal directions of the rows
+    of ``E`` (an orthogonal projection never lengthens a distance, and a surface of samples
+    spreads over them most evenly).
+
+    Returns:
+        (the rows' coordinates on those directions ``(n, ≤ 3)``, each row's cell as one
+        sortable key, the key of a unit step along each direction (a neighbour's key is
+        ``key + offset @ radix``), the cell side: ``r`` and a hair more, so that the
+        projection's round-off never loses a pair at exactly ``r``)
+    """
+    C = E - E.mean(axis=0)
+    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
+    side = r * (1 + 1e-9)
+    cells = np.floor((Y - Y.min(axis=0)) / side).astype(np.int64) + 1
+    width = cells.max(axis=0) + 2  # cells 0 .. max + 1 on each axis: no wrap-around
+    radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
+    return Y, cells @ radix, radix, side
+
+
 def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Nondimensional joint-space lengths of the edges (pairs of row indices of ``Q``)."""
     if not len(edges):
@@ -247,10 +259,7 @@ def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: fl
     if not len(A) or not len(B):
         return np.zeros((0, 2), dtype=int)
     if E is not None:  # nearest by chord, kept by the true distance
-        EA, EB = E[A], E[B]
-        k = np.concatenate([np.argmin(np.einsum("ijk,ijk->ij", d, d), axis=1)
-                            for d in (EA[s:s + 256, None, :] - EB[None, :, :]
-                                      for s in range(0, len(EA), 256))])
+        k, _ = _nearest_chord(E[A], E[B])
         e = np.column_stack([A, B[k]])
     else:
         e = np.array([(a, int(B[np.argmin(mech.distances(Q[a], Q[B]))])) for a in A.tolist()])
@@ -530,12 +539,7 @@ def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float
     n = len(E)
     if n < 2:
         return np.zeros(n, dtype=bool)
-    C = E - E.mean(axis=0)
-    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
-    cells = np.floor((Y - Y.min(axis=0)) / (r * (1 + 1e-9))).astype(np.int64) + 1
-    width = cells.max(axis=0) + 2
-    radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
-    cell = cells @ radix
+    Y, cell, radix, _ = _grid(E, r)
     s = (sign > 0).astype(np.int64)
     L = int(labels.max()) + 1
     # (cell, sign) and (cell, sign, label) as single sortable keys
@@ -544,7 +548,7 @@ def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float
     # distinct labels per (cell, sign)
     per = np.searchsorted(ucsl // L, ucs, side="right") - np.searchsorted(ucsl // L, ucs)
     ok = np.zeros(n, dtype=bool)
-    for off in itertools.product((-1, 0, 1), repeat=cells.shape[1]):
+    for off in itertools.product((-1, 0, 1), repeat=Y.shape[1]):
         t = cs + 2 * int(np.dot(off, radix))  # the neighbouring cell, the same sign
         k = np.searchsorted(ucs, t)
         there = (k < len(ucs)) & (ucs[np.minimum(k, len(ucs) - 1)] == t)
@@ -572,10 +576,20 @@ def _far_from(mech: Mechanism, Q: np.ndarray, avoid: np.ndarray, r: float) -> np
     EQ, EA = _embedding(mech, Q), _embedding(mech, avoid)
     if EQ is None or EA is None:
         return np.array([mech.distances(q, avoid).min() >= r for q in Q], dtype=bool)
-    d2 = np.concatenate([np.min(np.einsum("ijk,ijk->ij", d, d), axis=1)
-                         for d in (EQ[s:s + 256, None, :] - EA[None, :, :]
-                                   for s in range(0, len(EQ), 256))])
-    return d2 >= r * r
+    return _nearest_chord(EQ, EA)[1] >= r * r
+
+
+def _nearest_chord(EA: np.ndarray, EB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each row of ``EA``, the index of the nearest row of ``EB`` and its squared
+    Euclidean distance (blocks of 256 rows: memory bounded)."""
+    idx, d2 = [], []
+    for s in range(0, len(EA), 256):
+        d = EA[s:s + 256, None, :] - EB[None, :, :]
+        dd = np.einsum("ijk,ijk->ij", d, d)
+        k = np.argmin(dd, axis=1)
+        idx.append(k)
+        d2.append(dd[np.arange(len(k)), k])
+    return np.concatenate(idx), np.concatenate(d2)
 
 
 def _through_points(mech: Mechanism, Q: np.ndarray, edges: np.ndarray, points: np.ndarray
@@ -662,38 +676,34 @@ class _Projector:
         """Samples from qa (excluded) to qb (included), at most ``max_step`` apart, each
         projected onto the loops and holds, regular and of determinant sign ``sign``;
         ``None`` if that fails."""
-        mech = self.mech
-        d = mech.distance(qa, qb)
-        k = max(1, math.ceil(d / max_step))
-        v = mech.wrapped_difference(qa, qb)
-        out: list[np.ndarray] = []
-        prev = qa
-        for i in range(1, k + 1):
-            if i == k:
-                q = qb
-            else:
-                q, _, ok = newton(self.system, mech.integrate(qa, v * (i / k)), max_iter=20)
-                if not ok:
-                    return None
-            if mech.distance(prev, q) > 2.0 * d / k + 1e-9:
-                return None  # the projection jumped
-            out.append(q)
-            prev = q
-        det, sig = self.values(np.array(out))
-        if np.any(sig < self.tol) or np.any(np.sign(det) != sign):
-            return None
-        return out
-
+        R, _, ok = self._paths(qa[None], qb[None], np.array([float(sign)]), max_step)
+        return list(R) if ok[0] else None
 
     def links(self, QA: np.ndarray, QB: np.ndarray, signs: np.ndarray, max_step: float, *,
               avoid: np.ndarray | None = None, clearance: float = 0.0) -> np.ndarray:
         """:meth:`link` for the pairs of rows of ``QA`` and ``QB`` at once: whether each
-        pair is joined (one batched projection of every path's inner points), every path
-        point at least ``clearance`` from the rows of ``avoid``."""
+        pair is joined, every path point at least ``clearance`` from the rows of
+        ``avoid``."""
+        return self._paths(QA, QB, signs, max_step, avoid, clearance)[2]
+
+    def _paths(self, QA: np.ndarray, QB: np.ndarray, signs: np.ndarray, max_step: float,
+               avoid: np.ndarray | None = None, clearance: float = 0.0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The straight chords from the rows of ``QA`` to those of ``QB``, densified to at
+        most ``max_step`` and projected onto the loops and holds by Newton (every inner
+        point of every path in one batch).
+
+        Returns:
+            (the path points ``(M, nq)``, QA's row excluded and QB's included, in order;
+            the pair each belongs to ``(M,)``; per pair whether its path holds: every
+            projection converged, no step jumped (farther than twice the chord's), every
+            point is regular with the pair's determinant sign and, with ``avoid``, at
+            least ``clearance`` from its rows)
+        """
         mech = self.mech
         P = len(QA)
         if not P:
-            return np.zeros(0, dtype=bool)
+            return np.zeros((0, mech.nq)), np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
         d = mech.row_distances(QA, QB)
         k = np.maximum(1, np.ceil(d / max_step)).astype(int)
         V = mech.wrapped_difference_batch(QA, QB)
@@ -716,7 +726,7 @@ class _Projector:
         if avoid is not None and len(avoid):
             bad |= ~_far_from(mech, R, avoid, clearance)
         ok[pid[bad]] = False
-        return ok
+        return R, pid, ok
 
 
 def locate(mech: Mechanism, graph: AspectGraph, proj: _Projector, q: np.ndarray
