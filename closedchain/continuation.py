@@ -399,9 +399,8 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
     Per step and curve: a predictor along the tangent, bent by the tangent's turn over the
     last step (second order: O(h³) off the curve instead of O(h²), about one corrector
     evaluation a step less; a turn above 0.2 -- a bifurcation passed -- is not used), a
-    corrector (:func:`newton_batch`,
-    bordered by the tangent: pseudo-arclength), the next tangent from the bordered system;
-    the curves still running advance together, so each Pinocchio pass and each stacked
+    corrector (:func:`newton_batch`, bordered by the tangent: pseudo-arclength), the next
+    tangent from the bordered system; the curves still running advance together, so each Pinocchio pass and each stacked
     solve serves them all. A curve's step halves where its corrector fails, jumps
     (a step landing farther than 2.5 steps away: another branch), or leaves the limits --
     there, when ``in_limits`` says where a straight move leaves them
@@ -1062,7 +1061,7 @@ class LoopSystem:
         self.extra = extra
         #: diff_batch undoes retract_batch exactly (every joint one coordinate, vectorised):
         #: the bordered corrector sums its steps instead of differencing each iterate
-        self.additive = bool(mech.scalar_joints and not mech.mimics)
+        self.additive = mech.flat_groups
         free = np.ones(mech.nv, dtype=bool)
         if held_v is not None and len(held_v):
             free[np.asarray(held_v)] = False

@@ -106,13 +106,11 @@ def rpy_batch(R: np.ndarray) -> np.ndarray:
     """(roll, pitch, yaw) [rad] of rotations ``(N, 3, 3)`` with R = Rz(yaw)·Ry(pitch)·Rx(roll),
     pitch in [−π/2, π/2]: Pinocchio's ``rpy.matrixToRpy`` except exactly at pitch = ±π/2,
     where only roll ∓ yaw is defined and Pinocchio splits it its own way."""
-    return np.stack([np.arctan2(R[:, 2, 1], R[:, 2, 2]),
-                     np.arctan2(-R[:, 2, 0], np.hypot(R[:, 2, 1], R[:, 2, 2])),
-                     np.arctan2(R[:, 1, 0], R[:, 0, 0])], axis=1)
+    return np.stack([_rpy_coordinate(R, k) for k in range(3)], axis=1)
 
 
 def _rpy_coordinate(R: np.ndarray, k: int) -> np.ndarray:
-    """Column ``k`` (0 roll, 1 pitch, 2 yaw) of :func:`rpy_batch`."""
+    """Column ``k`` (0 roll, 1 pitch, 2 yaw) of :func:`rpy_batch`, alone."""
     if k == 0:
         return np.arctan2(R[:, 2, 1], R[:, 2, 2])
     if k == 1:

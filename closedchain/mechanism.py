@@ -274,8 +274,10 @@ class Mechanism:
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
         self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
         #: The Lie-group operations are vectorised over rows (every joint one coordinate or
-        #: a unit complex number, no mimic joints); otherwise Pinocchio row by row.
-        self._flat = self.scalar_joints and not self.mimics
+        #: a unit complex number, no mimic joints); otherwise Pinocchio row by row. On these
+        #: abelian groups ⊖ undoes ⊕ exactly, so a sum of steps is the difference
+        #: (the tracer's ``additive`` systems).
+        self.flat_groups = bool(self.scalar_joints and not self.mimics)
         self._lin_q = np.array([j.idx_q for j in joints if j.nq == 1], dtype=int)
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
         self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
@@ -633,7 +635,7 @@ class Mechanism:
         """
         Q = np.array(np.atleast_2d(Q), dtype=float)
         values = np.asarray(values, dtype=float).reshape(len(Q), len(names))
-        if not self._flat or not np.all(np.isfinite(values)) or any(
+        if not self.flat_groups or not np.all(np.isfinite(values)) or any(
                 n not in self._joint_by_name or n in self.idle.locked
                 or self._joint_by_name[n].nv != 1 for n in names):
             return np.array([self.q_from_values(dict(zip(names, v, strict=True)), "values",
@@ -681,7 +683,7 @@ class Mechanism:
     def integrate_batch(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
         """:meth:`integrate` row by row: ``Q`` ``(N, nq)``, ``V`` ``(N, nv)`` physical."""
         Q, V = np.atleast_2d(Q), np.atleast_2d(V)
-        if not self._flat or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
+        if not self.flat_groups or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
             return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)])
         out = Q.copy()
         if len(self._lin_q):
@@ -698,7 +700,7 @@ class Mechanism:
     def difference_batch(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
         """:meth:`difference` row by row (``Q0`` may be one row), shape ``(N, nv)``."""
         Q0, Q1 = np.atleast_2d(Q0), np.atleast_2d(Q1)
-        if not self._flat or len(Q1) == 1:
+        if not self.flat_groups or len(Q1) == 1:
             Q0 = np.broadcast_to(Q0, Q1.shape)
             return np.array([pin.difference(self.model, a, b)
                              for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), -1)

@@ -109,7 +109,7 @@ class ExtendedSystem:
         self.cheap_jacobian = self.directional
         #: diff_batch undoes retract_batch exactly (:class:`closedchain.continuation.
         #: LoopSystem`'s ``additive``)
-        self.additive = bool(mech.scalar_joints and not mech.mimics)
+        self.additive = mech.flat_groups
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
