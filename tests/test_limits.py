@@ -298,8 +298,9 @@ def test_limit_fraction_is_where_a_straight_move_meets_a_limit(tmp_path):
 
 
 def test_a_traced_curve_ends_within_a_small_step_of_the_limit(tmp_path):
-    """The tracer steps onto a limit (the step that reaches it, not bisection): a curve
-    ended at a limit has its last sample within h/64 of it (h = 2π/32 here)."""
+    """A curve ended at a limit has its last sample within h/64 of it (h = 2π/32 here):
+    the end criterion, whether the tracer steps onto the limit or bisects towards it
+    (that it steps, in fewer lock-steps, is test_continuation's circle cut by y ≤ 0.5)."""
     import closedchain as cc
     from closedchain.scan import scan
 
