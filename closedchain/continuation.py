@@ -400,12 +400,12 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
     last step (second order: O(h³) off the curve instead of O(h²), about one corrector
     evaluation a step less; a turn above 0.2 -- a bifurcation passed -- is not used), a
     corrector (:func:`newton_batch`, bordered by the tangent: pseudo-arclength), the next
-    tangent from the bordered system; the curves still running advance together, so each Pinocchio pass and each stacked
-    solve serves them all. A curve's step halves where its corrector fails, jumps
-    (a step landing farther than 2.5 steps away: another branch), or leaves the limits --
-    there, when ``in_limits`` says where a straight move leaves them
-    (:class:`RowLimits` ``fraction``), it becomes the step that reaches them instead --
-    and doubles back to ``h`` after each accepted step; it ends ``"failed"`` or
+    tangent from the bordered system; the curves still running advance together, so each
+    Pinocchio pass and each stacked solve serves them all. A curve's step halves where its
+    corrector fails, jumps (a step landing farther than 2.5 steps away: another branch),
+    or leaves the limits -- there, when ``in_limits`` says where a straight move leaves
+    them (:class:`RowLimits` ``fraction``), it becomes the step that reaches them instead
+    -- and doubles back to ``h`` after each accepted step; it ends ``"failed"`` or
     ``"limit"`` when the step would drop below h/64 (see :class:`Curve` for every end).
 
     Args:

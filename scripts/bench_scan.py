@@ -26,16 +26,16 @@ What changed since the last profile: a second-order predictor (the tangent bent 
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
 on additive systems instead of differencing each iterate, a curve stepping onto a joint
 limit instead of bisecting towards it (the 3-RPR slice, counted once with an instrumented
-tracer: 607 rejected steps in 119 of its 143 lock-steps before, 156 in 73 of 114 after), the free radius's foot of the
-perpendicular by Newton instead of 80 traced points, exact angular-row derivatives of
-J_e (the 3-RPR's end-effector system batched), aspects' close pairs on a principal-axes
-grid. What is left is spread thin: each configuration costs ≈ 6–7 µs through Pinocchio's
-Python bindings and ≈ 40 µs of tracer work all told (corrector passes, Jacobian, tangent,
-frames), and each lock-step ≈ 3 ms of numpy calls whatever its width (the 3-RPR slice
-still has ≈ 100; tracing the cover at 8× the step first to seed it densely cut them to
-≈ 30 but cost as much as it saved -- a one-off trial, so it is not done). At ``--resolution 16`` (449 cover
-samples instead of 3950) a slice takes 0.43 s; at the default, 1.04 s, and the 21-slice
-stack 21.7 s.
+tracer: 607 rejected steps in 119 of its 143 lock-steps before, 156 in 73 of 114 after),
+the free radius's foot of the perpendicular by Newton instead of 80 traced points, exact
+angular-row derivatives of J_e (the 3-RPR's end-effector system batched), aspects' close
+pairs on a principal-axes grid. What is left is spread thin: each configuration costs
+≈ 6–7 µs through Pinocchio's Python bindings and ≈ 40 µs of tracer work all told
+(corrector passes, Jacobian, tangent, frames), and each lock-step ≈ 3 ms of numpy calls
+whatever its width (the 3-RPR slice still has ≈ 100; tracing the cover at 8× the step
+first to seed it densely cut them to ≈ 30 but cost as much as it saved -- a one-off
+trial, so it is not done). At ``--resolution 16`` (449 cover samples instead of 3950) a
+slice takes 0.43 s; at the default, 1.04 s, and the 21-slice stack 21.7 s.
 """
 
 from __future__ import annotations
