@@ -81,6 +81,8 @@ class _Plan:
         self.moving = np.flatnonzero(~fixed)
         self.moving_joint = self.of_joint[~fixed]
         self.moving_placement = self.placement[~fixed]
+        self.moving_jid = np.array(self.joints, dtype=int)[self.moving_joint] \
+            if len(self.joints) else np.zeros(0, dtype=int)
         masks = np.zeros((len(self.frames), model.nv))
         for i, f in enumerate(self.frames):
             for jid in model.supports[model.frames[f].parentJoint]:
@@ -94,10 +96,69 @@ class _Plan:
                         for lp in mech.loops if lp.kind.batched]
         self.single = [lp for lp in mech.loops if not lp.kind.batched]
         self.ee = None if mech.ee_frame_id is None else self.index[mech.ee_frame_id]
+        self._view: tuple[pin.Data, np.ndarray | None] | None = None
+
+    def view(self, data: pin.Data) -> np.ndarray | None:
+        """:func:`placement_view` of ``data`` (made once; the plan keeps ``data`` alive)."""
+        if self._view is None or self._view[0] is not data:
+            self._view = (data, placement_view(self.model, data))
+        return self._view[1]
 
 
 #: Batches of at most this many rows take Pinocchio's frame Jacobians row by row.
 SMALL_BATCH = 4
+
+
+def placement_view(model: pin.Model, data: pin.Data) -> np.ndarray | None:
+    """All of ``data.oMi`` as one live array ``(njoints, 12)``: per joint its rotation
+    column by column, then its translation -- the memory Pinocchio writes them to.
+
+    Reading the placements a configuration needs is then one copy of this array instead
+    of a Boost.Python conversion per joint (≈ 1.1 µs each: of a 3-RPR residual pass, 3.4
+    of 4.3 µs a configuration). The layout (``pinocchio::SE3`` stored contiguously, 3 × 3
+    column-major rotation then translation) is checked against Pinocchio's own
+    conversions at two configurations; ``None`` where it does not hold (then the
+    placements are read joint by joint). The view is valid while ``data`` lives: keep a
+    reference to it with the view.
+    """
+    import ctypes
+
+    n = model.njoints
+    try:
+        addr = data.oMi[0].rotation.__array_interface__["data"][0]
+        if data.oMi[n - 1].rotation.__array_interface__["data"][0] != addr + 96 * (n - 1):
+            return None
+        view = np.ctypeslib.as_array((ctypes.c_double * (12 * n)).from_address(addr))
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return None
+    view = view.reshape(n, 12)
+    for q in (pin.neutral(model), pin.randomConfiguration(model, -np.ones(model.nq),
+                                                           np.ones(model.nq))):
+        pin.forwardKinematics(model, data, q)
+        for j in range(n):
+            M = data.oMi[j]
+            if not (np.array_equal(view[j, :9], M.rotation.reshape(-1, order="F"))
+                    and np.array_equal(view[j, 9:], M.translation)):
+                return None
+    return view
+
+
+def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """The frames' origins ``(K, nf, 3)`` and rotations ``(K, nf, 3, 3)`` from copies of
+    :func:`placement_view` ``(K, njoints, 12)``: oMf = oMi · iMf for the moving frames."""
+    nf = len(plan.frames)
+    P, R = np.empty((K, nf, 3)), np.empty((K, nf, 3, 3))
+    if plan.fixed is not None:
+        P[:, plan.fixed] = plan.placement[plan.fixed, :3, 3]
+        R[:, plan.fixed] = plan.placement[plan.fixed, :3, :3]
+    if len(plan.moving):
+        sel = raw[:, plan.moving_jid]
+        # column-major rotations: Rt[..., a, b] = R[..., b, a]
+        Rt = sel[..., :9].reshape(K, len(plan.moving), 3, 3)
+        R[:, plan.moving] = np.einsum("kfji,fjl->kfil", Rt, plan.moving_placement[:, :3, :3])
+        P[:, plan.moving] = np.einsum("kfji,fj->kfi", Rt, plan.moving_placement[:, :3, 3]) \
+            + sel[..., 9:]
+    return P, R
 
 _PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
 
@@ -132,7 +193,25 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     # live references into data.oMi: each read is one conversion, not a lookup and a
     # conversion (≈ 1 µs a placement less through Boost.Python)
     refs = [data.oMi[j] for j in plan.joints]
-    if JF is None and not single:
+    view = plan.view(data)
+    if JF is None and not single and view is not None:
+        # the hot path: one Pinocchio call and one copy of the live placements a
+        # configuration
+        raw = np.empty((K, *view.shape))
+        if jacobians:
+            jac = pin.computeJointJacobians
+            Jw = np.empty((K, 6, nv))
+            for i in range(K):
+                Jw[i] = jac(model, data, Q[i])
+                raw[i] = view
+        else:
+            fk = pin.forwardKinematics
+            for i in range(K):
+                fk(model, data, Q[i])
+                raw[i] = view
+        P, R = _placed(plan, raw, K)
+        TJ = None
+    elif JF is None and not single:
         # the hot path: one Pinocchio call a configuration and its placements appended to
         # one flat list (joined once: np.concatenate costs half what np.array does)
         placed: list[np.ndarray] = []
@@ -172,14 +251,17 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
                                                                       *lp.frame_ids)
                 else:
                     r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
-    if plan.fixed is None:  # every frame moves: one stacked product
+    if TJ is None:
+        pass  # placed from the live view
+    elif plan.fixed is None:  # every frame moves: one stacked product
         T = np.matmul(TJ.take(plan.moving_joint, axis=1), plan.moving_placement)
+        P, R = T[:, :, :3, 3], T[:, :, :3, :3]
     else:
         T = np.empty((K, nf, 4, 4))
         T[:, plan.fixed] = plan.placement[plan.fixed]
         if len(plan.moving):
             T[:, plan.moving] = TJ.take(plan.moving_joint, axis=1) @ plan.moving_placement
-    P, R = T[:, :, :3, 3], T[:, :, :3, :3]
+        P, R = T[:, :, :3, 3], T[:, :, :3, :3]
     J = JF
     if Jw is not None and J is None:
         # the joints' world Jacobians moved to each frame origin (v_p = v_O + ω × p) on the

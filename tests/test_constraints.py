@@ -187,3 +187,21 @@ def test_stacked_least_squares_operator_equals_the_pseudo_inverse():
     A = np.random.default_rng(1).normal(size=(6, 5, 4))
     np.testing.assert_allclose(lsq_operator(A), np.linalg.pinv(A), atol=1e-10)
     np.testing.assert_allclose(lsq_operator(A[2]), np.linalg.pinv(A[2]), atol=1e-10)
+
+
+@pytest.mark.parametrize("spec", shipped_specs(), ids=lambda p: p.stem)
+def test_the_live_placement_view_holds_what_pinocchio_writes(spec):
+    """The batch pass reads every joint placement from one live view of Pinocchio's
+    ``data.oMi`` (one copy a configuration): it exists for every shipped model and, after
+    each forward-kinematics call, holds Pinocchio's own placements."""
+    mech = cc.load(spec)
+    model, data = mech.model, mech.model.createData()
+    view = cc.constraints.placement_view(model, data)
+    assert view is not None and view.shape == (model.njoints, 12)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        pin.forwardKinematics(model, data, mech.random_configuration(rng))
+        for j in range(model.njoints):
+            M = data.oMi[j]
+            np.testing.assert_array_equal(view[j, :9].reshape(3, 3).T, M.rotation)
+            np.testing.assert_array_equal(view[j, 9:], M.translation)
