@@ -8,12 +8,14 @@ are removed from the step, so they keep the value the user gave.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import lockstep
 from .constraints import kinematics
 from .exceptions import NotAssembled, OutsideLimits
 from .mechanism import Mechanism
@@ -164,6 +166,33 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
     if not len(Q) or not sysm.n:
         r = sysm.residual_batch(Q) if len(Q) else np.zeros((0, 1))
         return Q, np.sqrt(np.einsum("ij,ij->i", r, r))
+    key = sysm.merge_key() if lockstep.current() is not None else None
+    if key is not None:  # inside a lock-step run: with the other jobs' rows
+        out: tuple[np.ndarray, np.ndarray] = lockstep.submit(
+            _merged_levenberg_marquardt, ("assemble", key, tol, max_iter),
+            (sysm, Q, tol, max_iter))
+        return out
+    return _levenberg_marquardt(sysm, Q, tol, max_iter)
+
+
+def _merged_levenberg_marquardt(calls: list[tuple[Any, np.ndarray, float, int]]
+                                ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`_levenberg_marquardt` of several lock-step calls as one (rows tagged:
+    :class:`closedchain.continuation.TaggedSystem`)."""
+    from .continuation import TaggedSystem
+
+    _, _, tol, max_iter = calls[0]
+    Q, res = _levenberg_marquardt(TaggedSystem([c[0] for c in calls]),
+                                  TaggedSystem.tagged([c[1] for c in calls]), tol, max_iter)
+    starts = np.cumsum([0, *(len(c[1]) for c in calls)])
+    return [(Q[a:b, :-1], res[a:b]) for a, b in itertools.pairwise(starts.tolist())]
+
+
+def _levenberg_marquardt(sysm: Any, Q: np.ndarray, tol: float, max_iter: int
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of :func:`assemble_batch`, on ``sysm`` (a
+    :class:`closedchain.continuation.LoopSystem` or a tagged stack of them)."""
+    Q = Q.copy()
     r, J = sysm.evaluate_batch(Q)
     cost = np.einsum("ij,ij->i", r, r)
     lam = np.full(len(Q), 1e-3)

@@ -11,15 +11,16 @@ nondimensional joint-space part of z.
 
 from __future__ import annotations
 
+import copy
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from . import linalg
+from . import linalg, lockstep
 from .constraints import kinematics_batch, residual_batch
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
@@ -340,10 +341,13 @@ class RowLimits:
     :meth:`closedchain.mechanism.Mechanism.limit_fraction`; ``None`` otherwise)."""
 
     def __init__(self, rows: Callable[[np.ndarray], np.ndarray],
-                 fraction: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None
-                 ) -> None:
+                 fraction: Callable[[np.ndarray, np.ndarray], np.ndarray | None] | None = None,
+                 key: Hashable | None = None) -> None:
         self.rows = rows
         self.fraction = fraction
+        #: Equal for predicates that agree on every row (lock-step calls with equal keys
+        #: merge, :mod:`closedchain.lockstep`); ``None``: unknown.
+        self.key = key
 
     def __call__(self, Q: np.ndarray) -> np.ndarray:
         return self.rows(Q)
@@ -357,7 +361,8 @@ def on_rows(predicate: Callable[[np.ndarray], bool] | None) -> RowLimits | None:
         return None
     batch = getattr(predicate, "batch", None)
     if batch is not None:
-        return RowLimits(batch, getattr(predicate, "fraction", None))
+        return RowLimits(batch, getattr(predicate, "fraction", None),
+                         getattr(predicate, "key", None))
     return RowLimits(lambda Q: np.array([predicate(q) for q in Q], dtype=bool))
 
 
@@ -701,6 +706,13 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
     Returns:
         The stitched curves, in the order of their first seed.
     """
+    here = lockstep.current()
+    key = None if here is None or not len(Z0) else _merge_key(system, in_limits)
+    if key is not None:  # inside a lock-step run: traced with the other jobs' curves
+        return lockstep.submit(_merged_trace_linked,
+                               ("trace_linked", key, h, max_points, tol, sample_tangents),
+                               (system, Z0, groups, in_limits, h, max_points, tol,
+                                sample_tangents))
     bs = as_batch(system)
     Z0 = np.array(Z0, dtype=float)
     if not len(Z0):
@@ -748,6 +760,42 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
         todo = np.array([k for k in skipped.tolist() if k not in on], dtype=int)
         if not len(todo):
             break
+    return out
+
+
+def _merge_key(system: System | BatchSystem, in_limits: object) -> Hashable | None:
+    """What a lock-step kernel call on ``system`` merges by (``None``: it cannot)."""
+    key = getattr(system, "merge_key", None)
+    skey = key() if key is not None else None
+    lkey = None if in_limits is None else getattr(in_limits, "key", None)
+    if skey is None or (in_limits is not None and lkey is None):
+        return None
+    return (skey, lkey)
+
+
+def _merged_trace_linked(calls: list[tuple[Any, ...]]) -> list[list[Linked]]:
+    """:func:`trace_linked` of several calls of one merge key, as one: their seeds tagged
+    (:class:`TaggedSystem`) and their groups kept apart; each call's curves back, untagged,
+    in the order it would have had alone."""
+    systems = [c[0] for c in calls]
+    _, _, _, in_limits, h, max_points, tol, sample_tangents = calls[0]
+    Zs = [np.asarray(c[1], dtype=float) for c in calls]
+    Gs: list[np.ndarray] = []
+    offset = 0
+    for c, Z in zip(calls, Zs, strict=True):
+        G = np.zeros(len(Z), dtype=int) if c[2] is None else np.asarray(c[2], dtype=int)
+        Gs.append(G - (G.min() if len(G) else 0) + offset)
+        offset = int(Gs[-1].max()) + 1 if len(G) else offset
+    starts = np.cumsum([0, *(len(Z) for Z in Zs)])
+    merged = trace_linked(TaggedSystem(systems), TaggedSystem.tagged(Zs), np.concatenate(Gs),
+                          h=h, max_points=max_points, in_limits=in_limits, tol=tol,
+                          sample_tangents=sample_tangents)
+    out: list[list[Linked]] = [[] for _ in calls]
+    for lk in merged:
+        k = int(np.searchsorted(starts, lk.seeds[0], side="right")) - 1
+        lk.seeds = [s - int(starts[k]) for s in lk.seeds]
+        lk.curve.points = [p[:-1] for p in lk.curve.points]
+        out[k].append(lk)
     return out
 
 
@@ -1073,6 +1121,23 @@ class LoopSystem:
         self.metric = (mech.coordinates, mech.coordinate_distances) \
             if mech.scalar_joints else None
 
+    def merge_key(self) -> Hashable | None:
+        """Equal for systems that differ at most in the values they hold: lock-step calls
+        on them merge (:class:`TaggedSystem`); ``None`` where the extra equations are not
+        holds (:class:`closedchain.holds.HoldEquations`)."""
+        return system_key(self.mech, self.extra, "loops", self.free.tobytes())
+
+    @property
+    def held(self) -> Equations | None:
+        """The equations whose values a :class:`TaggedSystem` sets per row."""
+        return self.extra
+
+    def with_held(self, extra: Equations | None) -> LoopSystem:
+        """This system with other extra equations."""
+        out = copy.copy(self)
+        out.extra = extra
+        return out
+
     # batched
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = kinematics_batch(self.mech, Z, scaled=True)
@@ -1133,6 +1198,79 @@ class LoopSystem:
         v = np.zeros((*dz.shape[:-1], self.mech.nv))
         v[..., self.free] = dz
         return v
+
+
+def system_key(mech: Mechanism, held: Equations | None, *parts: Hashable) -> Hashable | None:
+    """A system's :meth:`LoopSystem.merge_key`: its mechanism (object and revision), what it
+    holds (not the values), and ``parts``; ``None`` if ``held`` is not a set of holds whose
+    values can change (``with_values``)."""
+    if held is not None and not hasattr(held, "with_values"):
+        return None
+    what = None if held is None else getattr(held, "signature", None)
+    return (id(mech), mech.revision, what, *parts)
+
+
+class TaggedSystem:
+    """The rows of several systems of one ``merge_key`` (:meth:`LoopSystem.merge_key`) as
+    one batched system: each row z ends with its system's index, a tag column nothing
+    moves, and is solved with that system's held values (the slices of a stack advanced
+    in lock-step, :mod:`closedchain.lockstep`).
+
+    Args:
+        systems: Systems with ``held`` and ``with_held`` (:class:`LoopSystem`,
+            :class:`closedchain.singular.ExtendedSystem`); row tag k means ``systems[k]``.
+    """
+
+    def __init__(self, systems: Sequence[Any]) -> None:
+        base = systems[0]
+        self._base = base
+        held = base.held
+        self._targets = None if held is None else \
+            np.array([np.asarray(s.held.targets) for s in systems])
+        self.n = base.n
+        self.cheap_jacobian = base.cheap_jacobian
+        self.normal_equations = base.normal_equations
+        self.additive = getattr(base, "additive", False)
+        self.metric = getattr(base, "metric", None)
+        if hasattr(base, "distances"):
+            self.distances = base.distances
+
+    @staticmethod
+    def tagged(Zs: Sequence[np.ndarray]) -> np.ndarray:
+        """The rows of ``Zs[k]`` with tag k appended, one array."""
+        return np.concatenate([np.column_stack([np.asarray(Z, dtype=float),
+                                                np.full(len(Z), float(k))])
+                               for k, Z in enumerate(Zs)])
+
+    def _at(self, Z: np.ndarray) -> tuple[Any, np.ndarray]:
+        if self._targets is None:
+            return self._base, Z[:, :-1]
+        tags = Z[:, -1].astype(np.intp)
+        return self._base.with_held(self._base.held.with_values(self._targets[tags])), \
+            Z[:, :-1]
+
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s, Zu = self._at(Z)
+        return s.evaluate_batch(Zu)
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        s, Zu = self._at(Z)
+        return s.residual_batch(Zu)
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        out = np.empty_like(Z)
+        out[:, :-1] = self._base.retract_batch(Z[:, :-1], dZ)
+        out[:, -1] = Z[:, -1]
+        return out
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return self._base.diff_batch(Z0[:, :-1], Z1[:, :-1])
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return self._base.q_part_batch(dZ)
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return self._base.config_batch(Z[:, :-1])
 
 
 def extra_evaluate(extra: Equations, Z: np.ndarray, ee: FrameBatch | None

@@ -14,6 +14,7 @@ generic rank): ``slice_mobility``.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -178,13 +179,28 @@ class HoldEquations:
         self._pose = [(i, POSE_COORDINATES.index(h.name)) for i, h in enumerate(self.holds)
                       if h.kind == "pose"]
         self._angular = [(i, k) for i, k in self._pose if k >= 3]  # roll, pitch, yaw held
-        self._values = np.array([h.value for h in self.holds])
+        #: The held values [m, rad]: ``(size,)``, or ``(N, size)`` for batches of N rows
+        #: (:meth:`with_values`).
+        self.targets = np.array([h.value for h in self.holds])
         self._angle = np.array([(h.kind == "pose" and POSE_COORDINATES.index(h.name) >= 3)
                                 or (h.kind == "joint" and mech.joint(h.name).is_angle)
                                 for h in self.holds], dtype=bool)
         self._angle_rows = np.flatnonzero(self._angle).tolist()
         L = mech.length_scale
         self._scale = np.where(self._angle, 1.0, 1.0 / L)
+
+    @property
+    def signature(self) -> tuple[tuple[str, str], ...]:
+        """What is held, without the values: ``(kind, name)`` per hold."""
+        return tuple((h.kind, h.name) for h in self.holds)
+
+    def with_values(self, values: np.ndarray) -> HoldEquations:
+        """The same holds at other values: ``(size,)``, or ``(N, size)`` -- a row for each
+        configuration of the batches it is then evaluated on (the slices of a stack
+        advanced together, :class:`closedchain.continuation.TaggedSystem`) [m, rad]."""
+        out = copy.copy(self)
+        out.targets = np.asarray(values, dtype=float)
+        return out
 
     @property
     def angles(self) -> np.ndarray:
@@ -213,7 +229,7 @@ class HoldEquations:
         return out, rpy
 
     def _residual(self, values: np.ndarray) -> np.ndarray:
-        d = values - self._values
+        d = values - self.targets
         if len(self._angle_rows) == self.size:  # every hold an angle: wrapped into [-π, π)
             return (d + math.pi) % (2 * math.pi) - math.pi
         if self._angle_rows:

@@ -33,12 +33,15 @@ builds the full one for the tests).
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Hashable
+
 import numpy as np
 
 from . import linalg
 from .classify import GenericRanks
 from .constraints import kinematics_batch, scaled_single
-from .continuation import Equations, extra_evaluate, extra_residual
+from .continuation import Equations, extra_evaluate, extra_residual, system_key
 from .linalg import row_space
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
@@ -110,6 +113,25 @@ class ExtendedSystem:
         #: diff_batch undoes retract_batch exactly (:class:`closedchain.continuation.
         #: LoopSystem`'s ``additive``)
         self.additive = mech.flat_groups
+
+    def merge_key(self) -> Hashable | None:
+        """See :meth:`closedchain.continuation.LoopSystem.merge_key` (the right forms only:
+        the others depend on their row-space basis P)."""
+        if self.form != "right":
+            return None
+        return system_key(self.mech, self.holds, "extended", self.kind)
+
+    @property
+    def held(self) -> Equations | None:
+        """The equations whose values a :class:`closedchain.continuation.TaggedSystem`
+        sets per row."""
+        return self.holds
+
+    def with_held(self, holds: Equations | None) -> ExtendedSystem:
+        """This system with other hold equations."""
+        out = copy.copy(self)
+        out.holds = holds
+        return out
 
     # ------------------------------------------------------------------ pieces
     def _mats(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -119,9 +119,16 @@ def bench_slices(repeat: int) -> None:
     print(f"  at --resolution 16: {dt:.2f} s, {len(r.cover.q)} cover samples "
           "(what a slice costs beyond its samples: lock-steps and fixed work)")
     axis = SliceAxis("yaw", -1.0, 1.0, 21)
-    dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1))
+    calls: list[tuple[str, int, float]] = []
+    dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1,
+                                          on_call=lambda *c: calls.append(c)))
     print(f"3-RPR stack of 21 yaw slices, 1 worker: {dt:.1f} s "
           f"({dt / 21:.2f} s per slice)")
+    for kernel in dict.fromkeys(k for k, _, _ in calls):
+        mine = [(n, t) for k, n, t in calls if k == kernel]
+        print(f"  merged {kernel.lstrip('_')}: {sum(t for _, t in mine):.1f} s in "
+              f"{len(mine)} calls of {min(n for n, _ in mine)}-{max(n for n, _ in mine)} "
+              "slices")
 
 
 def equal_links_five_bar(tmp: Path) -> Path:

@@ -54,6 +54,12 @@ class JointLimits:
         """:meth:`closedchain.mechanism.Mechanism.limit_fraction`."""
         return self.mech.limit_fraction(Q0, Q1)
 
+    @property
+    def key(self) -> tuple[str, int, int]:
+        """Equal for the limits of one mechanism at one revision (see
+        :attr:`closedchain.continuation.RowLimits.key`)."""
+        return ("joint limits", id(self.mech), self.mech.revision)
+
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
                    H: np.ndarray, rank_h: int, *, vt: np.ndarray | None = None) -> np.ndarray:

@@ -1,6 +1,11 @@
 """Stacks of slices (``scan --slices NAME=LO:HI:N``): the same holds plus one more
-coordinate stepped over N values, each slice scanned on its own (in parallel with
-``workers``), the records kept in order.
+coordinate stepped over N values, the records kept in order.
+
+Each slice is scanned as on its own, and the slices of a process advance in lock-step
+(:mod:`closedchain.lockstep`): their covers, seeds and singular curves are traced as one
+batch, so the tracer's fixed cost per step is paid once, not once a slice. With
+``workers`` the slices are shared out among processes (every ``workers``-th slice to one),
+each advancing its share in lock-step.
 
 A slice that cannot be scanned (its value out of reach, say) is recorded with its error;
 the others go on. The stack's ``free_radius`` is the smallest over its slices: the radius
@@ -11,7 +16,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -127,9 +132,21 @@ def _scan_one(spec: str, holds: Sequence[str], options: dict[str, Any]
         return str(exc)
 
 
+def _scan_many(spec: str, jobs: Sequence[Sequence[str]], options: dict[str, Any],
+               on_call: Callable[[str, int, float], None] | None = None
+               ) -> list[dict[str, Any] | str]:
+    """:func:`_scan_one` of every job, advanced in lock-step (:mod:`closedchain.lockstep`:
+    the slices' curves traced together; ``on_call`` as there)."""
+    from .. import lockstep
+
+    return lockstep.run([lambda j=j: _scan_one(spec, j, options) for j in jobs],
+                        on_call=on_call)
+
+
 def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: SliceAxis, *,
                workers: int | None = None, resolution: int | None = None, seed: int = 0,
-               limits: bool = True, tol: float = 1e-6) -> SliceStack:
+               limits: bool = True, tol: float = 1e-6,
+               on_call: Callable[[str, int, float], None] | None = None) -> SliceStack:
     """Scan N slices: ``hold`` plus ``axis.name`` at each of ``axis.values()``.
 
     Args:
@@ -142,6 +159,8 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         seed: Random seed of every slice.
         limits: Respect the joint limits.
         tol: Relative singular-value tolerance.
+        on_call: With one worker, told of each lock-step merged call
+            (:func:`closedchain.lockstep.run`).
 
     Raises:
         ConfigurationError: ``axis.name`` is also in ``hold``.
@@ -154,11 +173,14 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
     jobs = [[*hold, f"{axis.name}={v!r}"] for v in axis.values()]
     workers = min(workers or os.cpu_count() or 1, len(jobs))
     if workers <= 1:
-        out = [_scan_one(spec, j, options) for j in jobs]
-    else:
+        out = _scan_many(spec, jobs, options, on_call)
+    else:  # each worker advances its share of the slices in lock-step
+        shares = [jobs[w::workers] for w in range(workers)]
         with ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
-            out = list(pool.map(_scan_one, [spec] * len(jobs), jobs, [options] * len(jobs)))
+            parts = list(pool.map(_scan_many, [spec] * workers, shares,
+                                  [options] * workers))
+        out = [parts[i % workers][i // workers] for i in range(len(jobs))]
     return SliceStack(axis, tuple(ScanResult.from_json(o, mech) if isinstance(o, dict) else o
                                   for o in out))
 
