@@ -1201,31 +1201,43 @@ class LoopSystem:
 
 
 def system_key(mech: Mechanism, held: Equations | None, *parts: Hashable) -> Hashable | None:
-    """A system's :meth:`LoopSystem.merge_key`: its mechanism (object and revision), what it
-    holds (not the values), and ``parts``; ``None`` if ``held`` is not a set of holds whose
-    values can change (``with_values``)."""
+    """A system's :meth:`LoopSystem.merge_key`: what every row of a merged call shares --
+    the spec (so the joint structure and the rows' layout), the tangent scaling (step
+    lengths and distances are measured with it), what is held (not the values) -- and
+    ``parts``. Mechanisms of one spec at other parameters (a sweep's designs) share it:
+    a :class:`TaggedSystem` evaluates each row on its own system. ``None`` if ``held``
+    is not a set of holds whose values can change (``with_values``)."""
     if held is not None and not hasattr(held, "with_values"):
         return None
     what = None if held is None else getattr(held, "signature", None)
-    return (id(mech), mech.revision, what, *parts)
+    return (mech.spec.source, str(mech.spec.urdf_path), mech.nq, mech.nv, mech.nr,
+            mech.v_scale.tobytes(), what, *parts)
 
 
 class TaggedSystem:
     """The rows of several systems of one ``merge_key`` (:meth:`LoopSystem.merge_key`) as
     one batched system: each row z ends with its system's index, a tag column nothing
-    moves, and is solved with that system's held values (the slices of a stack advanced
-    in lock-step, :mod:`closedchain.lockstep`).
+    moves (:mod:`closedchain.lockstep`).
+
+    Systems of one mechanism (the slices of a stack) are evaluated as one, each row with
+    its system's held values; systems of several mechanisms of one spec (a sweep's
+    designs) each on their own rows. Retraction, differences and the metric are the first
+    system's: the key makes them every system's.
 
     Args:
-        systems: Systems with ``held`` and ``with_held`` (:class:`LoopSystem`,
-            :class:`closedchain.singular.ExtendedSystem`); row tag k means ``systems[k]``.
+        systems: Systems with ``mech``, ``held`` and ``with_held``
+            (:class:`LoopSystem`, :class:`closedchain.singular.ExtendedSystem`); row tag k
+            means ``systems[k]``.
     """
 
     def __init__(self, systems: Sequence[Any]) -> None:
         base = systems[0]
         self._base = base
+        self._systems = list(systems)
+        #: one mechanism at one revision: one evaluation, the held values per row
+        self._one = all(s.mech is base.mech for s in systems)
         held = base.held
-        self._targets = None if held is None else \
+        self._targets = None if held is None or not self._one else \
             np.array([np.asarray(s.held.targets) for s in systems])
         self.n = base.n
         self.cheap_jacobian = base.cheap_jacobian
@@ -1249,11 +1261,34 @@ class TaggedSystem:
         return self._base.with_held(self._base.held.with_values(self._targets[tags])), \
             Z[:, :-1]
 
+    def _each(self, Z: np.ndarray, method: str) -> list[np.ndarray]:
+        """``method`` of each row's own system, the results ``(K, ...)`` in row order."""
+        tags = Z[:, -1].astype(np.intp)
+        order = np.argsort(tags, kind="stable")
+        bounds = np.searchsorted(tags[order], np.arange(len(self._systems) + 1))
+        out: list[np.ndarray] = []
+        for k in range(len(self._systems)):
+            idx = order[bounds[k]:bounds[k + 1]]
+            if not len(idx):
+                continue
+            res = getattr(self._systems[k], method)(Z[idx, :-1])
+            parts = res if isinstance(res, tuple) else (res,)
+            if not out:
+                out = [np.empty((len(Z), *r.shape[1:])) for r in parts]
+            for o, r in zip(out, parts, strict=True):
+                o[idx] = r
+        return out
+
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not self._one:
+            F, J = self._each(Z, "evaluate_batch")
+            return F, J
         s, Zu = self._at(Z)
         return s.evaluate_batch(Zu)
 
     def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        if not self._one:
+            return self._each(Z, "residual_batch")[0]
         s, Zu = self._at(Z)
         return s.residual_batch(Zu)
 

@@ -790,6 +790,11 @@ class Mechanism:
             q[..., cols] = wrap_angle(q[..., cols], lo[rev], hi[rev])
         return q
 
+    def limits_key(self) -> tuple[bytes, ...]:
+        """Equal for mechanisms whose joint limits are equal (the limit tests of lock-step
+        calls on them merge, :mod:`closedchain.lockstep`)."""
+        return tuple(a.tobytes() for a in self._limit_table)
+
     @functools.cached_property
     def _limit_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Every 1-DoF joint with one coordinate: its index in q, limits (±inf where not

@@ -2,13 +2,16 @@
 
 Execution: a local process pool by default (``workers``, default the number of cores), or
 Dask (``scheduler="tcp://host:port"`` or ``"local-cluster"``; ``pip install
-closedchain[distributed]``). Each worker process loads the mechanism once and changes its
-Pinocchio placements per design (no URDF re-parse).
+closedchain[distributed]``). Designs go to the workers in batches of up to :data:`BATCH`,
+and a worker advances a batch's designs in lock-step (:mod:`closedchain.lockstep`: their
+curves and assemblies run as one batch, each design's record what it gives alone). Each
+worker process loads the mechanism once per design of a batch and changes its Pinocchio
+placements per design (no URDF re-parse).
 
 Nothing is lost: every finished design is appended to ``DIR/sweep.sqlite`` at once (SQLite:
 in the standard library, one transaction per row, readable while the sweep runs, and rows
 are looked up by design for resuming -- a Parquet file would need rewriting to append). An
-interrupted sweep loses at most the designs in flight; running the same command again skips
+interrupted sweep loses at most the batches in flight; running the same command again skips
 the stored ones. A design that fails is stored with its error and the sweep goes on. A
 store made by a different sweep is refused, never mixed.
 
@@ -186,23 +189,51 @@ def read_results(folder: str | Path) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------- evaluation
-_CACHE: dict[str, Any] = {}
+#: Per process and spec: one loaded mechanism per design of a batch (each changes only its
+#: placements from design to design).
+_CACHE: dict[str, list[Any]] = {}
+#: Designs a worker advances together in lock-step (one task).
+BATCH = 16
 
 
 def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str, Any],
                     metric_fn: Callable | None = None) -> dict[str, Any]:
-    """Scan one design and compute its metrics (runs in a worker; the loaded mechanism is
-    cached per process and only its placements change)."""
+    """Scan one design and compute its metrics (see :func:`evaluate_designs`)."""
+    return evaluate_designs(spec_path, [params], options, metric_fn)[0]
+
+
+def evaluate_designs(spec_path: str, designs: Sequence[dict[str, float]],
+                     options: dict[str, Any], metric_fn: Callable | None = None
+                     ) -> list[dict[str, Any]]:
+    """Scan designs and compute their metrics (runs in a worker), advanced in lock-step
+    (:mod:`closedchain.lockstep`: the designs' curves traced as one batch); each record is
+    what the design gives alone. Each design has a mechanism of its own, loaded once per
+    process and only its placements changed; a record's ``seconds`` is its share of the
+    batch's wall time."""
+    from . import lockstep
+    from .mechanism import load
+
+    t0 = time.perf_counter()
+    mechs = _CACHE.setdefault(spec_path, [])
+    while len(mechs) < len(designs):
+        mechs.append(load(spec_path))
+    if len(designs) == 1:
+        recs = [_evaluate(mechs[0], designs[0], options, metric_fn)]
+    else:
+        recs = lockstep.run([lambda m=m, p=p: _evaluate(m, p, options, metric_fn)
+                             for m, p in zip(mechs, designs, strict=False)])
+    share = (time.perf_counter() - t0) / max(1, len(designs))
+    return [{**r, "seconds": share} for r in recs]
+
+
+def _evaluate(mech: Any, params: dict[str, float], options: dict[str, Any],
+              metric_fn: Callable | None) -> dict[str, Any]:
+    """One design's record, scanned on ``mech`` (its parameters set here)."""
     from .classify import generic_ranks
     from .holds import parse_holds
-    from .mechanism import load
     from .metrics import design_metrics
     from .scan import scan
 
-    t0 = time.perf_counter()
-    mech = _CACHE.get(spec_path)
-    if mech is None:
-        mech = _CACHE[spec_path] = load(spec_path)
     rec: dict[str, Any] = {"params": params, "status": "ok", "error": None, "metrics": {}}
     try:
         defaults = {p.name: p.default for p in mech.spec.parameters}
@@ -225,7 +256,6 @@ def evaluate_design(spec_path: str, params: dict[str, float], options: dict[str,
     except Exception as exc:  # a crashed design is stored, the sweep goes on
         rec.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     rec["metrics"] = _clean(rec["metrics"])
-    rec["seconds"] = time.perf_counter() - t0
     return rec
 
 
@@ -276,35 +306,45 @@ def _clean(m: dict[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- runners
+def batches(todo: Sequence[tuple[int, dict[str, float]]], workers: int,
+            size: int = BATCH) -> list[list[tuple[int, dict[str, float]]]]:
+    """The designs to run, in batches of at most ``size`` (fewer where there are few
+    designs a worker: every worker gets a share)."""
+    n = max(1, min(size, math.ceil(len(todo) / max(1, workers))))
+    return [list(todo[k:k + n]) for k in range(0, len(todo), n)]
+
+
 def _fill(pool, queue: list, in_flight: dict, attempts: dict[int, int], workers: int,
           args: tuple) -> None:
-    """Submit queued designs: up to ``workers`` at once, a suspect (a design that was running
-    when the pool broke) alone."""
+    """Submit queued batches: up to ``workers`` at once, a suspect (a design that was running
+    when the pool broke, in a batch of its own) alone."""
     while queue:
-        i, p = queue[0]
-        if any(attempts.get(j) for j, _ in in_flight.values()):
+        batch = queue[0]
+        if any(attempts.get(j) for b in in_flight.values() for j, _ in b):
             break  # a suspect is running: it runs alone
-        if attempts.get(i) and in_flight:
+        if any(attempts.get(i) for i, _ in batch) and in_flight:
             break  # a suspect waits for an idle pool
         if len(in_flight) >= workers:
             break
         queue.pop(0)
-        in_flight[pool.submit(evaluate_design, args[0], p, args[1], args[2])] = (i, p)
+        in_flight[pool.submit(evaluate_designs, args[0], [p for _, p in batch], args[1],
+                              args[2])] = batch
 
 
 def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
-    """Run designs on a process pool with at most ``workers`` in flight.
+    """Run designs on a process pool, in batches (:func:`batches`, each advanced in
+    lock-step by its worker) with at most ``workers`` in flight.
 
     When a worker dies the pool breaks and every running design fails with it; queued designs
     were not running and are never blamed. The running ones become suspects and are retried
     one at a time in a new pool, so a second death names its design unambiguously: it is
     stored as failed, the others run normally."""
     attempts: dict[int, int] = {}
-    queue = list(todo)
+    queue = batches(todo, workers)
     while queue:
         with ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
-            in_flight: dict[Any, tuple[int, dict[str, float]]] = {}
+            in_flight: dict[Any, list[tuple[int, dict[str, float]]]] = {}
 
             broken = False
             args = (spec, options, metric_fn)
@@ -313,12 +353,15 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
                 while in_flight and not broken:
                     done, _ = wait(set(in_flight), return_when=FIRST_COMPLETED)
                     for f in done:
-                        i, p = in_flight.pop(f)
+                        batch = in_flight.pop(f)
                         try:
-                            on_result(i, f.result())
+                            recs = f.result()
                         except BrokenProcessPool:
                             broken = True
-                            in_flight[f] = (i, p)  # handled with the others below
+                            in_flight[f] = batch  # handled with the others below
+                            continue
+                        for (i, _), rec in zip(batch, recs, strict=True):
+                            on_result(i, rec)
                     if not broken:
                         _fill(pool, queue, in_flight, attempts, workers, args)
             except KeyboardInterrupt:
@@ -328,19 +371,21 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
                 raise
             if broken:
                 retry = []
-                for f, (i, p) in in_flight.items():  # the designs that were running
-                    try:  # one may have finished just before the break: keep its result
-                        on_result(i, f.result())
+                for f, batch in in_flight.items():  # the batches that were running
+                    try:  # one may have finished just before the break: keep its results
+                        for (i, _), rec in zip(batch, f.result(), strict=True):
+                            on_result(i, rec)
                         continue
                     except BrokenProcessPool:
                         pass
-                    attempts[i] = attempts.get(i, 0) + 1
-                    if attempts[i] >= 2:
-                        on_result(i, {"params": p, "status": "failed", "metrics": {},
-                                      "error": "the worker process died on this design twice",
-                                      "seconds": 0.0})
-                    else:
-                        retry.append((i, p))
+                    for i, p in batch:
+                        attempts[i] = attempts.get(i, 0) + 1
+                        if attempts[i] >= 2:
+                            on_result(i, {"params": p, "status": "failed", "metrics": {},
+                                          "error": "the worker process died on this design "
+                                                   "twice", "seconds": 0.0})
+                        else:
+                            retry.append([(i, p)])
                 queue = retry + queue
                 print("closedchain: a worker process died; restarting the pool",
                       file=sys.stderr)
@@ -377,17 +422,18 @@ def _run_dask(todo, spec, options, metric_fn, scheduler, workers, on_result) -> 
 
     client, cluster = _client(scheduler, workers)
     try:
-        futs = {client.submit(evaluate_design, spec, p, options, metric_fn, pure=False): (i, p)
-                for i, p in todo}
+        futs = {client.submit(evaluate_designs, spec, [p for _, p in b], options, metric_fn,
+                              pure=False): b for b in batches(todo, workers)}
         try:
             for f in as_completed(futs):
-                i, p = futs[f]
+                batch = futs[f]
                 try:
-                    rec = f.result()
-                except Exception as exc:  # e.g. a worker killed mid-design
-                    rec = {"params": p, "status": "failed", "metrics": {}, "seconds": 0.0,
-                           "error": f"{type(exc).__name__}: {exc}"}
-                on_result(i, rec)
+                    recs = f.result()
+                except Exception as exc:  # e.g. a worker killed mid-batch
+                    recs = [{"params": p, "status": "failed", "metrics": {}, "seconds": 0.0,
+                             "error": f"{type(exc).__name__}: {exc}"} for _, p in batch]
+                for (i, _), rec in zip(batch, recs, strict=True):
+                    on_result(i, rec)
         except KeyboardInterrupt:
             client.cancel(list(futs))
             raise

@@ -3,6 +3,7 @@ scans, local pool = Dask, nothing lost when killed, bad input."""
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import shutil
@@ -22,6 +23,8 @@ from closedchain.cli import main
 from closedchain.metrics import design_metrics
 from closedchain.scan import scan
 from closedchain.sweep import Range, grid, parse_param, read_results, sweep
+
+sweep_module = importlib.import_module("closedchain.sweep")  # closedchain.sweep: the function
 
 FOUR_BAR = MODELS / "four_bar" / "crank_rocker.toml"
 FIVE_BAR = MODELS / "five_bar" / "five_bar.toml"
@@ -66,6 +69,23 @@ def test_five_bar_sweep_equals_standalone_scans(tmp_path):
         g = cc.generic_ranks(mech, seed=0)
         m = json.loads(json.dumps(design_metrics(mech, g, scan(mech, g, resolution=24))))
         assert r["metrics"] == m
+
+
+def test_designs_advanced_in_lockstep_give_each_designs_own_record():
+    """A worker's batch (its designs traced together, closedchain.lockstep) gives each
+    design the record it gets alone: crank-rockers, double-cranks and triple-rockers in one
+    batch, with the singular points and branches that differ between them."""
+    designs = [{"crank": c, "ground": g} for c in (0.3, 0.8, 1.1) for g in (0.5, 1.0)]
+    options = {"seed": 0, "resolution": 64}
+    together = sweep_module.evaluate_designs(str(FOUR_BAR), designs, options)
+    kinds = set()
+    for d, rec in zip(designs, together, strict=True):
+        alone = sweep_module.evaluate_design(str(FOUR_BAR), d, options)
+        assert rec["status"] == alone["status"] == "ok"
+        assert json.dumps(rec["metrics"], sort_keys=True) == \
+            json.dumps(alone["metrics"], sort_keys=True), d
+        kinds.add(rec["metrics"]["grashof"])
+    assert len(kinds) >= 3, kinds
 
 
 def test_local_pool_and_dask_give_identical_stores(tmp_path):

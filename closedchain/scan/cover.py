@@ -55,10 +55,10 @@ class JointLimits:
         return self.mech.limit_fraction(Q0, Q1)
 
     @property
-    def key(self) -> tuple[str, int, int]:
-        """Equal for the limits of one mechanism at one revision (see
-        :attr:`closedchain.continuation.RowLimits.key`)."""
-        return ("joint limits", id(self.mech), self.mech.revision)
+    def key(self) -> tuple[str, tuple[bytes, ...]]:
+        """Equal for equal joint limits (see :attr:`closedchain.continuation.RowLimits.key`):
+        those of one spec's designs."""
+        return ("joint limits", self.mech.limits_key())
 
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
