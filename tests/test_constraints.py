@@ -77,8 +77,10 @@ def test_batch_equals_single_and_scaling_is_consistent(spatial):
     ks = cc.kinematics_batch(mech, Q, scaled=True)
     for i, q in enumerate(Q):
         k = cc.kinematics(mech, q)
-        np.testing.assert_array_equal(kb.H[i], k.H)
-        np.testing.assert_array_equal(kb.residual[i], k.residual)
+        # to round-off: one configuration takes Pinocchio's frame Jacobians, a batch moves
+        # the joints' Jacobians to the frames (constraints.SMALL_BATCH)
+        np.testing.assert_allclose(kb.H[i], k.H, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(kb.residual[i], k.residual, rtol=0, atol=1e-13)
         # scaled H maps scaled velocities to scaled residual rates
         v = rng.normal(size=mech.nv)
         np.testing.assert_allclose(ks.H[i] @ (v * mech.v_scale), (k.H @ v) * mech.r_scale,

@@ -3,6 +3,8 @@ class (here a planar point cut: x and y only) working end to end."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,6 +14,8 @@ from test_constraints import fd_loop_jacobian
 import closedchain as cc
 from closedchain import loops
 from closedchain.loops import base as loops_base
+from closedchain.loops import loop_type
+from closedchain.loops.base import FrameBatch
 
 
 def test_builtin_types_and_their_equation_counts():
@@ -96,3 +100,72 @@ def test_registering_a_name_twice_is_refused():
 
     with pytest.raises(ValueError, match="registered twice"):
         loops.register(Again)
+
+
+@pytest.mark.parametrize("angle", [None, 0.0, 1e-9, 1e-5, 0.05, 0.0999, 0.1001, 0.5, 2.0,
+                                   math.pi - 0.06, math.pi - 0.01, math.pi - 1e-6])
+def test_batched_weld_is_pinocchios_log6_and_jlog6(angle):
+    """The weld's numpy log6 and Jlog6 against Pinocchio's at random placements with
+    rotations of the given angle (``None``: random), through the series, the closed forms
+    and the rows near a half turn that Pinocchio evaluates; and the batched Jacobian
+    H = Jlog6 (J_B − Ad J_A) against Pinocchio's own formula on LOCAL Jacobians."""
+    rng = np.random.default_rng(7)
+    As, Bs = [], []
+    for _ in range(20):
+        A = pin.SE3.Random()
+        if angle is None:
+            D = pin.SE3.Random()
+        else:
+            ax = rng.normal(size=3)
+            D = pin.SE3(pin.exp3(angle * ax / np.linalg.norm(ax)), rng.normal(size=3))
+        As.append(A)
+        Bs.append(A * D)
+    nv = 5
+    JA, JB = rng.normal(size=(20, 6, nv)), rng.normal(size=(20, 6, nv))  # LOCAL_WORLD_ALIGNED
+    fa = FrameBatch(np.array([A.translation for A in As]), np.array([A.rotation for A in As]),
+                    JA)
+    fb = FrameBatch(np.array([B.translation for B in Bs]), np.array([B.rotation for B in Bs]),
+                    JB)
+    weld = loop_type("weld")
+    r, H = weld.evaluate_batch(fa, fb)
+    np.testing.assert_array_equal(weld.residual_batch(fa, fb), r)
+    # near a half turn log6 amplifies A⁻¹B's round-off by 1/sin θ (numpy's product here,
+    # Pinocchio's actInv in the reference)
+    tol = 1e-12 if angle is None or angle < 3 else 1e-12 / max(math.sin(angle), 1e-6)
+    for i, (A, B) in enumerate(zip(As, Bs, strict=True)):
+        aMb = A.actInv(B)
+        la = np.vstack([A.rotation.T @ JA[i, :3], A.rotation.T @ JA[i, 3:]])  # LOCAL
+        lb = np.vstack([B.rotation.T @ JB[i, :3], B.rotation.T @ JB[i, 3:]])
+        np.testing.assert_allclose(r[i], pin.log6(aMb).vector, rtol=0, atol=tol)
+        ref = pin.Jlog6(aMb) @ (lb - aMb.toActionMatrixInverse() @ la)
+        np.testing.assert_allclose(H[i], ref, rtol=0, atol=10 * tol)
+
+
+def test_batched_weld_keeps_its_digits_where_pinocchios_closed_form_loses_them():
+    """At a rotation of 10⁻³ rad Pinocchio's Jlog6 (closed form there, 1 − cos θ ≈ 5·10⁻⁷)
+    is off by ≈ 2·10⁻⁷; the weld's series agrees with central differences of log6 to
+    10⁻¹⁰."""
+    rng = np.random.default_rng(3)
+    weld = loop_type("weld")
+    world = FrameBatch(np.zeros((1, 3)), np.eye(3)[None])
+    for _ in range(5):
+        ax = rng.normal(size=3)
+        M = pin.SE3(pin.exp3(1e-3 * ax / np.linalg.norm(ax)), rng.normal(size=3))
+        B = FrameBatch(M.translation[None], M.rotation[None], None)
+        h, fd = 1e-5, np.zeros((6, 6))
+        for k in range(6):
+            e = np.zeros(6)
+            e[k] = h
+            Mp, Mm = M * pin.exp6(e), M * pin.exp6(-e)
+            fd[:, k] = (weld.residual_batch(world, FrameBatch(Mp.translation[None],
+                                                              Mp.rotation[None]))[0]
+                        - weld.residual_batch(world, FrameBatch(Mm.translation[None],
+                                                                Mm.rotation[None]))[0]) / (2 * h)
+        # the weld's H with A the world frame and B's LOCAL Jacobian the identity: Jlog6
+        JB = np.vstack([np.hstack([M.rotation, np.zeros((3, 3))]),
+                        np.hstack([np.zeros((3, 3)), M.rotation])])  # LWA of identity LOCAL
+        _, H = weld.evaluate_batch(FrameBatch(np.zeros((1, 3)), np.eye(3)[None],
+                                              np.zeros((1, 6, 6))),
+                                   FrameBatch(B.p, B.R, JB[None]))
+        assert np.abs(H[0] - fd).max() < 1e-9
+        assert np.abs(pin.Jlog6(M) - fd).max() > 1e-8  # what the series is for

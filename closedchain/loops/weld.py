@@ -2,14 +2,147 @@
 
 r = log6(A⁻¹B) [m, rad];  H = Jlog6(A⁻¹B) (J_B − Ad(B⁻¹A) J_A) with LOCAL frame Jacobians
 (the right-trivialised derivative of log6, Pinocchio's ``Jlog6``).
+
+Batched in numpy with Pinocchio's formulas (``pinocchio/spatial/log.hxx``): with
+M = A⁻¹B = (R, p), θ the rotation angle and ω = log3(R),
+
+* log6(M) = (α p − ½ ω × p + β (ω·p) ω, ω), α = θ sin θ / (2 (1 − cos θ)),
+  β = 1/θ² − sin θ / (2 θ (1 − cos θ));
+* Jlog6(M) = [[J3, C J3], [0, J3]] with Jlog3 J3 = α I + β ω ωᵀ + ½ [ω] and
+  C = u ωᵀ + β ω pᵀ + β (ω·p) I + ½ [p], u = γ (ω·p) ω − (θ² γ + 2 β) p,
+  γ = −2/θ⁴ + (1 + sin θ / θ) / (2 θ² (1 − cos θ));
+
+α, β, γ by their Taylor series below θ = 0.1. Rows within 0.05 rad of a half turn (where the
+axis from R − Rᵀ loses its digits) are Pinocchio's own ``log6`` / ``Jlog6``, row by row.
+``tests/test_loops.py`` checks both against Pinocchio at random placements and small and
+near-half-turn angles; ``tests/test_constraints.py`` checks H against finite differences.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
-from .base import LoopType, jacobians, placements, register
+from .base import FrameBatch, LoopType, register
+
+#: Below this angle [rad] θ / (2 sin θ) is its Taylor series.
+SMALL = 1e-3
+#: Below this angle [rad] α, β, γ are their Taylor series (to θ⁸: round-off there).
+SERIES = 0.1
+#: Within this of π [rad] a row is Pinocchio's (the axis from R − Rᵀ loses digits there).
+HALF_TURN = 0.05
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """[v]× of rows ``(K, 3)``: ``(K, 3, 3)``."""
+    S = np.zeros((*v.shape[:-1], 3, 3))
+    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return S
+
+
+def _relative(A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
+    """A⁻¹B as (R ``(K, 3, 3)``, p ``(K, 3)``)."""
+    Rt = np.swapaxes(A.R, 1, 2)
+    return Rt @ B.R, np.einsum("kij,kj->ki", Rt, B.p - A.p)
+
+
+def _log3(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles θ ``(K,)`` and rotation vectors ω ``(K, 3)`` of rotations away from a half
+    turn."""
+    vee = np.empty((len(R), 3))  # 2 sin θ · axis
+    vee[:, 0] = R[:, 2, 1] - R[:, 1, 2]
+    vee[:, 1] = R[:, 0, 2] - R[:, 2, 0]
+    vee[:, 2] = R[:, 1, 0] - R[:, 0, 1]
+    s = 0.5 * np.sqrt(np.einsum("ki,ki->k", vee, vee))
+    theta = np.arctan2(s, 0.5 * (np.einsum("kii->k", R) - 1.0))  # well conditioned
+    small = theta < SMALL
+    if small.all():
+        f = 0.5 + theta**2 * (1 / 12 + 7 * theta**2 / 720)
+    else:
+        f = np.where(small, 0.5 + theta**2 * (1 / 12 + 7 * theta**2 / 720),
+                     theta / (2.0 * np.where(small, 1.0, s)))
+    return theta, f[:, None] * vee
+
+
+def _series(t2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """α, β, γ by their Taylor series in θ² (α = (θ/2) cot(θ/2), β = (1 − α)/θ²,
+    γ = β′/θ)."""
+    alpha = 1.0 - t2 * (1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 / 1209600)))
+    beta = 1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 * (1 / 1209600 + t2 / 47900160)))
+    gamma = 1 / 360 + t2 * (1 / 7560 + t2 * (1 / 201600 + t2 / 5987520))
+    return alpha, beta, gamma
+
+
+def _closed(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """α, β, γ by their closed forms (angles away from 0)."""
+    s, c = np.sin(t), np.cos(t)
+    h = 1.0 / (2.0 * (1.0 - c))
+    t2 = t * t
+    return t * s * h, 1.0 / t2 - s * h / t, -2.0 / (t2 * t2) + (1.0 + s / t) * h / t2
+
+
+def _coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """α, β, γ of the module docstring at angles θ ``(K,)``: below :data:`SERIES` by their
+    Taylor series, which the closed forms lose to cancellation there (γ's −2/θ⁴ and
+    1 − cos θ: Pinocchio's Jlog6 is off by 2·10⁻⁷ at θ = 10⁻³)."""
+    series = theta < SERIES
+    if series.all():  # a closed loop: A⁻¹B near the identity
+        return _series(theta * theta)
+    if not series.any():
+        return _closed(theta)
+    a, b, g = _series(theta * theta)
+    ca, cb, cg = _closed(np.where(series, 1.0, theta))
+    return np.where(series, a, ca), np.where(series, b, cb), np.where(series, g, cg)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a × b ``(K, 3)``."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _log6(R: np.ndarray, p: np.ndarray
+          ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """log6 rows ``(K, 6)``, and what :func:`_jlog6` needs (θ, ω, ω·p, α, β, γ); rows within
+    :data:`HALF_TURN` of a half turn are left to :func:`_pinocchio_rows`."""
+    theta, w = _log3(R)
+    alpha, beta, gamma = _coefficients(theta)
+    wp = np.einsum("ki,ki->k", w, p)
+    out = np.empty((len(R), 6))
+    out[:, :3] = alpha[:, None] * p - 0.5 * _cross(w, p) + (beta * wp)[:, None] * w
+    out[:, 3:] = w
+    return out, (theta, w, wp, alpha, beta, gamma)
+
+
+def _jlog6(p: np.ndarray, parts: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Jlog6 rows ``(K, 6, 6)`` from p and :func:`_log6`'s parts."""
+    theta, w, wp, alpha, beta, gamma = parts
+    ww = w[:, :, None] * w[:, None, :]
+    J3 = beta[:, None, None] * ww + 0.5 * _skew(w)
+    J3[:, [0, 1, 2], [0, 1, 2]] += alpha[:, None]
+    u = (gamma * wp)[:, None] * w - (theta**2 * gamma + 2.0 * beta)[:, None] * p
+    C = u[:, :, None] * w[:, None, :] + beta[:, None, None] * (w[:, :, None] * p[:, None, :]) \
+        + 0.5 * _skew(p)
+    C[:, [0, 1, 2], [0, 1, 2]] += (wp * beta)[:, None]
+    out = np.zeros((len(theta), 6, 6))
+    out[:, :3, :3] = J3
+    out[:, 3:, 3:] = J3
+    out[:, :3, 3:] = C @ J3
+    return out
+
+
+def _pinocchio_rows(R: np.ndarray, p: np.ndarray, rows: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio's log6 ``(k, 6)`` and Jlog6 ``(k, 6, 6)`` of the given rows."""
+    Ms = [pin.SE3(R[i], p[i]) for i in rows.tolist()]
+    return (np.array([pin.log6(M).vector for M in Ms]),
+            np.array([pin.Jlog6(M) for M in Ms]))
 
 
 @register
@@ -19,13 +152,32 @@ class Weld(LoopType):
     length_rows = (0, 1, 2)  # the linear part of log6
     summary = "the two frames coincide (6 equations)"
 
-    def residual(self, model: pin.Model, data: pin.Data, a: int, b: int) -> np.ndarray:
-        oMa, oMb = placements(model, data, a, b)
-        return pin.log6(oMa.actInv(oMb)).vector
+    def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
+        R, p = _relative(A, B)
+        r, parts = _log6(R, p)
+        half = np.flatnonzero(parts[0] > math.pi - HALF_TURN)
+        if len(half):
+            r[half] = _pinocchio_rows(R, p, half)[0]
+        return r
 
-    def evaluate(self, model: pin.Model, data: pin.Data, a: int, b: int
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        oMa, oMb = placements(model, data, a, b)
-        Ja, Jb = jacobians(model, data, a, b, pin.LOCAL)
-        aMb = oMa.actInv(oMb)
-        return pin.log6(aMb).vector, pin.Jlog6(aMb) @ (Jb - aMb.toActionMatrixInverse() @ Ja)
+    def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
+        R, p = _relative(A, B)
+        r, parts = _log6(R, p)
+        Jl = _jlog6(p, parts)
+        half = np.flatnonzero(parts[0] > math.pi - HALF_TURN)
+        if len(half):
+            r[half], Jl[half] = _pinocchio_rows(R, p, half)
+        # J_B − Ad(B⁻¹A) J_A on LOCAL Jacobians is B's rotation (transposed, both rows)
+        # of the world-aligned relative twist: ω_B − ω_A, and v_B − v_A − ω_A × (p_B − p_A)
+        assert A.J is not None and B.J is not None
+        D = B.J - A.J
+        d = B.p - A.p
+        wa = A.J[:, 3:]
+        D[:, 0] += d[:, 1, None] * wa[:, 2] - d[:, 2, None] * wa[:, 1]  # [d]× ω_A
+        D[:, 1] += d[:, 2, None] * wa[:, 0] - d[:, 0, None] * wa[:, 2]
+        D[:, 2] += d[:, 0, None] * wa[:, 1] - d[:, 1, None] * wa[:, 0]
+        RbT = np.swapaxes(B.R, 1, 2)
+        G = np.empty_like(Jl)  # Jlog6 · blockdiag(R_Bᵀ, R_Bᵀ)
+        G[:, :, :3] = Jl[:, :, :3] @ RbT
+        G[:, :, 3:] = Jl[:, :, 3:] @ RbT
+        return r, G @ D

@@ -160,9 +160,25 @@ class CoverBuilder:
         if not self.q or not len(Q):
             return out
         S, G = np.array(self.q), np.array(self._group)
-        for i, q in enumerate(Q):
-            rows = S if groups is None else S[G == groups[i]]
-            out[i] = len(rows) > 0 and bool(self.mech.distances(q, rows).min() < radius)
+        mech = self.mech
+        if not mech.scalar_joints:
+            for i, q in enumerate(Q):
+                rows = S if groups is None else S[G == groups[i]]
+                out[i] = len(rows) > 0 and bool(mech.distances(q, rows).min() < radius)
+            return out
+        # every seed of a group against that group's samples at once, joint values once
+        gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)
+        gs = np.zeros(len(S), dtype=int) if groups is None else G
+        CQ, CS = mech.coordinates(Q), mech.coordinates(S)
+        for g in np.unique(gq).tolist():
+            qi, si = np.flatnonzero(gq == g), np.flatnonzero(gs == g)
+            if not len(si):
+                continue
+            step = max(1, 2_000_000 // (len(si) * CS.shape[1]))  # bounded temporaries
+            for a in range(0, len(qi), step):
+                rows = qi[a:a + step]
+                d = mech.coordinate_distances(CQ[rows][:, None, :], CS[si][None, :, :])
+                out[rows] = d.min(axis=1) < radius
         return out
 
 
