@@ -45,6 +45,12 @@ For TALOS it is ≤ 43 µs, of which ``computeJointJacobians`` 3.5 µs and the t
 one-configuration ``evaluate`` (``loops/weld.py``: placements, LOCAL frame Jacobians,
 log6, Jlog6 through Boost.Python, two small numpy products) 36 µs.
 
+Session 9 (2026-12-21): the weld loops are batched in numpy (loops/weld.py) and a batch
+pass reads joint placements from one live view of data.oMi. Two runs in a noisy hour gave
+five-bar 31,700-33,700/s, Stewart 5,700-9,100/s and TALOS 3,850-6,000/s; TALOS against the
+session's starting code, run back to back (3 x 4,000 configurations, 5 pairs): 0.86-1.44x
+as fast, median 1.39x. The table above is session 8's.
+
 Profile of ``classify_batch`` (cProfile, the largest tottimes, N = 5000):
 
     five_bar:  numpy svd (4 calls) 44 ms, classify._records 35 ms, constraints._pass 18 ms,

@@ -5,8 +5,10 @@
     python scripts/bench_sweep.py --four-bar-1000 [--workers N]
 
 The per-design cost should be the analysis (scan + metrics), not process start-up or
-serialisation: each worker loads the model once and changes placements per design. The
-script prints the in-worker analysis time per design next to the wall time per design.
+serialisation: each worker loads the model once per design of a batch and changes
+placements per design, and advances a batch's designs in lock-step (closedchain.lockstep).
+The script prints the analysis time of a design alone (in this process) next to the wall
+time per design of the sweep.
 
 ``--four-bar-1000`` (issue #13, points 5 and 6): the crank-rocker swept over a 40 × 25
 grid of crank and ground lengths at the default resolution, with 2 workers; it prints the
