@@ -153,10 +153,10 @@ def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarra
         R[:, plan.fixed] = plan.placement[plan.fixed, :3, :3]
     if len(plan.moving):
         sel = raw[:, plan.moving_jid]
-        # column-major rotations: Rt[..., a, b] = R[..., b, a]
-        Rt = sel[..., :9].reshape(K, len(plan.moving), 3, 3)
-        R[:, plan.moving] = np.einsum("kfji,fjl->kfil", Rt, plan.moving_placement[:, :3, :3])
-        P[:, plan.moving] = np.einsum("kfji,fj->kfi", Rt, plan.moving_placement[:, :3, 3]) \
+        # column-major rotations: the reshape gives each joint's Rᵀ
+        Rj = np.swapaxes(sel[..., :9].reshape(K, len(plan.moving), 3, 3), -1, -2)
+        R[:, plan.moving] = Rj @ plan.moving_placement[:, :3, :3]
+        P[:, plan.moving] = (Rj @ plan.moving_placement[:, :3, 3, None])[..., 0] \
             + sel[..., 9:]
     return P, R
 
