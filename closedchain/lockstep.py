@@ -1,22 +1,23 @@
-"""Independent jobs run in lock-step: the slices of a stack traced together.
+"""Independent jobs run in lock-step: the slices of a stack, the designs of a sweep's batch
+traced together.
 
 One lock-step of the tracer costs ≈ 1.2 ms of numpy calls whatever its width, plus ≈ 30 µs
 a row (the 3-RPR slice, ``scripts/bench_scan.py``), and a slice's cover takes ≈ 100 of
 them. Scanned one after the other, a stack's 21 slices pay the fixed part 21 times;
 advanced together, once. :func:`run` does that without changing how a slice is scanned:
 
-* Each job (one slice's :func:`closedchain.scan.scan`) runs in a thread of its own, and only
-  one thread runs at a time -- it holds the baton until it finishes or calls a *mergeable
-  kernel* -- so the jobs share the mechanism's Pinocchio workspace safely and nothing
-  depends on the threads' timing.
+* Each job (one slice's :func:`closedchain.scan.scan`, one design's scan and metrics) runs
+  in a thread of its own, and only one thread runs at a time -- it holds the baton until
+  it finishes or calls a *mergeable kernel* -- so the jobs share a mechanism's Pinocchio
+  workspace safely and nothing depends on the threads' timing.
 * A mergeable kernel (:func:`closedchain.continuation.trace_linked`, the Levenberg–Marquardt
   of :func:`closedchain.assembly.assemble_batch`) called inside a job hands its arguments
   to :func:`submit` and waits. When every job waits or has finished, the calls with the
   same key -- the same kernel and options, systems that differ only in the values they
-  hold (:class:`closedchain.continuation.TaggedSystem`) -- run as one call whose rows
-  carry their job's tag, and each job gets its own rows back. Of several keys waited on,
-  the one first seen earliest runs (an earlier step of the scan); the jobs at later steps
-  wait for the others to catch up.
+  hold or in their mechanism's parameters (:class:`closedchain.continuation.TaggedSystem`)
+  -- run as one call whose rows carry their job's tag, and each job gets its own rows
+  back. Of several keys waited on, the one first seen earliest runs (an earlier step of
+  the scan); the jobs at later steps wait for the others to catch up.
 * A kernel's rows never interact across jobs (the tracer links heads of one group only,
   and each job's groups are its own), so each job gets what it would have got alone, up to
   round-off: a few-row batch takes Pinocchio's frame Jacobians where a wide one transforms
@@ -57,6 +58,9 @@ class _Job(Generic[R]):
 
 
 class _Scheduler:
+    """One :func:`run`: the event the running job hands the baton back by, and whether the
+    run is stopping."""
+
     def __init__(self) -> None:
         self.back = threading.Event()  # the running job handed the baton back
         self.aborted = False
