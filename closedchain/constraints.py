@@ -190,9 +190,6 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     r1 = np.zeros((K, mech.nr))
     H1 = np.zeros((K, mech.nr, nv)) if jacobians else r1
     frames, single = plan.frames, plan.single
-    # live references into data.oMi: each read is one conversion, not a lookup and a
-    # conversion (≈ 1 µs a placement less through Boost.Python)
-    refs = [data.oMi[j] for j in plan.joints]
     view = plan.view(data)
     if JF is None and not single and view is not None:
         # the hot path: one Pinocchio call and one copy of the live placements a
@@ -210,27 +207,10 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
                 fk(model, data, Q[i])
                 raw[i] = view
         P, R = _placed(plan, raw, K)
-        TJ = None
-    elif JF is None and not single:
-        # the hot path: one Pinocchio call a configuration and its placements appended to
-        # one flat list (joined once: np.concatenate costs half what np.array does)
-        placed: list[np.ndarray] = []
-        keep = placed.extend
-        if jacobians:
-            jac, rates = pin.computeJointJacobians, list[np.ndarray]()
-            rate = rates.append
-            for q in Q:
-                rate(jac(model, data, q))
-                keep([m.homogeneous for m in refs])
-            Jw = np.concatenate(rates).reshape(K, 6, nv) if K else np.empty((0, 6, nv))
-        else:
-            fk = pin.forwardKinematics
-            for q in Q:
-                fk(model, data, q)
-                keep([m.homogeneous for m in refs])
-        TJ = np.concatenate(placed).reshape(K, len(refs), 4, 4) if placed \
-            else np.empty((K, len(refs), 4, 4))
-    else:
+    else:  # a few rows, mimic joints, one-at-a-time loops, or no live view
+        # live references into data.oMi: each read is one conversion, not a lookup and a
+        # conversion (≈ 1 µs a placement less through Boost.Python)
+        refs = [data.oMi[j] for j in plan.joints]
         TJ = np.empty((K, len(refs), 4, 4))
         Jw = np.empty((K, 6, nv)) if jacobians and JF is None else None
         for i in range(K):
@@ -251,14 +231,9 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
                                                                       *lp.frame_ids)
                 else:
                     r1[i, lp.rows] = lp.kind.residual(model, data, *lp.frame_ids)
-    if TJ is None:
-        pass  # placed from the live view
-    elif plan.fixed is None:  # every frame moves: one stacked product
-        T = np.matmul(TJ.take(plan.moving_joint, axis=1), plan.moving_placement)
-        P, R = T[:, :, :3, 3], T[:, :, :3, :3]
-    else:
-        T = np.empty((K, nf, 4, 4))
-        T[:, plan.fixed] = plan.placement[plan.fixed]
+        T = np.empty((K, nf, 4, 4))  # oMf = oMi · iMf
+        if plan.fixed is not None:
+            T[:, plan.fixed] = plan.placement[plan.fixed]
         if len(plan.moving):
             T[:, plan.moving] = TJ.take(plan.moving_joint, axis=1) @ plan.moving_placement
         P, R = T[:, :, :3, 3], T[:, :, :3, :3]

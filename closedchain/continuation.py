@@ -1234,7 +1234,7 @@ class TaggedSystem:
         base = systems[0]
         self._base = base
         self._systems = list(systems)
-        #: one mechanism at one revision: one evaluation, the held values per row
+        #: one mechanism (a stack's slices): one evaluation, the held values per row
         self._one = all(s.mech is base.mech for s in systems)
         held = base.held
         self._targets = None if held is None or not self._one else \

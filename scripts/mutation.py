@@ -61,7 +61,7 @@ MUTANTS: list[Mutant] = [
       "A.J[:, :3] - B.J[:, :3]", "A.J[:, 3:] - B.J[:, 3:]",
       "point loop Jacobian from the angular rows"),
     M("weld-adjoint", "closedchain/loops/weld.py",
-      "D[:, 0] += d[:, 1, None] * wa[:, 2] - d[:, 2, None] * wa[:, 1]", "D[:, 0] += 0.0",
+      "D[:, :3] += _cross((B.p - A.p)[:, :, None], A.J[:, 3:])", "D[:, :3] += 0.0",
       "weld Jacobian without A's twist moved to B's origin (the Ad term)"),
     M("constraints-scaled-residual", "closedchain/constraints.py",
       "    if scaled:\n        r *= mech.r_scale\n    return r, None",

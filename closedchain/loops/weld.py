@@ -99,8 +99,8 @@ def _coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a × b ``(K, 3)``."""
-    out = np.empty_like(a)
+    """a × b along axis 1 (rows ``(K, 3)``, or ``(K, 3, n)`` columns; broadcast)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
     out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
     out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
@@ -137,12 +137,13 @@ def _jlog6(p: np.ndarray, parts: tuple[np.ndarray, ...]) -> np.ndarray:
     return out
 
 
-def _pinocchio_rows(R: np.ndarray, p: np.ndarray, rows: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio's log6 ``(k, 6)`` and Jlog6 ``(k, 6, 6)`` of the given rows."""
+def _pinocchio_rows(R: np.ndarray, p: np.ndarray, rows: np.ndarray, jacobian: bool = True
+                    ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Pinocchio's log6 ``(k, 6)`` and (with ``jacobian``) Jlog6 ``(k, 6, 6)`` of the given
+    rows."""
     Ms = [pin.SE3(R[i], p[i]) for i in rows.tolist()]
     return (np.array([pin.log6(M).vector for M in Ms]),
-            np.array([pin.Jlog6(M) for M in Ms]))
+            np.array([pin.Jlog6(M) for M in Ms]) if jacobian else None)
 
 
 @register
@@ -157,7 +158,7 @@ class Weld(LoopType):
         r, parts = _log6(R, p)
         half = np.flatnonzero(parts[0] > math.pi - HALF_TURN)
         if len(half):
-            r[half] = _pinocchio_rows(R, p, half)[0]
+            r[half] = _pinocchio_rows(R, p, half, jacobian=False)[0]
         return r
 
     def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
@@ -171,11 +172,7 @@ class Weld(LoopType):
         # of the world-aligned relative twist: ω_B − ω_A, and v_B − v_A − ω_A × (p_B − p_A)
         assert A.J is not None and B.J is not None
         D = B.J - A.J
-        d = B.p - A.p
-        wa = A.J[:, 3:]
-        D[:, 0] += d[:, 1, None] * wa[:, 2] - d[:, 2, None] * wa[:, 1]  # [d]× ω_A
-        D[:, 1] += d[:, 2, None] * wa[:, 0] - d[:, 0, None] * wa[:, 2]
-        D[:, 2] += d[:, 0, None] * wa[:, 1] - d[:, 1, None] * wa[:, 0]
+        D[:, :3] += _cross((B.p - A.p)[:, :, None], A.J[:, 3:])  # (p_B − p_A) × ω_A
         RbT = np.swapaxes(B.R, 1, 2)
         G = np.empty_like(Jl)  # Jlog6 · blockdiag(R_Bᵀ, R_Bᵀ)
         G[:, :, :3] = Jl[:, :, :3] @ RbT
