@@ -25,7 +25,7 @@ Profile (2026-12-15, session 8, cProfile, tottime, five-bar analysis 1.47 s prof
 Session 9 (2026-12-21): the stack's slices advance in lock-step (closedchain.lockstep:
 their tracer and assembly calls merged, 16 merged calls of 1-21 slices; the bench prints
 their time by kernel), and a batch pass reads the joint placements from one live view of
-Pinocchio's data.oMi. Stack 13.0-18.1 s (0.75x the session's starting code run back to
+Pinocchio's data.oMi. Stack 13.0-18.1 s (0.74x the session's starting code run back to
 back, 3 pairs), slice 0.77-0.87 s (0.93x, 6 pairs), in an hour whose machine speed drifted
 by up to 2x. The stack's remaining ~0.4 s a slice outside the merged calls is per-row work
 (frames, detection, refinement, aspects), which merging does not shrink.
