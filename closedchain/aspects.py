@@ -252,6 +252,16 @@ def edge_lengths(mech: Mechanism, Q: np.ndarray, edges: np.ndarray) -> np.ndarra
     return mech.row_distances(Q[edges[:, 0]], Q[edges[:, 1]])
 
 
+def _unique_edges(edges: np.ndarray, n: int) -> np.ndarray:
+    """The distinct undirected edges among ``edges`` (pairs of indices below ``n``), each as
+    (lower, higher), sorted: ``np.unique(np.sort(edges, axis=1), axis=0)`` on one integer
+    key per edge (a row-wise unique is several times slower)."""
+    if not len(edges):
+        return np.zeros((0, 2), dtype=int)
+    key = np.unique(edges.min(axis=1).astype(np.int64) * n + edges.max(axis=1))
+    return np.column_stack([key // n, key % n]).astype(int)
+
+
 def _nearest(mech: Mechanism, Q: np.ndarray, A: np.ndarray, B: np.ndarray, r: float,
              E: np.ndarray | None) -> np.ndarray:
     """For each index of ``A``, an edge to its nearest index of ``B`` within ``r`` (``E``:
@@ -401,7 +411,7 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
     near = _pairs_within(mech, Q, 0.6 * cov.step)
     near = near[curve[near[:, 0]] != curve[near[:, 1]]]
     edges = np.vstack([*along, near, _slice_edges(mech, result, Q, curve), empty])
-    edges = np.unique(np.sort(edges, axis=1), axis=0) if len(edges) else empty
+    edges = _unique_edges(edges, n)
     components = _union_find(n, edges)
     regular = sigma >= tol
     cs = cov.sigma.get("configuration_space")

@@ -64,7 +64,17 @@ class _Plan:
         fids = [f for lp in mech.loops if lp.kind.batched for f in lp.frame_ids]
         if mech.ee_frame_id is not None:
             fids.append(mech.ee_frame_id)
-        self.frames = list(dict.fromkeys(fids))
+        # frames whose orientation something reads first (the end effector's: holds and
+        # angular outputs), then those of position-only loop types: rotations and angular
+        # Jacobian rows are computed for the first n_oriented frames only
+        oriented = {f for lp in mech.loops if lp.kind.batched and lp.kind.orientation
+                    for f in lp.frame_ids}
+        if mech.ee_frame_id is not None:
+            oriented.add(mech.ee_frame_id)
+        fids = list(dict.fromkeys(fids))
+        self.frames = [f for f in fids if f in oriented] + \
+            [f for f in fids if f not in oriented]
+        self.n_oriented = len(oriented)
         self.index = {f: i for i, f in enumerate(self.frames)}
         self.revision = mech.revision
         # each frame's placement is its parent joint's times a constant one: one read of
@@ -83,6 +93,10 @@ class _Plan:
         self.moving_placement = self.placement[~fixed]
         self.moving_jid = np.array(self.joints, dtype=int)[self.moving_joint] \
             if len(self.joints) else np.zeros(0, dtype=int)
+        #: how many of the moving frames are oriented ones (they come first)
+        self.moving_oriented = int(np.searchsorted(self.moving, self.n_oriented))
+        self.fixed_oriented = None if self.fixed is None else \
+            np.flatnonzero(self.fixed[:self.n_oriented])
         masks = np.zeros((len(self.frames), model.nv))
         for i, f in enumerate(self.frames):
             for jid in model.supports[model.frames[f].parentJoint]:
@@ -144,20 +158,22 @@ def placement_view(model: pin.Model, data: pin.Data) -> np.ndarray | None:
 
 
 def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray]:
-    """The frames' origins ``(K, nf, 3)`` and rotations ``(K, nf, 3, 3)`` from copies of
-    :func:`placement_view` ``(K, njoints, 12)``: oMf = oMi · iMf for the moving frames."""
-    nf = len(plan.frames)
-    P, R = np.empty((K, nf, 3)), np.empty((K, nf, 3, 3))
-    if plan.fixed is not None:
-        P[:, plan.fixed] = plan.placement[plan.fixed, :3, 3]
-        R[:, plan.fixed] = plan.placement[plan.fixed, :3, :3]
-    if len(plan.moving):
-        sel = raw[:, plan.moving_jid]
-        # column-major rotations: the reshape gives each joint's Rᵀ
-        Rj = np.swapaxes(sel[..., :9].reshape(K, len(plan.moving), 3, 3), -1, -2)
-        R[:, plan.moving] = Rj @ plan.moving_placement[:, :3, :3]
-        P[:, plan.moving] = (Rj @ plan.moving_placement[:, :3, 3, None])[..., 0] \
-            + sel[..., 9:]
+    """The frames' origins ``(K, nf, 3)`` and the oriented frames' rotations
+    ``(K, n_oriented, 3, 3)`` from copies of :func:`placement_view` ``(K, njoints, 12)``:
+    oMf = oMi · iMf for the moving frames."""
+    nf, no, mo = len(plan.frames), plan.n_oriented, plan.moving_oriented
+    sel = raw[:, plan.moving_jid]
+    # column-major rotations: the reshape gives each joint's Rᵀ
+    Rj = np.swapaxes(sel[..., :9].reshape(K, len(plan.moving), 3, 3), -1, -2)
+    Pm = (Rj @ plan.moving_placement[:, :3, 3, None])[..., 0] + sel[..., 9:]
+    Rm = Rj[:, :mo] @ plan.moving_placement[:mo, :3, :3]
+    if plan.fixed is None:  # every frame moves: no scatter
+        return Pm, Rm
+    P, R = np.empty((K, nf, 3)), np.empty((K, no, 3, 3))
+    P[:, plan.fixed] = plan.placement[plan.fixed, :3, 3]
+    R[:, plan.fixed_oriented] = plan.placement[plan.fixed_oriented, :3, :3]
+    P[:, plan.moving] = Pm
+    R[:, plan.moving[:mo]] = Rm
     return P, R
 
 _PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
@@ -191,7 +207,7 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     H1 = np.zeros((K, mech.nr, nv)) if jacobians else r1
     frames, single = plan.frames, plan.single
     view = plan.view(data)
-    if JF is None and not single and view is not None:
+    if JF is None and not single and view is not None and len(plan.moving):
         # the hot path: one Pinocchio call and one copy of the live placements a
         # configuration
         raw = np.empty((K, *view.shape))
@@ -236,24 +252,31 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
             T[:, plan.fixed] = plan.placement[plan.fixed]
         if len(plan.moving):
             T[:, plan.moving] = TJ.take(plan.moving_joint, axis=1) @ plan.moving_placement
-        P, R = T[:, :, :3, 3], T[:, :, :3, :3]
+        P, R = T[:, :, :3, 3], T[:, :plan.n_oriented, :3, :3]
     J = JF
     if Jw is not None and J is None:
         # the joints' world Jacobians moved to each frame origin (v_p = v_O + ω × p) on the
-        # frame's support columns: getFrameJacobian(..., LOCAL_WORLD_ALIGNED)
+        # frame's support columns: getFrameJacobian(..., LOCAL_WORLD_ALIGNED); the angular
+        # rows of the oriented frames only (the others' stay unset: _frame never hands
+        # them out)
+        no = plan.n_oriented
         J = np.empty((K, nf, 6, nv))
         w, p = Jw[:, None, 3:], P[:, :, :, None]
         J[:, :, 0] = Jw[:, None, 0] + w[:, :, 1] * p[:, :, 2] - w[:, :, 2] * p[:, :, 1]
         J[:, :, 1] = Jw[:, None, 1] + w[:, :, 2] * p[:, :, 0] - w[:, :, 0] * p[:, :, 2]
         J[:, :, 2] = Jw[:, None, 2] + w[:, :, 0] * p[:, :, 1] - w[:, :, 1] * p[:, :, 0]
-        J[:, :, 3:] = w
-        J *= plan.masks[None, :, None, :]
+        J[:, :, :3] *= plan.masks[None, :, None, :]
+        J[:, :no, 3:] = w * plan.masks[None, :no, None, :]
     return plan, P, R, J, r1, H1
 
 
 def _frame(plan: _Plan, P: np.ndarray, R: np.ndarray, J: np.ndarray | None, k: int
            ) -> FrameBatch:
-    return FrameBatch(P[:, k], R[:, k], None if J is None else J[:, k])
+    """Frame k of a pass: without orientation (``R`` ``None``, the Jacobian's linear rows)
+    unless it is one of the plan's oriented frames."""
+    if k < plan.n_oriented:
+        return FrameBatch(P[:, k], R[:, k], None if J is None else J[:, k])
+    return FrameBatch(P[:, k], None, None if J is None else J[:, k, :3])
 
 
 def kinematics(mech: Mechanism, q: np.ndarray) -> Kinematics:

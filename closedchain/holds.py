@@ -154,7 +154,7 @@ def ee_poses(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
     """:func:`pose_coordinates` of the end-effector frame at each row of ``Q``, shape
     ``(N, 6)``."""
     ee = residual_batch(mech, np.atleast_2d(Q))[1]
-    assert ee is not None
+    assert ee is not None and ee.R is not None  # (the end effector is an oriented frame)
     return np.concatenate([ee.p, rpy_batch(ee.R)], axis=1)
 
 
@@ -220,7 +220,7 @@ class HoldEquations:
         if self._pose:
             if ee is None:
                 ee = residual_batch(self.mech, Q)[1]
-                assert ee is not None
+            assert ee is not None and ee.R is not None
             if rpy_all:
                 rpy = rpy_batch(ee.R)
             for i, k in self._pose:  # only the coordinates held

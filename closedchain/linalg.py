@@ -128,11 +128,14 @@ def manipulability(A: np.ndarray, B: np.ndarray, re: int) -> tuple[np.ndarray, n
     return cond, volume
 
 
-def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: float = 1e-9
-                          ) -> np.ndarray:
+def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: float = 1e-9,
+                          sigma_a: np.ndarray | None = None) -> np.ndarray:
     """The volume of :func:`manipulability` per sample; NaN where G is not invertible
-    (σ_min(A) ≤ ``invertible``: at or next to an actuator singularity)."""
-    ok = np.linalg.svd(A, compute_uv=False)[:, -1] > invertible
+    (σ_min(A) ≤ ``invertible``: at or next to an actuator singularity). ``sigma_a``: the
+    singular values of ``A`` ``(N, min(n_a, m))`` if the caller has them."""
+    if sigma_a is None:
+        sigma_a = np.linalg.svd(A, compute_uv=False)
+    ok = sigma_a[:, -1] > invertible
     vol = np.full(len(A), np.nan)
     if ok.any():
         vol[ok] = manipulability(A[ok], B[ok], re)[1]

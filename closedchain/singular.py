@@ -318,7 +318,8 @@ class ExtendedSystem:
         J[:, nr + nc, nv:] = Y
         if self.holds is not None:
             ee = k.end_effector
-            ee0 = None if ee is None else FrameBatch(ee.p[:K], ee.R[:K],
+            ee0 = None if ee is None else FrameBatch(ee.p[:K], None if ee.R is None
+                                                     else ee.R[:K],
                                                      None if ee.J is None else ee.J[:K])
             F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(self.holds, Q, ee0)
         return F, J

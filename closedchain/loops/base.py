@@ -30,13 +30,15 @@ class FrameBatch:
 
     Attributes:
         p: Origins in the world, shape ``(K, 3)`` [m].
-        R: Orientations (world from frame), shape ``(K, 3, 3)``.
+        R: Orientations (world from frame), shape ``(K, 3, 3)``; ``None`` for a frame only
+            loop types without :attr:`LoopType.orientation` read.
         J: LOCAL_WORLD_ALIGNED frame Jacobians, shape ``(K, 6, nv)`` (rows: linear [m/s],
-            angular [rad/s]); ``None`` when only placements were computed.
+            angular [rad/s]), only the linear rows ``(K, 3, nv)`` where ``R`` is ``None``;
+            ``None`` when only placements were computed.
     """
 
     p: np.ndarray
-    R: np.ndarray
+    R: np.ndarray | None
     J: np.ndarray | None = None
 
 
@@ -78,12 +80,16 @@ class LoopType:
         size: Number of scalar equations.
         length_rows: Rows (0-based, within the loop) whose residual is a length [m].
         summary: One line for the docs and ``info``.
+        orientation: Whether the type reads its frames' orientations (``R`` and the
+            Jacobians' angular rows); a type that does not (``point``) gets neither, and
+            the batch pass skips computing them.
     """
 
     name: ClassVar[str]
     size: ClassVar[int]
     length_rows: ClassVar[tuple[int, ...]]
     summary: ClassVar[str]
+    orientation: ClassVar[bool] = True
     #: The type implements the batched pair (set by :func:`register`).
     batched: ClassVar[bool] = False
 

@@ -16,6 +16,7 @@ class Point(LoopType):
     size = 3
     length_rows = (0, 1, 2)
     summary = "the two frame origins coincide (3 equations)"
+    orientation = False
 
     def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
         return A.p - B.p

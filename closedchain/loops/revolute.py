@@ -19,11 +19,12 @@ class Revolute(LoopType):
     summary = "origins coincide, z axes aligned (5 equations)"
 
     def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
+        assert A.R is not None and B.R is not None
         zb = B.R[:, :, 2]
         return np.concatenate([A.p - B.p, np.einsum("kij,ki->kj", A.R[:, :, :2], zb)], axis=1)
 
     def evaluate_batch(self, A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
-        assert A.J is not None and B.J is not None
+        assert A.J is not None and B.J is not None and A.R is not None and B.R is not None
         zb = B.R[:, :, 2]
         dw = A.J[:, 3:] - B.J[:, 3:]
         ax = np.cross(np.moveaxis(A.R[:, :, :2], 2, 1), zb[:, None, :])  # (K, 2, 3)

@@ -45,6 +45,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 def _relative(A: FrameBatch, B: FrameBatch) -> tuple[np.ndarray, np.ndarray]:
     """A⁻¹B as (R ``(K, 3, 3)``, p ``(K, 3)``)."""
+    assert A.R is not None and B.R is not None  # (a weld reads orientations)
     Rt = np.swapaxes(A.R, 1, 2)
     return Rt @ B.R, np.einsum("kij,kj->ki", Rt, B.p - A.p)
 
@@ -170,7 +171,7 @@ class Weld(LoopType):
             r[half], Jl[half] = _pinocchio_rows(R, p, half)
         # J_B − Ad(B⁻¹A) J_A on LOCAL Jacobians is B's rotation (transposed, both rows)
         # of the world-aligned relative twist: ω_B − ω_A, and v_B − v_A − ω_A × (p_B − p_A)
-        assert A.J is not None and B.J is not None
+        assert A.J is not None and B.J is not None and B.R is not None
         D = B.J - A.J
         D[:, :3] += _cross((B.p - A.p)[:, :, None], A.J[:, 3:])  # (p_B − p_A) × ω_A
         RbT = np.swapaxes(B.R, 1, 2)

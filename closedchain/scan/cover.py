@@ -252,7 +252,8 @@ def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.nda
     With raw bases N_i and aligned ones T_i = N_i U_i, the Procrustes rotation onto T_{i-1}
     is polar(N_iᵀ N_{i-1} U_{i-1}) = polar(N_iᵀ N_{i-1}) U_{i-1} (the polar factor of A U is
     polar(A) U for orthogonal U): one stacked SVD, then a running product of small
-    matrices. ``vt``: the right singular vectors of ``H`` if computed already.
+    matrices (:func:`running_products`). ``vt``: the right singular vectors of ``H`` if
+    computed already.
     """
     if vt is None:
         vt = np.linalg.svd(H, full_matrices=True)[2]
@@ -260,15 +261,29 @@ def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.nda
     if len(N) < 2:
         return N.copy()
     W, _, Vt = np.linalg.svd(np.swapaxes(N[1:], 1, 2) @ N[:-1])
-    R = W @ Vt  # polar(N_iᵀ N_{i-1}), i = 1 .. n-1
-    U = np.empty((len(N), N.shape[2], N.shape[2]))
+    M = np.empty((len(N), N.shape[2], N.shape[2]))
+    M[1:] = W @ Vt  # polar(N_iᵀ N_{i-1}), i = 1 .. n-1
     first = np.zeros(len(N), dtype=bool)
     first[np.asarray(starts, dtype=int)] = True
     first[0] = True
-    eye = np.eye(N.shape[2])
-    for i in range(len(N)):
-        U[i] = eye if first[i] else R[i - 1] @ U[i - 1]
-    return N @ U
+    M[first] = np.eye(N.shape[2])
+    return N @ running_products(M, first)
+
+
+def running_products(M: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """U_i = M_i M_(i-1) ⋯ M_s for each row i of a stack of square matrices ``M``
+    ``(n, k, k)``, s the last row at or before i where ``first`` is set (``first[0]``
+    must be): a segmented prefix product in ⌈log₂ n⌉ stacked products (Hillis–Steele),
+    each row's window doubling until it reaches its segment's first row."""
+    U, done = M.copy(), first.copy()
+    d = 1
+    while d < len(U):
+        i = np.flatnonzero(~done[d:]) + d  # rows whose window does not reach s yet
+        if not len(i):
+            break
+        U[i], done[i] = U[i] @ U[i - d], done[i - d]
+        d *= 2
+    return U
 
 
 def seeds(mech: Mechanism, rng: np.random.Generator, n: int,

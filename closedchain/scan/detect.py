@@ -92,7 +92,8 @@ def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
         if B.shape[1] == B.shape[2] == re:
             out["end_effector_det"] = np.linalg.det(B)
         if len(mech.actuated_v) >= m:
-            out["manipulability"] = linalg.manipulability_volume(T[:, mech.actuated_v, :], B, re)
+            out["manipulability"] = linalg.manipulability_volume(
+                T[:, mech.actuated_v, :], B, re, sigma_a=sA)
     return out, k.H
 
 
