@@ -212,3 +212,11 @@ def test_aligned_null_spaces_equal_step_by_step_procrustes():
         U, _, Vt = np.linalg.svd(T[i].T @ T[i - 1])
         T[i] = T[i] @ (U @ Vt)
     np.testing.assert_allclose(aligned_null_spaces(H, 4), T, atol=1e-12)
+    # several curves one after the other: each starts afresh (its first basis as it is)
+    starts = [0, 37, 38, 120, 199]
+    for a, b in zip(starts, [*starts[1:], len(H)], strict=True):
+        T[a] = linalg.null_space(np.linalg.svd(H[a:a + 1], full_matrices=True)[2], 4)[0]
+        for i in range(a + 1, b):
+            U, _, Vt = np.linalg.svd(T[i].T @ T[i - 1])
+            T[i] = T[i] @ (U @ Vt)
+    np.testing.assert_allclose(aligned_null_spaces(H, 4, starts), T, atol=1e-12)
