@@ -456,6 +456,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         c.points.append(Z0[i].copy())
         c.tangents.append(T[i].copy())  # T is updated in place
     step = np.full(K, float(h))
+    counts = np.ones(K, dtype=int)  # samples a curve has
     bend = np.zeros_like(T)  # dt/ds: the last step's change of tangent per unit length
     travelled = np.zeros(K)
     active = np.ones(K, dtype=bool)
@@ -552,7 +553,8 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             assert coords is not None
             hist.append(A, coords(bs.config_batch(Zn)), bs.q_part_batch(Tn))
         step[A] = np.minimum(h, 2 * step[A])
-        full = np.array([len(curves[i].points) >= max_points for i in A.tolist()], dtype=bool)
+        counts[A] += 1
+        full = counts[A] >= max_points
         if full.any():
             end(A[full], "length")
         if hook is not None:
@@ -953,18 +955,15 @@ def _stitch(bs: BatchSystem, curves: list[Curve], link: np.ndarray, S: int) -> l
     """Join the heads of :func:`trace_linked` (head 2s forward and 2s + 1 backward from seed
     s; ``link[k]`` the head that head k met, or -1) into ordered curves."""
 
-    def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> bool:
-        d = bs.q_part_batch(bs.diff_batch(z0[None], z1[None]))[0]
-        return float(d @ bs.q_part_batch(t1[None])[0]) > 0
+    trim = _overlaps(bs, curves, link)
 
     def joined(k: int, j: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Head k's samples then head j's reversed (k met j): the overlap trimmed."""
-        fp, ft = list(curves[k].points), list(curves[k].tangents)
-        bp, bt = list(curves[j].points), list(curves[j].tangents)
-        while len(fp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):
-            fp.pop(), ft.pop()
-        while len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):
-            bp.pop(), bt.pop()
+        a, b = trim[(k, j)]
+        fp, ft = curves[k].points[:len(curves[k].points) - a], \
+            curves[k].tangents[:len(curves[k].tangents) - a]
+        bp, bt = curves[j].points[:len(curves[j].points) - b], \
+            curves[j].tangents[:len(curves[j].tangents) - b]
         return fp + bp[::-1], ft + [-t for t in bt[::-1]]
 
     out: list[Linked] = []
@@ -1020,6 +1019,48 @@ def _stitch(bs: BatchSystem, curves: list[Curve], link: np.ndarray, S: int) -> l
         c.end = "closed" if cycle else f"{curves[start ^ 1].end}/{end_fwd}"
         out.append(Linked(c, seeds))
     return out
+
+
+def _overlaps(bs: BatchSystem, curves: list[Curve], link: np.ndarray
+              ) -> dict[tuple[int, int], tuple[int, int]]:
+    """For each pair of heads that met (k, j = ``link[k]``, both ways round): how many
+    trailing samples to drop from head k, then from head j, so that neither end lies
+    ahead of the other (k's last sample not ahead of j's along k's tangent, then j's not
+    ahead of k's new last one along j's): the overlap of two tracers that passed each
+    other in their last step. All pairs' tests in one batch a trimmed sample."""
+    ks = np.flatnonzero(link >= 0)
+    js = link[ks]
+    out_a = np.zeros(len(ks), dtype=int)
+    out_b = np.zeros(len(ks), dtype=int)
+
+    def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> np.ndarray:
+        d = bs.q_part_batch(bs.diff_batch(z0, z1))
+        return np.einsum("ij,ij->i", d, bs.q_part_batch(t1)) > 0
+
+    def count(own: np.ndarray, fixed: list[np.ndarray]) -> np.ndarray:
+        """Samples dropped off the heads ``own`` while the point ``fixed`` of each lies
+        ahead of their last sample along its tangent (at least one sample kept)."""
+        n = np.zeros(len(own), dtype=int)
+        live = np.array([len(curves[k].points) > 1 for k in own.tolist()], dtype=bool)
+        while live.any():
+            idx = np.flatnonzero(live)
+            at = [len(curves[int(own[i])].points) - 1 - int(n[i]) for i in idx.tolist()]
+            z1 = np.array([curves[int(own[i])].points[a] for i, a in zip(idx.tolist(), at,
+                                                                         strict=True)])
+            t1 = np.array([curves[int(own[i])].tangents[a] for i, a in zip(idx.tolist(), at,
+                                                                           strict=True)])
+            go = ahead(np.array([fixed[i] for i in idx.tolist()]), z1, t1)
+            n[idx[go]] += 1
+            live[idx[~go]] = False
+            live[idx[go]] = np.array(at, dtype=int)[go] - 1 > 0
+        return n
+
+    if len(ks):
+        out_a = count(ks, [curves[int(j)].points[-1] for j in js.tolist()])
+        out_b = count(js, [curves[int(k)].points[len(curves[int(k)].points) - 1 - int(a)]
+                               for k, a in zip(ks.tolist(), out_a.tolist(), strict=True)])
+    return {(int(k), int(j)): (int(a), int(b)) for k, j, a, b in
+            zip(ks.tolist(), js.tolist(), out_a.tolist(), out_b.tolist(), strict=True)}
 
 
 #: Samples just behind the tracer that :func:`_rejoined` ignores.
