@@ -836,6 +836,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _interrupted_note(args: argparse.Namespace) -> str:
+    """What an interrupted command leaves: a sweep keeps each finished design's record (and
+    resumes from them), a scan writes its folder only once complete (``scan.json`` last), and
+    the other commands write nothing."""
+    if args.func is cmd_sweep:
+        return f"the finished designs' records are kept in {args.out}: the same command " \
+               "resumes from them"
+    if args.func is cmd_scan:
+        return "no scan.json was written: a results folder is complete once it has one"
+    return "nothing was written"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``closedchain`` console script."""
     parser = build_parser()
@@ -846,7 +858,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"closedchain: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("closedchain: interrupted (finished results are kept)", file=sys.stderr)
+        print(f"closedchain: interrupted ({_interrupted_note(args)})", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. piped into head: stop quietly
         sys.stdout = open(os.devnull, "w")  # silences the flush at exit

@@ -4,16 +4,19 @@ A SIGKILLed parent runs no clean-up, and a pool worker blocked on its task queue
 live on, reparented to init. Each worker therefore asks the kernel for a parent-death
 signal (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid from a thread
 (every other system, and a parent that died before the worker asked). Pass
-``initializer=worker_init, initargs=(os.getpid(),)`` to a ``ProcessPoolExecutor``.
+``initializer=worker_init, initargs=(os.getpid(),)`` to a ``ProcessPoolExecutor``, and
+:func:`stop_pool` on an interrupt.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
+from concurrent.futures import Executor
 
 #: ``prctl`` option: deliver a signal to this process when its parent thread dies (Linux).
 PR_SET_PDEATHSIG = 1
@@ -77,3 +80,13 @@ def worker_init(parent: int) -> None:
         os.kill(os.getpid(), signal.SIGKILL)
     threading.Thread(target=_watch_parent, args=(parent, ppid, WATCH_PERIOD), daemon=True,
                      name="closedchain-parent-watch").start()
+
+
+def stop_pool(pool: Executor) -> None:
+    """Stop a local pool at once (on Ctrl-C): cancel its queued tasks and kill its worker
+    processes, whose running tasks would otherwise be waited for (a stack's share of
+    slices is most of the job). ``kill -INT`` reaches the parent only; a terminal's Ctrl-C
+    reaches the workers too, and they die of it anyway."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for child in multiprocessing.active_children():
+        child.kill()

@@ -42,7 +42,7 @@ import numpy as np
 
 from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
 from .metrics import versions as metric_versions
-from .processes import worker_init
+from .processes import stop_pool, worker_init
 from .progress import progress_bar
 from .spec import MechanismSpec, load_spec
 
@@ -365,10 +365,8 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
                             on_result(i, rec)
                     if not broken:
                         _fill(pool, queue, in_flight, attempts, workers, args)
-            except KeyboardInterrupt:
-                for f in in_flight:
-                    f.cancel()
-                pool.shutdown(wait=False, cancel_futures=True)
+            except KeyboardInterrupt:  # the running batches are not waited for
+                stop_pool(pool)
                 raise
             if broken:
                 retry = []

@@ -11,11 +11,18 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import MODELS
 from geometry import segments_distance
+from processes import default_sigint, left_behind, live_processes
 from scipy.optimize import brentq, minimize
 
 import closedchain as cc
@@ -214,6 +221,48 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
         assert rec["counts"] == alone.counts()
         assert rec["free_radius"] == pytest.approx(alone.free_radius, abs=1e-12)
     assert d["free_radius"] == min(s["free_radius"] for s in d["slices"])
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
+@pytest.mark.parametrize("workers,group", [(1, False), (2, False), (2, True)],
+                         ids=["1-worker", "2-workers", "2-workers-terminal"])
+def test_interrupted_stack_stops_at_once_and_writes_nothing(tmp_path, workers, group):
+    """SIGINT to the command (``kill -INT``), or to its process group (a terminal's Ctrl-C,
+    which reaches the workers too), mid-way through a stack: exit 130 within seconds
+    saying no scan.json was written, none written, and no process of it left -- the
+    workers' running shares (most of the job) are not waited for."""
+    out = tmp_path / f"interrupted-{workers}-{group}"
+    exe = Path(sys.executable).with_name("closedchain")
+    log = tmp_path / "stderr.txt"  # a file, not a pipe: a stray worker could hold a pipe open
+    with log.open("w") as err_file:
+        p = subprocess.Popen([str(exe), "scan", str(SPEC), "--slices", "yaw=-1:1:21",
+                              "--workers", str(workers), "--out", str(out), "--quiet"],
+                             stdout=subprocess.DEVNULL, stderr=err_file, text=True,
+                             start_new_session=True, preexec_fn=default_sigint)
+    try:
+        deadline = time.time() + 60
+        while len(live_processes(p.pid, str(out))) < 1 + (workers > 1) and \
+                time.time() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.5)  # the slices are under way (the whole stack takes ≥ 8 s)
+        assert p.poll() is None, log.read_text()
+        if group:
+            os.killpg(p.pid, signal.SIGINT)
+        else:
+            p.send_signal(signal.SIGINT)
+        t0 = time.time()
+        code = p.wait(timeout=60)
+        waited = time.time() - t0
+        assert left_behind(p.pid, str(out)) == []
+    finally:
+        p.kill()
+        for line in live_processes(p.pid, str(out)):  # never leave a stray to the next test
+            os.kill(int(line.split()[0]), signal.SIGKILL)
+    err = log.read_text()
+    assert code == 130 and "no scan.json was written" in err, (code, err)
+    assert err.count("Traceback") == 0, err
+    assert waited < 3.0, waited
+    assert not (out / "scan.json").exists()
 
 
 @pytest.mark.parametrize("argv,message", [

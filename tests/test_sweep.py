@@ -17,6 +17,9 @@ from pathlib import Path
 
 import pytest
 from conftest import MODELS
+from processes import default_sigint as _default_sigint
+from processes import left_behind as _left_behind
+from processes import live_processes as _live_processes
 
 import closedchain as cc
 from closedchain.cli import main
@@ -108,39 +111,6 @@ def _count(store: Path) -> int:
         return 0
 
 
-def _live_processes(session: int, needle: str) -> list[str]:
-    """Live (not zombie) processes in ``session`` or whose command line holds ``needle``,
-    read from /proc: ``pid state command``."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) == os.getpid():
-            continue
-        try:
-            stat = (d / "stat").read_text()
-            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue  # exited meanwhile
-        fields = stat[stat.rindex(")") + 2:].split()  # state ppid pgrp session ...
-        if fields[0] != "Z" and (int(fields[3]) == session or needle in cmd):
-            found.append(f"{d.name} {fields[0]} {cmd}")
-    return found
-
-
-def _left_behind(session: int, needle: str, within: float = 10.0) -> list[str]:
-    """The processes of a killed sweep still alive after ``within`` seconds (or none)."""
-    deadline = time.time() + within
-    while (left := _live_processes(session, needle)) and time.time() < deadline:
-        time.sleep(0.1)
-    return left
-
-
-def _default_sigint() -> None:
-    """In the child before exec: SIGINT back to its default, whatever this process does with
-    it (a process started in the background or under ``nohup`` may ignore it, and an ignored
-    signal stays ignored across exec: Python would then not raise KeyboardInterrupt)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
 @pytest.mark.parametrize("sig,ignore_sigint,workers", [
     (signal.SIGINT, False, 1), (signal.SIGINT, True, 1), (signal.SIGKILL, False, 1),
@@ -183,7 +153,7 @@ def test_killed_sweep_leaves_nothing_behind_and_resumes_to_the_same_store(
     stored = _count(out / "sweep.sqlite")
     assert 4 <= stored < 20, stored  # interrupted mid-way, finished designs kept
     if sig == signal.SIGINT:
-        assert code == 130 and "finished results are kept" in err, (code, err)
+        assert code == 130 and "records are kept" in err, (code, err)
     else:
         assert code == -signal.SIGKILL
     assert main(["sweep", *args, "--out", str(out)]) == 0  # resume

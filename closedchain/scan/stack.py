@@ -26,7 +26,7 @@ import numpy as np
 
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
-from ..processes import worker_init
+from ..processes import stop_pool, worker_init
 from .results import ScanResult
 
 
@@ -178,8 +178,12 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         shares = [jobs[w::workers] for w in range(workers)]
         with ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
                                  initargs=(os.getpid(),)) as pool:
-            parts = list(pool.map(_scan_many, [spec] * workers, shares,
-                                  [options] * workers))
+            try:
+                parts = list(pool.map(_scan_many, [spec] * workers, shares,
+                                      [options] * workers))
+            except KeyboardInterrupt:
+                stop_pool(pool)
+                raise
         out = [parts[i % workers][i // workers] for i in range(len(jobs))]
     return SliceStack(axis, tuple(ScanResult.from_json(o, mech) if isinstance(o, dict) else o
                                   for o in out))
