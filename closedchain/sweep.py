@@ -390,6 +390,12 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
                       file=sys.stderr)
 
 
+#: The HTTP server of a cluster sweep starts (Dask runs one even without a dashboard): on
+#: the loopback interface, at a free port -- Dask's default, port 8787, clashes with any
+#: other cluster on the machine (a warning, or with threads a cluster that fails to start).
+DASHBOARD = "127.0.0.1:0"
+
+
 def _client(scheduler: str, workers: int):
     try:
         from dask.distributed import Client, LocalCluster
@@ -398,7 +404,7 @@ def _client(scheduler: str, workers: int):
                          ) from None
     if scheduler == "local-cluster":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=DASHBOARD)
         return Client(cluster), cluster
     try:  # a tls:// address takes its certificates from Dask's configuration
         return Client(scheduler, timeout="5s"), None

@@ -96,7 +96,7 @@ def test_local_pool_and_dask_give_identical_stores(tmp_path):
     ranges = [Range("crank", 0.3, 0.9, 3), Range("ground", 0.6, 1.0, 2)]
     local = sweep(FOUR_BAR, ranges, out=tmp_path / "local", workers=2, progress=False)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address="127.0.0.1:0") as cluster:
         dask = sweep(FOUR_BAR, ranges, out=tmp_path / "dask", scheduler=cluster.scheduler_address,
                      progress=False)
     assert local.records == dask.records
@@ -274,7 +274,7 @@ def test_tls_scheduler_with_certificates_from_dask_config(tmp_path):
     exe = Path(sys.executable).with_name("closedchain")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   protocol="tls://", host="127.0.0.1", security=sec,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address="127.0.0.1:0") as cluster:
         assert cluster.scheduler_address.startswith("tls://127.0.0.1:")
         p = subprocess.run([str(exe), "sweep", str(FOUR_BAR), "--param", "crank=0.3:0.5:2",
                             "--out", str(tmp_path / "o"), "--scheduler",
@@ -384,3 +384,27 @@ def test_killed_sweep_on_its_own_local_dask_cluster_leaves_nothing_behind(tmp_pa
         for line in _live_processes(p.pid, str(out)):  # never leave a stray to the next test
             os.kill(int(line.split()[0]), signal.SIGKILL)
     assert 2 <= _count(out / "sweep.sqlite") < 40  # interrupted mid-way, finished designs kept
+
+
+def test_local_cluster_sweep_does_not_want_dasks_default_port(tmp_path):
+    """``--scheduler local-cluster`` serves its HTTP endpoint on a free loopback port: with
+    Dask's default port 8787 taken (another cluster on the machine), no warning."""
+    pytest.importorskip("dask.distributed")
+    held = socket.socket()
+    try:
+        held.bind(("127.0.0.1", 8787))
+        held.listen()
+    except OSError:
+        held.close()
+        pytest.skip("port 8787 is not free to hold")
+    try:
+        exe = Path(sys.executable).with_name("closedchain")
+        p = subprocess.run([str(exe), "sweep", str(FOUR_BAR), "--param", "crank=0.3:0.5:2",
+                            "--out", str(tmp_path / "o"), "--scheduler", "local-cluster",
+                            "--workers", "1", "--quiet"],
+                           capture_output=True, text=True, timeout=300)
+    finally:
+        held.close()
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "8787" not in p.stderr and "Warning" not in p.stderr, p.stderr
+    assert [r["status"] for r in read_results(tmp_path / "o")] == ["ok", "ok"]
