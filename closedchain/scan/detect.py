@@ -152,9 +152,11 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
     ``(type, refined configuration)``, by type in :data:`~closedchain.classify.TYPES`
     order, then smallest σ first, each new to 1e-6 among its type's.
 
-    Each type's detections are refined in one batched Newton (:func:`refine_batch`); a
-    detection whose sample lies within ``radius`` of the sample of one refined before it
-    is the same crossing seen from a neighbouring sample and is passed over.
+    A detection whose sample lies within ``radius`` of the sample of one refined before it
+    is the same crossing seen from a neighbouring sample and is passed over. Only the
+    detections that rule leaves are refined (in one batched Newton, :func:`refine_batch`:
+    about a third of them on a 3-RPR slice); where one fails, the next round refines
+    those it no longer passes over.
     """
     out: list[tuple[str, np.ndarray]] = []
     for kind in TYPES:  # the types are independent: their seeds and results apart
@@ -162,23 +164,40 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
         if not order:
             continue
         rows = [i for _, i in order]
-        refined = refine_batch(mech, generic, kind, Q[rows], P, holds)
         near = _pairwise(mech, Q[rows]) < radius  # samples of one crossing
-        got = [k for k, qr in enumerate(refined) if qr is not None]
-        same = np.zeros((len(rows), len(rows)), dtype=bool)  # refined onto one point
-        if got:
-            same[np.ix_(got, got)] = _pairwise(mech, np.array([refined[k] for k in got])
-                                               ) < 1e-6
-        blocked = np.zeros(len(rows), dtype=bool)  # near a seed taken already
-        repeated = np.zeros(len(rows), dtype=bool)  # refined onto a point found already
-        for k, qr in enumerate(refined):
-            if blocked[k] or qr is None:
-                continue
-            blocked |= near[k]
-            if not repeated[k]:
-                repeated |= same[k]
+        refined: list[np.ndarray | None] = [None] * len(rows)
+        tried = np.zeros(len(rows), dtype=bool)
+        while True:
+            taken = _taken(near, refined, tried)
+            todo = [k for k in taken if not tried[k]]
+            if not todo:
+                break
+            for k, qr in zip(todo, refine_batch(mech, generic, kind, Q[[rows[k] for k in todo]],
+                                                P, holds), strict=True):
+                refined[k], tried[k] = qr, True
+        qs = [refined[k] for k in taken]
+        # refined onto one point: the first of them stands for it
+        same = _pairwise(mech, np.array(qs)) < 1e-6 if qs else np.zeros((0, 0), dtype=bool)
+        repeated = np.zeros(len(taken), dtype=bool)
+        for i, qr in enumerate(qs):
+            if not repeated[i]:
+                repeated |= same[i]
+                assert qr is not None
                 out.append((kind, qr))
     return out
+
+
+def _taken(near: np.ndarray, refined: list[np.ndarray | None], tried: np.ndarray) -> list[int]:
+    """The detections (in order) that no earlier one taken lies near, counting one not yet
+    refined as taken and one whose refinement failed as not."""
+    blocked = np.zeros(len(refined), dtype=bool)  # near a seed taken already
+    taken = []
+    for k in range(len(refined)):
+        if blocked[k] or (tried[k] and refined[k] is None):
+            continue
+        blocked |= near[k]
+        taken.append(k)
+    return taken
 
 
 def _pairwise(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
