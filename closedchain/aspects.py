@@ -286,26 +286,32 @@ def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.n
     col = mech.joint_names.index(name)
     x = mech.coordinates(Q)[:, col] if mech.scalar_joints else \
         np.array([mech.q_to_values(q)[name] for q in Q])
-    ids = np.unique(curve)
-    first = {int(c): float(x[np.nonzero(curve == c)[0][0]]) for c in ids}
-    values = np.unique(np.round(list(first.values()), 9))
+    ids, first_at = np.unique(curve, return_index=True)
+    first = x[first_at]  # each curve's slice joint value, at its first sample
+    values = np.unique(np.round(first, 9))
     if len(values) < 2:
         return np.zeros((0, 2), dtype=int)
     spacing = float(np.median(np.diff(values)))
-    slot = {c: int(np.argmin(np.abs(values - v))) for c, v in first.items()}
-    members = [np.nonzero(np.isin(curve, [c for c, s in slot.items() if s == k]))[0]
-               for k in range(len(values))]
+    slot_of = np.argmin(np.abs(values[None, :] - first[:, None]), axis=1)  # per curve
+    slot = slot_of[np.searchsorted(ids, curve)]  # per sample
+    members = [np.flatnonzero(slot == k) for k in range(len(values))]
     pairs = [(k, k + 1) for k in range(len(values) - 1)]
     if j.is_angle and not j.limited and \
             abs(2 * math.pi - (values[-1] - values[0]) - spacing) < 0.5 * spacing:
         pairs.append((len(values) - 1, 0))  # the grid wraps round
     r = 2.5 * max(spacing * float(mech.v_scale[j.idx_v]), result.cover.step)
-    out = [np.zeros((0, 2), dtype=int)]
     E = _embedding(mech, Q)
-    for a, b in pairs:
-        out += [_nearest(mech, Q, members[a], members[b], r, E),
-                _nearest(mech, Q, members[b], members[a], r, E)]
-    return np.vstack(out)
+    blocks = [bl for a, b in pairs for bl in ((members[a], members[b]),
+                                              (members[b], members[a]))]
+    if E is None:
+        return np.vstack([np.zeros((0, 2), dtype=int),
+                          *[_nearest(mech, Q, A, B, r, E) for A, B in blocks]])
+    # each sample's nearest by chord in the neighbouring slice, kept by the true distance
+    # (one distance call for all of them)
+    e = np.vstack([np.zeros((0, 2), dtype=int),
+                   *[np.column_stack([A, B[_nearest_chord(E[A], E[B])[0]]])
+                     for A, B in blocks if len(A) and len(B)]])
+    return e[edge_lengths(mech, Q, e) < r]
 
 
 def _order_key(mech: Mechanism, Q: np.ndarray, labels: np.ndarray
