@@ -135,12 +135,17 @@ MUTANTS: list[Mutant] = [
       "    return (np.abs(ct) > 0.9) & (chord_ok | (dn < 0.25 * h))",
       "tracers on a sharply turning curve never meet (tangents within 25° only)"),
     M("cont-no-overlap-trim", "closedchain/continuation.py",
-      "        while len(fp) > 1 and ahead(bp[-1], fp[-1], ft[-1]):\n"
-      "            fp.pop(), ft.pop()\n"
-      "        while len(bp) > 1 and ahead(fp[-1], bp[-1], bt[-1]):\n"
-      "            bp.pop(), bt.pop()\n",
-      "        pass\n",
+      "        a, b = trim[(k, j)]\n",
+      "        a, b = 0, 0\n",
       "the overlap of two tracers that crossed is kept (the curve steps back)"),
+    M("cover-aligned-runs-on", "closedchain/scan/cover.py",
+      "U[i], done[i] = U[i] @ U[i - d], done[i - d]",
+      "U[i], done[i] = U[i] @ U[i - d], done[i]",
+      "a curve's aligned frames run on from the previous curve's in the stack"),
+    M("refine-failed-still-blocks", "closedchain/scan/detect.py",
+      "if blocked[k] or (tried[k] and refined[k] is None):",
+      "if blocked[k]:",
+      "a detection whose refinement failed still hides the detections near it"),
     M("cont-newton-tol", "closedchain/continuation.py",
       "tol: float = 1e-12, sample_tangents: bool = True) -> list[Linked]:",
       "tol: float = 1e-6, sample_tangents: bool = True) -> list[Linked]:",
