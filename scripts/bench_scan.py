@@ -30,6 +30,12 @@ back, 3 pairs), slice 0.77-0.87 s (0.93x, 6 pairs), in an hour whose machine spe
 by up to 2x. The stack's remaining ~0.4 s a slice outside the merged calls is per-row work
 (frames, detection, refinement, aspects), which merging does not shrink.
 
+Session 10 (2026-12-21): position-only loop frames skip rotations and angular Jacobian rows,
+only the detections the refinement keeps are refined, the tracer's met heads are trimmed in
+batches, the aspects' slice edges measured in one call; results bit-identical. The stack's
+whole process against the session's starting code, back to back (farm-bench, 5 pairs, CPU):
+0.93x (0.86-0.98), 17.1 s against 18.3 s median in a slow hour.
+
 What changed in session 8 (profile above): a second-order predictor (the tangent bent by its
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
 on additive systems instead of differencing each iterate, a curve stepping onto a joint
