@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -39,3 +40,11 @@ def default_sigint() -> None:
     it (a process started in the background or under ``nohup`` may ignore it, and an ignored
     signal stays ignored across exec: Python would then not raise KeyboardInterrupt)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def kill_all(p: subprocess.Popen, needle: str) -> None:
+    """Kill ``p`` (started in a session of its own) and every live process of its session or
+    naming ``needle``: never leave a stray to the next test."""
+    p.kill()
+    for line in live_processes(p.pid, needle):
+        os.kill(int(line.split()[0]), signal.SIGKILL)

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from conftest import MODELS
 from geometry import segments_distance
-from processes import default_sigint, left_behind, live_processes
+from processes import default_sigint, kill_all, left_behind, live_processes
 from scipy.optimize import brentq, minimize
 
 import closedchain as cc
@@ -255,9 +255,7 @@ def test_interrupted_stack_stops_at_once_and_writes_nothing(tmp_path, workers, g
         waited = time.time() - t0
         assert left_behind(p.pid, str(out)) == []
     finally:
-        p.kill()
-        for line in live_processes(p.pid, str(out)):  # never leave a stray to the next test
-            os.kill(int(line.split()[0]), signal.SIGKILL)
+        kill_all(p, str(out))
     err = log.read_text()
     assert code == 130 and "no scan.json was written" in err, (code, err)
     assert err.count("Traceback") == 0, err

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 from conftest import MODELS
 from processes import default_sigint as _default_sigint
+from processes import kill_all
 from processes import left_behind as _left_behind
 from processes import live_processes as _live_processes
 
@@ -146,9 +147,7 @@ def test_killed_sweep_leaves_nothing_behind_and_resumes_to_the_same_store(
         code = p.wait(timeout=60)
         assert _left_behind(p.pid, str(out)) == []
     finally:
-        p.kill()
-        for line in _live_processes(p.pid, str(out)):  # never leave a stray to the next test
-            os.kill(int(line.split()[0]), signal.SIGKILL)
+        kill_all(p, str(out))
     err = log.read_text()
     stored = _count(out / "sweep.sqlite")
     assert 4 <= stored < 20, stored  # interrupted mid-way, finished designs kept
@@ -380,9 +379,7 @@ def test_killed_sweep_on_its_own_local_dask_cluster_leaves_nothing_behind(tmp_pa
         p.wait(timeout=60)
         assert _left_behind(p.pid, str(out), within=30.0) == []
     finally:
-        p.kill()
-        for line in _live_processes(p.pid, str(out)):  # never leave a stray to the next test
-            os.kill(int(line.split()[0]), signal.SIGKILL)
+        kill_all(p, str(out))
     assert 2 <= _count(out / "sweep.sqlite") < 40  # interrupted mid-way, finished designs kept
 
 
