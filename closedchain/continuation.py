@@ -77,6 +77,9 @@ class Curve:
     tangents: list[np.ndarray] = field(default_factory=list)
     closed: bool = False
     end: str = ""
+    #: The turning rate over the last step [rad per unit length] (0 before the second
+    #: sample): the angle between the last two tangents' joint parts over the step's length.
+    turning: float = field(default=0.0, repr=False)
     #: The samples' configurations as rows of one growing array (for :func:`_rejoined`,
     #: which compares each new sample with all earlier ones: built once, not every step).
     _configs: np.ndarray | None = field(default=None, repr=False)
@@ -519,6 +522,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         A, Zn, d = A[acc], Zn[acc], d[acc]
         Tn = tangent_batch(bs, Zn, T[A], Jn)
         travelled[A] += d
+        rate = _turning(bs.q_part_batch(T[A]), bs.q_part_batch(Tn), d)
         turn = Tn - T[A]
         # a sharp turn (a bifurcation passed, a tangent flipped) predicts nothing
         turn[_norms(turn) > 0.2] = 0.0
@@ -546,9 +550,11 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
                         stop[r] = True
         go = ~stop
         A, Zn, Tn = A[go], Zn[go], Tn[go]
-        for i, z, t in zip(A.tolist(), Zn, Tn, strict=True):
-            curves[i].points.append(z)
-            curves[i].tangents.append(t)
+        for i, z, t, w in zip(A.tolist(), Zn, Tn, rate[go].tolist(), strict=True):
+            c = curves[i]
+            c.points.append(z)
+            c.tangents.append(t)
+            c.turning = w
         if hist is not None and len(A):
             assert coords is not None
             hist.append(A, coords(bs.config_batch(Zn)), bs.q_part_batch(Tn))
@@ -635,23 +641,17 @@ def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: fl
     return turn_ok & (chord_ok | (dn < 0.25 * h))
 
 
-def _bends(bs: BatchSystem, curves: list[Curve], idx: np.ndarray) -> np.ndarray:
-    """Each tracer's turning rate over its last step [rad per unit length] (0 before its
-    second sample)."""
-    uniq, inv = np.unique(idx, return_inverse=True)
-    out = np.zeros(len(uniq))
-    two = [k for k in uniq.tolist() if len(curves[k].points) >= 2]
-    if not two:
-        return out[inv]
-    Z1 = np.array([curves[k].points[-1] for k in two])
-    Z0 = np.array([curves[k].points[-2] for k in two])
-    T1 = bs.q_part_batch(np.array([curves[k].tangents[-1] for k in two]))
-    T0 = bs.q_part_batch(np.array([curves[k].tangents[-2] for k in two]))
+def _turning(T0: np.ndarray, T1: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """The turning rate [rad per unit length] of steps of length ``step`` ``(K,)`` from
+    tangents ``T0`` to ``T1`` (joint parts, rows): the angle between them over the step."""
     c = np.einsum("ij,ij->i", T0, T1) / np.maximum(_norms(T0) * _norms(T1), 1e-300)
-    step = np.maximum(_norms(bs.q_part_batch(bs.diff_batch(Z0, Z1))), 1e-300)
-    pos = {k: i for i, k in enumerate(uniq.tolist())}
-    out[[pos[k] for k in two]] = np.arccos(np.clip(c, -1.0, 1.0)) / step
-    return out[inv]
+    return np.arccos(np.clip(c, -1.0, 1.0)) / np.maximum(step, 1e-300)
+
+
+def _bends(curves: list[Curve], idx: np.ndarray) -> np.ndarray:
+    """Each tracer's turning rate over its last step [rad per unit length] (0 before its
+    second sample), as :func:`trace_many` keeps it."""
+    return np.array([curves[k].turning for k in idx.tolist()], dtype=float)
 
 
 def _group_pairs(rows: np.ndarray, groups_rows: np.ndarray, cols: np.ndarray,
@@ -903,7 +903,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
             # on one curve, and approaching within 1.25 h or crossed (each behind the
             # other) in the last step
             d, ca, cc = _chord_cosines(bs, Z[pa], T[pa], Z[pc], T[pc])
-            bend = np.maximum(_bends(bs, curves, pa), _bends(bs, curves, pc))
+            bend = np.maximum(_bends(curves, pa), _bends(curves, pc))
             sel = _along(d, ca, cc, cos, h, bend) & (
                 (d < 0.25 * h) | ((ca > 0) & (cc < 0) & (d < 1.25 * h))
                 | ((ca < 0) & (cc > 0)))
@@ -931,7 +931,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
             if len(pa):
                 cos = np.einsum("ij,ij->i", Tq[pa], Tq0[ps]) / nT[pa]
                 d, ca, cs = _chord_cosines(bs, Z[pa], T[pa], Z0[ps], T0[ps])
-                sel = _along(d, ca, cs, cos, h, _bends(bs, curves, pa))
+                sel = _along(d, ca, cs, cos, h, _bends(curves, pa))
                 for i, s_, c in zip(pa[sel].tolist(), ps[sel].tolist(), cos[sel].tolist(),
                                     strict=True):
                     port = 2 * s_ + (1 if c > 0 else 0)  # moving along +t: from s's back
