@@ -852,3 +852,37 @@ def test_view_path_animation_plays_in_chromium(tmp_path, capsys):
         "playing:a.playing};"))
     assert got["actions"] > 0 and got["playing"] is True
     assert got["duration"] == pytest.approx((len(path) - 1) / 30, abs=1e-6)
+
+
+def test_a_port_taken_between_check_and_bind_starts_the_server_on_the_next(monkeypatch):
+    """Two processes can find the same port free at once (two viewers, parallel tests): the
+    one that loses the bind starts again on the next free ZeroMQ port -- and, for a web
+    port it chose itself (``any_port``), the next free web port -- instead of failing."""
+    from closedchain.viz import server as srv
+
+    taken = [socket.socket() for _ in range(2)]
+    try:
+        for s in taken:
+            s.bind(("127.0.0.1", 0))
+            s.listen()
+        zmq_taken, web_taken = (s.getsockname()[1] for s in taken)
+        real = srv.free_port
+        calls: list[int] = []
+
+        def racy(start: int, attempts: int = 200, host: str = srv.DEFAULT_HOST) -> int:
+            calls.append(start)  # the first answer is a port someone else took meanwhile
+            return zmq_taken if len(calls) == 1 else real(start, attempts, host)
+
+        monkeypatch.setattr(srv, "free_port", racy)
+        server = srv.start(web_taken, any_port=True)
+        try:
+            zmq_port = int(server.zmq_url.rsplit(":", 1)[1])
+            web_port = int(server.web_url.split(":")[2].split("/")[0])
+            assert zmq_port != zmq_taken and web_port != web_taken
+            with urllib.request.urlopen(server.web_url, timeout=10) as r:
+                assert r.status == 200
+        finally:
+            server.stop()
+    finally:
+        for s in taken:
+            s.close()

@@ -401,7 +401,7 @@ def show(mechanism: Mechanism, configurations: Sequence[np.ndarray] | np.ndarray
     if vis is None:  # not meshcat.Visualizer(): its own server listens on every interface
         import atexit
 
-        server = srv.start(srv.free_port(7000))
+        server = srv.start(srv.free_port(7000), any_port=True)
         atexit.register(server.stop)
         vis = connect(server.zmq_url)
         vis.window.server_proc = server.process  # where meshcat keeps its own server's
@@ -488,7 +488,7 @@ def export_html(mech: Mechanism, poses: Sequence[PoseScene], path: Path, *,
         surfaces: A stack's singular surfaces (:func:`closedchain.viz.loft.loft`), drawn
             beside the poses (see :func:`surface_placement`) and keyed in the legend.
     """
-    server = srv.start(srv.free_port(7500))
+    server = srv.start(srv.free_port(7500), any_port=True)
     try:
         vis = connect(server.zmq_url)
         render(vis, mech, poses, surfaces)

@@ -136,13 +136,43 @@ class Server:
                 self.process.wait()
 
 
-def start(port: int, host: str = DEFAULT_HOST) -> Server:
-    """Start the server on ``host:port`` (free, see :func:`port_free`); ZeroMQ on 127.0.0.1.
+#: Starts tried when a port found free is taken before the server binds it: another
+#: process chose it at the same moment (two viewers started together, parallel tests).
+START_ATTEMPTS = 5
+
+
+class _PortTaken(OSError):
+    """The server could not bind a port it was given (taken since it was found free)."""
+
+
+def start(port: int, host: str = DEFAULT_HOST, *, any_port: bool = False) -> Server:
+    """Start the server on ``host:port`` (free, see :func:`port_free`); ZeroMQ on 127.0.0.1,
+    at a free port chosen here.
+
+    A port can be taken between the check that it is free and the server binding it; the
+    server is then started again on the next free ZeroMQ port (and, with ``any_port`` -- a
+    web port chosen by the caller for itself, not the user's ``--port`` -- the next free web
+    port), up to :data:`START_ATTEMPTS` times.
 
     Raises:
         OSError: The server did not start (with the end of its error output).
     """
-    zmq_port = free_port(6000 + (port % 1000))
+    zmq_from = 6000 + (port % 1000)
+    for attempt in range(START_ATTEMPTS):
+        zmq_port = free_port(zmq_from)
+        try:
+            return _start(port, zmq_port, host)
+        except _PortTaken as exc:
+            if attempt == START_ATTEMPTS - 1:
+                raise OSError(str(exc)) from None
+            zmq_from = zmq_port + 1
+            if any_port:
+                port = free_port(port + 1, host=host)
+    raise AssertionError("unreachable")
+
+
+def _start(port: int, zmq_port: int, host: str) -> Server:
+    """One start of the server process on those ports."""
     args = [sys.executable, "-u", "-m", "closedchain.viz.server", "--port", str(port),
             "--zmq-port", str(zmq_port), "--host", host, "--parent", str(os.getpid())]
     # stderr goes to a file, not a pipe nobody reads while the server runs (meshcat logs a
@@ -157,7 +187,8 @@ def start(port: int, host: str = DEFAULT_HOST) -> Server:
         if not line and proc.poll() is not None:
             errors.seek(0)
             err = errors.read().decode(errors="replace")
-            raise OSError(f"the meshcat server did not start: {err.strip()[-400:]}")
+            kind = _PortTaken if "Address already in use" in err else OSError
+            raise kind(f"the meshcat server did not start: {err.strip()[-400:]}")
         if "=" in line:
             k, v = line.split("=", 1)
             urls[k] = v
