@@ -3,9 +3,9 @@
 A SIGKILLed parent runs no clean-up, and a pool worker blocked on its task queue would then
 live on, reparented to init. Each worker therefore asks the kernel for a parent-death
 signal (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid from a thread
-(every other system, and a parent that died before the worker asked). Pass
-``initializer=worker_init, initargs=(os.getpid(),)`` to a ``ProcessPoolExecutor``, and
-:func:`stop_pool` on an interrupt.
+(every other system, and a parent that died before the worker asked). :class:`LocalPool`
+is a ``ProcessPoolExecutor`` whose workers run :func:`worker_init`, and which an interrupt
+stops at once.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import Executor
+from concurrent.futures import ProcessPoolExecutor
 
 #: ``prctl`` option: deliver a signal to this process when its parent thread dies (Linux).
 PR_SET_PDEATHSIG = 1
@@ -82,11 +82,27 @@ def worker_init(parent: int) -> None:
                      name="closedchain-parent-watch").start()
 
 
-def stop_pool(pool: Executor) -> None:
-    """Stop a local pool at once (on Ctrl-C): cancel its queued tasks and kill its worker
-    processes, whose running tasks would otherwise be waited for (a stack's share of
-    slices is most of the job). ``kill -INT`` reaches the parent only; a terminal's Ctrl-C
-    reaches the workers too, and they die of it anyway."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    for child in multiprocessing.active_children():
-        child.kill()
+class LocalPool(ProcessPoolExecutor):
+    """A process pool whose workers die with this process (:func:`worker_init`) and which
+    :meth:`stop` stops at once.
+
+    Args:
+        workers: Worker processes.
+    """
+
+    def __init__(self, workers: int) -> None:
+        #: this process's children from before the pool: never the pool's to kill
+        self._before = set(multiprocessing.active_children())
+        super().__init__(max_workers=workers, initializer=worker_init,
+                         initargs=(os.getpid(),))
+
+    def stop(self) -> None:
+        """Stop at once (on Ctrl-C): cancel the queued tasks and kill the worker processes,
+        whose running tasks would otherwise be waited for (a stack's share of slices is
+        most of the job). ``kill -INT`` reaches this process only; a terminal's Ctrl-C
+        reaches the workers too, and they die of it anyway. Children this process had
+        before the pool (a caller's own) are left alone."""
+        self.shutdown(wait=False, cancel_futures=True)
+        for child in multiprocessing.active_children():
+            if child not in self._before:
+                child.kill()

@@ -32,7 +32,7 @@ import sqlite3
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +42,7 @@ import numpy as np
 
 from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
 from .metrics import versions as metric_versions
-from .processes import stop_pool, worker_init
+from .processes import LocalPool
 from .progress import progress_bar
 from .spec import MechanismSpec, load_spec
 
@@ -343,8 +343,7 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
     attempts: dict[int, int] = {}
     queue = batches(todo, workers)
     while queue:
-        with ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
-                                 initargs=(os.getpid(),)) as pool:
+        with LocalPool(workers) as pool:
             in_flight: dict[Any, list[tuple[int, dict[str, float]]]] = {}
 
             broken = False
@@ -366,7 +365,7 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
                     if not broken:
                         _fill(pool, queue, in_flight, attempts, workers, args)
             except KeyboardInterrupt:  # the running batches are not waited for
-                stop_pool(pool)
+                pool.stop()
                 raise
             if broken:
                 retry = []

@@ -405,3 +405,43 @@ def test_local_cluster_sweep_does_not_want_dasks_default_port(tmp_path):
     assert p.returncode == 0, p.stderr[-2000:]
     assert "8787" not in p.stderr and "Warning" not in p.stderr, p.stderr
     assert [r["status"] for r in read_results(tmp_path / "o")] == ["ok", "ok"]
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
+def test_a_stopped_local_pool_kills_its_workers_and_no_other_child():
+    """LocalPool.stop (Ctrl-C in a sweep or a stack) kills the pool's worker processes at
+    once, running tasks and all, and leaves alone a child the caller had started itself
+    (the Python API runs in the caller's process)."""
+    import multiprocessing
+
+    from closedchain.processes import LocalPool
+
+    mine = multiprocessing.Process(target=time.sleep, args=(60,))
+    mine.start()
+    try:
+        with LocalPool(2) as pool:
+            running = [pool.submit(time.sleep, 60) for _ in range(2)]
+            deadline = time.time() + 30
+            while len(multiprocessing.active_children()) < 3 and time.time() < deadline:
+                time.sleep(0.05)
+            workers = [c.pid for c in multiprocessing.active_children() if c is not mine]
+            assert len(workers) == 2 and len(running) == 2
+            t0 = time.time()
+            pool.stop()
+        assert time.time() - t0 < 10  # the 60 s tasks were not waited for
+        while any(_running(pid) for pid in workers) and time.time() < t0 + 10:
+            time.sleep(0.05)
+        assert not any(_running(pid) for pid in workers)
+        assert mine.is_alive()
+    finally:
+        mine.kill()
+        mine.join()
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie (read from /proc)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2] != "Z"

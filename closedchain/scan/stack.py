@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,7 +25,7 @@ import numpy as np
 
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
-from ..processes import stop_pool, worker_init
+from ..processes import LocalPool
 from .results import ScanResult
 
 
@@ -176,13 +175,12 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         out = _scan_many(spec, jobs, options, on_call)
     else:  # each worker advances its share of the slices in lock-step
         shares = [jobs[w::workers] for w in range(workers)]
-        with ProcessPoolExecutor(max_workers=workers, initializer=worker_init,
-                                 initargs=(os.getpid(),)) as pool:
+        with LocalPool(workers) as pool:
             try:
                 parts = list(pool.map(_scan_many, [spec] * workers, shares,
                                       [options] * workers))
             except KeyboardInterrupt:
-                stop_pool(pool)
+                pool.stop()
                 raise
         out = [parts[i % workers][i // workers] for i in range(len(jobs))]
     return SliceStack(axis, tuple(ScanResult.from_json(o, mech) if isinstance(o, dict) else o
