@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark ``scan``: seconds and configurations evaluated per second, one core.
 
-    python scripts/bench_scan.py [--repeat N]
+    python scripts/bench_scan.py [--repeat N] [--only mobility-2|slices|stack]
 
 For scale (issue #3): CuikSuite reports 2.5 s for a four-bar's position analysis and 325 s for
 the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: four-bar
@@ -32,9 +32,9 @@ by up to 2x. The stack's remaining ~0.4 s a slice outside the merged calls is pe
 
 Session 10 (2026-12-21): position-only loop frames skip rotations and angular Jacobian rows,
 only the detections the refinement keeps are refined, the tracer's met heads are trimmed in
-batches, the aspects' slice edges measured in one call; results bit-identical. The stack's
-whole process against the session's starting code, back to back (farm-bench, 5 pairs, CPU):
-0.93x (0.86-0.98), 17.1 s against 18.3 s median in a slow hour.
+batches, the aspects' slice edges measured in one call; results bit-identical.
+``--only stack`` against the session's starting code, whole processes back to back
+(farm-bench, 5 pairs, CPU): 0.89x (0.87-1.05), 17.2 s against 18.7 s median in a slow hour.
 
 What changed in session 8 (profile above): a second-order predictor (the tangent bent by its
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
@@ -132,6 +132,11 @@ def bench_slices(repeat: int) -> None:
     dt, r = best_of(repeat, lambda: scan(mech, hold=hold, resolution=16))
     print(f"  at --resolution 16: {dt:.2f} s, {len(r.cover.q)} cover samples "
           "(what a slice costs beyond its samples: lock-steps and fixed work)")
+    bench_stack(mech, spec)
+
+
+def bench_stack(mech: cc.Mechanism, spec: Path) -> None:
+    """The 3-RPR's 21-slice yaw stack on one worker, with its merged calls by kernel."""
     axis = SliceAxis("yaw", -1.0, 1.0, 21)
     calls: list[tuple[str, int, float]] = []
     dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1,
@@ -160,10 +165,15 @@ def equal_links_five_bar(tmp: Path) -> Path:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per model (best is reported)")
-    ap.add_argument("--only", choices=["mobility-2", "slices"], help="one part of the bench")
+    ap.add_argument("--only", choices=["mobility-2", "slices", "stack"],
+                    help="one part of the bench (stack: the 21-slice stack alone)")
     args = ap.parse_args()
     if args.only == "slices":
         bench_slices(args.repeat)
+        return 0
+    if args.only == "stack":
+        spec = ROOT / "models/three_rpr/three_rpr.toml"
+        bench_stack(cc.load(spec), spec)
         return 0
     with tempfile.TemporaryDirectory() as tmp:
         specs = [ROOT / "models/four_bar/crank_rocker.toml",
