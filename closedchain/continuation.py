@@ -1030,8 +1030,8 @@ def _overlaps(bs: BatchSystem, curves: list[Curve], link: np.ndarray
     other in their last step. All pairs' tests in one batch a trimmed sample."""
     ks = np.flatnonzero(link >= 0)
     js = link[ks]
-    out_a = np.zeros(len(ks), dtype=int)
-    out_b = np.zeros(len(ks), dtype=int)
+    if not len(ks):
+        return {}
 
     def ahead(z0: np.ndarray, z1: np.ndarray, t1: np.ndarray) -> np.ndarray:
         d = bs.q_part_batch(bs.diff_batch(z0, z1))
@@ -1055,10 +1055,9 @@ def _overlaps(bs: BatchSystem, curves: list[Curve], link: np.ndarray
             live[idx[go]] = np.array(at, dtype=int)[go] - 1 > 0
         return n
 
-    if len(ks):
-        out_a = count(ks, [curves[int(j)].points[-1] for j in js.tolist()])
-        out_b = count(js, [curves[int(k)].points[len(curves[int(k)].points) - 1 - int(a)]
-                               for k, a in zip(ks.tolist(), out_a.tolist(), strict=True)])
+    out_a = count(ks, [curves[int(j)].points[-1] for j in js.tolist()])
+    out_b = count(js, [curves[int(k)].points[len(curves[int(k)].points) - 1 - int(a)]
+                       for k, a in zip(ks.tolist(), out_a.tolist(), strict=True)])
     return {(int(k), int(j)): (int(a), int(b)) for k, j, a, b in
             zip(ks.tolist(), js.tolist(), out_a.tolist(), out_b.tolist(), strict=True)}
 
