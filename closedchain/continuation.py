@@ -12,6 +12,7 @@ nondimensional joint-space part of z.
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
@@ -197,11 +198,34 @@ def newton_batch(system: BatchSystem, Z: np.ndarray, *,
     keeps it while the residual falls at least fourfold per step (chord method), refreshing
     it where convergence is slower.
 
+    Inside a lock-step run (:mod:`closedchain.lockstep`) a plain call (no ``extra``, no
+    ``J0``) on a system with a merge key runs with the other jobs' calls of that key as one
+    batch (:func:`_merged_newton_batch`): each row's iterates are its own either way.
+
     Returns:
         (Z, residual norms ``(K,)``, converged ``(K,)`` bool)
     """
+    if extra is None and J0 is None and len(Z) and lockstep.current() is not None:
+        key = _merge_key(system, None)
+        if key is not None:
+            out: tuple[np.ndarray, np.ndarray, np.ndarray] = lockstep.submit(
+                _merged_newton_batch, ("newton_batch", key, tol, max_iter),
+                (system, Z, tol, max_iter))
+            return out
     Z, nrm, ok, _ = _newton_batch(system, Z, extra=extra, tol=tol, max_iter=max_iter, J0=J0)
     return Z, nrm, ok
+
+
+def _merged_newton_batch(calls: list[tuple[Any, ...]]
+                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`newton_batch` of several calls of one merge key as one: their rows tagged
+    (:class:`TaggedSystem`); each call's rows back, untagged."""
+    _, _, tol, max_iter = calls[0]
+    Zs = [np.asarray(c[1], dtype=float) for c in calls]
+    Z, nrm, ok, _ = _newton_batch(TaggedSystem([c[0] for c in calls]), TaggedSystem.tagged(Zs),
+                                  tol=tol, max_iter=max_iter)
+    b = np.cumsum([0, *(len(z) for z in Zs)])
+    return [(Z[i:j, :-1], nrm[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
 def _newton_batch(system: BatchSystem, Z: np.ndarray, *,

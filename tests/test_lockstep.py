@@ -11,7 +11,8 @@ from conftest import MODELS
 
 import closedchain as cc
 from closedchain import lockstep
-from closedchain.continuation import LoopSystem, TaggedSystem
+from closedchain.assembly import assemble_nominal
+from closedchain.continuation import LoopSystem, TaggedSystem, newton_batch
 from closedchain.holds import HoldEquations, parse_holds
 from closedchain.scan.stack import _scan_many, _scan_one
 
@@ -109,6 +110,28 @@ def test_tagged_rows_are_solved_with_their_own_slices_values():
     Zn = ts.retract_batch(Z, dz)
     np.testing.assert_array_equal(Zn[:, -1], Z[:, -1])  # tags do not move
     np.testing.assert_allclose(ts.diff_batch(Z, Zn), dz, atol=1e-12)
+
+
+def test_newton_calls_of_several_slices_run_as_one_and_each_row_is_its_own():
+    """Newton on three yaw slices' systems, each called in its own job: one merged call,
+    and every row lands where its slice's call alone puts it."""
+    mech = cc.load(SPEC)
+    systems = [LoopSystem(mech, extra=HoldEquations(mech, parse_holds([f"yaw={y}"], mech)))
+               for y in (0.1, 0.2, 0.3)]
+    q0 = assemble_nominal(mech).q
+    rng = np.random.default_rng(2)
+    Zs = [q0 + 0.02 * rng.normal(size=(k + 2, mech.nq)) for k in range(len(systems))]
+    calls: list[tuple[str, int, float]] = []
+    together = lockstep.run([lambda s=s, Z=Z: newton_batch(s, Z, tol=1e-12, max_iter=30)
+                             for s, Z in zip(systems, Zs, strict=True)],
+                            on_call=lambda *c: calls.append(c))
+    assert [(k, n) for k, n, _ in calls] == [("_merged_newton_batch", 3)]
+    for s, Z, (Zm, _, okm) in zip(systems, Zs, together, strict=True):
+        Za, _, oka = newton_batch(s, Z, tol=1e-12, max_iter=30)
+        assert okm.all() and oka.all()
+        assert Zm.shape == Z.shape
+        np.testing.assert_allclose(Zm, Za, atol=1e-10)
+        assert np.abs(s.residual_batch(Zm)).max() < 1e-11
 
 
 def test_slices_advanced_in_lockstep_are_the_slices_scanned_alone():
