@@ -98,11 +98,16 @@ def relative_sigma(s: np.ndarray, k: int, scale: np.ndarray | float | None = Non
 def top_singular_value(M: np.ndarray) -> np.ndarray:
     """σ₁ of each matrix in a batch ``(N, p, n)``; zeros when ``p == 0``.
 
-    The scale of the end-effector test: σ₁(J_e) of the open tree's Jacobian.
+    The scale of the end-effector test: σ₁(J_e) of the open tree's Jacobian. σ₁² is the
+    largest eigenvalue of the smaller Gram matrix (M Mᵀ or MᵀM), which a symmetric
+    eigensolver gets to full relative precision (only small eigenvalues lose it): σ₁
+    agrees with the SVD's to ≈ 1e-15 and costs a third of it.
     """
     if M.shape[1] == 0:
         return np.zeros(M.shape[0])
-    return np.linalg.svd(M, compute_uv=False)[:, 0]
+    Mt = np.swapaxes(M, 1, 2)
+    G = M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(G)[:, -1], 0.0))
 
 
 def manipulability(A: np.ndarray, B: np.ndarray, re: int) -> tuple[np.ndarray, np.ndarray]:
@@ -132,11 +137,20 @@ def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: 
                           sigma_a: np.ndarray | None = None) -> np.ndarray:
     """The volume of :func:`manipulability` per sample; NaN where G is not invertible
     (σ_min(A) ≤ ``invertible``: at or next to an actuator singularity). ``sigma_a``: the
-    singular values of ``A`` ``(N, min(n_a, m))`` if the caller has them."""
+    singular values of ``A`` ``(N, min(n_a, m))`` if the caller has them.
+
+    Where A and B are square and ``re`` is their size (as many actuators and outputs as
+    the mobility), the proper values' product is det(B G⁻¹ Bᵀ) = det(B)² / det(A)², so the
+    volume is |det B| / |det A|: two LU factorisations instead of a solve and an
+    eigensolver, and no round-off from forming G."""
     if sigma_a is None:
         sigma_a = np.linalg.svd(A, compute_uv=False)
     ok = sigma_a[:, -1] > invertible
     vol = np.full(len(A), np.nan)
     if ok.any():
-        vol[ok] = manipulability(A[ok], B[ok], re)[1]
+        m = A.shape[2]
+        if A.shape[1] == B.shape[1] == m == re:
+            vol[ok] = np.abs(np.linalg.det(B[ok]) / np.linalg.det(A[ok]))
+        else:
+            vol[ok] = manipulability(A[ok], B[ok], re)[1]
     return vol
