@@ -401,7 +401,7 @@ def _analyze(mech: Mechanism, Q: np.ndarray, g: GenericRanks, tol: float,
         raise NotAssembled(phys, closure_tol * mech.length_scale,
                            "use --assemble to project it onto the loops" if N == 1 else
                            f"configuration #{i} of the batch")
-    _, sH, vtH = np.linalg.svd(k.H, full_matrices=True)
+    sH, vtH = linalg.right_singular(k.H, g.constraint, tol)
     rankH = linalg.rank(sH, tol)
     rg, m = g.constraint, g.mobility
     na = len(mech.actuated_v)

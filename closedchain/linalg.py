@@ -50,6 +50,37 @@ def lsq_operator(A: np.ndarray) -> np.ndarray:
     return np.linalg.inv(M) @ At
 
 
+def right_singular(H: np.ndarray, rank: int, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """σ(H) ``(N, min(nr, nv))`` and an orthonormal ``vt`` ``(N, nv, nv)`` for a batch of
+    Jacobians ``H`` ``(N, nr, nv)`` of generic rank ``rank``: what a full SVD gives for
+    ranks and null spaces (:func:`null_space`), at half its cost or less.
+
+    Where the rows of H that are not zero throughout the batch number exactly ``rank`` (the
+    loops' equations independent, the planar ones' out-of-plane rows dropped), a
+    Householder QR of their transpose, Hᵀ = Q R, gives it: vt = Qᵀ (the first ``rank``
+    rows span H's row space, the others its null space, orthogonal to working precision
+    whatever H's conditioning) and σ(H) = σ(R), R ``rank`` × ``rank`` (both backward
+    stable, as the SVD is). A row where σ(R) shows a rank below ``rank`` by ``tol`` (a
+    configuration-space singularity: the null space is larger than Q's last columns) takes
+    the SVD's σ and vt. The null-space basis differs from the SVD's by a rotation within
+    the null space; everything computed from it (σ of S_a T and J_e T, |det|, their ranks)
+    does not depend on the basis. Elsewhere, the SVD throughout.
+    """
+    N, nr, nv = H.shape
+    keep = np.flatnonzero(np.any(H != 0.0, axis=(0, 2))) if N else np.zeros(0, dtype=int)
+    if not N or rank < 1 or rank >= nv or len(keep) != rank:
+        _, s, vt = np.linalg.svd(H, full_matrices=True)
+        return s, vt
+    Q, R = np.linalg.qr(np.swapaxes(H[:, keep], 1, 2), mode="complete")
+    s = np.zeros((N, min(nr, nv)))
+    s[:, :rank] = np.linalg.svd(R[:, :rank], compute_uv=False)
+    vt = np.swapaxes(Q, 1, 2)
+    low = np.flatnonzero(s[:, rank - 1] <= tol * s[:, 0])
+    if len(low):
+        _, s[low], vt[low] = np.linalg.svd(H[low], full_matrices=True)
+    return s, vt
+
+
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
     """Orthonormal basis (columns, shape ``(n, n - rank)``) of the null space of one ``H``
     given its rank."""

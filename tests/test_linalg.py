@@ -42,3 +42,40 @@ def test_manipulability_volume_is_nan_where_the_actuators_lose_rank():
     A = np.stack([np.eye(3), np.diag([1.0, 1.0, 0.0])])
     vol = linalg.manipulability_volume(A, np.stack([np.eye(3)] * 2), 3)
     assert vol[0] == pytest.approx(1.0) and np.isnan(vol[1])
+
+
+def _null_projector(vt: np.ndarray, rank: int) -> np.ndarray:
+    N = linalg.null_space(vt, rank)
+    return N @ np.swapaxes(N, 1, 2)
+
+
+def test_right_singular_gives_the_svds_values_and_null_spaces():
+    """Planar-like Jacobians: two rows zero throughout, four independent ones (the QR path),
+    against the full SVD; vt orthonormal, its last rows annihilated by H."""
+    rng = np.random.default_rng(5)
+    H = np.zeros((30, 6, 7))
+    H[:, [0, 1, 3, 4]] = rng.normal(size=(30, 4, 7)) * np.logspace(-2, 2, 30)[:, None, None]
+    s, vt = linalg.right_singular(H, 4, 1e-6)
+    _, s_ref, vt_ref = np.linalg.svd(H, full_matrices=True)
+    np.testing.assert_allclose(s / s_ref[:, :1], s_ref / s_ref[:, :1], atol=1e-13)
+    np.testing.assert_allclose(vt @ np.swapaxes(vt, 1, 2), np.broadcast_to(np.eye(7), vt.shape),
+                               atol=1e-14)
+    np.testing.assert_allclose(_null_projector(vt, 4), _null_projector(vt_ref, 4), atol=1e-12)
+    assert np.abs(H @ linalg.null_space(vt, 4)).max() < 1e-12 * np.abs(H).max()
+
+
+def test_right_singular_takes_the_svd_where_a_row_loses_rank_or_rows_depend():
+    rng = np.random.default_rng(6)
+    H = rng.normal(size=(5, 3, 5))
+    H[2, 1] = -2 * H[2, 0]  # rank 2 at this configuration: a larger null space
+    s, vt = linalg.right_singular(H, 3, 1e-6)
+    r = linalg.rank(s, 1e-6)
+    assert r.tolist() == [3, 3, 2, 3, 3]
+    T = linalg.null_space(vt[2:3], 2)
+    assert T.shape == (1, 5, 3) and np.abs(H[2] @ T[0]).max() < 1e-12
+    # rows that depend on each other everywhere (four rows of rank 3): the SVD throughout
+    D = np.concatenate([H[[0, 1, 3, 4]], H[[0, 1, 3, 4], :1] + H[[0, 1, 3, 4], 1:2]], axis=1)
+    s, vt = linalg.right_singular(D, 3, 1e-6)
+    _, s_ref, vt_ref = np.linalg.svd(D, full_matrices=True)
+    np.testing.assert_array_equal(s, s_ref)
+    np.testing.assert_array_equal(vt, vt_ref)

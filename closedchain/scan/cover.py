@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import linalg
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
-from ..classify import GenericRanks
+from ..classify import DEFAULT_TOL, GenericRanks
 from ..constraints import Kinematics, kinematics_batch
 from ..continuation import (
     Curve,
@@ -208,7 +208,8 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
     parts = [np.array(c.points) for _, c in curves]
     bounds = np.cumsum([0, *(len(p) for p in parts)])
     k = kinematics_batch(mech, np.concatenate(parts), scaled=True)
-    _, sH, vt = np.linalg.svd(k.H, full_matrices=True)  # one SVD: frames and σ(H)
+    # one decomposition: frames and σ(H)
+    sH, vt = linalg.right_singular(k.H, generic.constraint, DEFAULT_TOL)
     aligned = aligned_null_spaces(k.H, generic.constraint, bounds[:-1], vt=vt) \
         if sysm.extra is not None else None
     for n, ((group, curve), Q) in enumerate(zip(curves, parts, strict=True)):
