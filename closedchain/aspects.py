@@ -597,14 +597,20 @@ def _far_from(mech: Mechanism, Q: np.ndarray, avoid: np.ndarray, r: float) -> np
 
 def _nearest_chord(EA: np.ndarray, EB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each row of ``EA``, the index of the nearest row of ``EB`` and its squared
-    Euclidean distance (blocks of 256 rows: memory bounded)."""
+    Euclidean distance (blocks of 1024 rows: memory bounded).
+
+    The nearest is chosen on |a|² + |b|² − 2 a·b (one matrix product, ≈ 7× faster than
+    forming every difference), whose round-off (≈ 1e-16 |a|²) can only swap rows whose
+    distances tie to that; the distance returned is the chosen pair's, from its
+    difference."""
+    nb = np.einsum("ij,ij->i", EB, EB)
     idx, d2 = [], []
-    for s in range(0, len(EA), 256):
-        d = EA[s:s + 256, None, :] - EB[None, :, :]
-        dd = np.einsum("ijk,ijk->ij", d, d)
-        k = np.argmin(dd, axis=1)
+    for s in range(0, len(EA), 1024):
+        A = EA[s:s + 1024]
+        k = np.argmin(nb[None, :] - 2.0 * (A @ EB.T), axis=1)  # |a|² is the row's own
+        d = A - EB[k]
         idx.append(k)
-        d2.append(dd[np.arange(len(k)), k])
+        d2.append(np.einsum("ij,ij->i", d, d))
     return np.concatenate(idx), np.concatenate(d2)
 
 

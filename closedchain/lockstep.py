@@ -11,7 +11,9 @@ advanced together, once. :func:`run` does that without changing how a slice is s
   it finishes or calls a *mergeable kernel* -- so the jobs share a mechanism's Pinocchio
   workspace safely and nothing depends on the threads' timing.
 * A mergeable kernel (:func:`closedchain.continuation.trace_linked`, the Levenberg–Marquardt
-  of :func:`closedchain.assembly.assemble_batch`) called inside a job hands its arguments
+  of :func:`closedchain.assembly.assemble_batch`, a plain
+  :func:`closedchain.continuation.newton_batch` -- the refinement's and the singular
+  curves' starts) called inside a job hands its arguments
   to :func:`submit` and waits. When every job waits or has finished, the calls with the
   same key -- the same kernel and options, systems that differ only in the values they
   hold or in their mechanism's parameters (:class:`closedchain.continuation.TaggedSystem`)

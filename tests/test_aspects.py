@@ -262,6 +262,22 @@ def test_numpy_pairs_and_components_match_scipy():
         assert firsts == sorted(firsts)
 
 
+def test_nearest_chord_is_the_brute_force_nearest():
+    """The matrix-product nearest rows (points far from the origin, close to each other, and
+    more rows than one block) against every difference formed: the same nearest distance,
+    and the distance returned is the chosen pair's own."""
+    from closedchain import aspects
+
+    rng = np.random.default_rng(8)
+    EA = 30.0 + rng.random((2500, 6))
+    EB = 30.0 + rng.random((300, 6))
+    k, d2 = aspects._nearest_chord(EA, EB)
+    D = ((EA[:, None, :] - EB[None, :, :]) ** 2).sum(axis=2)
+    np.testing.assert_allclose(D[np.arange(len(EA)), k], D.min(axis=1), rtol=1e-9)
+    np.testing.assert_allclose(d2, D[np.arange(len(EA)), k], rtol=1e-12)
+    assert (k == D.argmin(axis=1)).mean() > 0.999
+
+
 def test_aspects_of_the_parallelogram_arm_lie_each_on_one_sheet():
     """The parallelogram arm's C-space is two sheets -- the parallelogram (j3 = j1) and the
     anti-parallelogram, each times the arm's circle -- crossing along the curves where all
