@@ -51,6 +51,13 @@ five-bar 31,700-33,700/s, Stewart 5,700-9,100/s and TALOS 3,850-6,000/s; TALOS a
 session's starting code, run back to back (3 x 4,000 configurations, 5 pairs): 0.86-1.44x
 as fast, median 1.39x. The table above is session 8's.
 
+Session 11 (2026-12-21): σ(H) and null(H) from a QR of H's independent rows
+(``linalg.right_singular``, 0.63-0.75x a full SVD's time on these models), σ₁(J_e) from
+its Gram matrix. In-process ``classify_batch`` rates, 5,000 configurations, 5 pairs
+alternating with session 10's code (a slow hour): five-bar 30,900-31,800/s (1.10x,
+1.04-1.12), Stewart 6,400-6,900/s (1.29x, 1.27-1.30), TALOS 3,300-3,700/s (1.14x,
+1.06-1.18).
+
 Profile of ``classify_batch`` (cProfile, the largest tottimes, N = 5000):
 
     five_bar:  numpy svd (4 calls) 44 ms, classify._records 35 ms, constraints._pass 18 ms,

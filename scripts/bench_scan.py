@@ -36,6 +36,19 @@ batches, the aspects' slice edges measured in one call; results bit-identical.
 ``--only stack`` against the session's starting code, whole processes back to back
 (farm-bench, 5 pairs, CPU): 0.89x (0.87-1.05), 17.2 s against 18.7 s median in a slow hour.
 
+Session 11 (2026-12-21): the slices' refinement Newton merged too (lockstep), σ(H) and
+null(H) from a QR of H's independent rows (linalg.right_singular), q_from_values, σ₁(J_e)
+and the aspects' nearest chords cheaper; summaries unchanged. ``--only stack`` against
+session 10's last commit (farm-bench, CPU, two calls of 5 pairs): 0.87x (0.85-0.91) and
+0.92x (0.83-0.94), 14.8-16.0 s against 16.8-18.5 s median. Split of one run (thread CPU
+time of the slices' own work, wall time of the merged calls; 15.0 s in all): merged
+tracing 4.9 s, merged assembly 1.2 s, merged Newton 0.9 s; per slice (all 21) tangent
+frames 2.1 s (kinematics 0.6, QR and σ 0.7, aligned bases 0.6), aspects 1.6 s, σ of
+S_a T and J_e T 0.8 s, singular curves' branches 0.8 s, free radius 0.5 s, seeds near the
+cover 0.4 s, detection 0.45 s. Tried and not kept: stacking the aspects' nearest-chord
+blocks (compute-bound: no faster), stopping a refinement row that stops improving (more
+refinements failed; the 0.25 s it saved not worth a missed detection).
+
 What changed in session 8 (profile above): a second-order predictor (the tangent bent by its
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
 on additive systems instead of differencing each iterate, a curve stepping onto a joint
