@@ -380,12 +380,29 @@ def test_tendon_and_polynomial_equalities_are_reported(tmp_path):
 
 
 def test_info_on_a_urdf_does_not_import_mujoco():
+    """Nor what only other commands need (pictures, the viewer, Dask, scipy), nor xml.sax
+    and urllib.request (≈ 35 ms of start-up, once pulled in by the MJCF reader's quoting)."""
     import subprocess
     import sys
 
+    heavy = ("mujoco", "matplotlib", "meshcat", "dask", "distributed", "scipy", "xml.sax",
+             "urllib.request")
     code = ("import sys; from closedchain.cli import main; "
             "assert main(['info', 'models/four_bar/crank_rocker.toml']) == 0; "
-            "assert 'mujoco' not in sys.modules, 'mujoco imported'")
+            f"bad = [m for m in {heavy!r} if m in sys.modules]; "
+            "assert not bad, f'imported: {bad}'")
     p = subprocess.run([sys.executable, "-c", code], cwd=MODELS.parent, capture_output=True,
                        text=True)
     assert p.returncode == 0, p.stderr
+
+
+@pytest.mark.parametrize("value", ["plain", "a&b<c>d", 'say "hi"', "it's", """both ' and \"""",
+                                   "tab\there\nnew\rline", "", "ünïcødé"])
+def test_quoteattr_is_the_standard_librarys(value):
+    """The generated URDF's attribute quoting, kept off xml.sax (start-up time), makes what
+    xml.sax.saxutils.quoteattr makes."""
+    from xml.sax.saxutils import quoteattr as reference
+
+    from closedchain.sources.mjcf import quoteattr
+
+    assert quoteattr(value) == reference(value)

@@ -34,12 +34,27 @@ from __future__ import annotations
 import math
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from ..exceptions import SpecError
 from . import Description, Reader, register, write_generated
+
+
+def quoteattr(value: str) -> str:
+    """``value`` as an XML attribute value with its quotes, as ``xml.sax.saxutils.quoteattr``
+    makes it (``&``, ``<``, ``>`` and whitespace escaped; single quotes where the value holds
+    a double one and no single one), without importing ``xml.sax``, which pulls in
+    ``urllib.request``: ≈ 35 ms of every command's start-up."""
+    for raw, ent in (("&", "&amp;"), ("<", "&lt;"), (">", "&gt;"), ("\n", "&#10;"),
+                     ("\r", "&#13;"), ("\t", "&#9;")):
+        value = value.replace(raw, ent)
+    if '"' not in value:
+        return f'"{value}"'
+    if "'" not in value:
+        return f"'{value}'"
+    return '"' + value.replace('"', "&quot;") + '"'
+
 
 #: Where a prismatic joint is unlimited: closedchain reads |limit| > 1e10 as no limit.
 _UNLIMITED = 1e12
