@@ -49,6 +49,22 @@ def test_five_bar_analytic_cases(five_bars, form, case):
         assert c.manipulability.volume == 0.0 or "actuator" in types
 
 
+@pytest.mark.parametrize("bend", [1e-9, -1e-9])
+def test_manipulability_volume_is_zero_where_the_tolerance_finds_an_end_effector_singularity(
+        five_bars, bend):
+    """The left leg 1e-9 rad short of stretched: singular by the tolerance, not exactly, so
+    the proper values' product is small but not zero, and the volume must still be 0."""
+    mech, g, to_q = five_bars["five_bar"]
+    a = 1.2
+    B = G.L1 * np.array([math.cos(a), math.sin(a)])
+    P = B + G.L2 * np.array([math.cos(a + bend), math.sin(a + bend)])
+    D = G.circle_intersections(G.E, G.L4, P, G.L3)[1]
+    c = cc.classify(mech, mech.q_from_values(to_q(B, P, D), "test"), g)
+    assert c.types == ("end_effector",)
+    assert c.sigma_min.end_effector is not None and 0 < c.sigma_min.end_effector < 1e-6
+    assert c.manipulability.volume == 0.0
+
+
 def test_five_bar_self_motion_rotates_the_inner_links(five_bars):
     """With the elbows coincident the inner links spin about the common elbow: in the
     point-cut form the relative joints j2 and j4 move at equal rates, j1 and j5 stay."""
