@@ -40,7 +40,10 @@ Session 11 (2026-12-21): the slices' refinement Newton merged too (lockstep), σ
 null(H) from a QR of H's independent rows (linalg.right_singular), q_from_values, σ₁(J_e)
 and the aspects' nearest chords cheaper; summaries unchanged. ``--only stack`` against
 session 10's last commit (farm-bench, CPU, two calls of 5 pairs): 0.87x (0.85-0.91) and
-0.92x (0.83-0.94), 14.8-16.0 s against 16.8-18.5 s median. Split of one run (thread CPU
+0.92x (0.83-0.94), 14.8-16.0 s against 16.8-18.5 s median; in a faster hour 0.81x
+(0.75-0.87, 4 pairs), the stack alone 11.2-13.3 s (10.9 s in one run of this script). With
+2 workers 7.1 s, 1.54x (issue #13 asks 1.8x: each worker merges half the slices and loads
+the model and generic ranks itself). Split of one run (thread CPU
 time of the slices' own work, wall time of the merged calls; 15.0 s in all): merged
 tracing 4.9 s, merged assembly 1.2 s, merged Newton 0.9 s; per slice (all 21) tangent
 frames 2.1 s (kinematics 0.6, QR and σ 0.7, aligned bases 0.6), aspects 1.6 s, σ of
@@ -161,6 +164,9 @@ def bench_stack(mech: cc.Mechanism, spec: Path) -> None:
         print(f"  merged {kernel.lstrip('_')}: {sum(t for _, t in mine):.1f} s in "
               f"{len(mine)} calls of {min(n for n, _ in mine)}-{max(n for n, _ in mine)} "
               "slices")
+    if (os.cpu_count() or 1) >= 2:  # issue #13: slice stacks scale out (target ≥ 1.8x)
+        dt2, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=2))
+        print(f"  2 workers: {dt2:.1f} s, {dt / dt2:.2f}x the 1-worker run")
 
 
 def equal_links_five_bar(tmp: Path) -> Path:
