@@ -165,10 +165,12 @@ def manipulability(A: np.ndarray, B: np.ndarray, re: int) -> tuple[np.ndarray, n
 
 
 def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: float = 1e-9,
-                          sigma_a: np.ndarray | None = None) -> np.ndarray:
+                          sigma_a: np.ndarray | None = None,
+                          dets: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The volume of :func:`manipulability` per sample; NaN where G is not invertible
     (σ_min(A) ≤ ``invertible``: at or next to an actuator singularity). ``sigma_a``: the
-    singular values of ``A`` ``(N, min(n_a, m))`` if the caller has them.
+    singular values of ``A`` ``(N, min(n_a, m))``, and ``dets``: det A and det B ``(N,)``
+    (square case), if the caller has them.
 
     Where A and B are square and ``re`` is their size (as many actuators and outputs as
     the mobility), the proper values' product is det(B G⁻¹ Bᵀ) = det(B)² / det(A)², so the
@@ -181,7 +183,8 @@ def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: 
     if ok.any():
         m = A.shape[2]
         if A.shape[1] == B.shape[1] == m == re:
-            vol[ok] = np.abs(np.linalg.det(B[ok]) / np.linalg.det(A[ok]))
+            da, db = dets if dets is not None else (np.linalg.det(A), np.linalg.det(B))
+            vol[ok] = np.abs(db[ok] / da[ok])
         else:
             vol[ok] = manipulability(A[ok], B[ok], re)[1]
     return vol

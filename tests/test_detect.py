@@ -34,3 +34,24 @@ def test_values_of_rows_is_q_to_values(spec):
             Q.append(q)
     Q = np.array(Q)
     assert values_of_rows(mech, Q) == tuple(mech.q_to_values(q) for q in Q)
+
+
+@pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml"])
+def test_cover_manipulability_is_the_classifiers_volume(spec):
+    """The scan's per-sample volume (|det B| / |det A| from the determinants it keeps)
+    against classify's (the proper values of J G⁻¹ Jᵀ, Park & Kim eq. 4), at regular
+    configurations."""
+    from closedchain.assembly import assemble
+    from closedchain.classify import classify_arrays
+    from closedchain.scan.detect import sigmas
+
+    mech = cc.load(MODELS / spec)
+    g = cc.generic_ranks(mech)
+    rng = np.random.default_rng(4)
+    Q = np.array([r.q for r in (assemble(mech, mech.random_configuration(rng))
+                                for _ in range(30)) if r.is_closed()])
+    a = classify_arrays(mech, Q, g)
+    regular = ~a.singular
+    assert regular.sum() >= 10
+    vol = sigmas(mech, g, Q, None)["manipulability"]
+    np.testing.assert_allclose(vol[regular], a.volume[regular], rtol=1e-8)

@@ -92,8 +92,10 @@ def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
         if B.shape[1] == B.shape[2] == re:
             out["end_effector_det"] = np.linalg.det(B)
         if len(mech.actuated_v) >= m:
+            square = "actuator_det" in out and "end_effector_det" in out
             out["manipulability"] = linalg.manipulability_volume(
-                T[:, mech.actuated_v, :], B, re, sigma_a=sA)
+                A, B, re, sigma_a=sA,
+                dets=(out["actuator_det"], out["end_effector_det"]) if square else None)
     return out, k.H
 
 
