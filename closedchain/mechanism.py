@@ -595,30 +595,29 @@ class Mechanism:
                 raise ConfigurationError(
                     where, f"unknown joint {name!r}; joints: {', '.join(self.joint_names)}")
             j = self._joint_by_name[name]
+            x: float | None = None
             if isinstance(val, (float, int)) and (j.nq == 1 or j.kind == "continuous"):
-                # a plain number for a one-coordinate joint (the common case, taken without
-                # the array conversions below: ≈ 10 µs a joint)
+                # a plain number for a one-coordinate joint (the common case): no array
+                # conversions (≈ 10 µs a joint)
                 x = float(val)
-                if not math.isfinite(x):
-                    raise ConfigurationError(
-                        where, f"joint {name!r}: value must be finite, got {val!r}")
-                if j.kind == "continuous":
-                    q[j.idx_q:j.idx_q + 2] = (math.cos(x), math.sin(x))
-                else:
-                    q[j.idx_q] = x
-                continue
-            arr = np.atleast_1d(np.asarray(val, dtype=object))
-            try:
-                arr = arr.astype(float)
-            except (TypeError, ValueError):
-                raise ConfigurationError(where, f"joint {name!r}: not a number: {val!r}") from None
-            if not np.all(np.isfinite(arr)):
+                finite = math.isfinite(x)
+            else:
+                arr = np.atleast_1d(np.asarray(val, dtype=object))
+                try:
+                    arr = arr.astype(float)
+                except (TypeError, ValueError):
+                    raise ConfigurationError(where,
+                                             f"joint {name!r}: not a number: {val!r}") from None
+                finite = bool(np.all(np.isfinite(arr)))
+            if not finite:
                 raise ConfigurationError(where,
                                          f"joint {name!r}: value must be finite, got {val!r}")
-            if j.nq == 1 or (j.kind == "continuous" and arr.size == 1):
-                if arr.size != 1:
-                    raise ConfigurationError(where, f"joint {name!r} takes one number, got {val!r}")
-                x = float(arr[0])
+            if x is not None or j.nq == 1 or (j.kind == "continuous" and arr.size == 1):
+                if x is None:
+                    if arr.size != 1:
+                        raise ConfigurationError(
+                            where, f"joint {name!r} takes one number, got {val!r}")
+                    x = float(arr[0])
                 if j.kind == "continuous":
                     q[j.idx_q:j.idx_q + 2] = (math.cos(x), math.sin(x))
                 else:
