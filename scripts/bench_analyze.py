@@ -23,6 +23,9 @@ Columns (each time the best of ``--repeat`` runs over the same N configurations)
 * ``lin. alg.``: ``classify_arrays`` minus the kinematics (stacked SVDs of H, S_a T,
   J_e T and J_e, the manipulability's solve and eigenvalues).
 * ``Python``: ``classify_batch`` minus ``classify_arrays`` (building the records).
+* ``SVD(H)µs``, ``QR(H)µs``: a full SVD of the configurations' nondimensional H against
+  :func:`closedchain.linalg.right_singular`, which gives the classifier and the scan's
+  tangent frames the same σ(H) and null spaces (µs a configuration).
 
 Measured (2 shared cores, OPENBLAS_NUM_THREADS=1, N = 5000, --repeat 3; range over 3 runs):
 
@@ -52,11 +55,11 @@ session's starting code, run back to back (3 x 4,000 configurations, 5 pairs): 0
 as fast, median 1.39x. The table above is session 8's.
 
 Session 11 (2026-12-21): σ(H) and null(H) from a QR of H's independent rows
-(``linalg.right_singular``, 0.63-0.75x a full SVD's time on these models), σ₁(J_e) from
-its Gram matrix. In-process ``classify_batch`` rates, 5,000 configurations, 5 pairs
-alternating with session 10's code (a slow hour): five-bar 30,900-31,800/s (1.10x,
-1.04-1.12), Stewart 6,400-6,900/s (1.29x, 1.27-1.30), TALOS 3,300-3,700/s (1.14x,
-1.06-1.18).
+(``linalg.right_singular``; the last two columns: 0.66-0.99x, median ≈ 0.7, a full SVD's
+time over four runs), σ₁(J_e) from its Gram matrix. This script run four times alternately
+with session 10's, configs/s (median ratio, range of the pairs; a noisy hour): five-bar
+38,800-71,100/s (1.10x, 0.89-2.10), Stewart 7,400-11,900/s (1.34x, 0.84-1.92), TALOS
+5,800-6,800/s (1.33x, 1.05-1.88).
 
 Profile of ``classify_batch`` (cProfile, the largest tottimes, N = 5000):
 
@@ -86,6 +89,8 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 import closedchain as cc  # noqa: E402
+from closedchain import linalg  # noqa: E402
+from closedchain.classify import DEFAULT_TOL  # noqa: E402
 from closedchain.scan import scan  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -160,13 +165,16 @@ def row(mech: cc.Mechanism, n: int, repeat: int) -> str:
     t_arr = best(repeat, cc.classify_arrays, mech, Q, g, closure_tol=None)
     t_jac = best(repeat, cc.kinematics_batch, mech, Q, scaled=True)
     t_pin = best(repeat, pinocchio_calls(mech), Q)
+    H = cc.kinematics_batch(mech, Q, scaled=True).H  # σ(H) and null(H): the SVD it replaces
+    t_svd = best(repeat, np.linalg.svd, H, full_matrices=True)
+    t_qr = best(repeat, linalg.right_singular, H, g.constraint, DEFAULT_TOL)
 
     def share(t: float, width: int = 10) -> str:
         return f"{100 * max(t, 0.0) / total:>{width - 1}.0f}%"
 
     return (f"{mech.name:<22} {mech.nv:>3} {n / total:>10.0f} {1e6 * total / n:>10.1f} "
             f"{n / t_arr:>9.0f} {share(t_jac)} {share(t_pin)} {share(t_arr - t_jac)} "
-            f"{share(total - t_arr, 8)}")
+            f"{share(total - t_arr, 8)} {1e6 * t_svd / n:>8.1f} {1e6 * t_qr / n:>8.1f}")
 
 
 def main() -> int:
@@ -176,7 +184,8 @@ def main() -> int:
                     help="runs of each measurement; the best is kept (a noisy machine)")
     args = ap.parse_args()
     print(f"{'model':<22} {'nv':>3} {'configs/s':>10} {'µs/config':>10} {'arrays/s':>9} "
-          f"{'Jacobians':>10} {'Pinocchio':>10} {'lin. alg.':>10} {'Python':>8}")
+          f"{'Jacobians':>10} {'Pinocchio':>10} {'lin. alg.':>10} {'Python':>8} "
+          f"{'SVD(H)µs':>8} {'QR(H)µs':>8}")
     for rel in MODELS:
         print(row(cc.load(ROOT / "models" / rel), args.n, args.repeat), flush=True)
     return 0
