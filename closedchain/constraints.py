@@ -104,6 +104,17 @@ class _Plan:
                 if jid > 0 and jm.nv > 0:
                     masks[i, jm.idx_v:jm.idx_v + jm.nv] = 1.0
         self.masks = masks
+        # the rows of the batch frame Jacobians (see _pass): 6 per oriented frame (linear,
+        # angular), then 3 per other frame; each frame's linear rows start at offset[f]
+        no, nf = self.n_oriented, len(self.frames)
+        self.offset = np.array([6 * f if f < no else 6 * no + 3 * (f - no)
+                                for f in range(nf)], dtype=int)
+        self.jac_template = np.zeros((6 * no + 3 * (nf - no), 6))
+        self.row_masks = np.zeros((len(self.jac_template), model.nv))
+        for f in range(nf):
+            o, k = self.offset[f], 6 if f < no else 3
+            self.jac_template[o:o + k, :k] = np.eye(k)
+            self.row_masks[o:o + k] = masks[f]
         #: Pinocchio's own frame Jacobians (mimic joints share their leader's columns).
         self.exact = bool(mech.mimics)
         self.batched = [(lp, self.index[lp.frame_ids[0]], self.index[lp.frame_ids[1]])
@@ -163,10 +174,15 @@ def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarra
     oMf = oMi · iMf for the moving frames."""
     nf, no, mo = len(plan.frames), plan.n_oriented, plan.moving_oriented
     sel = raw[:, plan.moving_jid]
-    # column-major rotations: the reshape gives each joint's Rᵀ
-    Rj = np.swapaxes(sel[..., :9].reshape(K, len(plan.moving), 3, 3), -1, -2)
-    Pm = (Rj @ plan.moving_placement[:, :3, 3, None])[..., 0] + sel[..., 9:]
-    Rm = Rj[:, :mo] @ plan.moving_placement[:mo, :3, :3]
+    # column-major rotations: sel[..., 3c:3c + 3] is column c of the joint's R, so the
+    # frame origin R t + p is three scaled columns and the translation (no small matmuls)
+    t = plan.moving_placement[:, :3, 3]
+    Pm = sel[..., 9:] + sel[..., 0:3] * t[:, 0, None]
+    Pm += sel[..., 3:6] * t[:, 1, None]
+    Pm += sel[..., 6:9] * t[:, 2, None]
+    # the reshape gives each joint's Rᵀ
+    Rj = np.swapaxes(sel[:, :mo, :9].reshape(K, mo, 3, 3), -1, -2)
+    Rm = Rj @ plan.moving_placement[:mo, :3, :3]
     if plan.fixed is None:  # every frame moves: no scatter
         return Pm, Rm
     P, R = np.empty((K, nf, 3)), np.empty((K, no, 3, 3))
@@ -191,9 +207,11 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     """The per-configuration Pinocchio work of a batch.
 
     Returns:
-        (plan, origins ``(K, nf, 3)``, rotations ``(K, nf, 3, 3)``, LOCAL_WORLD_ALIGNED frame
-        Jacobians ``(K, nf, 6, nv)`` or ``None``, the one-at-a-time loops' residuals
-        ``(K, nr)`` and Jacobians ``(K, nr, nv)`` in their rows)
+        (plan, origins ``(K, nf, 3)``, rotations ``(K, n_oriented, 3, 3)``, the
+        LOCAL_WORLD_ALIGNED frame Jacobians' rows ``(K, 6 n_oriented + 3 (nf - n_oriented),
+        nv)`` (the oriented frames' 6 rows, then the others' 3 linear ones, from
+        ``plan.offset[f]``; ``None`` without ``jacobians``), the one-at-a-time loops'
+        residuals ``(K, nr)`` and Jacobians ``(K, nr, nv)`` in their rows)
     """
     plan = _plan(mech)
     model, data = mech.model, mech.workspace()
@@ -253,30 +271,35 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
         if len(plan.moving):
             T[:, plan.moving] = TJ.take(plan.moving_joint, axis=1) @ plan.moving_placement
         P, R = T[:, :, :3, 3], T[:, :plan.n_oriented, :3, :3]
-    J = JF
-    if Jw is not None and J is None:
-        # the joints' world Jacobians moved to each frame origin (v_p = v_O + ω × p) on the
-        # frame's support columns: getFrameJacobian(..., LOCAL_WORLD_ALIGNED); the angular
-        # rows of the oriented frames only (the others' stay unset: _frame never hands
-        # them out)
+    if JF is not None:  # Pinocchio's own: in the rows of the batch layout
         no = plan.n_oriented
-        J = np.empty((K, nf, 6, nv))
-        w, p = Jw[:, None, 3:], P[:, :, :, None]
-        J[:, :, 0] = Jw[:, None, 0] + w[:, :, 1] * p[:, :, 2] - w[:, :, 2] * p[:, :, 1]
-        J[:, :, 1] = Jw[:, None, 1] + w[:, :, 2] * p[:, :, 0] - w[:, :, 0] * p[:, :, 2]
-        J[:, :, 2] = Jw[:, None, 2] + w[:, :, 0] * p[:, :, 1] - w[:, :, 1] * p[:, :, 0]
-        J[:, :, :3] *= plan.masks[None, :, None, :]
-        J[:, :no, 3:] = w * plan.masks[None, :no, None, :]
+        J = np.concatenate([JF[:, :no].reshape(K, 6 * no, nv),
+                            JF[:, no:, :3].reshape(K, -1, nv)], axis=1)
+        return plan, P, R, J, r1, H1
+    if Jw is None:
+        return plan, P, R, None, r1, H1
+    # the joints' world Jacobians moved to each frame origin on the frame's support columns
+    # (getFrameJacobian(..., LOCAL_WORLD_ALIGNED)): v_p = v_O + ω × p = [I | -[p]×] (v_O; ω)
+    # and ω, all frames' rows in one stacked product (the oriented frames' 6 rows, the
+    # others' 3 linear ones: _Plan.offset)
+    A = np.broadcast_to(plan.jac_template, (K, *plan.jac_template.shape)).copy()
+    o = plan.offset
+    A[:, o, 4], A[:, o, 5] = P[:, :, 2], -P[:, :, 1]
+    A[:, o + 1, 3], A[:, o + 1, 5] = -P[:, :, 2], P[:, :, 0]
+    A[:, o + 2, 3], A[:, o + 2, 4] = P[:, :, 1], -P[:, :, 0]
+    J = A @ Jw
+    J *= plan.row_masks
     return plan, P, R, J, r1, H1
 
 
 def _frame(plan: _Plan, P: np.ndarray, R: np.ndarray, J: np.ndarray | None, k: int
            ) -> FrameBatch:
     """Frame k of a pass: without orientation (``R`` ``None``, the Jacobian's linear rows)
-    unless it is one of the plan's oriented frames."""
+    unless it is one of the plan's oriented frames (then its 6-row Jacobian)."""
+    o = int(plan.offset[k])
     if k < plan.n_oriented:
-        return FrameBatch(P[:, k], R[:, k], None if J is None else J[:, k])
-    return FrameBatch(P[:, k], None, None if J is None else J[:, k, :3])
+        return FrameBatch(P[:, k], R[:, k], None if J is None else J[:, o:o + 6])
+    return FrameBatch(P[:, k], None, None if J is None else J[:, o:o + 3])
 
 
 def kinematics(mech: Mechanism, q: np.ndarray) -> Kinematics:

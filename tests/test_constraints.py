@@ -151,6 +151,7 @@ def test_batched_kinematics_equal_pinocchio_one_configuration_at_a_time(spec):
             M = pin.updateFramePlacement(model, data, mech.ee_frame_id)
             J = pin.getFrameJacobian(model, data, mech.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
             np.testing.assert_allclose(k.J_e[i], J[mech.ee_rows], atol=1e-12)
+            np.testing.assert_allclose(k.end_effector.J[i], J, atol=1e-12)  # all 6 rows
             np.testing.assert_allclose(k.end_effector.p[i], M.translation, atol=1e-12)
             np.testing.assert_allclose(k.end_effector.R[i], M.rotation, atol=1e-12)
     r, _ = cc.constraints.residual_batch(mech, Q, scaled=False)
