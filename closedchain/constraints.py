@@ -91,6 +91,8 @@ class _Plan:
         self.moving = np.flatnonzero(~fixed)
         self.moving_joint = self.of_joint[~fixed]
         self.moving_placement = self.placement[~fixed]
+        #: the moving frames' origins in their joints' frames, homogeneous: (t, 1)
+        self.moving_origin = self.moving_placement[:, :4, 3]
         self.moving_jid = np.array(self.joints, dtype=int)[self.moving_joint] \
             if len(self.joints) else np.zeros(0, dtype=int)
         #: how many of the moving frames are oriented ones (they come first)
@@ -115,6 +117,17 @@ class _Plan:
             o, k = self.offset[f], 6 if f < no else 3
             self.jac_template[o:o + k, :k] = np.eye(k)
             self.row_masks[o:o + k] = masks[f]
+        # where -[p]x goes in each frame's linear rows (flat indices into a row block of
+        # jac_template), from which coordinate of the flattened origins, with which sign
+        dst, src, sign = [], [], []
+        for f in range(nf):
+            for row, col, c, sg in ((0, 4, 2, 1.0), (0, 5, 1, -1.0), (1, 3, 2, -1.0),
+                                    (1, 5, 0, 1.0), (2, 3, 1, 1.0), (2, 4, 0, -1.0)):
+                dst.append((self.offset[f] + row) * 6 + col)
+                src.append(3 * f + c)
+                sign.append(sg)
+        self.cross_dst, self.cross_src = np.array(dst, dtype=int), np.array(src, dtype=int)
+        self.cross_sign = np.array(sign)
         #: Pinocchio's own frame Jacobians (mimic joints share their leader's columns).
         self.exact = bool(mech.mimics)
         self.batched = [(lp, self.index[lp.frame_ids[0]], self.index[lp.frame_ids[1]])
@@ -173,15 +186,16 @@ def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarra
     ``(K, n_oriented, 3, 3)`` from copies of :func:`placement_view` ``(K, njoints, 12)``:
     oMf = oMi · iMf for the moving frames."""
     nf, no, mo = len(plan.frames), plan.n_oriented, plan.moving_oriented
-    sel = raw[:, plan.moving_jid]
-    # column-major rotations: sel[..., 3c:3c + 3] is column c of the joint's R, so the
-    # frame origin R t + p is three scaled columns and the translation (no small matmuls)
-    t = plan.moving_placement[:, :3, 3]
-    Pm = sel[..., 9:] + sel[..., 0:3] * t[:, 0, None]
-    Pm += sel[..., 3:6] * t[:, 1, None]
-    Pm += sel[..., 6:9] * t[:, 2, None]
-    # the reshape gives each joint's Rᵀ
-    Rj = np.swapaxes(sel[:, :mo, :9].reshape(K, mo, 3, 3), -1, -2)
+    sel = raw[:, plan.moving_jid].reshape(K, len(plan.moving), 4, 3)
+    # column-major rotations: sel[k, f, c] is column c of the joint's R (c < 3) or its
+    # translation p (c = 3), so the frame origin R t + p is p + Σ_c t_c R[:, c]: scaled
+    # columns summed, not per-row small products (and the same rounding at every batch
+    # size, so a row merged in lock-step gets the bits it gets alone)
+    t = plan.moving_origin
+    Pm = sel[:, :, 3] + sel[:, :, 0] * t[:, 0, None]
+    Pm += sel[:, :, 1] * t[:, 1, None]
+    Pm += sel[:, :, 2] * t[:, 2, None]
+    Rj = np.swapaxes(sel[:, :mo, :3], -1, -2)  # each joint's R from its columns
     Rm = Rj @ plan.moving_placement[:mo, :3, :3]
     if plan.fixed is None:  # every frame moves: no scatter
         return Pm, Rm
@@ -282,11 +296,9 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     # (getFrameJacobian(..., LOCAL_WORLD_ALIGNED)): v_p = v_O + ω × p = [I | -[p]×] (v_O; ω)
     # and ω, all frames' rows in one stacked product (the oriented frames' 6 rows, the
     # others' 3 linear ones: _Plan.offset)
-    A = np.broadcast_to(plan.jac_template, (K, *plan.jac_template.shape)).copy()
-    o = plan.offset
-    A[:, o, 4], A[:, o, 5] = P[:, :, 2], -P[:, :, 1]
-    A[:, o + 1, 3], A[:, o + 1, 5] = -P[:, :, 2], P[:, :, 0]
-    A[:, o + 2, 3], A[:, o + 2, 4] = P[:, :, 1], -P[:, :, 0]
+    A = np.empty((K, *plan.jac_template.shape))
+    A[:] = plan.jac_template
+    A.reshape(K, -1)[:, plan.cross_dst] = P.reshape(K, -1)[:, plan.cross_src] * plan.cross_sign
     J = A @ Jw
     J *= plan.row_masks
     return plan, P, R, J, r1, H1
