@@ -24,7 +24,9 @@ Scaled ("nondimensional") versions divide lengths by the mechanism's characteris
 from __future__ import annotations
 
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -52,6 +54,32 @@ class Kinematics:
     H: np.ndarray
     J_e: np.ndarray
     end_effector: FrameBatch | None = field(default=None, repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class _Consts:
+    """What a batch pass reads of a mechanism's parameters -- the moving frames' origins
+    in their joints' frames (homogeneous) and the oriented ones' rotations, the fixed
+    frames' placements, the scales -- as one mechanism's (no leading axis) or per row
+    (leading axis K: rows of several mechanisms of one spec, :func:`kinematics_rows`)."""
+
+    origin: np.ndarray
+    rot: np.ndarray
+    fixed_p: np.ndarray | None
+    fixed_r: np.ndarray | None
+    r_scale: np.ndarray
+    v_scale: np.ndarray
+    out_scale: np.ndarray
+
+    @staticmethod
+    def rows(consts: Sequence[_Consts], tags: np.ndarray) -> _Consts:
+        """Row i gets ``consts[tags[i]]``."""
+        def pick(xs: list[Any]) -> Any:
+            return None if xs[0] is None else np.stack(xs).take(tags, axis=0)
+
+        out = [pick([getattr(c, f) for c in consts]) for f in
+               ("origin", "rot", "fixed_p", "fixed_r", "r_scale", "v_scale", "out_scale")]
+        return _Consts(*out)
 
 
 class _Plan:
@@ -128,12 +156,27 @@ class _Plan:
                 sign.append(sg)
         self.cross_dst, self.cross_src = np.array(dst, dtype=int), np.array(src, dtype=int)
         self.cross_sign = np.array(sign)
+        #: What the pass reads of the parameters (see _Consts).
+        self.consts = _Consts(
+            self.moving_origin, self.moving_placement[:self.moving_oriented, :3, :3],
+            None if self.fixed is None else self.placement[self.fixed, :3, 3],
+            None if self.fixed_oriented is None else
+            self.placement[self.fixed_oriented, :3, :3],
+            mech.r_scale, mech.v_scale, mech.out_scale)
         #: Pinocchio's own frame Jacobians (mimic joints share their leader's columns).
         self.exact = bool(mech.mimics)
         self.batched = [(lp, self.index[lp.frame_ids[0]], self.index[lp.frame_ids[1]])
                         for lp in mech.loops if lp.kind.batched]
         self.single = [lp for lp in mech.loops if not lp.kind.batched]
         self.ee = None if mech.ee_frame_id is None else self.index[mech.ee_frame_id]
+        self.ee_rows = mech.ee_rows
+        #: Equal for plans whose passes are laid out alike (one spec's designs): rows of
+        #: several such mechanisms can share one pass (kinematics_rows).
+        self.structure = (tuple(self.frames), self.n_oriented, model.njoints,
+                          self.moving_jid.tobytes(), masks.tobytes(),
+                          None if self.fixed is None else self.fixed.tobytes(),
+                          tuple((lp.rows, ia, ib) for lp, ia, ib in self.batched), self.ee,
+                          self.ee_rows.tobytes(), self.exact, bool(self.single))
         self._view: tuple[pin.Data, np.ndarray | None] | None = None
 
     def view(self, data: pin.Data) -> np.ndarray | None:
@@ -181,30 +224,47 @@ def placement_view(model: pin.Model, data: pin.Data) -> np.ndarray | None:
     return view
 
 
-def _placed(plan: _Plan, raw: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray]:
+def _placed(plan: _Plan, raw: np.ndarray, K: int, c: _Consts
+            ) -> tuple[np.ndarray, np.ndarray]:
     """The frames' origins ``(K, nf, 3)`` and the oriented frames' rotations
     ``(K, n_oriented, 3, 3)`` from copies of :func:`placement_view` ``(K, njoints, 12)``:
-    oMf = oMi · iMf for the moving frames."""
+    oMf = oMi · iMf for the moving frames (iMf from ``c``: one mechanism's or per row)."""
     nf, no, mo = len(plan.frames), plan.n_oriented, plan.moving_oriented
     sel = raw[:, plan.moving_jid].reshape(K, len(plan.moving), 4, 3)
     # column-major rotations: sel[k, f, c] is column c of the joint's R (c < 3) or its
     # translation p (c = 3), so the frame origin R t + p is p + Σ_c t_c R[:, c]: scaled
     # columns summed, not per-row small products (and the same rounding at every batch
     # size, so a row merged in lock-step gets the bits it gets alone)
-    t = plan.moving_origin
-    Pm = sel[:, :, 3] + sel[:, :, 0] * t[:, 0, None]
-    Pm += sel[:, :, 1] * t[:, 1, None]
-    Pm += sel[:, :, 2] * t[:, 2, None]
+    t = c.origin
+    Pm = sel[:, :, 3] + sel[:, :, 0] * t[..., 0, None]
+    Pm += sel[:, :, 1] * t[..., 1, None]
+    Pm += sel[:, :, 2] * t[..., 2, None]
     Rj = np.swapaxes(sel[:, :mo, :3], -1, -2)  # each joint's R from its columns
-    Rm = Rj @ plan.moving_placement[:mo, :3, :3]
+    Rm = Rj @ c.rot
     if plan.fixed is None:  # every frame moves: no scatter
         return Pm, Rm
     P, R = np.empty((K, nf, 3)), np.empty((K, no, 3, 3))
-    P[:, plan.fixed] = plan.placement[plan.fixed, :3, 3]
-    R[:, plan.fixed_oriented] = plan.placement[plan.fixed_oriented, :3, :3]
+    P[:, plan.fixed] = c.fixed_p
+    R[:, plan.fixed_oriented] = c.fixed_r
     P[:, plan.moving] = Pm
     R[:, plan.moving[:mo]] = Rm
     return P, R
+
+
+def _frame_jacobians(plan: _Plan, P: np.ndarray, Jw: np.ndarray) -> np.ndarray:
+    """The LOCAL_WORLD_ALIGNED frame Jacobians' rows (the layout of :func:`_pass`) from the
+    joints' world Jacobians ``Jw`` ``(K, 6, nv)`` and the frame origins ``P``: each joint's
+    columns on the frame's support moved to the frame origin (getFrameJacobian),
+    v_p = v_O + ω × p = [I | -[p]×] (v_O; ω), and ω, all frames' rows in one stacked
+    product (the oriented frames' 6 rows, the others' 3 linear ones: ``plan.offset``)."""
+    K = len(Jw)
+    A = np.empty((K, *plan.jac_template.shape))
+    A[:] = plan.jac_template
+    A.reshape(K, -1)[:, plan.cross_dst] = P.reshape(K, -1)[:, plan.cross_src] * plan.cross_sign
+    J = A @ Jw
+    J *= plan.row_masks
+    return J
+
 
 _PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
 
@@ -254,7 +314,7 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
             for i in range(K):
                 fk(model, data, Q[i])
                 raw[i] = view
-        P, R = _placed(plan, raw, K)
+        P, R = _placed(plan, raw, K, plan.consts)
     else:  # a few rows, mimic joints, one-at-a-time loops, or no live view
         # live references into data.oMi: each read is one conversion, not a lookup and a
         # conversion (≈ 1 µs a placement less through Boost.Python)
@@ -292,16 +352,7 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
         return plan, P, R, J, r1, H1
     if Jw is None:
         return plan, P, R, None, r1, H1
-    # the joints' world Jacobians moved to each frame origin on the frame's support columns
-    # (getFrameJacobian(..., LOCAL_WORLD_ALIGNED)): v_p = v_O + ω × p = [I | -[p]×] (v_O; ω)
-    # and ω, all frames' rows in one stacked product (the oriented frames' 6 rows, the
-    # others' 3 linear ones: _Plan.offset)
-    A = np.empty((K, *plan.jac_template.shape))
-    A[:] = plan.jac_template
-    A.reshape(K, -1)[:, plan.cross_dst] = P.reshape(K, -1)[:, plan.cross_src] * plan.cross_sign
-    J = A @ Jw
-    J *= plan.row_masks
-    return plan, P, R, J, r1, H1
+    return plan, P, R, _frame_jacobians(plan, P, Jw), r1, H1
 
 
 def _frame(plan: _Plan, P: np.ndarray, R: np.ndarray, J: np.ndarray | None, k: int
@@ -340,16 +391,23 @@ def kinematics_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = False) ->
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     plan, P, R, J, r, H = _pass(mech, Q, True)
     assert J is not None
+    return _kinematics(plan, plan.consts, P, R, J, r, H, mech.nv, scaled)
+
+
+def _kinematics(plan: _Plan, c: _Consts, P: np.ndarray, R: np.ndarray, J: np.ndarray,
+                r: np.ndarray, H: np.ndarray, nv: int, scaled: bool) -> Kinematics:
+    """A pass's loop rows, end-effector rows and scaling (``c``: one mechanism's scales or
+    per row)."""
     for lp, ia, ib in plan.batched:
         r[:, lp.rows], H[:, lp.rows] = lp.kind.evaluate_batch(_frame(plan, P, R, J, ia),
                                                               _frame(plan, P, R, J, ib))
     ee = None if plan.ee is None else _frame(plan, P, R, J, plan.ee)
-    Je = np.zeros((len(Q), 0, mech.nv)) if ee is None or ee.J is None \
-        else ee.J[:, mech.ee_rows]
+    Je = np.zeros((len(r), 0, nv)) if ee is None or ee.J is None \
+        else ee.J[:, plan.ee_rows]
     if scaled:
-        r *= mech.r_scale
-        H *= mech.r_scale[:, None] / mech.v_scale[None, :]
-        Je = Je * (mech.out_scale[:, None] / mech.v_scale[None, :])
+        r *= c.r_scale
+        H *= c.r_scale[..., :, None] / c.v_scale[..., None, :]
+        Je = Je * (c.out_scale[..., :, None] / c.v_scale[..., None, :])
     return Kinematics(r, H, Je, ee)
 
 
@@ -365,12 +423,83 @@ def residual_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = True
     """
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     plan, P, R, _, r, _ = _pass(mech, Q, False)
+    return _residual(plan, plan.consts, P, R, r, scaled)
+
+
+def _residual(plan: _Plan, c: _Consts, P: np.ndarray, R: np.ndarray, r: np.ndarray,
+              scaled: bool) -> tuple[np.ndarray, FrameBatch | None]:
+    """A residual pass's loop rows and scaling (``c`` as in :func:`_kinematics`)."""
     for lp, ia, ib in plan.batched:
         r[:, lp.rows] = lp.kind.residual_batch(_frame(plan, P, R, None, ia),
                                                _frame(plan, P, R, None, ib))
     if scaled:
-        r *= mech.r_scale
+        r *= c.r_scale
     return r, None if plan.ee is None else _frame(plan, P, R, None, plan.ee)
+
+
+def _rows_pass(mechs: Sequence[Mechanism], tags: np.ndarray, Q: np.ndarray, jacobians: bool
+               ) -> tuple[_Plan, _Consts, np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """:func:`_pass` of rows of several mechanisms laid out alike (row i on
+    ``mechs[tags[i]]``): Pinocchio per row on its own mechanism, the numpy work once for
+    all with per-row constants; ``None`` where the hot path does not apply (mimic joints,
+    one-at-a-time loops, no live view, plans laid out differently)."""
+    plans = [_plan(m) for m in mechs]
+    p0 = plans[0]
+    if p0.exact or p0.single or not len(p0.moving) or any(p.structure != p0.structure
+                                                           for p in plans[1:]):
+        return None
+    views = [p.view(m.workspace()) for p, m in zip(plans, mechs, strict=True)]
+    if any(v is None for v in views):
+        return None
+    K = len(Q)
+    raw = np.empty((K, p0.model.njoints, 12))
+    Jw = np.empty((K, 6, mechs[0].nv)) if jacobians else None
+    order = np.argsort(tags, kind="stable")
+    bounds = np.searchsorted(tags[order], np.arange(len(mechs) + 1))
+    jac, fk = pin.computeJointJacobians, pin.forwardKinematics
+    for k, (m, view) in enumerate(zip(mechs, views, strict=True)):
+        rows = order[bounds[k]:bounds[k + 1]].tolist()
+        model, data = m.model, m.workspace()
+        if Jw is not None:
+            for i in rows:
+                Jw[i] = jac(model, data, Q[i])
+                raw[i] = view
+        else:
+            for i in rows:
+                fk(model, data, Q[i])
+                raw[i] = view
+    c = _Consts.rows([p.consts for p in plans], tags)
+    P, R = _placed(p0, raw, K, c)
+    return p0, c, P, R, None if Jw is None else _frame_jacobians(p0, P, Jw)
+
+
+def kinematics_rows(mechs: Sequence[Mechanism], tags: np.ndarray, Q: np.ndarray
+                    ) -> Kinematics | None:
+    """Nondimensional :func:`kinematics_batch` of row i of ``Q`` on ``mechs[tags[i]]``,
+    mechanisms of one spec at other parameters (a sweep's designs), in one pass: each row
+    as its mechanism alone gives it, up to round-off; ``None`` where the mechanisms' passes
+    cannot be shared (then evaluate each on its own rows)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    out = _rows_pass(mechs, np.asarray(tags, dtype=np.intp), Q, True)
+    if out is None:
+        return None
+    plan, c, P, R, J = out
+    assert J is not None
+    nr, nv = mechs[0].nr, mechs[0].nv
+    return _kinematics(plan, c, P, R, J, np.zeros((len(Q), nr)),
+                       np.zeros((len(Q), nr, nv)), nv, True)
+
+
+def residual_rows(mechs: Sequence[Mechanism], tags: np.ndarray, Q: np.ndarray
+                  ) -> tuple[np.ndarray, FrameBatch | None] | None:
+    """Nondimensional :func:`residual_batch` of row i of ``Q`` on ``mechs[tags[i]]`` (as
+    :func:`kinematics_rows`)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    out = _rows_pass(mechs, np.asarray(tags, dtype=np.intp), Q, False)
+    if out is None:
+        return None
+    plan, c, P, R, _ = out
+    return _residual(plan, c, P, R, np.zeros((len(Q), mechs[0].nr)), True)
 
 
 def scaled_residual(mech: Mechanism, q: np.ndarray) -> np.ndarray:

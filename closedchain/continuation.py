@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import linalg, lockstep
-from .constraints import kinematics_batch, residual_batch
+from .constraints import kinematics_batch, kinematics_rows, residual_batch, residual_rows
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
@@ -1217,6 +1217,28 @@ class LoopSystem:
             return r
         return np.concatenate([r, extra_residual(self.extra, Z, ee)], axis=1)
 
+    @staticmethod
+    def evaluate_rows(systems: Sequence[LoopSystem], tags: np.ndarray, Z: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`evaluate_batch` of row i on ``systems[tags[i]]`` -- systems of one merge
+        key on mechanisms of one spec (a sweep's designs) -- in one kinematics pass
+        (:func:`closedchain.constraints.kinematics_rows`); ``None`` where that does not
+        apply (extra equations, passes that cannot be shared)."""
+        if any(s.extra is not None for s in systems):
+            return None
+        k = kinematics_rows([s.mech for s in systems], tags, Z)
+        return None if k is None else (k.residual, k.H[:, :, systems[0].free])
+
+    @staticmethod
+    def residual_rows(systems: Sequence[LoopSystem], tags: np.ndarray, Z: np.ndarray
+                      ) -> np.ndarray | None:
+        """:meth:`residual_batch` of row i on ``systems[tags[i]]`` (as
+        :meth:`evaluate_rows`)."""
+        if any(s.extra is not None for s in systems):
+            return None
+        out = residual_rows([s.mech for s in systems], tags, Z)
+        return None if out is None else out[0]
+
     def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
         V = np.zeros((len(Z), self.mech.nv))
         V[:, self.free] = dZ / self._vs[self.free]
@@ -1343,8 +1365,20 @@ class TaggedSystem:
                 o[idx] = r
         return out
 
+    def _rows(self, Z: np.ndarray, method: str) -> Any:
+        """The systems' shared pass of ``method`` (``evaluate_rows``, ``residual_rows``)
+        over every row, or ``None`` where their type has none or it does not apply."""
+        fn = getattr(type(self._base), method, None)
+        if fn is None or any(type(s) is not type(self._base) for s in self._systems):
+            return None
+        return fn(self._systems, Z[:, -1].astype(np.intp), np.ascontiguousarray(Z[:, :-1]))
+
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if not self._one:
+            out = self._rows(Z, "evaluate_rows")
+            if out is not None:
+                F0, J0 = out
+                return F0, J0
             F, J = self._each(Z, "evaluate_batch")
             return F, J
         s, Zu = self._at(Z)
@@ -1352,6 +1386,10 @@ class TaggedSystem:
 
     def residual_batch(self, Z: np.ndarray) -> np.ndarray:
         if not self._one:
+            out = self._rows(Z, "residual_rows")
+            if out is not None:
+                r: np.ndarray = out
+                return r
             return self._each(Z, "residual_batch")[0]
         s, Zu = self._at(Z)
         return s.residual_batch(Zu)

@@ -208,3 +208,38 @@ def test_the_live_placement_view_holds_what_pinocchio_writes(spec):
             M = data.oMi[j]
             np.testing.assert_array_equal(view[j, :9].reshape(3, 3).T, M.rotation)
             np.testing.assert_array_equal(view[j, 9:], M.translation)
+
+
+@pytest.mark.parametrize("name", ["four_bar/crank_rocker", "five_bar/five_bar",
+                                  "three_rpr/three_rpr"])
+@pytest.mark.parametrize("K", [9, 150])  # both ways of placing the frames (below / above 64)
+def test_rows_of_several_designs_share_one_pass(name, K):
+    """kinematics_rows / residual_rows (a sweep's designs merged in lock-step): each row
+    equals its own design's kinematics_batch, frames and scales of its own parameters."""
+    from conftest import MODELS
+
+    spec = MODELS / f"{name}.toml"
+    mechs = [cc.load(spec) for _ in range(3)]
+    for k, m in enumerate(mechs[1:], start=1):  # other link lengths, frames moved too
+        m.set_parameters({p.name: p.default * (1 + 0.15 * k * (-1) ** i)
+                          for i, p in enumerate(m.spec.parameters)})
+    rng = np.random.default_rng(2)
+    tags = rng.integers(0, 3, size=K)
+    Q = np.array([mechs[t].random_configuration(rng) for t in tags])
+    k = cc.constraints.kinematics_rows(mechs, tags, Q)
+    r, ee = cc.constraints.residual_rows(mechs, tags, Q)
+    for t, m in enumerate(mechs):
+        rows = np.flatnonzero(tags == t)
+        own = cc.kinematics_batch(m, Q[rows], scaled=True)
+        np.testing.assert_allclose(k.residual[rows], own.residual, atol=1e-12)
+        np.testing.assert_allclose(k.H[rows], own.H, atol=1e-12)
+        np.testing.assert_allclose(k.J_e[rows], own.J_e, atol=1e-12)
+        np.testing.assert_allclose(r[rows], own.residual, atol=1e-12)
+        if own.end_effector is not None:
+            for a, b in ((k.end_effector, own.end_effector), (ee, own.end_effector)):
+                np.testing.assert_allclose(a.p[rows], b.p, atol=1e-12)
+                np.testing.assert_allclose(a.R[rows], b.R, atol=1e-12)
+            np.testing.assert_allclose(k.end_effector.J[rows], own.end_effector.J, atol=1e-12)
+    other = cc.load(MODELS / "five_bar/five_bar.toml" if "four" in name
+                    else MODELS / "four_bar/crank_rocker.toml")
+    assert cc.constraints.kinematics_rows([mechs[0], other], np.array([0, 1]), Q[:2]) is None
