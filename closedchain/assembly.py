@@ -162,7 +162,7 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
     held_v = [v for name in hold for j in [mech.joint(name)] for v in range(j.idx_v,
                                                                             j.idx_v + j.nv)]
     sysm = LoopSystem(mech, np.array(held_v, dtype=int), extra)
-    Q = np.array([mech.normalize(q) for q in np.atleast_2d(Q0)])
+    Q = mech.normalize_batch(Q0)
     if not len(Q) or not sysm.n:
         r = sysm.residual_batch(Q) if len(Q) else np.zeros((0, 1))
         return Q, np.sqrt(np.einsum("ij,ij->i", r, r))

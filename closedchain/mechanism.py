@@ -659,7 +659,7 @@ class Mechanism:
                 Q[:, j.idx_q], Q[:, j.idx_q + 1] = np.cos(values[:, c]), np.sin(values[:, c])
             else:
                 Q[:, j.idx_q] = values[:, c]
-        return np.array([self.normalize(q) for q in Q]).reshape(Q.shape)
+        return self.normalize_batch(Q)
 
     def q_to_values(self, q: np.ndarray) -> dict[str, Any]:
         """Joint values by name (inverse of :meth:`q_from_values`), angles wrapped
@@ -682,6 +682,19 @@ class Mechanism:
         """Project ``q`` onto the joints' configuration manifolds (unit quaternions, unit
         complex numbers)."""
         return pin.normalize(self.model, np.asarray(q, dtype=float))
+
+    def normalize_batch(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`normalize` of each row of ``Q`` ``(N, nq)`` (vectorised where every joint
+        has one degree of freedom: the continuous joints' (cos, sin) scaled to unit
+        length, as Pinocchio's SO(2) ``normalize``)."""
+        Q = np.array(np.atleast_2d(Q), dtype=float)
+        if not self.flat_groups or len(Q) == 1:
+            return np.array([self.normalize(q) for q in Q]).reshape(Q.shape)
+        if len(self._cont_q):
+            c, s = Q.take(self._cont_q, axis=1), Q.take(self._cont_q + 1, axis=1)
+            n = np.sqrt(c * c + s * s)
+            Q[:, self._cont_q], Q[:, self._cont_q + 1] = c / n, s / n
+        return Q
 
     def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``q ⊕ v`` on the joints' Lie groups (Pinocchio's ``integrate``; ``v`` physical)."""

@@ -165,6 +165,10 @@ def test_batched_kinematics_equal_pinocchio_one_configuration_at_a_time(spec):
                                [pin.difference(model, a, b) for a, b in zip(Q, Q1, strict=True)],
                                atol=1e-12)
     assert mech.in_limits_batch(Q).tolist() == [mech.in_limits(q) for q in Q]
+    Qn = Q.copy()  # off their manifolds (continuous joints' (cos, sin) scaled)
+    Qn[:, :] *= 1.0 + 0.1 * rng.random(Qn.shape)
+    np.testing.assert_allclose(mech.normalize_batch(Qn), [pin.normalize(model, q) for q in Qn],
+                               atol=1e-15)
 
 
 def test_batched_rpy_and_rates_equal_pinocchio():

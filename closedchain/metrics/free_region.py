@@ -64,14 +64,20 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     periodic = [mech.joint(a).is_angle and not mech.joint(a).limited for a in mech.actuated]
     acols = [mech.joint_names.index(a) for a in mech.actuated]
 
-    def cell_of(vals: np.ndarray) -> tuple[int, ...]:
-        out = []
-        for k, v in enumerate(vals):
-            i = round((v - axes[k][0]) / step[k])
-            out.append(i % n if periodic[k] else min(max(i, 0), n - 1))
-        return tuple(out)
+    lo, width, wraps = np.array([a[0] for a in axes]), np.array(step), np.array(periodic)
 
-    reach = {cell_of(c) for c in mech.coordinates(result.cover.q)[:, acols]}
+    def cells_of(V: np.ndarray) -> set[tuple[int, ...]]:
+        """The cells of the actuator values ``V`` ``(N, na)``: the nearest grid index per
+        actuator (half to even, as ``round``), wrapped where periodic, else clamped."""
+        i = np.round((V - lo) / width).astype(int)
+        i = np.where(wraps, i % n, np.clip(i, 0, n - 1))
+        return set(map(tuple, i.tolist()))
+
+    def cell_of(vals: np.ndarray) -> tuple[int, ...]:
+        (c,) = cells_of(np.asarray(vals)[None])
+        return c
+
+    reach = cells_of(mech.coordinates(result.cover.q)[:, acols])
     q0 = assemble_nominal(mech).q
     k0 = kinematics_batch(mech, q0[None], scaled=True)
     P = linalg.row_space(k0.H[0], generic.constraint)
@@ -99,13 +105,20 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     for b in result.singular_branches:
         if "actuator" not in b.types:
             continue
+        # every cell the branch's chords pass: k points a chord (linspace's values)
         A = mech.coordinates(b.q)[:, acols]
-        for a0, a1 in zip(A, np.roll(A, -1, axis=0) if b.closed else A[1:], strict=False):
-            d = a1 - a0
-            d = np.where(periodic, (d + math.pi) % (2 * math.pi) - math.pi, d)
-            k = max(2, int(np.abs(d / np.array(step)).max() * 3))
-            for t in np.linspace(0, 1, k):
-                blocked.add(cell_of(a0 + t * d))
+        A1 = np.roll(A, -1, axis=0) if b.closed else A[1:]
+        A0 = A[:len(A1)]
+        if not len(A0):
+            continue
+        D = A1 - A0
+        D = np.where(wraps, (D + math.pi) % (2 * math.pi) - math.pi, D)
+        ks = np.maximum(2, (np.abs(D / width).max(axis=1) * 3).astype(int))
+        pair = np.repeat(np.arange(len(D)), ks)
+        j = np.arange(int(ks.sum())) - np.repeat(np.cumsum(ks) - ks, ks)
+        t = j * (1.0 / (ks[pair] - 1))
+        t[j == ks[pair] - 1] = 1.0
+        blocked |= cells_of(A0[pair] + t[:, None] * D[pair])
     blocked.discard(start)
     region: dict[tuple[int, ...], np.ndarray] = {}
     reach_step = 4 * max(step)
