@@ -70,7 +70,7 @@ def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.n
     went (whose own tangent came from a nearby corrector iterate). ``vt``: the right
     singular vectors of ``H`` if computed already."""
     n = len(curve.points)
-    t = np.array([sysm.full_tangent(x) for x in curve.tangents])
+    t = sysm.full_tangent(np.array(curve.tangents))
     held = np.zeros(0, dtype=int) if held_v is None else np.asarray(held_v, dtype=int)
     if vt is None:
         vt = np.linalg.svd(H, full_matrices=True)[2]
