@@ -16,6 +16,9 @@ use; everything else -- each frame's LOCAL_WORLD_ALIGNED Jacobian (the joint Jac
 columns on the frame's support, moved to the frame origin: v_p = v_O + ω × p), the loop
 types' rows (:meth:`~closedchain.loops.base.LoopType.evaluate_batch`), scaling -- is numpy
 over the whole batch. Mechanisms with mimic joints use Pinocchio's own frame Jacobians.
+Rows of several mechanisms of one spec at other parameters (a sweep's designs merged in
+lock-step) share one pass (:func:`kinematics_rows`): Pinocchio per row on its own
+mechanism, the numpy work once, with each row's frame placements and scales.
 
 Scaled ("nondimensional") versions divide lengths by the mechanism's characteristic length
 (see :mod:`closedchain.mechanism`): ``H̃ = diag(r_scale) H diag(1/v_scale)``.

@@ -1307,7 +1307,9 @@ class TaggedSystem:
 
     Systems of one mechanism (the slices of a stack) are evaluated as one, each row with
     its system's held values; systems of several mechanisms of one spec (a sweep's
-    designs) each on their own rows. Retraction, differences and the metric are the first
+    designs) in one kinematics pass where their type can share it (``evaluate_rows`` /
+    ``residual_rows``: :meth:`LoopSystem.evaluate_rows`), else each on its own rows.
+    Retraction, differences and the metric are the first
     system's: the key makes them every system's.
 
     Args:

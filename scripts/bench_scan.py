@@ -52,6 +52,20 @@ cover 0.4 s, detection 0.45 s. Tried and not kept: stacking the aspects' nearest
 blocks (compute-bound: no faster), stopping a refinement row that stops improving (more
 refinements failed; the 0.25 s it saved not worth a missed detection).
 
+Session 12 (2026-12-21): the batch pass forms every frame's Jacobian rows as one stacked
+[I | -[p]x] product (it had cost more per row than Pinocchio's computeJointJacobians:
+1.9 against 1.2 us a 3-RPR row). ``--only stack`` in one process against session 11's
+last commit, alternately: 0.91x (0.83-0.94, 4 pairs) after that change, 0.96-0.97x
+(0.93-0.99, 6 pairs) in later calls; a slow hour's 11.4-12.8 s, a fast hour's 6.6-7.1 s
+(6.9-7.1 s for the old code in that hour). With 2 workers 1.63-1.68x the 1-worker run in
+the bench (1.80-1.89x in a separate script alternating 1 and 2 workers: 21 slices split
+11/10 cap it at 1.91x). Split of the fast hour's run (6.8 s): merged tracing 2.3 s,
+merged Levenberg-Marquardt 0.5 s, merged Newton 0.4 s, the slices' own work ~3.5 s. Tried
+and not kept: a one-sided Jacobi SVD in numpy for the 3x3 and 4x4 matrices (1.5x faster
+at 4,000 rows, 2-10x slower at a few hundred: numpy's per-call cost); stopping the
+assembly's Levenberg-Marquardt after 12 rejected steps instead of 30 (same records, no
+faster).
+
 What changed in session 8 (profile above): a second-order predictor (the tangent bent by its
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
 on additive systems instead of differencing each iterate, a curve stepping onto a joint

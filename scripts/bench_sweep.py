@@ -14,6 +14,18 @@ time per design of the sweep.
 grid of crank and ground lengths at the default resolution, with 2 workers; it prints the
 wall time, designs/s and the peak resident memory of this process and of its largest
 worker (target: under a minute, 500 MB).
+
+Session 12 (2026-12-21): a batch's designs share one kinematics pass in their merged calls
+(constraints.kinematics_rows; before, each design's few rows paid ~60 numpy calls of fixed
+cost per evaluation), the free_fraction region's cells are rounded in numpy, and the
+tangent frames embed the tracer's tangents in one call. ``--four-bar-1000`` against the
+session's starting code, run back to back in a fast hour: 60.5 s against 69.9 s and 45.2 s
+against 56.1 s (45.2-60.5 s in four runs of the new code; the starting code took 110-128 s
+in the morning's slow hour); in one process, 4 x 64 crank-rocker designs in batches of 16:
+0.81-0.88x (medians of 4 pairs, three calls), records identical. Split of 64 designs
+(thread CPU of the designs' own work, wall of the merged calls; 7.8 s): merged tracing
+2.3 s, merged Levenberg-Marquardt 1.5 s (the free_fraction region's assemblies and the
+seeds'), the region's own bookkeeping 1.5 s, the cover's own work 0.9 s, aspects 0.5 s.
 """
 
 from __future__ import annotations
