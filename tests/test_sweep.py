@@ -445,3 +445,28 @@ def _running(pid: int) -> bool:
     except OSError:
         return False
     return stat[stat.rindex(")") + 2] != "Z"
+
+
+def test_sweep_pictures_heatmaps_and_parallel_coordinates(tmp_path):
+    """plot_sweep over a full 2-parameter grid: a heatmap per headline metric (and the
+    Grashof classes), the parallel-coordinates view; PNGs of the figures' size whose
+    cells differ where the designs do; drawn outside pyplot (no global figure state)."""
+    from matplotlib.image import imread
+
+    from closedchain.viz.sweep_plots import plot_sweep
+
+    res = sweep(FOUR_BAR, [Range("crank", 0.2, 0.9, 2), Range("ground", 0.6, 1.2, 2)],
+                out=tmp_path / "store", workers=1, resolution=16, progress=False)
+    files = plot_sweep(res.records, tmp_path, "free_fraction", ["crank", "ground"])
+    names = {f.name for f in files}
+    assert {"heatmap_free_fraction.png", "heatmap_grashof.png",
+            "parallel_coordinates.png"} <= names
+    classes = {r["metrics"]["grashof"] for r in res.records}
+    assert len(classes) > 1  # the grid crosses the Grashof condition
+    img = imread(tmp_path / "heatmap_grashof.png")
+    assert img.shape[:2] == (500, 650)  # 6.5 x 5 in at 100 dpi
+    colours = {tuple(px) for px in (img[..., :3] * 255).astype(int).reshape(-1, 3)[::7]}
+    assert len(colours) > 10  # cells of several classes, axes, text: not a blank canvas
+    code = ("import sys, closedchain.viz.sweep_plots; "
+            "sys.exit('matplotlib.pyplot' in sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

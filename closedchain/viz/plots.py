@@ -53,7 +53,7 @@ PNG: dict[str, Any] = {"compress_level": 3}
 RC: Any = {"text.hinting": "no_hinting"}
 
 
-def _figure(width: float, height: float) -> Figure:
+def agg_figure(width: float, height: float) -> Figure:
     """A figure drawn by Agg, outside pyplot (no global figure list to register it in and
     close it from)."""
     fig = Figure(figsize=(width, height))
@@ -65,7 +65,7 @@ def new_sheet() -> Figure:
     """A figure with one 2-D axes to draw several pictures on, one after another (pass it as
     ``sheet=`` to the 2-D pictures): its axes, their ticks and the ticks' text are built
     once — about a quarter of a picture's time — and each picture starts from it emptied."""
-    fig = _figure(7, 6)
+    fig = agg_figure(7, 6)
     fig.add_subplot()
     return fig
 
@@ -74,7 +74,7 @@ def _axes_2d(fig: Figure | None, width: float, height: float) -> tuple[Figure, A
     """A figure of the size given with one empty 2-D axes: ``fig`` (a :func:`new_sheet`)
     emptied, or a new figure."""
     if fig is None:
-        fig = _figure(width, height)
+        fig = agg_figure(width, height)
         return fig, fig.add_subplot()
     fig.set_size_inches(width, height)
     (ax,) = fig.axes
@@ -223,7 +223,7 @@ def plot_cspace(mech: Mechanism, result: ScanResult, axes: Sequence[str], path: 
     three = len(axes) == 3
     ax: Any
     if three:
-        fig = _figure(7, 6)
+        fig = agg_figure(7, 6)
         ax = fig.add_subplot(projection="3d")
         ax.computed_zorder = False  # the zorders below: singular sets over the cover
     else:
@@ -407,7 +407,7 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
         name in mech.joint_names and mech.joint(name).is_angle) else "m"
     done = [(v, s) for v, s in zip(stack.axis.values(), stack.slices, strict=True)
             if not isinstance(s, str)]
-    fig = _figure(8, 6.5)
+    fig = agg_figure(8, 6.5)
     ax: Any = fig.add_subplot(projection="3d")
     seen: set[str] = set()
     for v, s in done:
@@ -434,7 +434,7 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
         n = len(shown)
         ncol = min(4, n)
         nrow = math.ceil(n / ncol)
-        fig = _figure(3.2 * ncol, 3.0 * nrow)
+        fig = agg_figure(3.2 * ncol, 3.0 * nrow)
         axs = fig.subplots(nrow, ncol, squeeze=False)
         for a in axs.flat[n:]:
             a.axis("off")

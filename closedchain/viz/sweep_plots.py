@@ -1,16 +1,18 @@
 """Pictures of a sweep: a heatmap of each metric over two swept parameters, and a
-parallel-coordinates view for more."""
+parallel-coordinates view for more (Agg figures outside pyplot: no global figure list)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.patches import Rectangle
+
+from .plots import agg_figure
 
 
 def _numeric(records: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -36,19 +38,20 @@ def plot_sweep(records: list[dict[str, Any]], out: Path, metric: str,
         ys = sorted({r["params"][names[1]] for r in records})
         if len(xs) * len(ys) == len(records):  # a full grid
             for key in [*metrics, "grashof"]:
-                fig, ax = plt.subplots(figsize=(6.5, 5))
                 if key == "grashof":
                     cats = sorted({str(r["metrics"].get("grashof")) for r in records})
                     if cats == ["None"]:
-                        plt.close(fig)
                         continue
+                fig = agg_figure(6.5, 5)
+                ax = fig.add_subplot()
+                if key == "grashof":
                     Z = np.full((len(ys), len(xs)), np.nan)
                     for r in records:
                         Z[ys.index(r["params"][names[1]]), xs.index(r["params"][names[0]])] = \
                             cats.index(str(r["metrics"].get("grashof")))
                     im = ax.imshow(Z, origin="lower", aspect="auto", cmap="tab10",
                                    vmin=0, vmax=9, extent=_extent(xs, ys))
-                    handles = [plt.Rectangle((0, 0), 1, 1, color=plt.cm.tab10(i))
+                    handles = [Rectangle((0, 0), 1, 1, color=colormaps["tab10"](i))
                                for i in range(len(cats))]
                     ax.legend(handles, cats, fontsize=8, loc="upper right")
                 else:
@@ -66,29 +69,28 @@ def plot_sweep(records: list[dict[str, Any]], out: Path, metric: str,
                 fig.tight_layout()
                 path = out / f"heatmap_{key}.png"
                 fig.savefig(path, dpi=100)
-                plt.close(fig)
                 files.append(path)
     if len(names) >= 2:
         vals = _numeric(records, metric)
         P = np.array([[r["params"][n] for n in names] for r in records], dtype=float)
         span = np.ptp(P, axis=0)
         Pn = (P - P.min(axis=0)) / np.where(span > 0, span, 1)
-        fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(names)), 4.5))
+        fig = agg_figure(max(6, 1.6 * len(names)), 4.5)
+        ax = fig.add_subplot()
         ok = np.isfinite(vals)
-        cmap = plt.cm.viridis
+        cmap = colormaps["viridis"]
         vmin, vmax = (np.nanmin(vals), np.nanmax(vals)) if ok.any() else (0, 1)
         for row, v in zip(Pn, vals, strict=True):
             c = "0.8" if not np.isfinite(v) else cmap((v - vmin) / (vmax - vmin or 1))
             ax.plot(range(len(names)), row, color=c, alpha=0.7, lw=1)
         ax.set_xticks(range(len(names)), names)
         ax.set_ylabel("parameter (scaled to its range)")
-        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(vmin, vmax))
+        sm = ScalarMappable(cmap=cmap, norm=Normalize(vmin, vmax))
         fig.colorbar(sm, ax=ax, label=metric)
         ax.set_title(f"designs, coloured by {metric} (grey: failed or undefined)")
         fig.tight_layout()
         path = out / "parallel_coordinates.png"
         fig.savefig(path, dpi=100)
-        plt.close(fig)
         files.append(path)
     return files
 
