@@ -432,24 +432,26 @@ def _analyze(mech: Mechanism, Q: np.ndarray, g: GenericRanks, tol: float,
         A, a_sing = np.zeros((n, 0, dimT)), np.zeros(n, dtype=bool)
         if na:
             A = T[:, mech.actuated_v, :]
-            _, sA, vtA = np.linalg.svd(A, full_matrices=True)
+            sA = linalg.singular_values(A)
             rA = linalg.rank(sA, tol, 1.0)
             rank_a[idx] = rA
             sig_a[idx] = linalg.relative_sigma(sA, k_full, 1.0)
             a_sing = rA < k_full
             act[idx] = a_sing
+            vtA = _right_vectors(A, a_sing)  # the locked motions: at singular rows only
         # end-effector matrix J_e T
         uE = None
         if has_ee:
             Je = k.J_e if whole else k.J_e[idx]
             B = Je @ T
-            uE, sE, _ = np.linalg.svd(B, full_matrices=True)
+            sE = linalg.singular_values(B)
             ee_scale = linalg.top_singular_value(Je)
             rE = linalg.rank(sE, tol, ee_scale)
             rank_e[idx] = rE
             sig_e[idx] = linalg.relative_sigma(sE, re, ee_scale)
             e_sing = rE < re
             ee[idx] = e_sing
+            uE = _left_vectors(B, e_sing)  # the lost output directions: singular rows only
             # manipulability where G = AᵀA is invertible (not at actuator / C-space
             # singularities)
             if na >= dimT and not cs and re > 0:
@@ -536,6 +538,23 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
             put(c, "degeneracy", None)
             put(c, "notes", ())
             out[i] = c
+    return out
+
+
+def _right_vectors(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Vᵀ of the full SVD of ``M`` ``(n, p, q)`` at ``rows`` (bool), zeros elsewhere (only
+    the records at singularities read them)."""
+    out = np.zeros((len(M), M.shape[2], M.shape[2]))
+    if rows.any():
+        out[rows] = np.linalg.svd(M[rows], full_matrices=True)[2]
+    return out
+
+
+def _left_vectors(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """U of the full SVD of ``M`` ``(n, p, q)`` at ``rows`` (bool), zeros elsewhere."""
+    out = np.zeros((len(M), M.shape[1], M.shape[1]))
+    if rows.any():
+        out[rows] = np.linalg.svd(M[rows], full_matrices=True)[0]
     return out
 
 

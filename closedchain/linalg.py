@@ -73,12 +73,34 @@ def right_singular(H: np.ndarray, rank: int, tol: float) -> tuple[np.ndarray, np
         return s, vt
     Q, R = np.linalg.qr(np.swapaxes(H[:, keep], 1, 2), mode="complete")
     s = np.zeros((N, min(nr, nv)))
-    s[:, :rank] = np.linalg.svd(R[:, :rank], compute_uv=False)
+    s[:, :rank] = singular_values(R[:, :rank])
     vt = np.swapaxes(Q, 1, 2)
     low = np.flatnonzero(s[:, rank - 1] <= tol * s[:, 0])
     if len(low):
         _, s[low], vt[low] = np.linalg.svd(H[low], full_matrices=True)
     return s, vt
+
+
+def singular_values(M: np.ndarray) -> np.ndarray:
+    """σ of each matrix in a batch ``(N, p, q)``, descending ``(N, min(p, q))``:
+    ``np.linalg.svd(M, compute_uv=False)``, in closed form for 2 × 2 matrices (a planar
+    two-DoF mechanism's S_a T and J_e T, the R of its H), where LAPACK's per-matrix cost
+    (≈ 1.5 µs) is most of the work.
+
+    For M = [[a, b], [c, d]]: σ₁ = √(E² + H²) + √(F² + G²) with E, F = (a ± d)/2 and G, H =
+    (c ± b)/2 (no cancellation), and σ₂ = |ad − bc| / σ₁. Both are accurate to a few ε·σ₁,
+    as the SVD's are (an absolute error of round-off times the largest singular value;
+    tested against it down to σ₂/σ₁ = 1e-13).
+    """
+    if M.shape[1:] != (2, 2):
+        return np.linalg.svd(M, compute_uv=False)
+    a, b, c, d = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
+    s1 = np.hypot(0.5 * (a + d), 0.5 * (c - b)) + np.hypot(0.5 * (a - d), 0.5 * (c + b))
+    out = np.empty((len(M), 2))
+    out[:, 0] = s1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out[:, 1] = np.where(s1 > 0, np.abs(a * d - b * c) / s1, 0.0)
+    return out
 
 
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
@@ -138,6 +160,11 @@ def top_singular_value(M: np.ndarray) -> np.ndarray:
         return np.zeros(M.shape[0])
     Mt = np.swapaxes(M, 1, 2)
     G = M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
+    if G.shape[1] == 2:  # the larger root of a 2 × 2 symmetric matrix's characteristic
+        # polynomial, without cancellation (both terms are non-negative)
+        lam = 0.5 * (G[:, 0, 0] + G[:, 1, 1]) + np.hypot(0.5 * (G[:, 0, 0] - G[:, 1, 1]),
+                                                          G[:, 0, 1])
+        return np.sqrt(np.maximum(lam, 0.0))
     return np.sqrt(np.maximum(np.linalg.eigvalsh(G)[:, -1], 0.0))
 
 

@@ -79,3 +79,31 @@ def test_right_singular_takes_the_svd_where_a_row_loses_rank_or_rows_depend():
     _, s_ref, vt_ref = np.linalg.svd(D, full_matrices=True)
     np.testing.assert_array_equal(s, s_ref)
     np.testing.assert_array_equal(vt, vt_ref)
+
+
+def test_two_by_two_singular_values_in_closed_form_equal_the_svd():
+    """linalg.singular_values' 2 x 2 closed form against LAPACK's SVD: random matrices over
+    twelve orders of magnitude of scale, nearly singular ones (sigma_2 / sigma_1 down to
+    1e-13), exactly singular, zero and diagonal ones; to a few epsilon of sigma_1, as the
+    SVD itself is accurate. Other shapes are the SVD's own."""
+    rng = np.random.default_rng(4)
+    U = np.linalg.qr(rng.normal(size=(600, 2, 2)))[0]
+    V = np.linalg.qr(rng.normal(size=(600, 2, 2)))[0]
+    s1 = 10.0 ** rng.uniform(-6, 6, size=600)
+    ratio = np.concatenate([rng.uniform(0, 1, 200), 10.0 ** rng.uniform(-13, -3, 200),
+                            np.zeros(200)])
+    M = U @ (np.stack([s1, s1 * ratio], axis=1)[:, :, None] * V)
+    M = np.concatenate([M, np.zeros((1, 2, 2)), np.diag([3.0, -4.0])[None],
+                        np.array([[[0.0, 2.0], [0.0, 0.0]]])])
+    got = linalg.singular_values(M)
+    ref = np.linalg.svd(M, compute_uv=False)
+    scale = np.maximum(ref[:, :1], 1e-300)
+    assert np.all(np.abs(got - ref) <= 8e-16 * 4 * scale)
+    np.testing.assert_allclose(got[-3:], [[0, 0], [4, 3], [2, 0]], atol=1e-15)
+    np.testing.assert_allclose(got[:400, 0], s1[:400], rtol=1e-14)
+    A = rng.normal(size=(50, 3, 2))
+    np.testing.assert_array_equal(linalg.singular_values(A),
+                                  np.linalg.svd(A, compute_uv=False))
+    J = rng.normal(size=(50, 2, 5)) * 10.0 ** rng.uniform(-3, 3, size=(50, 1, 1))
+    np.testing.assert_allclose(linalg.top_singular_value(J),
+                               np.linalg.svd(J, compute_uv=False)[:, 0], rtol=1e-14)

@@ -79,14 +79,14 @@ def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
     m = T.shape[2]
     if len(mech.actuated_v):
         A = T[:, mech.actuated_v, :]
-        sA = np.linalg.svd(A, compute_uv=False)
+        sA = linalg.singular_values(A)
         kf = m if len(mech.actuated_v) >= m else len(mech.actuated_v)
         out["actuator"] = linalg.relative_sigma(sA, kf, 1.0)
         if A.shape[1] == m:
             out["actuator_det"] = np.linalg.det(A)
     if mech.ee_frame_id is not None and generic.end_effector:
         B = k.J_e @ T
-        sE = np.linalg.svd(B, compute_uv=False)
+        sE = linalg.singular_values(B)
         re = generic.end_effector
         out["end_effector"] = linalg.relative_sigma(sE, re, linalg.top_singular_value(k.J_e))
         if B.shape[1] == B.shape[2] == re:
