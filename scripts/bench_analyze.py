@@ -34,6 +34,13 @@ Measured (2 shared cores, OPENBLAS_NUM_THREADS=1, N = 5000, --repeat 3; range ov
     stewart_gough          7,330-7,380    7,950-8,000   22 %        4 %       70-71 %     7-8 %
     talos_double_support   4,330-4,380    4,680-4,720   24-25 %    19 %       68-69 %     7-8 %
 
+Session 12 (2026-12-21): σ of 2 × 2 matrices in closed form (linalg.singular_values) and
+the full SVDs of S_a T and J_e T only at singular rows. Against the previous commit in one
+process, alternately (4,000 configurations, 11 pairs, a noisy hour): five-bar 0.71x the
+time (0.58-0.87), Gough-Stewart 0.91x (0.68-1.21), TALOS 0.79x (0.72-0.99). Two runs of
+this script right after: five-bar 54,000-58,000/s (arrays 124,000-135,000/s: the records
+are now 56-57 % of classify_batch), Gough-Stewart 9,200/s, TALOS 5,300-8,900/s.
+
 Before issue #13 (the previous ``classify_batch`` measured the same way, in one process with
 the new one): 33,200-33,400, 6,910-6,930 and 1,900-1,910 configurations/s, the records then
 46 %, 13 % and 60 % of the time (TALOS: ``q_to_values`` row by row).
