@@ -478,10 +478,12 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
              tol: float, degeneracy: bool) -> list[Classification]:
     """The records of :func:`classify_batch` from its arrays.
 
-    A regular configuration's record is filled in here: the ``object.__setattr__`` a field
-    of the frozen dataclasses' ``__init__``, without its global lookups and call (a third of
-    the cost; the same instances). The records at singularities, rare, are built by the
-    constructors. Records of one rank of H share their (immutable) :class:`Ranks`.
+    A regular configuration's record is filled in here: the instances' ``__dict__`` written
+    in the fields' order -- what the frozen dataclasses' ``__init__`` leaves there, without
+    its ``object.__setattr__`` a field (equal instances, the same attribute order; ≈ 0.8×
+    the time of setting the fields one by one, itself a third less than ``__init__``). The
+    records at singularities, rare, are built by the constructors. Records of one rank of H
+    share their (immutable) :class:`Ranks`.
     """
     g = a.generic
     name, m = mech.name, g.mobility
@@ -496,7 +498,12 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
     res = a.residual.tolist()
     qvals = _values(mech, Q)
     out: list[Classification] = [None] * len(res)  # type: ignore[list-item]
-    new, put = object.__new__, object.__setattr__
+    new = object.__new__
+    # a regular record's fields in order, the per-configuration ones filled in below
+    regular = dict.fromkeys(_FIELDS)
+    regular.update(mechanism=name, mobility=m, singular=False, types=(),
+                   actuator_singularity=None, gosselin_angeles=None, self_motion=None,
+                   lost_output_directions=(), degeneracy=None, notes=())
     for grp in groups:
         shared: dict[tuple[int, int], Ranks] = {}
         cs = grp.cs
@@ -508,12 +515,11 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
                                             grp.full, rank_e[i] if has_ee else None,
                                             g.end_effector)
             sigma = new(SigmaMin)
-            put(sigma, "constraint", sig_c[i])
-            put(sigma, "actuator", sig_a[i])
-            put(sigma, "end_effector", sig_e[i])
+            d = sigma.__dict__
+            d["constraint"], d["actuator"], d["end_effector"] = sig_c[i], sig_a[i], sig_e[i]
             manip = new(Manipulability)
-            put(manip, "condition_number", cond[i])
-            put(manip, "volume", vol[i])
+            d = manip.__dict__
+            d["condition_number"], d["volume"] = cond[i], vol[i]
             if cs or act[i] or ee[i]:
                 out[i] = _singular(mech, Q[i], grp, j, act[i], ee[i], GOSSELIN_ANGELES[ga[i]],
                                    tol, degeneracy, {
@@ -522,23 +528,16 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
                                        "manipulability": manip})
                 continue
             c = new(Classification)
-            put(c, "mechanism", name)
-            put(c, "q", qvals[i])
-            put(c, "residual", res[i])
-            put(c, "mobility", m)
-            put(c, "singular", False)
-            put(c, "types", ())
-            put(c, "actuator_singularity", None)
-            put(c, "gosselin_angeles", None)
-            put(c, "ranks", ranks)
-            put(c, "sigma_min", sigma)
-            put(c, "manipulability", manip)
-            put(c, "self_motion", None)
-            put(c, "lost_output_directions", ())
-            put(c, "degeneracy", None)
-            put(c, "notes", ())
+            d = c.__dict__
+            d.update(regular)
+            d["q"], d["residual"], d["ranks"] = qvals[i], res[i], ranks
+            d["sigma_min"], d["manipulability"] = sigma, manip
             out[i] = c
     return out
+
+
+#: A classification record's fields, in order (the regular records' ``__dict__``).
+_FIELDS = tuple(f.name for f in fields(Classification))
 
 
 def _right_vectors(M: np.ndarray, rows: np.ndarray) -> np.ndarray:

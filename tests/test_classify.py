@@ -332,3 +332,29 @@ def test_classify_arrays_are_the_records_fields(five_bars, form, tol):
     assert (a.rank_end_effector < 0).all() == (form == "panda_welded")
     with pytest.raises(ValueError, match="read-only"):
         a.volume[0] = 1.0
+
+
+def test_regular_records_are_the_constructors_records(five_bars):
+    """classify_batch fills a regular configuration's records straight into their
+    ``__dict__``: they equal the records the dataclasses' constructors build from the same
+    values, with the fields' attribute order, and stay frozen."""
+    import dataclasses
+
+    from closedchain.classify import Classification, Manipulability, SigmaMin
+
+    mech, g, _ = five_bars["five_bar"]
+    rng = np.random.default_rng(8)
+    Q = [cc.assemble(mech, mech.random_configuration(rng)).q for _ in range(12)]
+    recs = [r for r in cc.classify_batch(mech, np.array(Q), g) if not r.singular]
+    assert recs
+    for r in recs:
+        built = Classification(**{
+            **{f.name: getattr(r, f.name) for f in dataclasses.fields(Classification)},
+            "sigma_min": SigmaMin(**dataclasses.asdict(r.sigma_min)),
+            "manipulability": Manipulability(**dataclasses.asdict(r.manipulability))})
+        assert r == built and dataclasses.asdict(r) == dataclasses.asdict(built)
+        for obj, cls in ((r, Classification), (r.sigma_min, SigmaMin),
+                         (r.manipulability, Manipulability)):
+            assert list(vars(obj)) == [f.name for f in dataclasses.fields(cls)]
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            r.residual = 1.0  # type: ignore[misc]
