@@ -39,7 +39,11 @@ the full SVDs of S_a T and J_e T only at singular rows. Against the previous com
 process, alternately (4,000 configurations, 11 pairs, a noisy hour): five-bar 0.71x the
 time (0.58-0.87), Gough-Stewart 0.91x (0.68-1.21), TALOS 0.79x (0.72-0.99). Two runs of
 this script right after: five-bar 54,000-58,000/s (arrays 124,000-135,000/s: the records
-are now 56-57 % of classify_batch), Gough-Stewart 9,200/s, TALOS 5,300-8,900/s.
+are now 56-57 % of classify_batch), Gough-Stewart 9,200/s, TALOS 5,300-8,900/s. Then the
+regular records' fields written into their __dict__: 0.83x (0.60-1.24) for the five-bar,
+0.97x and 1.00x; two runs of this script in a fast hour: five-bar 121,300-121,900/s
+(arrays 226,000-233,000/s, records 46-48 %), Gough-Stewart 15,700-17,000/s, TALOS
+8,300-8,400/s: issue #13's three rates, met in that hour.
 
 Before issue #13 (the previous ``classify_batch`` measured the same way, in one process with
 the new one): 33,200-33,400, 6,910-6,930 and 1,900-1,910 configurations/s, the records then
