@@ -27,8 +27,8 @@ Scaled ("nondimensional") versions divide lengths by the mechanism's characteris
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -75,13 +75,16 @@ class _Consts:
     out_scale: np.ndarray
 
     @staticmethod
-    def rows(consts: Sequence[_Consts], tags: np.ndarray) -> _Consts:
-        """Row i gets ``consts[tags[i]]``."""
-        def pick(xs: list[Any]) -> Any:
-            return None if xs[0] is None else np.stack(xs).take(tags, axis=0)
+    def stack(consts: Sequence[_Consts]) -> _Consts:
+        """Several mechanisms' constants, stacked (leading axis: the mechanism)."""
+        out: list[Any] = [None if xs[0] is None else np.stack(xs) for xs in (
+            [getattr(c, f.name) for c in consts] for f in fields(_Consts))]
+        return _Consts(*out)
 
-        out = [pick([getattr(c, f) for c in consts]) for f in
-               ("origin", "rot", "fixed_p", "fixed_r", "r_scale", "v_scale", "out_scale")]
+    def take(self, tags: np.ndarray) -> _Consts:
+        """Of :meth:`stack`'s constants, row i gets mechanism ``tags[i]``'s."""
+        out: list[Any] = [None if x is None else x.take(tags, axis=0)
+                          for x in (getattr(self, f.name) for f in fields(_Consts))]
         return _Consts(*out)
 
 
@@ -254,6 +257,23 @@ def _placed(plan: _Plan, raw: np.ndarray, K: int, c: _Consts
     return P, R
 
 
+def _read_rows(model: pin.Model, data: pin.Data, view: np.ndarray, Q: np.ndarray,
+               rows: Iterable[int], raw: np.ndarray, Jw: np.ndarray | None) -> None:
+    """The hot path's Pinocchio work at ``rows`` of ``Q``: one call a configuration (the
+    joints' world Jacobians into ``Jw``, or placements only where it is ``None``) and one
+    copy of the live placements :func:`placement_view` ``view`` into ``raw``."""
+    if Jw is not None:
+        jac = pin.computeJointJacobians
+        for i in rows:
+            Jw[i] = jac(model, data, Q[i])
+            raw[i] = view
+    else:
+        fk = pin.forwardKinematics
+        for i in rows:
+            fk(model, data, Q[i])
+            raw[i] = view
+
+
 def _frame_jacobians(plan: _Plan, P: np.ndarray, Jw: np.ndarray) -> np.ndarray:
     """The LOCAL_WORLD_ALIGNED frame Jacobians' rows (the layout of :func:`_pass`) from the
     joints' world Jacobians ``Jw`` ``(K, 6, nv)`` and the frame origins ``P``: each joint's
@@ -306,17 +326,8 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
         # the hot path: one Pinocchio call and one copy of the live placements a
         # configuration
         raw = np.empty((K, *view.shape))
-        if jacobians:
-            jac = pin.computeJointJacobians
-            Jw = np.empty((K, 6, nv))
-            for i in range(K):
-                Jw[i] = jac(model, data, Q[i])
-                raw[i] = view
-        else:
-            fk = pin.forwardKinematics
-            for i in range(K):
-                fk(model, data, Q[i])
-                raw[i] = view
+        Jw = np.empty((K, 6, nv)) if jacobians else None
+        _read_rows(model, data, view, Q, range(K), raw, Jw)
         P, R = _placed(plan, raw, K, plan.consts)
     else:  # a few rows, mimic joints, one-at-a-time loops, or no live view
         # live references into data.oMi: each read is one conversion, not a lookup and a
@@ -440,6 +451,24 @@ def _residual(plan: _Plan, c: _Consts, P: np.ndarray, R: np.ndarray, r: np.ndarr
     return r, None if plan.ee is None else _frame(plan, P, R, None, plan.ee)
 
 
+#: The last :meth:`_Consts.stack`, with the plans it stacks (a merged call's systems are
+#: the same from one lock-step to the next; a plan is rebuilt when its mechanism's
+#: parameters change, so plans compared by identity never give stale constants).
+_STACKED: list[tuple[tuple[_Plan, ...], _Consts]] = []
+
+
+def _stacked(plans: Sequence[_Plan]) -> _Consts:
+    """:meth:`_Consts.stack` of the plans' constants, reused while the plans are the same."""
+    key = tuple(plans)
+    last = _STACKED[0] if _STACKED else None
+    if last is not None and len(last[0]) == len(key) and \
+            all(a is b for a, b in zip(last[0], key, strict=True)):
+        return last[1]
+    out = _Consts.stack([p.consts for p in plans])
+    _STACKED[:] = [(key, out)]
+    return out
+
+
 def _rows_pass(mechs: Sequence[Mechanism], tags: np.ndarray, Q: np.ndarray, jacobians: bool
                ) -> tuple[_Plan, _Consts, np.ndarray, np.ndarray, np.ndarray | None] | None:
     """:func:`_pass` of rows of several mechanisms laid out alike (row i on
@@ -459,19 +488,11 @@ def _rows_pass(mechs: Sequence[Mechanism], tags: np.ndarray, Q: np.ndarray, jaco
     Jw = np.empty((K, 6, mechs[0].nv)) if jacobians else None
     order = np.argsort(tags, kind="stable")
     bounds = np.searchsorted(tags[order], np.arange(len(mechs) + 1))
-    jac, fk = pin.computeJointJacobians, pin.forwardKinematics
     for k, (m, view) in enumerate(zip(mechs, views, strict=True)):
-        rows = order[bounds[k]:bounds[k + 1]].tolist()
-        model, data = m.model, m.workspace()
-        if Jw is not None:
-            for i in rows:
-                Jw[i] = jac(model, data, Q[i])
-                raw[i] = view
-        else:
-            for i in rows:
-                fk(model, data, Q[i])
-                raw[i] = view
-    c = _Consts.rows([p.consts for p in plans], tags)
+        assert view is not None
+        _read_rows(m.model, m.workspace(), view, Q, order[bounds[k]:bounds[k + 1]].tolist(),
+                   raw, Jw)
+    c = _stacked(plans).take(tags)
     P, R = _placed(p0, raw, K, c)
     return p0, c, P, R, None if Jw is None else _frame_jacobians(p0, P, Jw)
 

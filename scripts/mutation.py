@@ -68,7 +68,7 @@ MUTANTS: list[Mutant] = [
       "    return r, None",
       "cheap residual not scaled (continuation in physical units)"),
     M("constraints-rows-first-design", "closedchain/constraints.py",
-      "    c = _Consts.rows([p.consts for p in plans], tags)",
+      "    c = _stacked(plans).take(tags)",
       "    c = p0.consts",
       "a sweep batch's shared pass places every design's frames and scales as the first's"),
     M("constraints-cross-sign", "closedchain/constraints.py",

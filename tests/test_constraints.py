@@ -244,6 +244,13 @@ def test_rows_of_several_designs_share_one_pass(name, K):
                 np.testing.assert_allclose(a.p[rows], b.p, atol=1e-12)
                 np.testing.assert_allclose(a.R[rows], b.R, atol=1e-12)
             np.testing.assert_allclose(k.end_effector.J[rows], own.end_effector.J, atol=1e-12)
+    # the same designs again, one of them at other parameters since: its new constants
+    mechs[2].set_parameters({p.name: p.default * 0.9 for p in mechs[2].spec.parameters})
+    k2 = cc.constraints.kinematics_rows(mechs, tags, Q)
+    rows = np.flatnonzero(tags == 2)
+    own = cc.kinematics_batch(mechs[2], Q[rows], scaled=True)
+    np.testing.assert_allclose(k2.residual[rows], own.residual, atol=1e-12)
+    np.testing.assert_allclose(k2.H[rows], own.H, atol=1e-12)
     other = cc.load(MODELS / "five_bar/five_bar.toml" if "four" in name
                     else MODELS / "four_bar/crank_rocker.toml")
     assert cc.constraints.kinematics_rows([mechs[0], other], np.array([0, 1]), Q[:2]) is None
