@@ -438,7 +438,7 @@ def _analyze(mech: Mechanism, Q: np.ndarray, g: GenericRanks, tol: float,
             sig_a[idx] = linalg.relative_sigma(sA, k_full, 1.0)
             a_sing = rA < k_full
             act[idx] = a_sing
-            vtA = _right_vectors(A, a_sing)  # the locked motions: at singular rows only
+            vtA = _singular_vectors(A, a_sing)[1]  # the locked motions: singular rows only
         # end-effector matrix J_e T
         uE = None
         if has_ee:
@@ -451,7 +451,7 @@ def _analyze(mech: Mechanism, Q: np.ndarray, g: GenericRanks, tol: float,
             sig_e[idx] = linalg.relative_sigma(sE, re, ee_scale)
             e_sing = rE < re
             ee[idx] = e_sing
-            uE = _left_vectors(B, e_sing)  # the lost output directions: singular rows only
+            uE = _singular_vectors(B, e_sing)[0]  # the lost output directions: likewise
             # manipulability where G = AᵀA is invertible (not at actuator / C-space
             # singularities)
             if na >= dimT and not cs and re > 0:
@@ -540,21 +540,14 @@ def _records(mech: Mechanism, Q: np.ndarray, a: ClassificationArrays, groups: li
 _FIELDS = tuple(f.name for f in fields(Classification))
 
 
-def _right_vectors(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Vᵀ of the full SVD of ``M`` ``(n, p, q)`` at ``rows`` (bool), zeros elsewhere (only
-    the records at singularities read them)."""
-    out = np.zeros((len(M), M.shape[2], M.shape[2]))
+def _singular_vectors(M: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """U and Vᵀ of the full SVD of ``M`` ``(n, p, q)`` at ``rows`` (bool), zeros elsewhere
+    (only the records at singularities read them)."""
+    U = np.zeros((len(M), M.shape[1], M.shape[1]))
+    Vt = np.zeros((len(M), M.shape[2], M.shape[2]))
     if rows.any():
-        out[rows] = np.linalg.svd(M[rows], full_matrices=True)[2]
-    return out
-
-
-def _left_vectors(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """U of the full SVD of ``M`` ``(n, p, q)`` at ``rows`` (bool), zeros elsewhere."""
-    out = np.zeros((len(M), M.shape[1], M.shape[1]))
-    if rows.any():
-        out[rows] = np.linalg.svd(M[rows], full_matrices=True)[0]
-    return out
+        U[rows], _, Vt[rows] = np.linalg.svd(M[rows], full_matrices=True)
+    return U, Vt
 
 
 def _singular(mech: Mechanism, q: np.ndarray, grp: _Group, j: int, act: bool, ee: bool,

@@ -37,11 +37,8 @@ def plot_sweep(records: list[dict[str, Any]], out: Path, metric: str,
         xs = sorted({r["params"][names[0]] for r in records})
         ys = sorted({r["params"][names[1]] for r in records})
         if len(xs) * len(ys) == len(records):  # a full grid
-            for key in [*metrics, "grashof"]:
-                if key == "grashof":
-                    cats = sorted({str(r["metrics"].get("grashof")) for r in records})
-                    if cats == ["None"]:
-                        continue
+            cats = sorted({str(r["metrics"].get("grashof")) for r in records})
+            for key in [*metrics, *(["grashof"] if cats != ["None"] else [])]:
                 fig = agg_figure(6.5, 5)
                 ax = fig.add_subplot()
                 if key == "grashof":
