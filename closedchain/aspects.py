@@ -543,7 +543,7 @@ def _same_sheet(frames: np.ndarray, edges: np.ndarray) -> np.ndarray:
     if not len(edges):
         return np.zeros(0, dtype=bool)
     C = np.swapaxes(frames[edges[:, 0]], 1, 2) @ frames[edges[:, 1]]
-    return np.linalg.svd(C, compute_uv=False)[:, -1] >= math.cos(SHEET_ANGLE)
+    return linalg.sigma_min_at_least(C, math.cos(SHEET_ANGLE))
 
 
 def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float

@@ -85,7 +85,8 @@ def singular_values(M: np.ndarray) -> np.ndarray:
     """σ of each matrix in a batch ``(N, p, q)``, descending ``(N, min(p, q))``:
     ``np.linalg.svd(M, compute_uv=False)``, in closed form for 2 × 2 matrices (a planar
     two-DoF mechanism's S_a T and J_e T, the R of its H), where LAPACK's per-matrix cost
-    (≈ 1.5 µs) is most of the work.
+    (≈ 1.5 µs) is most of the work, and from the Gram matrix where the smaller dimension
+    is 3 to 6 (:func:`_gram_singular_values`: a spatial or three-DoF mechanism's).
 
     For M = [[a, b], [c, d]]: σ₁ = √(E² + H²) + √(F² + G²) with E, F = (a ± d)/2 and G, H =
     (c ± b)/2 (no cancellation), and σ₂ = |ad − bc| / σ₁. Both are accurate to a few ε·σ₁,
@@ -93,6 +94,8 @@ def singular_values(M: np.ndarray) -> np.ndarray:
     tested against it down to σ₂/σ₁ = 1e-13).
     """
     if M.shape[1:] != (2, 2):
+        if GRAM_SIZES[0] <= min(M.shape[1:]) <= GRAM_SIZES[1] and len(M):
+            return _gram_singular_values(M)
         return np.linalg.svd(M, compute_uv=False)
     a, b, c, d = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
     s1 = np.hypot(0.5 * (a + d), 0.5 * (c - b)) + np.hypot(0.5 * (a - d), 0.5 * (c + b))
@@ -101,6 +104,36 @@ def singular_values(M: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         out[:, 1] = np.where(s1 > 0, np.abs(a * d - b * c) / s1, 0.0)
     return out
+
+
+#: The smaller dimensions (inclusive) whose singular values :func:`singular_values` takes
+#: from the Gram matrix: where LAPACK's symmetric eigensolver costs half its SVD.
+GRAM_SIZES = (3, 6)
+#: Below this σ_min / σ₁ a row's singular values are the SVD's (see
+#: :func:`_gram_singular_values`).
+GRAM_RATIO = 1e-2
+
+
+def _gram_singular_values(M: np.ndarray) -> np.ndarray:
+    """σ of a batch ``(N, p, q)`` as the square roots of the smaller Gram matrix's
+    eigenvalues (M Mᵀ or MᵀM, LAPACK's ``syevd``: about 0.45× the SVD's cost at 3 × 3 to
+    6 × 6).
+
+    Forming and solving G = MᵀM is backward stable in G, so each eigenvalue carries an
+    absolute error of a few ε·σ₁² and σ_i one of a few ε·σ₁²/σ_i: as accurate as the SVD
+    (a few ε·σ₁) while σ_i is within a small factor of σ₁, worse as σ_i shrinks. Rows
+    where σ_min < :data:`GRAM_RATIO`·σ₁ (singular and nearly singular matrices: where the
+    small values matter) therefore take the SVD's values; the others keep an absolute
+    error below about 100 ε·σ₁.
+    """
+    Mt = np.swapaxes(M, 1, 2)
+    G = M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
+    lam = np.linalg.eigvalsh(G)[:, ::-1]  # descending
+    s = np.sqrt(np.maximum(lam, 0.0))
+    low = np.flatnonzero(~(s[:, -1] >= GRAM_RATIO * s[:, 0]) | ~(s[:, 0] > 0))
+    if len(low):
+        s[low] = np.linalg.svd(M[low], compute_uv=False)
+    return s
 
 
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
@@ -215,3 +248,64 @@ def manipulability_volume(A: np.ndarray, B: np.ndarray, re: int, *, invertible: 
         else:
             vol[ok] = manipulability(A[ok], B[ok], re)[1]
     return vol
+
+
+def sigma_min_at_least(C: np.ndarray, c: float) -> np.ndarray:
+    """Whether σ_min(C) ≥ ``c`` for each square matrix of a batch ``(N, k, k)`` (``c`` > 0).
+
+    σ_min(C) ≥ c exactly when CᵀC − c²I is positive semidefinite; up to the boundary
+    (σ_min = c, where either answer is round-off) that is Sylvester's criterion on its
+    leading principal minors, in closed form for k ≤ 3 (a few stacked products instead of
+    an SVD a matrix); the SVD's σ_min for larger k.
+    """
+    k = C.shape[1]
+    if k > 3:
+        return np.linalg.svd(C, compute_uv=False)[:, -1] >= c
+    M = np.swapaxes(C, 1, 2) @ C
+    M[:, np.arange(k), np.arange(k)] -= c * c
+    ok = M[:, 0, 0] > 0
+    if k >= 2:
+        m2 = M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
+        ok &= m2 > 0
+    if k == 3:
+        ok &= np.linalg.det(M) > 0
+    return ok
+
+
+#: Newton–Schulz iterations :func:`orthogonal_factor` allows before a row takes the SVD.
+POLAR_ITERATIONS = 12
+
+
+def orthogonal_factor(X: np.ndarray) -> np.ndarray:
+    """The orthogonal polar factor W Vᵀ (X = W Σ Vᵀ) of each square matrix of a batch
+    ``(N, k, k)``: the orthogonal matrix nearest to X (orthogonal Procrustes).
+
+    By the Newton–Schulz iteration X ← X (I + E/2), E = I − XᵀX, which keeps X's singular
+    vectors and maps each σ to σ(3 − σ²)/2, so that E' = ¾E² + ¼E³: quadratic convergence
+    from any σ in (0, √3), in a few steps for the nearly orthogonal matrices of
+    neighbouring bases (each a few stacked products, against an SVD a matrix). A row is
+    done after the step taken at ‖E‖_F < 1e-8 (then |E'| < 1e-16); rows not done within
+    :data:`POLAR_ITERATIONS` (σ near 0), or whose ‖E‖_F is 2 or more (a σ may be beyond
+    √3, whose image σ(3 − σ²)/2 is negative: it would converge to another orthogonal
+    matrix), take the SVD's W Vᵀ.
+    """
+    X0 = np.asarray(X, dtype=float)
+    X = X0.copy()
+    eye = np.eye(X.shape[1])
+    act = np.arange(len(X))
+    fall = [np.zeros(0, dtype=int)]  # rows for the SVD
+    for _ in range(POLAR_ITERATIONS):
+        if not len(act):
+            break
+        Xa = X[act]
+        E = eye - np.swapaxes(Xa, 1, 2) @ Xa
+        X[act] = Xa + 0.5 * (Xa @ E)
+        # ‖E‖_F bounds every |1 − σ²|: below 2, every σ is below √3
+        err = np.sqrt(np.einsum("nij,nij->n", E, E))
+        fall.append(act[~(err < 2.0)])  # σ ≥ √3 may converge elsewhere (or not finite)
+        act = act[(err >= 1e-8) & (err < 2.0)]
+    rows = np.concatenate([*fall, act])
+    if len(rows):
+        W, _, Vt = np.linalg.svd(X0[rows])
+        X[rows] = W @ Vt
+    return X

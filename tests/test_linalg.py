@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -107,3 +109,76 @@ def test_two_by_two_singular_values_in_closed_form_equal_the_svd():
     J = rng.normal(size=(50, 2, 5)) * 10.0 ** rng.uniform(-3, 3, size=(50, 1, 1))
     np.testing.assert_allclose(linalg.top_singular_value(J),
                                np.linalg.svd(J, compute_uv=False)[:, 0], rtol=1e-14)
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (4, 4), (6, 6), (3, 5), (6, 4)])
+def test_gram_singular_values_equal_the_svd(shape):
+    """linalg.singular_values from the Gram matrix (3 to 6): against LAPACK's SVD over
+    twelve orders of magnitude of scale and with sigma_min / sigma_1 from 1 down to 0; to
+    100 epsilon of sigma_1 (the SVD's own values below GRAM_RATIO), and to 1e-12 relative
+    for every sigma_i above it."""
+    rng = np.random.default_rng(7)
+    p, q = shape
+    k = min(p, q)
+    n = 900
+    U = np.linalg.qr(rng.normal(size=(n, p, p)))[0][:, :, :k]
+    V = np.linalg.qr(rng.normal(size=(n, q, q)))[0][:, :k, :]
+    s1 = 10.0 ** rng.uniform(-6, 6, size=n)
+    ratio = np.concatenate([rng.uniform(0.02, 1, 300), 10.0 ** rng.uniform(-13, -1, 300),
+                            np.zeros(300)])
+    sig = np.repeat(s1[:, None], k, axis=1)
+    sig[:, 1:-1] *= rng.uniform(ratio[:, None], 1.0, size=(n, k - 2))
+    sig[:, -1] *= ratio
+    sig = -np.sort(-sig, axis=1)
+    M = U @ (sig[:, :, None] * V)
+    M = np.concatenate([M, np.zeros((1, p, q)), np.eye(p, q)[None] * 3.0])
+    got = linalg.singular_values(M)
+    ref = np.linalg.svd(M, compute_uv=False)
+    scale = np.maximum(ref[:, :1], 1e-300)
+    assert np.all(np.abs(got - ref) <= 100 * 2.2e-16 * scale)
+    well = ref[:, -1] >= linalg.GRAM_RATIO * ref[:, 0]
+    assert well.sum() > 250  # the Gram path is exercised
+    np.testing.assert_allclose(got[well], ref[well], rtol=1e-12)
+    np.testing.assert_array_equal(got[~well], ref[~well])
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_sigma_min_at_least_agrees_with_the_svd(k):
+    """linalg.sigma_min_at_least (Sylvester's criterion on CᵀC − c²I) against the SVD's
+    sigma_min, for products of orthonormal bases as the aspects build them (principal-angle
+    cosines in [0, 1]) and for general matrices, on both sides of c and next to it."""
+    rng = np.random.default_rng(k)
+    n = 2000
+    U = np.linalg.qr(rng.normal(size=(n, k, k)))[0]
+    V = np.linalg.qr(rng.normal(size=(n, k, k)))[0]
+    c = math.cos(math.radians(30.0))
+    s = rng.uniform(0.0, 1.0, size=(n, k))
+    s[: n // 2, :-1] = rng.uniform(c, 1.0, size=(n // 2, k - 1))
+    s[: n // 2, -1] = c * (1 + rng.choice([-1, 1], n // 2) * 10.0 ** rng.uniform(-9, -1, n // 2))
+    C = U @ (s[:, :, None] * V)
+    C = np.concatenate([C, rng.normal(size=(n, k, k))])
+    smin = np.linalg.svd(C, compute_uv=False)[:, -1]
+    got = linalg.sigma_min_at_least(C, c)
+    clear = np.abs(smin - c) > 1e-12
+    np.testing.assert_array_equal(got[clear], smin[clear] >= c)
+    assert got[clear].any() and not got[clear].all()
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5])
+def test_orthogonal_factor_is_the_svds_polar_factor(k):
+    """linalg.orthogonal_factor (Newton–Schulz) against W Vᵀ of the SVD: nearly orthogonal
+    matrices (neighbouring bases), general ones with sigma in (0, 1], reflections, and
+    matrices it cannot iterate on (sigma near 0, sigma beyond sqrt 3) that fall back."""
+    rng = np.random.default_rng(10 + k)
+    n = 600
+    U = np.linalg.qr(rng.normal(size=(n, k, k)))[0]
+    V = np.linalg.qr(rng.normal(size=(n, k, k)))[0]
+    s = np.concatenate([1 - 10.0 ** rng.uniform(-12, -2, size=(n // 3, k)),
+                        rng.uniform(0.05, 1.0, size=(n // 3, k)),
+                        rng.uniform(1e-9, 3.0, size=(n // 3, k))])
+    X = U @ (s[:, :, None] * V)
+    W, _, Vt = np.linalg.svd(X)
+    got = linalg.orthogonal_factor(X)
+    np.testing.assert_allclose(got, W @ Vt, atol=5e-15)
+    np.testing.assert_allclose(np.swapaxes(got, 1, 2) @ got,
+                               np.broadcast_to(np.eye(k), (n, k, k)), atol=5e-15)

@@ -252,7 +252,8 @@ def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.nda
 
     With raw bases N_i and aligned ones T_i = N_i U_i, the Procrustes rotation onto T_{i-1}
     is polar(N_iᵀ N_{i-1} U_{i-1}) = polar(N_iᵀ N_{i-1}) U_{i-1} (the polar factor of A U is
-    polar(A) U for orthogonal U): one stacked SVD, then a running product of small
+    polar(A) U for orthogonal U): one stacked polar decomposition
+    (:func:`closedchain.linalg.orthogonal_factor`), then a running product of small
     matrices (:func:`running_products`). ``vt``: the right singular vectors of ``H`` if
     computed already.
     """
@@ -261,13 +262,13 @@ def aligned_null_spaces(H: np.ndarray, rank: int, starts: Sequence[int] | np.nda
     N = linalg.null_space(vt, rank)
     if len(N) < 2:
         return N.copy()
-    W, _, Vt = np.linalg.svd(np.swapaxes(N[1:], 1, 2) @ N[:-1])
-    M = np.empty((len(N), N.shape[2], N.shape[2]))
-    M[1:] = W @ Vt  # polar(N_iᵀ N_{i-1}), i = 1 .. n-1
     first = np.zeros(len(N), dtype=bool)
     first[np.asarray(starts, dtype=int)] = True
     first[0] = True
+    M = np.empty((len(N), N.shape[2], N.shape[2]))
     M[first] = np.eye(N.shape[2])
+    i = np.flatnonzero(~first)  # polar(N_iᵀ N_{i-1}) within each curve
+    M[i] = linalg.orthogonal_factor(np.swapaxes(N[i], 1, 2) @ N[i - 1])
     return N @ running_products(M, first)
 
 
