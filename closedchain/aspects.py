@@ -314,6 +314,22 @@ def _slice_edges(mech: Mechanism, result: ScanResult, Q: np.ndarray, curve: np.n
     return e[edge_lengths(mech, Q, e) < r]
 
 
+def _curve_edges(curve: np.ndarray, closed: dict[int, bool]) -> np.ndarray:
+    """Edges between consecutive samples of each curve (``curve``: each sample's curve id),
+    and from a closed curve's last sample to its first where it has more than two."""
+    if len(curve) < 2:
+        return np.zeros((0, 2), dtype=int)
+    order = np.argsort(curve, kind="stable")  # each curve's samples in their order
+    c = curve[order]
+    same = c[1:] == c[:-1]
+    along = np.column_stack([order[:-1][same], order[1:][same]])
+    start = np.flatnonzero(np.concatenate([[True], ~same]))
+    end = np.append(start[1:], len(c)) - 1
+    ring = (end - start >= 2) & np.array([bool(closed.get(int(k), False))
+                                          for k in c[start].tolist()], dtype=bool)
+    return np.vstack([along, np.column_stack([order[end[ring]], order[start[ring]]])])
+
+
 def _order_key(mech: Mechanism, Q: np.ndarray, labels: np.ndarray
                ) -> Callable[[int], tuple[float, ...]]:
     """How aspects are numbered: by their mean joint values (circular means of the angles),
@@ -407,16 +423,10 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
     else:
         det, sigma = actuator_values(mech, result.generic, result.row_space, Q)
     curve = np.asarray(cov.curve)
-    along = []
-    for cid in np.unique(curve).tolist():
-        idx = np.nonzero(curve == cid)[0]
-        if len(idx) > 1:
-            along.append(np.column_stack([idx[:-1], idx[1:]]))
-            if cov.closed.get(int(cid), False) and len(idx) > 2:
-                along.append(np.array([[idx[-1], idx[0]]]))
     near = _pairs_within(mech, Q, 0.6 * cov.step)
     near = near[curve[near[:, 0]] != curve[near[:, 1]]]
-    edges = np.vstack([*along, near, _slice_edges(mech, result, Q, curve), empty])
+    edges = np.vstack([_curve_edges(curve, cov.closed), near,
+                       _slice_edges(mech, result, Q, curve), empty])
     edges = _unique_edges(edges, n)
     components = _union_find(n, edges)
     regular = sigma >= tol

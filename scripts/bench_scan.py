@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark ``scan``: seconds and configurations evaluated per second, one core.
 
-    python scripts/bench_scan.py [--repeat N] [--only mobility-2|slices|stack]
+    python scripts/bench_scan.py [--repeat N] [--pairs P] [--only mobility-2|slices|stack]
 
 For scale (issue #3): CuikSuite reports 2.5 s for a four-bar's position analysis and 325 s for
 the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: four-bar
@@ -148,7 +148,7 @@ def best_of(repeat: int, run: Callable[[], Any]) -> tuple[float, Any]:
     return best, out
 
 
-def bench_slices(repeat: int) -> None:
+def bench_slices(repeat: int, pairs: int = 3) -> None:
     """The 3-RPR at constant orientation, one slice and a 21-slice stack (one worker)."""
     spec = ROOT / "models/three_rpr/three_rpr.toml"
     mech = cc.load(spec)
@@ -162,11 +162,14 @@ def bench_slices(repeat: int) -> None:
     dt, r = best_of(repeat, lambda: scan(mech, hold=hold, resolution=16))
     print(f"  at --resolution 16: {dt:.2f} s, {len(r.cover.q)} cover samples "
           "(what a slice costs beyond its samples: lock-steps and fixed work)")
-    bench_stack(mech, spec)
+    bench_stack(mech, spec, pairs)
 
 
-def bench_stack(mech: cc.Mechanism, spec: Path) -> None:
-    """The 3-RPR's 21-slice yaw stack on one worker, with its merged calls by kernel."""
+def bench_stack(mech: cc.Mechanism, spec: Path, pairs: int = 3) -> None:
+    """The 3-RPR's 21-slice yaw stack on one worker, with its merged calls by kernel; then,
+    on two cores or more, ``pairs`` alternating runs on one and on two workers (issue #13:
+    the ratio ≥ 1.8x), each pair's ratio taken from runs a few seconds apart (the machine's
+    speed drifts by more than the effect over minutes)."""
     axis = SliceAxis("yaw", -1.0, 1.0, 21)
     calls: list[tuple[str, int, float]] = []
     dt, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1,
@@ -178,9 +181,16 @@ def bench_stack(mech: cc.Mechanism, spec: Path) -> None:
         print(f"  merged {kernel.lstrip('_')}: {sum(t for _, t in mine):.1f} s in "
               f"{len(mine)} calls of {min(n for n, _ in mine)}-{max(n for n, _ in mine)} "
               "slices")
-    if (os.cpu_count() or 1) >= 2:  # issue #13: slice stacks scale out (target ≥ 1.8x)
-        dt2, _ = best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=2))
-        print(f"  2 workers: {dt2:.1f} s, {dt / dt2:.2f}x the 1-worker run")
+    if (os.cpu_count() or 1) < 2 or pairs < 1:
+        return
+    ones, twos = [], []
+    for _ in range(pairs):
+        ones.append(best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=1))[0])
+        twos.append(best_of(1, lambda: scan_stack(mech, spec, [], axis, workers=2))[0])
+    ratios = sorted(a / b for a, b in zip(ones, twos, strict=True))
+    print(f"  1 worker {min(ones):.1f}-{max(ones):.1f} s, 2 workers {min(twos):.1f}-"
+          f"{max(twos):.1f} s: 2 workers {ratios[len(ratios) // 2]:.2f}x the speed of 1 "
+          f"(median of {pairs} alternating pairs; {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
 
 
 def equal_links_five_bar(tmp: Path) -> Path:
@@ -198,15 +208,17 @@ def equal_links_five_bar(tmp: Path) -> Path:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per model (best is reported)")
+    ap.add_argument("--pairs", type=int, default=3,
+                    help="alternating 1- and 2-worker runs of the stack (0: none)")
     ap.add_argument("--only", choices=["mobility-2", "slices", "stack"],
                     help="one part of the bench (stack: the 21-slice stack alone)")
     args = ap.parse_args()
     if args.only == "slices":
-        bench_slices(args.repeat)
+        bench_slices(args.repeat, args.pairs)
         return 0
     if args.only == "stack":
         spec = ROOT / "models/three_rpr/three_rpr.toml"
-        bench_stack(cc.load(spec), spec)
+        bench_stack(cc.load(spec), spec, args.pairs)
         return 0
     with tempfile.TemporaryDirectory() as tmp:
         specs = [ROOT / "models/four_bar/crank_rocker.toml",
@@ -230,7 +242,7 @@ def main() -> int:
             print(f"{mech.name:<24} {best:>8.3f} {n:>8d} {n / best:>10.0f} "
                   f"{len(r.singular_points):>7d} {len(r.singular_branches):>8d}")
     if args.only is None:
-        bench_slices(args.repeat)
+        bench_slices(args.repeat, args.pairs)
     import resource
 
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB

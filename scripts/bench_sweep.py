@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark ``sweep``: designs per second for a five-bar sweep with 1 and 2 workers.
 
-    python scripts/bench_sweep.py [--designs-per-axis N] [--resolution R]
+    python scripts/bench_sweep.py [--designs-per-axis N] [--resolution R] [--pairs P]
     python scripts/bench_sweep.py --four-bar-1000 [--workers N]
 
 The per-design cost should be the analysis (scan + metrics), not process start-up or
@@ -50,6 +50,8 @@ def main() -> int:
     ap.add_argument("--four-bar-1000", action="store_true",
                     help="1,000 crank-rocker designs instead (time and memory)")
     ap.add_argument("--workers", type=int, default=2, help="workers for --four-bar-1000")
+    ap.add_argument("--pairs", type=int, default=3,
+                    help="alternating 1- and 2-worker sweeps (the speed-up is their median)")
     args = ap.parse_args()
     if args.four_bar_1000:
         return four_bar_1000(args.workers)
@@ -59,18 +61,23 @@ def main() -> int:
     print(f"five-bar sweep: {n * n} designs, scan resolution {args.resolution}")
     print(f"{'workers':>7} {'wall s':>8} {'designs/s':>10} {'analysis s/design':>18} "
           f"{'wall s/design':>14}")
-    rates = {}
-    for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            res = sweep(spec, ranges, out=tmp, workers=workers, resolution=args.resolution,
-                        progress=False)
-            wall = time.perf_counter() - t0
-        rates[workers] = len(res.records) / wall
-        analysis = _analysis_seconds(spec, ranges, args.resolution)
-        print(f"{workers:>7} {wall:>8.2f} {rates[workers]:>10.2f} {analysis:>18.3f} "
-              f"{wall * workers / len(res.records):>14.3f}")
-    print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}x")
+    analysis = _analysis_seconds(spec, ranges, args.resolution)
+    ratios = []
+    for _ in range(args.pairs):  # alternately: the machine's speed drifts over minutes
+        rates = {}
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                res = sweep(spec, ranges, out=tmp, workers=workers,
+                            resolution=args.resolution, progress=False)
+                wall = time.perf_counter() - t0
+            rates[workers] = len(res.records) / wall
+            print(f"{workers:>7} {wall:>8.2f} {rates[workers]:>10.2f} {analysis:>18.3f} "
+                  f"{wall * workers / len(res.records):>14.3f}", flush=True)
+        ratios.append(rates[2] / rates[1])
+    ratios.sort()
+    print(f"speed-up with 2 workers: {ratios[len(ratios) // 2]:.2f}x (median of "
+          f"{len(ratios)} alternating pairs; {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
     return 0
 
 

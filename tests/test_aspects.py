@@ -309,3 +309,14 @@ def test_thin_regions_do_not_make_the_aspect_count_depend_on_the_seed():
     mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
     counts = {cc.scan(mech, seed=s, hold={"yaw": 0.3}).aspects for s in (0, 1, 2)}
     assert len(counts) == 1 and counts.pop() <= 6
+
+
+def test_curve_edges_join_consecutive_samples_and_close_rings():
+    """aspects._curve_edges: each curve's consecutive samples in sample order, interleaved
+    curve ids, and the closing edge of a closed curve of three or more samples only."""
+    curve = np.array([0, 1, 0, 2, 0, 1, 3, 3, 3, 4, 4])
+    from closedchain import aspects
+
+    closed = {0: True, 1: True, 3: True, 4: False}
+    got = {tuple(e) for e in aspects._curve_edges(curve, closed).tolist()}
+    assert got == {(0, 2), (2, 4), (4, 0), (1, 5), (6, 7), (7, 8), (8, 6), (9, 10)}

@@ -10,7 +10,14 @@ from conftest import MODELS
 
 import closedchain as cc
 from closedchain.assembly import assemble_nominal
-from closedchain.scan.detect import values_of_rows
+from closedchain.classify import TYPES
+from closedchain.scan.detect import (
+    MIN_RUN,
+    MINIMUM_THRESHOLD,
+    candidates,
+    singular_runs,
+    values_of_rows,
+)
 
 
 @pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
@@ -55,3 +62,111 @@ def test_cover_manipulability_is_the_classifiers_volume(spec):
     assert regular.sum() >= 10
     vol = sigmas(mech, g, Q, None)["manipulability"]
     np.testing.assert_allclose(vol[regular], a.volume[regular], rtol=1e-8)
+
+
+def _candidates_curve_by_curve(sig, curve_ids, closed):
+    """detect.candidates as it was written first, one curve at a time (the reference)."""
+    out = []
+    for cid in np.unique(curve_ids):
+        idx = np.nonzero(curve_ids == cid)[0]
+        if len(idx) < 2:
+            continue
+        wrap = closed.get(int(cid), False)
+        for kind in TYPES:
+            if kind not in sig:
+                continue
+            s = sig[kind][idx]
+            mins = (s <= np.roll(s, 1)) & (s <= np.roll(s, -1)) & (s < MINIMUM_THRESHOLD)
+            if not wrap:
+                mins[0] = s[0] < min(MINIMUM_THRESHOLD, s[1])
+                mins[-1] = s[-1] < min(MINIMUM_THRESHOLD, s[-2])
+            out += [(kind, int(idx[i])) for i in np.nonzero(mins)[0]]
+            det = sig.get(kind.replace("_space", "") + "_det") if kind != \
+                "configuration_space" else None
+            if det is not None:
+                d = det[idx]
+                nd = np.roll(d, -1)
+                ch = np.sign(d) != np.sign(nd)
+                if not wrap:
+                    ch[-1] = False
+                for i in np.nonzero(ch)[0]:
+                    j = i if abs(d[i]) <= abs(nd[i]) else (i + 1) % len(idx)
+                    out.append((kind, int(idx[j])))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_candidates_equal_the_curve_by_curve_rule(seed):
+    """detect.candidates, all curves at once, gives the detections and the order of the
+    curve-by-curve rule: open and closed curves of 1, 2, 3 and more samples, interleaved
+    curve ids, ties, NaN and exact zeros."""
+    rng = np.random.default_rng(seed)
+    lengths = [1, 2, 2, 3, 5, 40, 200, 1, 17]
+    curve = np.concatenate([np.full(k, c) for c, k in enumerate(lengths)])
+    curve = curve[rng.permutation(len(curve))] if seed % 2 else curve
+    n = len(curve)
+    closed = {c: bool(rng.integers(2)) for c in range(len(lengths))}
+    sig = {"configuration_space": rng.uniform(0, 0.2, n),
+           "actuator": np.round(rng.uniform(0, 0.2, n), 2),
+           "actuator_det": rng.normal(size=n),
+           "end_effector": rng.uniform(0, 0.2, n),
+           "end_effector_det": np.round(rng.normal(size=n), 1)}
+    sig["actuator"][rng.integers(n, size=5)] = np.nan
+    sig["end_effector_det"][rng.integers(n, size=5)] = np.nan
+    got = candidates(sig, curve, closed)
+    assert got == _candidates_curve_by_curve(sig, curve, closed)
+    assert len(got) > 20
+
+
+def _runs_curve_by_curve(sig, curve_ids, closed, tol):
+    """detect.singular_runs' intervals as first written, every curve looked at (the
+    reference)."""
+    found = []
+    cs = sig.get("configuration_space")
+    for cid in np.unique(curve_ids).tolist():
+        idx = np.nonzero(curve_ids == cid)[0]
+        wrap = bool(closed.get(int(cid), False))
+        for kind in TYPES:
+            if kind not in sig:
+                continue
+            low = sig[kind][idx] < tol
+            if cs is not None and kind != "configuration_space":
+                low |= cs[idx] < math.sqrt(tol)
+            if low.all() and len(idx) >= MIN_RUN:
+                found.append((kind, idx, wrap))
+                continue
+            order = np.roll(np.arange(len(idx)), -int(np.argmin(low))) if wrap else \
+                np.arange(len(idx))
+            edges = np.diff(np.concatenate([[0], low[order].astype(np.int8), [0]]))
+            for i, j in zip(np.flatnonzero(edges == 1).tolist(),
+                            np.flatnonzero(edges == -1).tolist(), strict=True):
+                if j - i >= MIN_RUN:
+                    found.append((kind, idx[order[i:j]], False))
+    out = []
+    for kind, idx, wrap in found:
+        mine = set(idx.tolist())
+        if not any(len(mine & set(o.tolist())) >= 0.9 * len(mine) for _, o, _ in out):
+            out.append((kind, idx, wrap))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_singular_runs_skip_only_curves_that_cannot_hold_one(seed):
+    """detect.singular_runs looks only at curves with MIN_RUN low samples of some type;
+    its runs are those of looking at every curve: whole low curves, runs cut by high
+    samples, runs of one type and of another, runs that wrap round a closed curve's start."""
+    rng = np.random.default_rng(seed)
+    lengths = [1, 2, 3, 4, 30, 60, 2, 45]
+    curve = np.concatenate([np.full(k, c) for c, k in enumerate(lengths)])
+    curve = curve[rng.permutation(len(curve))] if seed % 2 else curve
+    n, tol = len(curve), 1e-6
+    closed = {c: bool(rng.integers(2)) for c in range(len(lengths))}
+    sig = {k: np.where(rng.uniform(size=n) < 0.5, 1e-9, 0.3)
+           for k in ("configuration_space", "actuator", "end_effector")}
+    sig["configuration_space"] = np.where(rng.uniform(size=n) < 0.1, 1e-9, 0.3)
+    for c in (3, 5):  # curves low throughout
+        sig["actuator"][curve == c] = 1e-9
+    got = singular_runs(sig, curve, closed, tol)
+    ref = _runs_curve_by_curve(sig, curve, closed, tol)
+    assert [(k, i.tolist(), w) for k, i, w in got] == [(k, i.tolist(), w) for k, i, w in ref]
+    assert len(got) >= 3

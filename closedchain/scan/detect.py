@@ -101,36 +101,59 @@ def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
 
 def candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[int, bool]
                 ) -> list[tuple[str, int]]:
-    """(kind, sample index) of sign changes and small local minima along each curve."""
-    out: list[tuple[str, int]] = []
-    for cid in np.unique(curve_ids):
-        idx = np.nonzero(curve_ids == cid)[0]
-        if len(idx) < 2:
+    """(kind, sample index) of sign changes and small local minima along each curve, by
+    curve (ascending id), then type, minima before sign changes, in sample order.
+
+    A minimum is a sample with σ below :data:`MINIMUM_THRESHOLD` and no larger than its
+    neighbours along the curve (an open curve's end: smaller than its one neighbour); a
+    sign change of the determinant between two neighbours gives the one nearer zero. A
+    closed curve's last and first samples are neighbours. All curves at once: each sample's
+    neighbours are found on the samples ordered by curve (curves of fewer than two samples
+    have none)."""
+    curve_ids = np.asarray(curve_ids)
+    n = len(curve_ids)
+    if n < 2:
+        return []
+    order = np.argsort(curve_ids, kind="stable")  # each curve's samples in their order
+    c = curve_ids[order]
+    start = np.flatnonzero(np.concatenate([[True], c[1:] != c[:-1]]))
+    length = np.diff(np.append(start, n))
+    seg = np.repeat(np.arange(len(start)), length)
+    pos = np.arange(n)
+    first, last = start[seg], start[seg] + length[seg] - 1
+    prv, nxt = np.where(pos == first, last, pos - 1), np.where(pos == last, first, pos + 1)
+    wrap = np.array([bool(closed.get(int(cid), False)) for cid in c[start].tolist()])[seg]
+    two = length[seg] >= 2
+    head, tail = ~wrap & (pos == first) & two, ~wrap & (pos == last) & two
+    keys: list[np.ndarray] = []  # (curve, type, part, position) of each detection
+    rows: list[np.ndarray] = []
+    for r, kind in enumerate(TYPES):
+        if kind not in sig:
             continue
-        wrap = closed.get(int(cid), False)
-        for kind in TYPES:
-            if kind not in sig:
-                continue
-            s = sig[kind][idx]
-            prev = np.roll(s, 1)
-            nxt = np.roll(s, -1)
-            mins = (s <= prev) & (s <= nxt) & (s < MINIMUM_THRESHOLD)
-            if not wrap:
-                mins[0] = s[0] < min(MINIMUM_THRESHOLD, s[1])
-                mins[-1] = s[-1] < min(MINIMUM_THRESHOLD, s[-2])
-            out += [(kind, int(idx[i])) for i in np.nonzero(mins)[0]]
-            det = sig.get(kind.replace("_space", "") + "_det") if kind != \
-                "configuration_space" else None
-            if det is not None:
-                d = det[idx]
-                nd = np.roll(d, -1)
-                ch = np.sign(d) != np.sign(nd)
-                if not wrap:
-                    ch[-1] = False
-                for i in np.nonzero(ch)[0]:
-                    j = i if abs(d[i]) <= abs(nd[i]) else (i + 1) % len(idx)
-                    out.append((kind, int(idx[j])))
-    return out
+        sv = np.asarray(sig[kind])[order]
+        mins = (sv <= sv[prv]) & (sv <= sv[nxt]) & (sv < MINIMUM_THRESHOLD)
+        mins[head] = sv[head] < np.fmin(MINIMUM_THRESHOLD, sv[nxt[head]])
+        mins[tail] = sv[tail] < np.fmin(MINIMUM_THRESHOLD, sv[prv[tail]])
+        i = np.flatnonzero(mins & two)
+        keys.append(np.stack([seg[i], np.full(len(i), r), np.zeros(len(i), int), i]))
+        rows.append(order[i])
+        det = sig.get(kind.replace("_space", "") + "_det") if kind != \
+            "configuration_space" else None
+        if det is not None:
+            d = np.asarray(det)[order]
+            nd = d[nxt]
+            ch = (np.sign(d) != np.sign(nd)) & two
+            ch[tail] = False
+            i = np.flatnonzero(ch)
+            j = np.where(np.abs(d[i]) <= np.abs(nd[i]), i, nxt[i])
+            keys.append(np.stack([seg[i], np.full(len(i), r), np.ones(len(i), int), i]))
+            rows.append(order[j])
+    if not keys:
+        return []
+    K, R = np.concatenate(keys, axis=1), np.concatenate(rows)
+    by = np.lexsort(K[::-1])
+    kinds = [TYPES[r] for r in K[1, by].tolist()]
+    return list(zip(kinds, R[by].tolist(), strict=True))
 
 
 def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarray,
@@ -233,19 +256,28 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
     """
     found: list[tuple[str, np.ndarray, bool]] = []
     cs = sig.get("configuration_space")
-    for cid in np.unique(curve_ids).tolist():
-        idx = np.nonzero(curve_ids == cid)[0]
-        wrap = bool(closed.get(int(cid), False))
-        for kind in TYPES:
-            if kind not in sig:
-                continue
-            low = sig[kind][idx] < tol
+    curve_ids = np.asarray(curve_ids)
+    lows: dict[str, np.ndarray] = {}
+    for kind in TYPES:
+        if kind in sig:
+            low = np.asarray(sig[kind]) < tol
             if cs is not None and kind != "configuration_space":
                 # a sample within σ_cs < √tol of a C-space singular point (a bifurcation
                 # the run passes through) has an ill-conditioned tangent: its other σ are
                 # round-off amplified by 1/σ_cs (a locked output's σ_e ≈ 1e-6 at σ_cs ≈
                 # 2e-5 on the rhombus four-bar), so it does not cut a run
-                low |= cs[idx] < math.sqrt(tol)
+                low |= np.asarray(cs) < math.sqrt(tol)
+            lows[kind] = low
+    # only a curve with MIN_RUN low samples of some type can hold a run
+    ids, inv = np.unique(curve_ids, return_inverse=True)
+    many = np.zeros(len(ids), dtype=bool)
+    for low in lows.values():
+        many |= np.bincount(inv, weights=low, minlength=len(ids)) >= MIN_RUN
+    for cid in ids[many].tolist():
+        idx = np.nonzero(curve_ids == cid)[0]
+        wrap = bool(closed.get(int(cid), False))
+        for kind, low_all in lows.items():
+            low = low_all[idx]
             if low.all() and len(idx) >= MIN_RUN:
                 found.append((kind, idx, wrap))
                 continue
