@@ -621,6 +621,33 @@ def _pair_distances(bs: BatchSystem, Za: np.ndarray, Zb: np.ndarray,
     return _norms(bs.q_part_batch(bs.diff_batch(Za, Zb)))
 
 
+def joint_bound(mech: Mechanism) -> tuple[Callable[[np.ndarray], np.ndarray],
+                                        Callable[[np.ndarray, np.ndarray, int], np.ndarray]
+                                        ] | None:
+    """Joint values of configurations and one joint's share of the distance between two
+    (:meth:`Mechanism.coordinates`, :meth:`Mechanism.coordinate_gap`): a lower bound of a
+    system's pair distances where its configuration part moves as the mechanism's (scaled
+    joint differences), for mechanisms whose joints all have one degree of freedom."""
+    return (mech.coordinates, mech.coordinate_gap) if mech.scalar_joints else None
+
+
+def _maybe_within(gap: Callable[[np.ndarray, np.ndarray, int], np.ndarray], Ca: np.ndarray,
+                  ia: np.ndarray, Cb: np.ndarray, ib: np.ndarray, r: float) -> np.ndarray:
+    """Which pairs (``Ca[ia[k]]``, ``Cb[ib[k]]``) of joint-value rows may lie within ``r``:
+    those no single joint's share of the metric (``gap``, a lower bound of the distance)
+    puts at ``r`` or beyond, joint by joint on the pairs left (a superset of the pairs
+    within ``r``, kept with a margin of 1e-9 r for the distance's own rounding)."""
+    keep = np.arange(len(ia))
+    for col in range(Ca.shape[1]):
+        if len(keep) < 32:
+            break
+        g = gap(Ca[:, col].take(ia[keep]), Cb[:, col].take(ib[keep]), col)
+        keep = keep[g < r * (1 + 1e-9)]
+    out = np.zeros(len(ia), dtype=bool)
+    out[keep] = True
+    return out
+
+
 def _chord_cosines(bs: BatchSystem, Za: np.ndarray, Ta: np.ndarray, Zb: np.ndarray,
                    Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For pairs of points with tangents on curves: the chord's length from a to b (joint
@@ -835,6 +862,10 @@ def _seed_pairs(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, C: np.ndarray | 
     joint values, where the system has that metric)."""
     si, sj = _group_pairs(np.arange(len(Z0)), G, np.arange(len(Z0)), G)
     keep = si < sj
+    bound = getattr(bs, "bound", None)
+    if bound is not None and keep.any():
+        B = bound[0](bs.config_batch(Z0))
+        keep[keep] = _maybe_within(bound[1], B, si[keep], B, sj[keep], radius)
     si, sj = si[keep], sj[keep]
     d = _pair_distances(bs, Z0[si], Z0[sj], None if C is None else C[si],
                         None if C is None else C[sj])
@@ -870,6 +901,8 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
     metric = getattr(bs, "metric", None)
     coords = None if metric is None else metric[0]
     C0 = None if coords is None else coords(bs.config_batch(Z0))
+    bound = getattr(bs, "bound", None)  # a lower bound of the pair distances
+    B0 = None if bound is None else bound[0](bs.config_batch(Z0))
     # seeds of a group closer than 2.5 h: their heads meet only if they set off towards
     # each other (or after going round)
     si, sj = _seed_pairs(bs, Z0, G, C0, 2.5 * h)
@@ -912,10 +945,14 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
         Tq = bs.q_part_batch(T)
         nT = np.maximum(_norms(Tq), 1e-300)
         C = None if coords is None else coords(bs.config_batch(Z))
+        B = None if bound is None else C if bound[0] is coords else bound[0](bs.config_batch(Z))
         # heads meeting head to head
         pa, pc = _group_pairs(a, HG[a], free, HG[free])
         sel = pa != pc
         pa, pc = pa[sel], pc[sel]
+        if bound is not None and B is not None:  # most pairs are far apart: passed over
+            sel = _maybe_within(bound[1], B, pa, B, pc, 2.5 * h)
+            pa, pc = pa[sel], pc[sel]
         cos = np.einsum("ij,ij->i", Tq[pa], Tq[pc]) / (nT[pa] * nT[pc])
         sel = cos < 0  # moving opposite ways
         pa, pc, cos = pa[sel], pc[sel], cos[sel]
@@ -947,6 +984,8 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
         if len(a):
             pa, ps = _group_pairs(a, HG[a], np.arange(S), G)
             sel = (pa >> 1) != ps
+            if bound is not None and B is not None and B0 is not None:
+                sel[sel] = _maybe_within(bound[1], B, pa[sel], B0, ps[sel], 0.6 * h)
             pa, ps = pa[sel], ps[sel]
             d = _pair_distances(bs, Z[pa], Z0[ps], None if C is None else C[pa],
                                 None if C0 is None else C0[ps])
@@ -1104,7 +1143,7 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
     out = np.full(len(idx), -1)
     metric = getattr(system, "metric", None)
     if metric is not None and hist is not None:
-        coords, distance = metric
+        coords, distance = metric[0], metric[1]
         n = hist.n[idx] - _RECENT
         m = int(n.max())
         if m <= 0:
@@ -1184,6 +1223,9 @@ class LoopSystem:
         #: of :meth:`Mechanism.distances`), where every joint has one degree of freedom.
         self.metric = (mech.coordinates, mech.coordinate_distances) \
             if mech.scalar_joints else None
+        #: For the linking hook: joint values of configurations and one joint's share of
+        #: the distance between them (:func:`_maybe_within`)
+        self.bound = joint_bound(mech)
 
     def merge_key(self) -> Hashable | None:
         """Equal for systems that differ at most in the values they hold: lock-step calls
@@ -1332,6 +1374,7 @@ class TaggedSystem:
         self.normal_equations = base.normal_equations
         self.additive = getattr(base, "additive", False)
         self.metric = getattr(base, "metric", None)
+        self.bound = getattr(base, "bound", None)
         if hasattr(base, "distances"):
             self.distances = base.distances
 

@@ -273,6 +273,7 @@ class Mechanism:
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
         self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
+        self._angle_col = [j.is_angle for j in joints]
         #: The Lie-group operations are vectorised over rows (every joint one coordinate or
         #: a unit complex number, no mimic joints); otherwise Pinocchio row by row. On these
         #: abelian groups ⊖ undoes ⊕ exactly, so a sum of steps is the difference
@@ -779,6 +780,15 @@ class Mechanism:
         d[..., w] = (d[..., w] + math.pi) % (2 * math.pi) - math.pi
         d *= self.v_scale
         return np.sqrt(np.einsum("...c,...c->...", d, d))
+
+    def coordinate_gap(self, xa: np.ndarray, xb: np.ndarray, col: int) -> np.ndarray:
+        """The part of :meth:`coordinate_distances` due to joint column ``col`` alone, for
+        that column's values ``xa`` and ``xb``: its scaled (and, for an angle, wrapped)
+        difference, a lower bound of the whole distance (cheap: one column, not all)."""
+        d = xb - xa
+        if self._angle_col[col]:
+            d = (d + math.pi) % (2 * math.pi) - math.pi
+        return np.abs(d) * self.v_scale[col]
 
     def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
         """Joint values (angles [rad], lengths [m]) for rows of ``Q``, one column per joint;

@@ -41,7 +41,7 @@ import numpy as np
 from . import linalg
 from .classify import GenericRanks
 from .constraints import kinematics_batch, scaled_single
-from .continuation import Equations, extra_evaluate, extra_residual, system_key
+from .continuation import Equations, extra_evaluate, extra_residual, joint_bound, system_key
 from .linalg import row_space
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
@@ -113,6 +113,9 @@ class ExtendedSystem:
         #: diff_batch undoes retract_batch exactly (:class:`closedchain.continuation.
         #: LoopSystem`'s ``additive``)
         self.additive = mech.flat_groups
+        #: the q part's distances are the mechanism's scaled joint differences: bounded
+        #: below joint by joint (:func:`closedchain.continuation.joint_bound`)
+        self.bound = joint_bound(mech)
 
     def merge_key(self) -> Hashable | None:
         """See :meth:`closedchain.continuation.LoopSystem.merge_key` (the right forms only:

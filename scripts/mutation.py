@@ -182,6 +182,9 @@ MUTANTS: list[Mutant] = [
       "tol: float = 1e-6, sample_tangents: bool = True) -> list[Linked]:",
       "the tracer's corrector stops at 1e-6"),
     # --- scan
+    M("mechanism-gap-no-wrap", "closedchain/mechanism.py",
+      "        if self._angle_col[col]:\n", "        if False:\n",
+      "the linking hook's joint-gap bound taken on unwrapped angles (prunes pairs it must keep)"),
     M("scan-no-det-sign-change", "closedchain/scan/detect.py",
       "ch = (np.sign(d) != np.sign(nd)) & two", "ch = np.zeros(len(d), dtype=bool)",
       "det sign-change detector dropped"),

@@ -221,3 +221,39 @@ def test_the_lemniscate_is_covered_through_its_crossing():
         Q = np.array(lk.curve.points)
         assert np.linalg.norm(np.diff(Q, axis=0), axis=1).max() < 1.3 * H
     assert sorted(i for lk in out for i in lk.seeds) == list(range(6))
+
+
+@pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
+                                  "slider_crank/slider_crank.toml"])
+def test_joint_bound_keeps_every_pair_within_the_radius(spec):
+    """The linking hook's prefilter (continuation._maybe_within on joint_bound) keeps every
+    pair of configurations whose distance -- the loop system's metric and the extended
+    system's q-part difference alike -- is below r, and passes most of the others over:
+    each joint's share (Mechanism.coordinate_gap) is a lower bound of the whole."""
+    from conftest import MODELS
+
+    import closedchain as cc
+    from closedchain import continuation
+    from closedchain.classify import generic_ranks
+    from closedchain.singular import ExtendedSystem
+
+    mech = cc.load(MODELS / spec)
+    rng = np.random.default_rng(3)
+    base = mech.nominal()
+    Q = np.array([mech.integrate(base, rng.normal(size=mech.nv) * rng.uniform(0.01, 3.0))
+                  for _ in range(300)])
+    ia, ib = np.triu_indices(len(Q), 1)
+    loops = continuation.LoopSystem(mech)
+    ext = ExtendedSystem(mech, "actuator", generic_ranks(mech))
+    Z = ext.start_batch(Q)
+    C = loops.metric[0](Q)
+    d_loop = loops.metric[1](C[ia], C[ib])
+    d_ext = np.linalg.norm(ext.q_part_batch(ext.diff_batch(Z[ia], Z[ib])), axis=1)
+    for system, d in ((loops, d_loop), (ext, d_ext)):
+        B = system.bound[0](system.config_batch(Z if system is ext else Q))
+        for r in (0.05, 0.3, 1.0):
+            kept = continuation._maybe_within(system.bound[1], B, ia, B, ib, r)
+            assert np.all(kept[d < r])
+            assert kept.sum() < 0.8 * len(kept) or (d < r).mean() > 0.5
+    gaps = np.array([mech.coordinate_gap(C[ia, c], C[ib, c], c) for c in range(C.shape[1])])
+    assert np.all(gaps <= d_loop * (1 + 1e-12) + 1e-15)
