@@ -104,3 +104,35 @@ def test_scan_cannot_assemble_anywhere(tmp_path, capsys):
     code = main(["scan", spec, "--out", str(tmp_path / "o"), "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and "cannot be assembled" in err
+
+
+def test_cover_csv_rows_are_the_joint_values_and_sigmas():
+    """cover.csv, written one format string a row, holds what csv.writer writes of each
+    sample's q_to_values (angles wrapped as there), curve id and sigma_min per type, with
+    csv's line ends."""
+    import csv
+    import io
+
+    import numpy as np
+
+    import closedchain as cc
+    from closedchain.holds import parse_holds
+    from closedchain.scan import scan
+    from closedchain.scan.io import CoverCSV
+
+    mech = cc.load(MODELS / "three_rpr" / "three_rpr.toml")
+    r = scan(mech, hold=parse_holds(["yaw=0.5"], mech), resolution=12)
+    text = CoverCSV().render(r, mech)
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    kinds = [k for k in r.cover.sigma if k != "manipulability"]
+    cols = [*[k for k in ("configuration_space", "actuator", "end_effector") if k in kinds],
+            *(["manipulability"] if "manipulability" in r.cover.sigma else [])]
+    w.writerow(["curve", *mech.joint_names, *[f"sigma_{k}" for k in cols[:len(kinds)]],
+                *cols[len(kinds):]])
+    for i, q in enumerate(np.asarray(r.cover.q)):
+        vals = mech.q_to_values(q)
+        w.writerow([int(r.cover.curve[i]), *[f"{vals[n]:.10g}" for n in mech.joint_names],
+                    *[f"{r.cover.sigma[k][i]:.6g}" for k in cols]])
+    assert text == buf.getvalue()
+    assert text.count("\r\n") == len(r.cover.q) + 1

@@ -332,11 +332,17 @@ def values_of_rows(mech: Mechanism, Q: np.ndarray) -> tuple[dict[str, Any], ...]
     one degree of freedom (the same wrapping, :func:`closedchain.angles.wrap_angle`)."""
     if not mech.scalar_joints or not len(Q):
         return tuple(mech.q_to_values(q) for q in Q)
-    X = mech.coordinates(Q, wrapped=True)
+    names = [j.name for j in mech.joints]
+    return tuple(dict(zip(names, row, strict=True)) for row in value_matrix(mech, Q).tolist())
+
+
+def value_matrix(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
+    """The joint values :meth:`Mechanism.q_to_values` gives each row of ``Q``, as a matrix
+    ``(N, joints)`` [rad, m] (mechanisms whose joints all have one degree of freedom)."""
+    X = mech.coordinates(np.asarray(Q).reshape(-1, mech.nq), wrapped=True)
     cont = [c for c, j in enumerate(mech.joints) if j.kind == "continuous"]
     X[:, cont] = wrap_angle(X[:, cont])
-    names = [j.name for j in mech.joints]
-    return tuple(dict(zip(names, row, strict=True)) for row in X.tolist())
+    return X
 
 
 def nearest_on_branch(mech: Mechanism, result: ScanResult, branch: SingularBranch,

@@ -19,10 +19,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
+import numpy as np
+
 from ..classify import TYPES
 from ..exceptions import ConfigurationError, OutputError
 from ..mechanism import Mechanism
-from .detect import values_of_rows
+from .detect import value_matrix, values_of_rows
 from .results import ScanResult
 from .stack import SliceStack
 
@@ -73,9 +75,19 @@ class CoverCSV(OutputFormat):
         kinds = [k for k in TYPES if k in result.cover.sigma]
         extra = ["manipulability"] if "manipulability" in result.cover.sigma else []
         w.writerow(["curve", *names, *[f"sigma_{k}" for k in kinds], *extra])
+        cols = [*kinds, *extra]
+        if mech.scalar_joints:  # numbers only: one format string a row (csv's own text)
+            X = value_matrix(mech, result.cover.q)
+            S = np.column_stack([np.asarray(result.cover.sigma[k], dtype=float) for k in cols]
+                                ) if cols else np.zeros((len(X), 0))
+            line = ",".join(["%d", *["%.10g"] * X.shape[1], *["%.6g"] * len(cols)]) + "\r\n"
+            buf.write("".join(line % (c, *x, *v) for c, x, v in zip(
+                np.asarray(result.cover.curve, dtype=int).tolist(), X.tolist(), S.tolist(),
+                strict=True)))
+            return buf.getvalue()
         for i, vals in enumerate(values_of_rows(mech, result.cover.q)):
             w.writerow([int(result.cover.curve[i]), *[_csv(vals[n]) for n in names],
-                        *[f"{result.cover.sigma[k][i]:.6g}" for k in (*kinds, *extra)]])
+                        *[f"{result.cover.sigma[k][i]:.6g}" for k in cols]])
         return buf.getvalue()
 
 
