@@ -45,6 +45,14 @@ regular records' fields written into their __dict__: 0.83x (0.60-1.24) for the f
 (arrays 226,000-233,000/s, records 46-48 %), Gough-Stewart 15,700-17,000/s, TALOS
 8,300-8,400/s: issue #13's three rates, met in that hour.
 
+Session 13 (2026-12-21): the singular values of 3 × 3 to 6 × 6 matrices from their Gram
+matrices (LAPACK's syevd, about 0.45x the SVD's cost a matrix; rows with σ_min < 1e-2 σ₁
+keep the SVD's values). Against session 12's last commit in one process, alternately
+(4,000 configurations, 7 pairs, CPU): Gough-Stewart 0.94x (0.86-1.06), TALOS 0.92x
+(0.81-1.01), the same types everywhere and σ_min within 3.4e-15 relative. This script at
+22:42 UTC (a fast hour): five-bar 119,900/s (arrays 201,700/s), Gough-Stewart 18,700/s,
+TALOS 10,700/s.
+
 Before issue #13 (the previous ``classify_batch`` measured the same way, in one process with
 the new one): 33,200-33,400, 6,910-6,930 and 1,900-1,910 configurations/s, the records then
 46 %, 13 % and 60 % of the time (TALOS: ``q_to_values`` row by row).

@@ -66,6 +66,20 @@ at 4,000 rows, 2-10x slower at a few hundred: numpy's per-call cost); stopping t
 assembly's Levenberg-Marquardt after 12 rejected steps instead of 30 (same records, no
 faster).
 
+Session 13 (2026-12-21): a yappi profile of the stack (all threads) put ~0.8 s in small
+LAPACK SVDs (σ of each sample's 3 × 3 S_a T and J_e T and 4 × 4 R, the aligned bases'
+polar factors, the aspects' sheet test) and ~0.45 s in per-curve loops (detection's
+minima and sign changes, the runs, the aspects' along-curve edges): now the Gram matrix's
+eigenvalues, a Newton-Schulz polar factor, Sylvester's criterion, and every curve at once;
+the linking hook no longer measures pairs that one joint already puts out of reach (the
+five-bar's 141,000 pair distances a scan: 3,800). Results bit-identical (the stack's
+per-slice summaries; cover and branch samples of six models). ``--only stack`` against
+session 12's last commit in one process, alternately (CPU): 0.89x (0.89-0.90, 4 pairs);
+6.0-6.5 s at 22:41 UTC, 2 workers 1.58x (1.51-1.66x, 3 alternating pairs). Five-bar
+analysis 0.91x (0.89-0.94), 0.48-0.50 s. Thread-time split of the stack's per-slice work
+(8.0 s run, a slower minute): cover 1.38 s (of which tangent frames 0.88), aspects 0.89,
+singular curves 0.60, σ and determinants 0.38, free radius 0.37, detection 0.2.
+
 What changed in session 8 (profile above): a second-order predictor (the tangent bent by its
 last turn: one corrector evaluation a step less), the bordered corrector summing its steps
 on additive systems instead of differencing each iterate, a curve stepping onto a joint

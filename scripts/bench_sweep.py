@@ -26,6 +26,14 @@ in the morning's slow hour); in one process, 4 x 64 crank-rocker designs in batc
 (thread CPU of the designs' own work, wall of the merged calls; 7.8 s): merged tracing
 2.3 s, merged Levenberg-Marquardt 1.5 s (the free_fraction region's assemblies and the
 seeds'), the region's own bookkeeping 1.5 s, the cover's own work 0.9 s, aspects 0.5 s.
+
+Session 13 (2026-12-21): the 2-worker speed-up is the median of alternating 1- and
+2-worker sweeps (``--pairs``): 1.64x (1.63-1.66x, 3 pairs, 22:43 UTC) for the default 16
+five-bar designs, whose 2-worker batches hold 2 designs against the 1-worker run's 4
+(``sweep.batches``: at least four a worker); with ``--designs-per-axis 12`` (144 designs,
+full batches of 16 on both sides) 1.72x. Two independent processes on this VM each get
+about 0.9 of a core (two 11-slice stacks at once: 1.08-1.12x their wall time alone, the
+same CPU time), which caps any 2-worker run near 1.8x. ``--four-bar-1000``: 37.0 s.
 """
 
 from __future__ import annotations
