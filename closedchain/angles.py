@@ -71,3 +71,9 @@ def _wrap_one(x: float, lo: float, hi: float) -> float:
             if down >= lo - LIMIT_SLACK:
                 return down
     return y
+
+
+def wrap_difference(d: np.ndarray) -> np.ndarray:
+    """Differences of angles [rad] moved by whole turns into [−π, π): the signed shortest
+    turn from one angle to another (the one formula every comparison of angles uses)."""
+    return (d + math.pi) % (2 * math.pi) - math.pi

@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import linalg
+from .angles import wrap_difference
 from .classify import GenericRanks
 from .constraints import kinematics_batch, residual_batch
 from .exceptions import ConfigurationError
@@ -231,9 +232,9 @@ class HoldEquations:
     def _residual(self, values: np.ndarray) -> np.ndarray:
         d = values - self.targets
         if len(self._angle_rows) == self.size:  # every hold an angle: wrapped into [-π, π)
-            return (d + math.pi) % (2 * math.pi) - math.pi
+            return wrap_difference(d)
         if self._angle_rows:
-            d[:, self._angle_rows] = (d[:, self._angle_rows] + math.pi) % (2 * math.pi) - math.pi
+            d[:, self._angle_rows] = wrap_difference(d[:, self._angle_rows])
         return d * self._scale
 
     def values_batch(self, Q: np.ndarray, ee: FrameBatch | None = None) -> np.ndarray:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .angles import wrap_angle
+from .angles import wrap_angle, wrap_difference
 from .exceptions import (
     ConfigurationError,
     FrameNotFound,
@@ -742,7 +742,7 @@ class Mechanism:
         """:meth:`wrapped_difference` row by row (``Q0`` may be one row)."""
         d = self.difference_batch(Q0, Q1)
         if len(self._revolute_v):
-            d[:, self._revolute_v] = (d[:, self._revolute_v] + math.pi) % (2 * math.pi) - math.pi
+            d[:, self._revolute_v] = wrap_difference(d[:, self._revolute_v])
         return d
 
     def wrapped_difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
@@ -777,7 +777,7 @@ class Mechanism:
         of freedom."""
         d = Cb - Ca
         w = self._angle_cols
-        d[..., w] = (d[..., w] + math.pi) % (2 * math.pi) - math.pi
+        d[..., w] = wrap_difference(d[..., w])
         d *= self.v_scale
         return np.sqrt(np.einsum("...c,...c->...", d, d))
 
@@ -787,7 +787,7 @@ class Mechanism:
         difference, a lower bound of the whole distance (cheap: one column, not all)."""
         d = xb - xa
         if self._angle_col[col]:
-            d = (d + math.pi) % (2 * math.pi) - math.pi
+            d = wrap_difference(d)
         return np.abs(d) * self.v_scale[col]
 
     def coordinates(self, Q: np.ndarray, *, wrapped: bool = False) -> np.ndarray:
@@ -936,7 +936,7 @@ class Mechanism:
         d = Q1[:, idx] - Q0[:, idx]
         if angle.any():
             x0 = np.where(angle, wrap_angle(x0, lo, hi), x0)
-            d = np.where(angle, (d + math.pi) % (2 * math.pi) - math.pi, d)
+            d = np.where(angle, wrap_difference(d), d)
         x1 = x0 + d
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(x1 > hi, (hi - x0) / d, np.where(x1 < lo, (lo - x0) / d, 1.0))

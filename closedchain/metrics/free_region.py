@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .. import linalg
+from ..angles import wrap_difference
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import GenericRanks
 from ..constraints import kinematics_batch
@@ -112,7 +113,7 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
         if not len(A0):
             continue
         D = A1 - A0
-        D = np.where(wraps, (D + math.pi) % (2 * math.pi) - math.pi, D)
+        D = np.where(wraps, wrap_difference(D), D)
         ks = np.maximum(2, (np.abs(D / width).max(axis=1) * 3).astype(int))
         pair = np.repeat(np.arange(len(D)), ks)
         j = np.arange(int(ks.sum())) - np.repeat(np.cumsum(ks) - ks, ks)

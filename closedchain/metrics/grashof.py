@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..angles import wrap_difference
 from ..classify import GenericRanks
 from ..mechanism import Mechanism
 from ..scan.results import ScanResult
@@ -27,7 +28,7 @@ def _winds(angles: np.ndarray, closed: bool) -> bool:
     if len(angles) < 3 or not closed:
         return False
     d = np.diff(np.concatenate([angles, angles[:1]]))
-    d = (d + math.pi) % (2 * math.pi) - math.pi
+    d = wrap_difference(d)
     return abs(d.sum()) > math.pi
 
 
