@@ -216,12 +216,13 @@ def cmd_scan(args: argparse.Namespace) -> int:
     hold = parse_holds(args.hold, mech)
     if args.slices:
         return _scan_stack(args, mech)
+    generic = None
     if not hold and not args.sample:
         from .scan.stack import default_stack
 
-        g = generic_ranks(mech, tol=args.tol, seed=args.seed)
-        if g.mobility >= 3:
-            plan = default_stack(mech, g.mobility, seed=args.seed)
+        generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
+        if generic.mobility >= 3:
+            plan = default_stack(mech, generic.mobility, seed=args.seed)
             if plan.axis is not None:
                 a = plan.axis
                 print(f"scan: {plan.reason}: --slices {a.name}={a.lo:g}:{a.hi:g}:{a.n}"
@@ -233,7 +234,8 @@ def cmd_scan(args: argparse.Namespace) -> int:
                 return _scan_stack(args, mech)
             print(f"scan: sampling the C-space ({plan.reason})", file=sys.stderr)
     out = prepare_output(Path(args.out or f"scan-{mech.name}"))
-    generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
+    if generic is None:  # (measured above already when no holds were given)
+        generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
     result = scan(mech, generic, resolution=args.resolution, seed=args.seed,
                   limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet, hold=hold)
 
