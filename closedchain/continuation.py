@@ -631,6 +631,20 @@ def joint_bound(mech: Mechanism) -> tuple[Callable[[np.ndarray], np.ndarray],
     return (mech.coordinates, mech.coordinate_gap) if mech.scalar_joints else None
 
 
+def _bound_values(bs: BatchSystem, C: np.ndarray | None, configs: np.ndarray
+                  ) -> np.ndarray | None:
+    """The joint values ``bs.bound`` reads at ``configs`` (``None`` without a bound): the
+    metric's own values ``C`` where the bound reads the same coordinates (the loop
+    systems'), not computed again."""
+    bound = getattr(bs, "bound", None)
+    if bound is None:
+        return None
+    metric = getattr(bs, "metric", None)
+    if C is not None and metric is not None and metric[0] == bound[0]:
+        return C
+    return np.asarray(bound[0](configs))
+
+
 def _maybe_within(gap: Callable[[np.ndarray, np.ndarray, int], np.ndarray], Ca: np.ndarray,
                   ia: np.ndarray, Cb: np.ndarray, ib: np.ndarray, r: float) -> np.ndarray:
     """Which pairs (``Ca[ia[k]]``, ``Cb[ib[k]]``) of joint-value rows may lie within ``r``:
@@ -857,14 +871,15 @@ _ROUNDS = 4
 
 
 def _seed_pairs(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, C: np.ndarray | None,
-                radius: float) -> tuple[np.ndarray, np.ndarray]:
+                radius: float, B: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The pairs ``i < j`` of seeds of one group less than ``radius`` apart (``C``: their
-    joint values, where the system has that metric)."""
+    joint values, where the system has that metric; ``B``: those of its bound, if known)."""
     si, sj = _group_pairs(np.arange(len(Z0)), G, np.arange(len(Z0)), G)
     keep = si < sj
     bound = getattr(bs, "bound", None)
     if bound is not None and keep.any():
-        B = bound[0](bs.config_batch(Z0))
+        B = _bound_values(bs, C, bs.config_batch(Z0)) if B is None else B
+        assert B is not None
         keep[keep] = _maybe_within(bound[1], B, si[keep], B, sj[keep], radius)
     si, sj = si[keep], sj[keep]
     d = _pair_distances(bs, Z0[si], Z0[sj], None if C is None else C[si],
@@ -902,10 +917,10 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
     coords = None if metric is None else metric[0]
     C0 = None if coords is None else coords(bs.config_batch(Z0))
     bound = getattr(bs, "bound", None)  # a lower bound of the pair distances
-    B0 = None if bound is None else bound[0](bs.config_batch(Z0))
+    B0 = _bound_values(bs, C0, bs.config_batch(Z0))
     # seeds of a group closer than 2.5 h: their heads meet only if they set off towards
     # each other (or after going round)
-    si, sj = _seed_pairs(bs, Z0, G, C0, 2.5 * h)
+    si, sj = _seed_pairs(bs, Z0, G, C0, 2.5 * h, B0)
     close: dict[tuple[int, int], bool] = {}
     if len(si):
         dq = bs.q_part_batch(bs.diff_batch(Z0[si], Z0[sj]))  # from seed i to seed j
@@ -945,7 +960,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
         Tq = bs.q_part_batch(T)
         nT = np.maximum(_norms(Tq), 1e-300)
         C = None if coords is None else coords(bs.config_batch(Z))
-        B = None if bound is None else C if bound[0] is coords else bound[0](bs.config_batch(Z))
+        B = _bound_values(bs, C, bs.config_batch(Z))
         # heads meeting head to head
         pa, pc = _group_pairs(a, HG[a], free, HG[free])
         sel = pa != pc
