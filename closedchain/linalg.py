@@ -126,14 +126,20 @@ def _gram_singular_values(M: np.ndarray) -> np.ndarray:
     small values matter) therefore take the SVD's values; the others keep an absolute
     error below about 100 ε·σ₁.
     """
-    Mt = np.swapaxes(M, 1, 2)
-    G = M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
-    lam = np.linalg.eigvalsh(G)[:, ::-1]  # descending
+    lam = np.linalg.eigvalsh(smaller_gram(M))[:, ::-1]  # descending
     s = np.sqrt(np.maximum(lam, 0.0))
     low = np.flatnonzero(~(s[:, -1] >= GRAM_RATIO * s[:, 0]) | ~(s[:, 0] > 0))
     if len(low):
         s[low] = np.linalg.svd(M[low], compute_uv=False)
     return s
+
+
+def smaller_gram(M: np.ndarray) -> np.ndarray:
+    """The smaller Gram matrix of each matrix of a batch ``(N, p, q)``: M Mᵀ ``(N, p, p)``
+    where p ≤ q, else MᵀM ``(N, q, q)`` (its eigenvalues are the squared singular
+    values)."""
+    Mt = np.swapaxes(M, 1, 2)
+    return M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
 
 
 def tangent_basis(H: np.ndarray, rank: int) -> np.ndarray:
@@ -191,8 +197,7 @@ def top_singular_value(M: np.ndarray) -> np.ndarray:
     """
     if M.shape[1] == 0:
         return np.zeros(M.shape[0])
-    Mt = np.swapaxes(M, 1, 2)
-    G = M @ Mt if M.shape[1] <= M.shape[2] else Mt @ M
+    G = smaller_gram(M)
     if G.shape[1] == 2:  # the larger root of a 2 × 2 symmetric matrix's characteristic
         # polynomial, without cancellation (both terms are non-negative)
         lam = 0.5 * (G[:, 0, 0] + G[:, 1, 1]) + np.hypot(0.5 * (G[:, 0, 0] - G[:, 1, 1]),

@@ -273,7 +273,6 @@ class Mechanism:
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
         self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
-        self._angle_col = [j.is_angle for j in joints]
         #: The Lie-group operations are vectorised over rows (every joint one coordinate or
         #: a unit complex number, no mimic joints); otherwise Pinocchio row by row. On these
         #: abelian groups ⊖ undoes ⊕ exactly, so a sum of steps is the difference
@@ -786,7 +785,7 @@ class Mechanism:
         that column's values ``xa`` and ``xb``: its scaled (and, for an angle, wrapped)
         difference, a lower bound of the whole distance (cheap: one column, not all)."""
         d = xb - xa
-        if self._angle_col[col]:
+        if col in self._angle_cols:
             d = wrap_difference(d)
         return np.abs(d) * self.v_scale[col]
 

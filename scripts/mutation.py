@@ -183,7 +183,7 @@ MUTANTS: list[Mutant] = [
       "the tracer's corrector stops at 1e-6"),
     # --- scan
     M("mechanism-gap-no-wrap", "closedchain/mechanism.py",
-      "        if self._angle_col[col]:\n", "        if False:\n",
+      "        if col in self._angle_cols:\n", "        if False:\n",
       "the linking hook's joint-gap bound taken on unwrapped angles (prunes pairs it must keep)"),
     M("scan-no-det-sign-change", "closedchain/scan/detect.py",
       "ch = (np.sign(d) != np.sign(nd)) & two", "ch = np.zeros(len(d), dtype=bool)",
