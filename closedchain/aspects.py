@@ -52,6 +52,7 @@ from . import linalg
 from .classify import DEFAULT_TOL, GenericRanks
 from .constraints import kinematics_batch
 from .continuation import LoopSystem, newton_batch
+from .curves import curve_order
 from .holds import Hold, HoldEquations, holds_json
 from .mechanism import Mechanism
 
@@ -319,15 +320,14 @@ def _curve_edges(curve: np.ndarray, closed: dict[int, bool]) -> np.ndarray:
     and from a closed curve's last sample to its first where it has more than two."""
     if len(curve) < 2:
         return np.zeros((0, 2), dtype=int)
-    order = np.argsort(curve, kind="stable")  # each curve's samples in their order
-    c = curve[order]
-    same = c[1:] == c[:-1]
-    along = np.column_stack([order[:-1][same], order[1:][same]])
-    start = np.flatnonzero(np.concatenate([[True], ~same]))
-    end = np.append(start[1:], len(c)) - 1
-    ring = (end - start >= 2) & np.array([bool(closed.get(int(k), False))
-                                          for k in c[start].tolist()], dtype=bool)
-    return np.vstack([along, np.column_stack([order[end[ring]], order[start[ring]]])])
+    co = curve_order(curve)
+    inner = np.ones(len(curve), dtype=bool)  # positions followed by their curve's next
+    inner[co.last] = False
+    p = np.flatnonzero(inner)
+    ring = (co.length >= 3) & np.array([bool(closed.get(int(k), False))
+                                        for k in co.ids.tolist()], dtype=bool)
+    return np.vstack([np.column_stack([co.order[p], co.order[p + 1]]),
+                      np.column_stack([co.order[co.last[ring]], co.order[co.start[ring]]])])
 
 
 def _order_key(mech: Mechanism, Q: np.ndarray, labels: np.ndarray

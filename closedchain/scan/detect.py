@@ -39,6 +39,7 @@ from ..continuation import (
     tangent,
     trace_linked,
 )
+from ..curves import curve_order
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
@@ -108,22 +109,19 @@ def candidates(sig: dict[str, np.ndarray], curve_ids: np.ndarray, closed: dict[i
     neighbours along the curve (an open curve's end: smaller than its one neighbour); a
     sign change of the determinant between two neighbours gives the one nearer zero. A
     closed curve's last and first samples are neighbours. All curves at once: each sample's
-    neighbours are found on the samples ordered by curve (curves of fewer than two samples
-    have none)."""
-    curve_ids = np.asarray(curve_ids)
+    neighbours are found on the samples ordered by curve (:func:`closedchain.curves.
+    curve_order`; curves of fewer than two samples have none)."""
     n = len(curve_ids)
     if n < 2:
         return []
-    order = np.argsort(curve_ids, kind="stable")  # each curve's samples in their order
-    c = curve_ids[order]
-    start = np.flatnonzero(np.concatenate([[True], c[1:] != c[:-1]]))
-    length = np.diff(np.append(start, n))
-    seg = np.repeat(np.arange(len(start)), length)
+    co = curve_order(curve_ids)
+    order = co.order
+    seg = np.repeat(np.arange(len(co.start)), co.length)
     pos = np.arange(n)
-    first, last = start[seg], start[seg] + length[seg] - 1
+    first, last = co.start[seg], co.last[seg]
     prv, nxt = np.where(pos == first, last, pos - 1), np.where(pos == last, first, pos + 1)
-    wrap = np.array([bool(closed.get(int(cid), False)) for cid in c[start].tolist()])[seg]
-    two = length[seg] >= 2
+    wrap = np.array([bool(closed.get(int(cid), False)) for cid in co.ids.tolist()])[seg]
+    two = co.length[seg] >= 2
     head, tail = ~wrap & (pos == first) & two, ~wrap & (pos == last) & two
     keys: list[np.ndarray] = []  # (curve, type, part, position) of each detection
     rows: list[np.ndarray] = []
@@ -269,13 +267,14 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
                 low |= np.asarray(cs) < math.sqrt(tol)
             lows[kind] = low
     # only a curve with MIN_RUN low samples of some type can hold a run
-    ids, inv = np.unique(curve_ids, return_inverse=True)
-    many = np.zeros(len(ids), dtype=bool)
+    co = curve_order(curve_ids)
+    many = np.zeros(len(co.ids), dtype=bool)
     for low in lows.values():
-        many |= np.bincount(inv, weights=low, minlength=len(ids)) >= MIN_RUN
-    for cid in ids[many].tolist():
-        idx = np.nonzero(curve_ids == cid)[0]
-        wrap = bool(closed.get(int(cid), False))
+        if len(co.order):
+            many |= np.add.reduceat(low[co.order].astype(int), co.start) >= MIN_RUN
+    for k in np.flatnonzero(many).tolist():
+        idx = co.members(k)
+        wrap = bool(closed.get(int(co.ids[k]), False))
         for kind, low_all in lows.items():
             low = low_all[idx]
             if low.all() and len(idx) >= MIN_RUN:
