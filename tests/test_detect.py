@@ -119,8 +119,8 @@ def test_candidates_equal_the_curve_by_curve_rule(seed):
 
 
 def _runs_curve_by_curve(sig, curve_ids, closed, tol):
-    """detect.singular_runs' intervals as first written, every curve looked at (the
-    reference)."""
+    """detect.singular_runs' intervals, every curve looked at and walked sample by sample
+    (the reference)."""
     found = []
     cs = sig.get("configuration_space")
     for cid in np.unique(curve_ids).tolist():
@@ -135,13 +135,17 @@ def _runs_curve_by_curve(sig, curve_ids, closed, tol):
             if low.all() and len(idx) >= MIN_RUN:
                 found.append((kind, idx, wrap))
                 continue
-            order = np.roll(np.arange(len(idx)), -int(np.argmin(low))) if wrap else \
-                np.arange(len(idx))
-            edges = np.diff(np.concatenate([[0], low[order].astype(np.int8), [0]]))
-            for i, j in zip(np.flatnonzero(edges == 1).tolist(),
-                            np.flatnonzero(edges == -1).tolist(), strict=True):
-                if j - i >= MIN_RUN:
-                    found.append((kind, idx[order[i:j]], False))
+            # a closed curve is walked from its first sample above tol: no run wraps round
+            first = int(np.argmin(low)) if wrap else 0
+            run: list[int] = []
+            for step in range(len(idx) + 1):
+                k = (first + step) % len(idx)
+                if step < len(idx) and low[k]:
+                    run.append(int(idx[k]))
+                    continue
+                if len(run) >= MIN_RUN:
+                    found.append((kind, np.array(run), False))
+                run = []
     out = []
     for kind, idx, wrap in found:
         mine = set(idx.tolist())
