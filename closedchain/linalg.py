@@ -116,8 +116,8 @@ GRAM_RATIO = 1e-2
 
 def _gram_singular_values(M: np.ndarray) -> np.ndarray:
     """σ of a batch ``(N, p, q)`` as the square roots of the smaller Gram matrix's
-    eigenvalues (M Mᵀ or MᵀM, LAPACK's ``syevd``: about 0.45× the SVD's cost at 3 × 3 to
-    6 × 6).
+    eigenvalues (M Mᵀ or MᵀM, LAPACK's ``syevd``: about half the SVD's cost at 3 × 3 to
+    6 × 6; ``scripts/bench_analyze.py``'s σ(SaT) columns time it).
 
     Forming and solving G = MᵀM is backward stable in G, so each eigenvalue carries an
     absolute error of a few ε·σ₁² and σ_i one of a few ε·σ₁²/σ_i: as accurate as the SVD

@@ -23,6 +23,9 @@ Columns (each time the best of ``--repeat`` runs over the same N configurations)
 * ``lin. alg.``: ``classify_arrays`` minus the kinematics (stacked SVDs of H, S_a T,
   J_e T and J_e, the manipulability's solve and eigenvalues).
 * ``Python``: ``classify_batch`` minus ``classify_arrays`` (building the records).
+* ``σ(SaT)svd``, ``σ(SaT)``: the singular values of S_a T (µs a configuration) by
+  LAPACK's SVD against :func:`closedchain.linalg.singular_values` (a closed form for 2 × 2,
+  the Gram matrix's eigenvalues for 3 × 3 to 6 × 6).
 * ``SVD(H)µs``, ``QR(H)µs``: a full SVD of the configurations' nondimensional H against
   :func:`closedchain.linalg.right_singular`, which gives the classifier and the scan's
   tangent frames the same σ(H) and null spaces (µs a configuration).
@@ -49,7 +52,10 @@ Session 13 (2026-12-21): the singular values of 3 × 3 to 6 × 6 matrices from t
 matrices (LAPACK's syevd, about 0.45x the SVD's cost a matrix; rows with σ_min < 1e-2 σ₁
 keep the SVD's values). Against session 12's last commit in one process, alternately
 (4,000 configurations, 7 pairs, CPU): Gough-Stewart 0.94x (0.86-1.06), TALOS 0.92x
-(0.81-1.01), the same types everywhere and σ_min within 3.4e-15 relative. This script at
+(0.81-1.01), the same types everywhere and σ_min within 3.4e-15 relative. The new σ(SaT)
+columns (23:31 UTC): five-bar 0.68 -> 0.03 µs (2 × 2 closed form), Gough-Stewart 4.43 ->
+2.39 µs (6 × 6, Gram matrix), TALOS 15.8 -> 15.7 µs (larger than 6: the SVD either way;
+its gain is J_e T's). This script at
 22:42 UTC (a fast hour): five-bar 119,900/s (arrays 201,700/s), Gough-Stewart 18,700/s,
 TALOS 10,700/s.
 
@@ -187,13 +193,19 @@ def row(mech: cc.Mechanism, n: int, repeat: int) -> str:
     H = cc.kinematics_batch(mech, Q, scaled=True).H  # σ(H) and null(H): the SVD it replaces
     t_svd = best(repeat, np.linalg.svd, H, full_matrices=True)
     t_qr = best(repeat, linalg.right_singular, H, g.constraint, DEFAULT_TOL)
+    # σ of S_a T: LAPACK's SVD against linalg.singular_values (closed form or Gram matrix)
+    A = linalg.null_space(np.linalg.svd(H, full_matrices=True)[2], g.constraint)[
+        :, mech.actuated_v, :]
+    t_sv_lapack = best(repeat, np.linalg.svd, A, compute_uv=False)
+    t_sv_ours = best(repeat, linalg.singular_values, A)
 
     def share(t: float, width: int = 10) -> str:
         return f"{100 * max(t, 0.0) / total:>{width - 1}.0f}%"
 
     return (f"{mech.name:<22} {mech.nv:>3} {n / total:>10.0f} {1e6 * total / n:>10.1f} "
             f"{n / t_arr:>9.0f} {share(t_jac)} {share(t_pin)} {share(t_arr - t_jac)} "
-            f"{share(total - t_arr, 8)} {1e6 * t_svd / n:>8.1f} {1e6 * t_qr / n:>8.1f}")
+            f"{share(total - t_arr, 8)} {1e6 * t_svd / n:>8.1f} {1e6 * t_qr / n:>8.1f} "
+            f"{1e6 * t_sv_lapack / n:>9.2f} {1e6 * t_sv_ours / n:>8.2f}")
 
 
 def main() -> int:
@@ -204,7 +216,7 @@ def main() -> int:
     args = ap.parse_args()
     print(f"{'model':<22} {'nv':>3} {'configs/s':>10} {'µs/config':>10} {'arrays/s':>9} "
           f"{'Jacobians':>10} {'Pinocchio':>10} {'lin. alg.':>10} {'Python':>8} "
-          f"{'SVD(H)µs':>8} {'QR(H)µs':>8}")
+          f"{'SVD(H)µs':>8} {'QR(H)µs':>8} {'σ(SaT)svd':>9} {'σ(SaT)':>8}")
     for rel in MODELS:
         print(row(cc.load(ROOT / "models" / rel), args.n, args.repeat), flush=True)
     return 0

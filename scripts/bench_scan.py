@@ -2,6 +2,7 @@
 """Benchmark ``scan``: seconds and configurations evaluated per second, one core.
 
     python scripts/bench_scan.py [--repeat N] [--pairs P] [--only mobility-2|slices|stack]
+    python scripts/bench_scan.py --only concurrency
 
 For scale (issue #3): CuikSuite reports 2.5 s for a four-bar's position analysis and 325 s for
 the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: four-bar
@@ -207,6 +208,41 @@ def bench_stack(mech: cc.Mechanism, spec: Path, pairs: int = 3) -> None:
           f"(median of {pairs} alternating pairs; {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
 
 
+def stack11() -> int:
+    """An 11-slice 3-RPR stack on one worker, after one run to warm up: prints its wall and
+    CPU seconds (the unit of :func:`bench_concurrency`)."""
+    spec = ROOT / "models/three_rpr/three_rpr.toml"
+    mech = cc.load(spec)
+    axis = SliceAxis("yaw", -1.0, 1.0, 11)
+    scan_stack(mech, spec, [], axis, workers=1)
+    w, c = time.perf_counter(), time.process_time()
+    scan_stack(mech, spec, [], axis, workers=1)
+    print(f"{time.perf_counter() - w:.3f} {time.process_time() - c:.3f}")
+    return 0
+
+
+def bench_concurrency(rounds: int = 2) -> None:
+    """What two busy processes get of this machine: an 11-slice stack in a process alone,
+    then in two processes started together, ``rounds`` times (issue #13's 2-worker
+    target: independent jobs bound any 2-worker speed-up by the cores they really get)."""
+    import subprocess
+
+    cmd = [sys.executable, __file__, "--only", "stack11"]
+
+    def parse(text: str) -> tuple[float, float]:
+        wall, cpu = (float(x) for x in text.split())
+        return wall, cpu
+
+    for _ in range(rounds):
+        alone = parse(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+        both = [parse(p.communicate()[0]) for p in procs]
+        print(f"11-slice stack alone: {alone[0]:.2f} s wall ({alone[1]:.2f} s CPU); two at "
+              f"once: {both[0][0]:.2f} and {both[1][0]:.2f} s wall ({both[0][1]:.2f}, "
+              f"{both[1][1]:.2f} s CPU): {both[0][0] / alone[0]:.2f}x and "
+              f"{both[1][0] / alone[0]:.2f}x the wall time alone", flush=True)
+
+
 def equal_links_five_bar(tmp: Path) -> Path:
     """The five-bar with all links (and the base) 1.25 m, CuikSuite's benchmark case."""
     (tmp / "five_bar_125.urdf").write_text(
@@ -224,9 +260,16 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3, help="runs per model (best is reported)")
     ap.add_argument("--pairs", type=int, default=3,
                     help="alternating 1- and 2-worker runs of the stack (0: none)")
-    ap.add_argument("--only", choices=["mobility-2", "slices", "stack"],
-                    help="one part of the bench (stack: the 21-slice stack alone)")
+    ap.add_argument("--only", choices=["mobility-2", "slices", "stack", "concurrency",
+                                       "stack11"],
+                    help="one part of the bench (stack: the 21-slice stack alone; "
+                         "concurrency: what two processes at once get of this machine)")
     args = ap.parse_args()
+    if args.only == "stack11":  # one process of --only concurrency
+        return stack11()
+    if args.only == "concurrency":
+        bench_concurrency()
+        return 0
     if args.only == "slices":
         bench_slices(args.repeat, args.pairs)
         return 0

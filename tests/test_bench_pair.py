@@ -35,3 +35,16 @@ def test_bad_arguments_exit_2(argv):
     with pytest.raises(SystemExit) as e:
         _script().main(argv)
     assert e.value.code == 2
+
+
+def test_different_scans_are_reported_different():
+    """The verdict is measured, not printed regardless: two scans of one model at other
+    resolutions are DIFFERENT, one scan against itself identical."""
+    import closedchain as cc
+    from closedchain.scan import scan
+
+    bench = _script()
+    mech = cc.load(ROOT / "models" / "four_bar" / "crank_rocker.toml")
+    a, b = scan(mech), scan(mech, resolution=12)
+    assert bench._scan_same(a, a) == "identical"
+    assert bench._scan_same(a, b) == "DIFFERENT results"
