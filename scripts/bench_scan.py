@@ -236,7 +236,13 @@ def bench_concurrency(rounds: int = 2) -> None:
     for _ in range(rounds):
         alone = parse(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
         procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-        both = [parse(p.communicate()[0]) for p in procs]
+        try:
+            both = [parse(p.communicate()[0]) for p in procs]
+        finally:  # (one that failed, or an interrupt: leave no stack running)
+            for p in procs:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
         print(f"11-slice stack alone: {alone[0]:.2f} s wall ({alone[1]:.2f} s CPU); two at "
               f"once: {both[0][0]:.2f} and {both[1][0]:.2f} s wall ({both[0][1]:.2f}, "
               f"{both[1][1]:.2f} s CPU): {both[0][0] / alone[0]:.2f}x and "
