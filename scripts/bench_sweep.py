@@ -33,7 +33,7 @@ five-bar designs, whose 2-worker batches hold 2 designs against the 1-worker run
 (``sweep.batches``: at least four a worker); with ``--designs-per-axis 12`` (144 designs,
 full batches of 16 on both sides) 1.72x. Two independent processes on this VM each get
 about 0.9 of a core (``bench_scan.py --only concurrency``: two 11-slice stacks at once
-take 1.11-1.14x their wall time alone, the same CPU time), which caps any 2-worker run
+take 1.09-1.16x their wall time alone, the same CPU time), which caps any 2-worker run
 near 1.8x. ``--four-bar-1000``: 37.0 s.
 """
 
