@@ -29,6 +29,24 @@ def _generated_urdfs_in_tmp(tmp_path_factory):
         os.environ["CLOSEDCHAIN_CACHE"] = old
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _dask_scratch_in_tmp(tmp_path_factory):
+    """Dask's worker scratch space (the tests' LocalClusters and the CLI's
+    ``--scheduler local-cluster`` they start) goes to the session's temporary folder, not
+    to ``dask-scratch-space`` in the system's (which outlived every run)."""
+    import os
+
+    old = os.environ.get("DASK_TEMPORARY_DIRECTORY")
+    os.environ["DASK_TEMPORARY_DIRECTORY"] = str(tmp_path_factory.mktemp("dask"))
+    if "dask" in sys.modules:  # imported already: read the variable again
+        sys.modules["dask"].config.refresh()
+    yield
+    if old is None:
+        del os.environ["DASK_TEMPORARY_DIRECTORY"]
+    else:
+        os.environ["DASK_TEMPORARY_DIRECTORY"] = old
+
+
 def shipped_specs() -> list[Path]:
     """Every spec under models/ (a new model cannot be added untested)."""
     return sorted(MODELS.glob("*/*.toml"))
