@@ -13,7 +13,7 @@ import os
 import sys
 import time
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -199,9 +199,6 @@ def _refuse_outside_limits(mech: Mechanism, hold: Sequence[Hold], ignore: bool) 
 
 
 def cmd_scan(args: argparse.Namespace) -> int:
-    from .report import EXAMPLES, scan_text
-    from .scan import prepare_output, scan, write_results
-
     mech = load(args.spec)
     axes = None
     if args.axes:
@@ -212,10 +209,38 @@ def cmd_scan(args: argparse.Namespace) -> int:
             if a not in mech.joint_names:
                 raise JointNotFound(a, mech.joint_names, "--axes")
     from .holds import parse_holds
+    from .viz.painter import Painter
 
     hold = parse_holds(args.hold, mech)
-    if args.slices:
-        return _scan_stack(args, mech)
+    # the pictures' process, started now: matplotlib's import overlaps the analysis
+    with Painter(_draw(mech, axes), enabled=not args.no_plots) as paint:
+        if args.slices:
+            return _scan_stack(args, mech, paint)
+        return _scan(args, mech, hold, paint)
+
+
+def _draw(mech: Mechanism, axes: Sequence[str] | None
+          ) -> Callable[[tuple[Any, Path]], list[Path]]:
+    """The pictures of a scan or of a stack of slices: ``draw((result, folder))``."""
+
+    def draw(job: tuple[Any, Path]) -> list[Path]:
+        from .scan.stack import SliceStack
+        from .viz.plots import default_axes, plot_all, plot_stack  # matplotlib: only here
+
+        result, d = job
+        if isinstance(result, SliceStack):
+            return plot_stack(mech, result, d)
+        return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
+
+    return draw
+
+
+def _scan(args: argparse.Namespace, mech: Mechanism, hold: Any,
+          paint: Callable[[tuple[Any, Path]], list[Path]]) -> int:
+    """``scan`` without ``--slices`` (mobility 3 or more: the slices it chooses)."""
+    from .report import EXAMPLES, scan_text
+    from .scan import prepare_output, scan, write_results
+
     generic = None
     if not hold and not args.sample:
         from .scan.stack import default_stack
@@ -231,20 +256,15 @@ def cmd_scan(args: argparse.Namespace) -> int:
                 args.slices = f"{a.name}={a.lo!r}:{a.hi!r}:{a.n}"
                 args.hold = list(plan.hold)
                 args.resolution = args.resolution or 24
-                return _scan_stack(args, mech)
+                return _scan_stack(args, mech, paint)
             print(f"scan: sampling the C-space ({plan.reason})", file=sys.stderr)
     out = prepare_output(Path(args.out or f"scan-{mech.name}"))
     if generic is None:  # (measured above already when no holds were given)
         generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
     result = scan(mech, generic, resolution=args.resolution, seed=args.seed,
                   limits=not args.ignore_limits, tol=args.tol, quiet=args.quiet, hold=hold)
-
-    def plots(d: Path) -> list[Path]:
-        from .viz.plots import default_axes, plot_all  # matplotlib: only when drawing
-
-        return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
-
-    files = write_results(result, mech, out, None if args.no_plots else plots)
+    files = write_results(result, mech, out,
+                          None if args.no_plots else lambda d: paint((result, d)))
     return _report(args, out, scan_text(result, examples=0 if args.quiet else EXAMPLES), files)
 
 
@@ -260,8 +280,9 @@ def _report(args: argparse.Namespace, out: Path, text: str, files: Sequence[Path
     return 0
 
 
-def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
-    """``scan --slices``: a stack of held slices."""
+def _scan_stack(args: argparse.Namespace, mech: Mechanism,
+                paint: Callable[[tuple[Any, Path]], list[Path]]) -> int:
+    """``scan --slices``: a stack of held slices (``paint((stack, folder))`` draws it)."""
     from .holds import parse_holds
     from .report import stack_text
     from .scan.io import prepare_output, write_stack
@@ -273,13 +294,8 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism) -> int:
     stack = scan_stack(mech, args.spec, args.hold, axis, workers=args.workers,
                        resolution=args.resolution, seed=args.seed,
                        limits=not args.ignore_limits, tol=args.tol)
-
-    def plots(d: Path) -> list[Path]:
-        from .viz.plots import plot_stack  # matplotlib: only when drawing
-
-        return plot_stack(mech, stack, d)
-
-    files = write_stack(stack, mech, out, None if args.no_plots else plots)
+    files = write_stack(stack, mech, out,
+                        None if args.no_plots else lambda d: paint((stack, d)))
     return _report(args, out, stack_text(stack), files)
 
 

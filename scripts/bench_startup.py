@@ -1,10 +1,15 @@
 #!/usr/bin/env python3
 """Benchmark start-up: ``closedchain info`` on a shipped model as a whole process, and its
 split by stage measured inside one process (CPU seconds, one core); and the whole
-``closedchain scan`` of the crank-rocker and of the five-bar with and without their
-pictures (CPU seconds of the process, so that the figure holds on a busy machine).
+``closedchain scan`` of the crank-rocker and of the five-bar (``--models``; ``all``: every
+shipped model of mobility 1 or 2) with their pictures, with them on one core
+(``sched_setaffinity``: the pictures' process then shares the core with the analysis), and
+without them: CPU seconds of the process and its children (the figure that holds on a busy
+machine) and wall seconds (what a user waits; with pictures on two cores it is below the
+CPU time, the pictures' process importing matplotlib while the analysis runs:
+:mod:`closedchain.viz.painter`), min / median / max of ``--runs``.
 
-    python scripts/bench_startup.py [--runs N] [--spec SPEC]
+    python scripts/bench_startup.py [--runs N] [--spec SPEC] [--models all|SPEC,...]
 
 Stages: the interpreter with numpy and Pinocchio imported (the floor no closedchain change
 moves), closedchain's own imports (``closedchain.cli``: the scan, sweep, modes and plotting
@@ -55,10 +60,28 @@ print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, heavy)
 """
 
 
+def _range(xs: list[float]) -> str:
+    return f"{min(xs):.2f} / {statistics.median(xs):.2f} / {max(xs):.2f}"
+
+
+def _scan_specs(models: str) -> list[str]:
+    """The specs ``--models`` names (``all``: those of mobility 1 or 2, measured)."""
+    if models != "all":
+        return [str(ROOT / "models" / m.strip()) for m in models.split(",") if m.strip()]
+    sys.path.insert(0, str(ROOT))
+    import closedchain as cc
+
+    return [str(p) for p in sorted((ROOT / "models").glob("*/*.toml"))
+            if cc.generic_ranks(cc.load(p)).mobility <= 2]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--spec", default=str(ROOT / "models" / "five_bar" / "five_bar.toml"))
+    ap.add_argument("--models", default="four_bar/crank_rocker.toml,five_bar/five_bar.toml",
+                    help="the specs (under models/) whose whole scan is timed, comma-separated;"
+                         " 'all': every shipped model of mobility 1 or 2")
     args = ap.parse_args()
     walls, splits = [], []
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
@@ -83,21 +106,25 @@ def main() -> int:
         col = [s[k] for s in splits]
         print(f"  {n:<22} {statistics.median(col):.3f} s CPU (median)")
     print(f"  heavy packages imported by info: {extra}")
-    for model in ("four_bar/crank_rocker.toml", "five_bar/five_bar.toml"):
-        spec = str(ROOT / "models" / model)
-        for flags in ([], ["--no-plots"]):
-            cpu = []
+    for spec in _scan_specs(args.models):
+        for flags, cores in (([], None), ([], {0}), (["--no-plots"], None)):
+            cpu, wall = [], []
             with tempfile.TemporaryDirectory() as tmp:
                 for _ in range(args.runs):
                     before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    t = time.perf_counter()
                     subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", spec,
                                     "--quiet", "--out", tmp, *flags],
-                                   check=True, capture_output=True, cwd="/", env=env)
+                                   check=True, capture_output=True, cwd="/", env=env,
+                                   preexec_fn=None if cores is None else
+                                   lambda c=cores: os.sched_setaffinity(0, c))
+                    wall.append(time.perf_counter() - t)
                     after = resource.getrusage(resource.RUSAGE_CHILDREN)
                     cpu.append(after.ru_utime + after.ru_stime - before.ru_utime
                                - before.ru_stime)
-            print(f"closedchain scan {Path(model).name} {' '.join(flags) or '(with pictures)'}: "
-                  f"{min(cpu):.2f} / {statistics.median(cpu):.2f} / {max(cpu):.2f} s CPU")
+            what = " ".join(flags) or "(with pictures" + (", one core)" if cores else ")")
+            print(f"closedchain scan {Path(spec).name} {what}: {_range(cpu)} s CPU, "
+                  f"{_range(wall)} s wall")
     return 0
 
 

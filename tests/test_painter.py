@@ -1,0 +1,149 @@
+"""closedchain.viz.painter: pictures drawn by a forked child, or here when it cannot."""
+
+from __future__ import annotations
+
+import os
+import threading
+from pathlib import Path
+
+import pytest
+
+import closedchain as cc
+from closedchain.cli import main
+from closedchain.viz import painter as painter_mod
+from closedchain.viz.painter import Painter
+from closedchain.viz.plots import plot_all
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.skipif(not painter_mod.fork_safe(), reason="no fork here")
+
+
+def _pid_writer(folder: Path):
+    """A draw that writes the pid of the process drawing into ``folder/<name>``."""
+
+    def draw(name: str) -> list[Path]:
+        path = folder / name
+        path.write_text(str(os.getpid()))
+        return [path]
+
+    return draw
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state == "Z"  # (reaped by its parent's join: a zombie would mean it was not)
+
+
+def _nothing() -> None:
+    pass
+
+
+def test_the_child_draws_the_job_and_ends(tmp_path):
+    with Painter(_pid_writer(tmp_path), prepare=_nothing, warm=_nothing) as paint:
+        assert paint.forked
+        pid = paint._proc.pid
+        (path,) = paint("a.txt")
+        assert not paint.forked  # one job: the child is done
+    assert int(path.read_text()) == pid != os.getpid()
+    assert _gone(pid)
+
+
+def test_without_a_job_the_child_ends_with_the_context(tmp_path):
+    with Painter(_pid_writer(tmp_path), prepare=_nothing, warm=_nothing) as paint:
+        pid = paint._proc.pid
+    assert _gone(pid)
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_error_ends_the_child_at_once(tmp_path):
+    """An exception (or an interrupt) in the context kills the child, even one still busy."""
+    def slow() -> None:
+        threading.Event().wait(60)
+
+    with pytest.raises(KeyboardInterrupt):
+        with Painter(_pid_writer(tmp_path), prepare=slow, warm=_nothing) as paint:
+            pid = paint._proc.pid
+            raise KeyboardInterrupt
+    assert _gone(pid)
+
+
+def test_an_error_in_the_child_is_raised_here(tmp_path):
+    """A draw that fails in the child is drawn again here: its error is raised in the
+    parent as if there were no child."""
+    calls: list[int] = []
+
+    def draw(job: str) -> list[Path]:
+        calls.append(os.getpid())  # the child's appends stay in the child's copy
+        raise ValueError(f"cannot draw {job}")
+
+    with Painter(draw, prepare=_nothing, warm=_nothing) as paint:
+        with pytest.raises(ValueError, match="cannot draw x"):
+            paint("x")
+    assert calls == [os.getpid()]
+
+
+def test_a_failed_preparation_draws_here(tmp_path):
+    def broken() -> None:
+        raise ImportError("no matplotlib")
+
+    with Painter(_pid_writer(tmp_path), prepare=broken, warm=_nothing) as paint:
+        (path,) = paint("b.txt")
+    assert int(path.read_text()) == os.getpid()
+
+
+def test_a_child_gone_draws_here(tmp_path):
+    with Painter(_pid_writer(tmp_path), prepare=_nothing, warm=_nothing) as paint:
+        paint._proc.kill()
+        paint._proc.join()
+        (path,) = paint("c.txt")
+    assert int(path.read_text()) == os.getpid()
+
+
+def test_no_fork_with_other_threads_running(tmp_path):
+    """A fork copies only the calling thread: with another one running, no child."""
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert not painter_mod.fork_safe()
+        with Painter(_pid_writer(tmp_path)) as paint:
+            assert not paint.forked
+            (path,) = paint("d.txt")
+    finally:
+        stop.set()
+        t.join()
+    assert int(path.read_text()) == os.getpid()
+
+
+def test_disabled_painter_draws_here(tmp_path):
+    with Painter(_pid_writer(tmp_path), enabled=False) as paint:
+        assert not paint.forked
+        (path,) = paint("e.txt")
+    assert int(path.read_text()) == os.getpid()
+
+
+def test_scan_pictures_from_the_child_are_the_ones_drawn_here(tmp_path, capsys, monkeypatch):
+    """``closedchain scan`` (its pictures drawn by the painter child, warmed up first) gives
+    byte for byte the pictures :func:`plot_all` draws in this process from the same scan."""
+    forked: list[bool] = []
+    call = Painter.__call__
+
+    def spy(self, job):
+        forked.append(self.forked)
+        return call(self, job)
+
+    monkeypatch.setattr(Painter, "__call__", spy)
+    spec = ROOT / "models/four_bar/crank_rocker.toml"
+    out = tmp_path / "cli"
+    assert main(["scan", str(spec), "--out", str(out), "--quiet", "--axes", "j3,j1"]) == 0
+    assert forked == [True]
+    mech = cc.load(spec)
+    here = tmp_path / "here"
+    here.mkdir()
+    files = plot_all(mech, cc.scan(mech), here, ["j3", "j1"])
+    assert len(files) == 4
+    for f in files:
+        assert f.read_bytes() == (out / f.name).read_bytes(), f.name
