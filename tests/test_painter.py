@@ -125,21 +125,36 @@ def test_disabled_painter_draws_here(tmp_path):
     assert int(path.read_text()) == os.getpid()
 
 
-def test_scan_pictures_from_the_child_are_the_ones_drawn_here(tmp_path, capsys, monkeypatch):
-    """``closedchain scan`` (its pictures drawn by the painter child, warmed up first) gives
-    byte for byte the pictures :func:`plot_all` draws in this process from the same scan."""
-    forked: list[bool] = []
+def _spy(monkeypatch) -> list[tuple[bool, bool]]:
+    """Record, for each job, whether a child was running and whether the job was drawn in
+    this process (the child has its own copy of the draw, not the one wrapped here)."""
+    seen: list[tuple[bool, bool]] = []
     call = Painter.__call__
 
     def spy(self, job):
-        forked.append(self.forked)
-        return call(self, job)
+        had_child, inner, here = self.forked, self._draw, []
+
+        def draw_here(j):
+            here.append(True)
+            return inner(j)
+
+        self._draw = draw_here
+        files = call(self, job)
+        seen.append((had_child, bool(here)))
+        return files
 
     monkeypatch.setattr(Painter, "__call__", spy)
+    return seen
+
+
+def test_scan_pictures_from_the_child_are_the_ones_drawn_here(tmp_path, capsys, monkeypatch):
+    """``closedchain scan`` (its pictures drawn by the painter child, warmed up first) gives
+    byte for byte the pictures :func:`plot_all` draws in this process from the same scan."""
+    forked = _spy(monkeypatch)
     spec = ROOT / "models/four_bar/crank_rocker.toml"
     out = tmp_path / "cli"
     assert main(["scan", str(spec), "--out", str(out), "--quiet", "--axes", "j3,j1"]) == 0
-    assert forked == [True]
+    assert forked == [(True, False)]  # a child, and it drew the pictures
     mech = cc.load(spec)
     here = tmp_path / "here"
     here.mkdir()
@@ -147,3 +162,28 @@ def test_scan_pictures_from_the_child_are_the_ones_drawn_here(tmp_path, capsys, 
     assert len(files) == 4
     for f in files:
         assert f.read_bytes() == (out / f.name).read_bytes(), f.name
+
+
+def test_a_job_that_cannot_be_sent_is_drawn_here(tmp_path):
+    """(A job that does not pickle, e.g. holding a lambda.)"""
+    seen: list[int] = []
+
+    def draw(job) -> list[Path]:
+        seen.append(os.getpid())
+        return []
+
+    with Painter(draw, prepare=_nothing, warm=_nothing) as paint:
+        pid = paint._proc.pid
+        assert paint((lambda: 0, tmp_path)) == []
+    assert seen == [os.getpid()] and _gone(pid)
+
+
+def test_stack_pictures_are_drawn_by_the_child(tmp_path, capsys, monkeypatch):
+    """``scan --slices``: the stack (pickled) reaches the child, which draws its two
+    pictures."""
+    forked = _spy(monkeypatch)
+    spec = ROOT / "models/three_rpr/three_rpr.toml"
+    assert main(["scan", str(spec), "--slices", "yaw=0.3:0.5:2", "--resolution", "12",
+                 "--out", str(tmp_path), "--quiet"]) == 0
+    assert forked == [(True, False)]  # a child, and it drew the pictures
+    assert {"stack.png", "slices.png"} <= {p.name for p in tmp_path.iterdir()}

@@ -19,6 +19,7 @@ whatever ends it.
 from __future__ import annotations
 
 import multiprocessing
+import pickle
 import signal
 import threading
 from collections.abc import Callable
@@ -117,6 +118,8 @@ class Painter(Generic[Job]):
                 status, files = self._replies.recv()
             except (EOFError, OSError):  # the child is gone
                 status, files = "gone", None
+            except (pickle.PicklingError, TypeError, AttributeError):  # cannot be sent
+                status, files = "unsent", None
             self._end(kill=False)
             if status == "ok":
                 return list(files)
