@@ -7,6 +7,7 @@ exit code 2.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -220,19 +221,22 @@ def cmd_scan(args: argparse.Namespace) -> int:
 
 
 def _draw(mech: Mechanism, axes: Sequence[str] | None
-          ) -> Callable[[tuple[Any, Path]], list[Path]]:
-    """The pictures of a scan or of a stack of slices: ``draw((result, folder))``."""
+          ) -> Callable[[tuple[Any, Path]], list[Callable[[], list[Path]]]]:
+    """The pictures of a scan or of a stack of slices, ``parts((result, folder))``: a scan's
+    two groups of pictures (:data:`closedchain.viz.plots.PICTURE_GROUPS`), drawn side by
+    side by :class:`closedchain.viz.painter.Painter`, or a stack's."""
 
-    def draw(job: tuple[Any, Path]) -> list[Path]:
+    def parts(job: tuple[Any, Path]) -> list[Callable[[], list[Path]]]:
         from .scan.stack import SliceStack
-        from .viz.plots import default_axes, plot_all, plot_stack  # matplotlib: only here
+        from .viz.plots import PICTURE_GROUPS, default_axes, plot_group, plot_stack
 
         result, d = job
         if isinstance(result, SliceStack):
-            return plot_stack(mech, result, d)
-        return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
+            return [lambda: plot_stack(mech, result, d)]
+        ax = axes or default_axes(mech, result.mobility)
+        return [functools.partial(plot_group, mech, result, d, ax, g) for g in PICTURE_GROUPS]
 
-    return draw
+    return parts
 
 
 def _scan(args: argparse.Namespace, mech: Mechanism, hold: Any,

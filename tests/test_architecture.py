@@ -27,7 +27,8 @@ def _modules() -> list[Path]:
 
 
 def test_no_module_uses_another_modules_private_names():
-    """``from .x import _y`` and ``x._y`` across modules are refused (tests may, code not)."""
+    """``from .x import _y`` and ``x._y`` across modules are refused (tests may, code not;
+    the standard library's ``os._exit`` is public)."""
     bad = []
     for path in _modules():
         tree = ast.parse(path.read_text())
@@ -39,7 +40,9 @@ def test_no_module_uses_another_modules_private_names():
             elif isinstance(node, ast.Attribute) and node.attr.startswith("_") \
                     and not node.attr.startswith("__"):
                 owner = node.value
-                if not (isinstance(owner, ast.Name) and owner.id in ("self", "cls")):
+                # (os._exit: the standard library's documented exit without clean-up)
+                if not (isinstance(owner, ast.Name) and (
+                        owner.id in ("self", "cls") or (owner.id, node.attr) == ("os", "_exit"))):
                     bad.append(f"{path.name}:{node.lineno}: .{node.attr}")
     assert not bad, "\n".join(bad)
 

@@ -18,15 +18,21 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not painter_mod.fork_safe(), reason="no fork here")
 
 
-def _pid_writer(folder: Path):
-    """A draw that writes the pid of the process drawing into ``folder/<name>``."""
+def _write_pid(path: Path) -> list[Path]:
+    path.write_text(str(os.getpid()))
+    return [path]
 
-    def draw(name: str) -> list[Path]:
-        path = folder / name
-        path.write_text(str(os.getpid()))
-        return [path]
 
-    return draw
+def _pid_writer(folder: Path, n: int = 1):
+    """Parts that write the pid of the process drawing them: job ``name`` into
+    ``folder/<name>`` (``n`` parts: ``<name>.0`` ...)."""
+
+    def parts(name: str):
+        if n == 1:
+            return [lambda: _write_pid(folder / name)]
+        return [lambda k=k: _write_pid(folder / f"{name}.{k}") for k in range(n)]
+
+    return parts
 
 
 def _gone(pid: int) -> bool:
@@ -75,14 +81,46 @@ def test_an_error_in_the_child_is_raised_here(tmp_path):
     parent as if there were no child."""
     calls: list[int] = []
 
-    def draw(job: str) -> list[Path]:
+    def fail(job: str) -> list[Path]:
         calls.append(os.getpid())  # the child's appends stay in the child's copy
         raise ValueError(f"cannot draw {job}")
+
+    def draw(job: str):
+        return [lambda: fail(job)]
 
     with Painter(draw, prepare=_nothing, warm=_nothing) as paint:
         with pytest.raises(ValueError, match="cannot draw x"):
             paint("x")
     assert calls == [os.getpid()]
+
+
+def test_parts_are_drawn_side_by_side_in_order(tmp_path):
+    """The child draws the first part and a fork of it each other one (started first);
+    the files come back in the parts' order, and no part's process is left."""
+    with Painter(_pid_writer(tmp_path, 3), prepare=_nothing, warm=_nothing) as paint:
+        pid = paint._proc.pid
+        files = paint("p")
+    assert [f.name for f in files] == ["p.0", "p.1", "p.2"]
+    pids = [int(f.read_text()) for f in files]
+    assert pids[0] == pid and len(set(pids)) == 3 and os.getpid() not in pids
+    assert all(_gone(p) for p in pids)
+
+
+def test_a_failing_part_is_drawn_again_here(tmp_path):
+    """A part's process that fails: the whole job is drawn here (its error raised here),
+    and the other parts' processes are reaped."""
+    def parts(job):
+        def bad() -> list[Path]:
+            if os.getpid() != me:
+                os._exit(3)
+            return _write_pid(tmp_path / "bad")
+        return [lambda: _write_pid(tmp_path / "good"), bad]
+
+    me = os.getpid()
+    with Painter(parts, prepare=_nothing, warm=_nothing) as paint:
+        files = paint("x")
+    assert [f.name for f in files] == ["good", "bad"]
+    assert all(int(f.read_text()) == me for f in files)
 
 
 def test_a_failed_preparation_draws_here(tmp_path):
@@ -132,13 +170,13 @@ def _spy(monkeypatch) -> list[tuple[bool, bool]]:
     call = Painter.__call__
 
     def spy(self, job):
-        had_child, inner, here = self.forked, self._draw, []
+        had_child, inner, here = self.forked, self._parts, []
 
         def draw_here(j):
             here.append(True)
             return inner(j)
 
-        self._draw = draw_here
+        self._parts = draw_here
         files = call(self, job)
         seen.append((had_child, bool(here)))
         return files
@@ -168,9 +206,9 @@ def test_a_job_that_cannot_be_sent_is_drawn_here(tmp_path):
     """(A job that does not pickle, e.g. holding a lambda.)"""
     seen: list[int] = []
 
-    def draw(job) -> list[Path]:
+    def draw(job):
         seen.append(os.getpid())
-        return []
+        return [list]
 
     with Painter(draw, prepare=_nothing, warm=_nothing) as paint:
         pid = paint._proc.pid

@@ -1,34 +1,42 @@
 """Pictures drawn by a second process while the analysis runs.
 
 A command that draws pays matplotlib's import and first figure (≈ 0.3–0.4 s on one core,
-more than a four-bar's whole analysis) before its first picture. :class:`Painter` forks a
-process when the command starts; the child imports the plotting code and warms its caches
-on the other core while the parent analyses, then draws what it is sent. The pictures are
-the ones the parent would draw (the child is a copy of it: the same mechanism, the same
-code; tested byte for byte), the CPU time is the same, and the command's wall time is
-shorter by the overlap.
+more than a four-bar's whole analysis) before its first picture, then draws its pictures
+one after another. :class:`Painter` forks a process when the command starts; the child
+imports the plotting code and warms its caches on the other core while the parent
+analyses; sent the results, it forks once more per further part of the pictures (a copy
+with matplotlib imported costs a few milliseconds) and draws the first part itself, the
+parent waiting. The pictures are the ones the parent would draw (the children are copies
+of it: the same mechanism, the same code; tested byte for byte), the CPU time about the
+same, and the command's wall time shorter by the overlap and by the parts drawn side by
+side.
 
 Where a fork is not safe or not possible -- no ``fork`` start method (Windows, or a
 platform without it), other threads already running in this process (a fork copies only
 the calling one) -- or when the child fails or is gone, the pictures are drawn in this
 process as before, so an error in them is raised here, as it always was. The child ignores
 SIGINT (an interrupted command ends it) and is ended with the :class:`Painter` context,
-whatever ends it.
+whatever ends it (a part's process, should the child be killed while it draws, ends when
+its part is drawn).
 """
 
 from __future__ import annotations
 
+import json
 import multiprocessing
+import os
 import pickle
 import signal
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Generic, TypeVar
 
 Job = TypeVar("Job")
+#: One part of a job's pictures: draws them, returns the files written.
+Part = Callable[[], list[Path]]
 
 #: Seconds a finished child is given to exit before it is killed.
 JOIN_TIMEOUT = 5.0
@@ -66,23 +74,24 @@ class Painter(Generic[Job]):
 
     Use it as a context manager around the work whose results are drawn::
 
-        with Painter(draw, enabled=not args.no_plots) as paint:
-            result = scan(mech)                  # meanwhile the child imports matplotlib
-            files = paint((result, out))         # drawn by the child: draw((result, out))
+        with Painter(parts, enabled=not args.no_plots) as paint:
+            result = scan(mech)              # meanwhile the child imports matplotlib
+            files = paint((result, out))     # parts((result, out)) drawn by the children
 
     Args:
-        draw: Draws a job and returns the files written; called in the child (on the job
-            sent to it, pickled) or, without a child, here.
+        parts: The pictures of a job as independent parts (drawn side by side by the
+            child and its forks, in order by this process without a child); called in the
+            child (on the job sent to it, pickled) or, without a child, here.
         enabled: Start a child (``False``: the context does nothing; jobs are drawn here).
         prepare: Run in the child as soon as it starts (default :func:`import_plots`).
         warm: Run in the child next if no job has come yet (default :func:`warm_plots`):
             work that only saves time while the child would wait.
     """
 
-    def __init__(self, draw: Callable[[Job], list[Path]], *, enabled: bool = True,
+    def __init__(self, parts: Callable[[Job], Sequence[Part]], *, enabled: bool = True,
                  prepare: Callable[[], None] = import_plots,
                  warm: Callable[[], None] = warm_plots) -> None:
-        self._draw = draw
+        self._parts = parts
         self._prepare = prepare
         self._warm = warm
         self._enabled = enabled
@@ -101,8 +110,8 @@ class Painter(Generic[Job]):
             jobs_r, jobs_w = ctx.Pipe(duplex=False)
             replies_r, replies_w = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_serve, daemon=True, name="closedchain-painter",
-                               args=(self._prepare, self._warm, self._draw, jobs_r, jobs_w,
-                                     replies_r, replies_w))
+                               args=(self._prepare, self._warm, self._parts, jobs_r,
+                                     jobs_w, replies_r, replies_w))
             proc.start()
             jobs_r.close()
             replies_w.close()
@@ -123,7 +132,7 @@ class Painter(Generic[Job]):
             self._end(kill=False)
             if status == "ok":
                 return list(files)
-        return self._draw(job)
+        return [f for part in self._parts(job) for f in part()]
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
@@ -146,11 +155,11 @@ class Painter(Generic[Job]):
 
 
 def _serve(prepare: Callable[[], None], warm: Callable[[], None],
-           draw: Callable[[Any], list[Path]], jobs_r: Connection, jobs_w: Connection,
+           parts: Callable[[Any], Sequence[Part]], jobs_r: Connection, jobs_w: Connection,
            replies_r: Connection, replies_w: Connection) -> None:
-    """The child: prepare (and warm up while no job has come), draw the one job sent, reply
-    ``("ok", files)`` or ``("error", None)`` (the parent then draws it itself and raises
-    the error there); a closed pipe (no job) ends it."""
+    """The child: prepare (and warm up while no job has come), draw the one job sent
+    (:func:`_draw_parts`), reply ``("ok", files)`` or ``("error", None)`` (the parent then
+    draws it itself and raises the error there); a closed pipe (no job) ends it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles an interrupt
     jobs_w.close()  # the parent's ends: a closed pipe is then seen here as EOF
     replies_r.close()
@@ -166,10 +175,56 @@ def _serve(prepare: Callable[[], None], warm: Callable[[], None],
     except (EOFError, OSError):
         return
     try:
-        reply: tuple[str, Any] = ("ok", draw(job)) if ready else ("error", None)
+        reply: tuple[str, Any] = ("ok", _draw_parts(parts(job))) if ready else ("error", None)
     except Exception:
         reply = ("error", None)
     try:
         replies_w.send(reply)
+    except OSError:
+        pass
+
+
+def _draw_parts(parts: Sequence[Part]) -> list[Path]:
+    """Draw the first part here and each other one in a fork of this (single-threaded)
+    process, side by side; the files in the parts' order. Raises if a part fails (its
+    process exits non-zero); the forks are reaped whatever happens."""
+    forks: list[tuple[int, int]] = []  # (pid, read end of its pipe)
+    try:
+        for part in parts[1:]:
+            r, w = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # a part's process: draw, write the files' names, exit
+                code = 1
+                try:
+                    os.close(r)
+                    names = json.dumps([str(f) for f in part()]).encode()
+                    with os.fdopen(w, "wb") as out:
+                        out.write(names)
+                    code = 0
+                finally:
+                    os._exit(code)
+            os.close(w)
+            forks.append((pid, r))
+        files = list(parts[0]()) if parts else []
+        for pid, r in forks:
+            with os.fdopen(r, "rb") as f:
+                names = f.read()
+            _, status = os.waitpid(pid, 0)
+            if status != 0:
+                raise RuntimeError(f"the process drawing a part exited with {status}")
+            files += [Path(n) for n in json.loads(names)]
+        forks = []
+        return files
+    finally:
+        for pid, r in forks:  # a failure above: stop and reap the rest
+            _quietly(os.kill, pid, signal.SIGKILL)
+            _quietly(os.waitpid, pid, 0)
+            _quietly(os.close, r)
+
+
+def _quietly(fn: Callable[..., Any], *args: Any) -> None:
+    """``fn(*args)``, an OSError (already reaped, already closed) ignored."""
+    try:
+        fn(*args)
     except OSError:
         pass

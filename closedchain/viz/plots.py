@@ -379,20 +379,38 @@ def plot_manipulability(mech: Mechanism, result: ScanResult, path: Path, *,
     return path
 
 
-def plot_all(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[str] | None = None
-             ) -> list[Path]:
-    """Write every picture that applies; returns the files written."""
+#: The pictures of :func:`plot_all` in groups that can be drawn apart (each on its own
+#: sheet, e.g. in two processes: :mod:`closedchain.viz.painter`), about equal work each.
+PICTURE_GROUPS: tuple[tuple[str, ...], ...] = (("cspace", "actuator_space"),
+                                               ("workspace", "manipulability"))
+
+
+def plot_group(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[str] | None,
+               names: Sequence[str]) -> list[Path]:
+    """Write the pictures ``names`` (of :data:`PICTURE_GROUPS`) that apply; returns the
+    files written."""
     axes = list(axes) if axes else default_axes(mech, result.mobility)
     # the cover's outputs once for both output pictures (a pose per sample), and the 2-D
     # pictures on one sheet
-    xy = _output_axes(mech)[0](result.cover.q) if mech.ee_frame_id is not None else None
+    xy = _output_axes(mech)[0](result.cover.q) if mech.ee_frame_id is not None and {
+        "workspace", "manipulability"} & set(names) else None
     flat = new_sheet()
-    files = [plot_cspace(mech, result, axes, out / "cspace.png", sheet=flat),
-             plot_actuator_space(mech, result, out / "actuator_space.png", sheet=flat),
-             plot_workspace(mech, result, out / "workspace.png", cover_xy=xy, sheet=flat),
-             plot_manipulability(mech, result, out / "manipulability.png", cover_xy=xy,
-                                 sheet=flat)]
+    draw = {
+        "cspace": lambda: plot_cspace(mech, result, axes, out / "cspace.png", sheet=flat),
+        "actuator_space": lambda: plot_actuator_space(mech, result, out / "actuator_space.png",
+                                                      sheet=flat),
+        "workspace": lambda: plot_workspace(mech, result, out / "workspace.png", cover_xy=xy,
+                                            sheet=flat),
+        "manipulability": lambda: plot_manipulability(mech, result, out / "manipulability.png",
+                                                      cover_xy=xy, sheet=flat)}
+    files = [draw[n]() for n in names]
     return [f for f in files if f is not None]
+
+
+def plot_all(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[str] | None = None
+             ) -> list[Path]:
+    """Write every picture that applies; returns the files written."""
+    return [f for names in PICTURE_GROUPS for f in plot_group(mech, result, out, axes, names)]
 
 
 def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
