@@ -225,3 +225,12 @@ def test_stack_pictures_are_drawn_by_the_child(tmp_path, capsys, monkeypatch):
                  "--out", str(tmp_path), "--quiet"]) == 0
     assert forked == [(True, False)]  # a child, and it drew the pictures
     assert {"stack.png", "slices.png"} <= {p.name for p in tmp_path.iterdir()}
+
+
+def test_no_fork_but_on_linux(tmp_path, monkeypatch):
+    """macOS has fork, but not fork-safe system libraries: drawn here."""
+    monkeypatch.setattr(painter_mod.sys, "platform", "darwin")
+    with Painter(_pid_writer(tmp_path)) as paint:
+        assert not paint.forked
+        (path,) = paint("f.txt")
+    assert int(path.read_text()) == os.getpid()

@@ -11,10 +11,10 @@ of it: the same mechanism, the same code; tested byte for byte), the CPU time ab
 same, and the command's wall time shorter by the overlap and by the parts drawn side by
 side.
 
-Where a fork is not safe or not possible -- no ``fork`` start method (Windows, or a
-platform without it), other threads already running in this process (a fork copies only
-the calling one) -- or when the child fails or is gone, the pictures are drawn in this
-process as before, so an error in them is raised here, as it always was. The child ignores
+Where a fork is not safe or not possible -- not Linux (Windows has no fork; macOS's
+system libraries are not fork-safe), other threads already running in this process (a fork
+copies only the calling one) -- or when the child fails or is gone, the pictures are drawn
+in this process as before, so an error in them is raised here, as it always was. The child ignores
 SIGINT (an interrupted command ends it) and is ended with the :class:`Painter` context,
 whatever ends it (a part's process, should the child be killed while it draws, ends when
 its part is drawn).
@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
@@ -63,9 +64,11 @@ def warm_plots() -> None:
 
 
 def fork_safe() -> bool:
-    """Whether this process can fork a painter: a ``fork`` start method, and no thread but
-    this one running."""
-    return ("fork" in multiprocessing.get_all_start_methods()
+    """Whether this process can fork a painter: Linux (macOS has ``fork`` but its system
+    libraries are not safe to use after one, which is why Python's default there is
+    ``spawn``), and no thread but this one running."""
+    return (sys.platform.startswith("linux")
+            and "fork" in multiprocessing.get_all_start_methods()
             and threading.active_count() == 1)
 
 
