@@ -22,6 +22,16 @@ variable ``PYTHONDONTWRITEBYTECODE`` is removed from the children's environment 
 unmeasured ``info`` and ``scan`` write the caches first. With it set (as on the
 workplace's machines) every process compiles closedchain's ~60 modules from source:
 +0.08 s for ``info``, +0.15–0.2 s for a whole ``scan``.
+
+Where a whole ``scan`` with pictures spends its wall time (2026-12-23, session 14, the
+crank-rocker, timestamps logged by a patched copy of one run, seconds from the start): the
+interpreter and the imports until 0.25 (when the pictures' process is forked); the parent's
+analysis and outputs until 0.39; the child's ``import matplotlib`` and
+``closedchain.viz.plots`` until 0.65 (0.4 s: both cores busy meanwhile); its two picture
+groups side by side until 0.87; exit at 0.89. The child's import is the critical path of
+the small models; the five-bar's analysis (≈ 0.5 s) hides it. Paired against drawing in the
+command's process (farm-bench, 8 pairs, wall): one child 0.87× (crank-rocker) and 0.785×
+(five-bar); then the groups side by side, 0.91× and 0.90× of that.
 """
 
 from __future__ import annotations
