@@ -6,7 +6,9 @@ PNGs (:func:`closedchain.viz.plots.plot_all`, what the CLI calls), one core.
 
 The model is scanned once; then the pictures are written into a temporary folder: the first
 call in the process (what ``closedchain scan`` pays: fonts and first-figure caches load), the
-best of ``--runs`` later calls, each picture alone (best of ``--runs``), and the split of one
+best of ``--runs`` later calls, each picture alone (best of ``--runs``), the wall time of
+the two picture groups drawn side by side by the pictures' processes, as ``closedchain
+scan`` draws them (:mod:`closedchain.viz.painter`; best of ``--runs``), and the split of one
 call by stage (shares of a cProfile'd call). The matplotlib import is timed apart, in fresh
 interpreters (best of ``--runs``): commands that draw nothing must not pay it, which is
 checked too. ``--profile`` prints the profile's top lines. Target (issue #13): ≤ 0.3 s for
@@ -117,6 +119,29 @@ def stage_split(run: Callable[[], Any], top: int) -> str:
     return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in shares.items())
 
 
+def side_by_side(runs: int, mech: Any, result: Any, out: Path, axes: list[str]
+                 ) -> float | None:
+    """Best wall time of ``runs`` jobs of :class:`closedchain.viz.painter.Painter` drawing
+    the scan's picture groups side by side (``None`` where it cannot fork)."""
+    from closedchain.viz import painter, plots
+
+    if not painter.fork_safe():
+        return None
+
+    def parts(job: Any) -> list[Callable[[], list[Path]]]:
+        return [lambda g=g: plots.plot_group(mech, job, out, axes, g)
+                for g in plots.PICTURE_GROUPS]
+
+    best = math.inf
+    for _ in range(runs):
+        with painter.Painter(parts, warm=lambda: None) as paint:
+            time.sleep(0.5)  # the child prepared, as after a scan's analysis
+            t0 = time.perf_counter()
+            paint(result)
+            best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
@@ -168,6 +193,12 @@ def main() -> int:
              lambda: plots.plot_manipulability(mech, r, out_dir / "manipulability.png"))]
         for name, run in pictures:
             print(f"  {name + '.png':<20} {best_of(args.runs, run):.3f} s CPU (best)")
+        side = side_by_side(args.runs, mech, r, out_dir, axes)
+        if side is not None:
+            print(f"  what scan waits for: the two groups {plots.PICTURE_GROUPS} drawn side by "
+                  f"side by the pictures' processes (closedchain.viz.painter, each forked "
+                  f"from a process with matplotlib imported): {side:.3f} s wall (best of "
+                  f"{args.runs})")
         split = stage_split(lambda: plots.plot_all(mech, r, out_dir, axes),
                             40 if args.profile else 0)
         print(f"  split (one profiled call): {split}")
