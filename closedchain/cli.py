@@ -214,14 +214,14 @@ def cmd_scan(args: argparse.Namespace) -> int:
 
     hold = parse_holds(args.hold, mech)
     # the pictures' process, started now: matplotlib's import overlaps the analysis
-    with Painter(_draw(mech, axes), enabled=not args.no_plots) as paint:
+    with Painter(_picture_parts(mech, axes), enabled=not args.no_plots) as paint:
         if args.slices:
             return _scan_stack(args, mech, paint)
         return _scan(args, mech, hold, paint)
 
 
-def _draw(mech: Mechanism, axes: Sequence[str] | None
-          ) -> Callable[[tuple[Any, Path]], list[Callable[[], list[Path]]]]:
+def _picture_parts(mech: Mechanism, axes: Sequence[str] | None
+                   ) -> Callable[[tuple[Any, Path]], list[Callable[[], list[Path]]]]:
     """The pictures of a scan or of a stack of slices, ``parts((result, folder))``: a scan's
     two groups of pictures (:data:`closedchain.viz.plots.PICTURE_GROUPS`), drawn side by
     side by :class:`closedchain.viz.painter.Painter`, or a stack's."""
@@ -239,9 +239,10 @@ def _draw(mech: Mechanism, axes: Sequence[str] | None
     return parts
 
 
-def _scan(args: argparse.Namespace, mech: Mechanism, hold: Any,
+def _scan(args: argparse.Namespace, mech: Mechanism, hold: Sequence[Hold],
           paint: Callable[[tuple[Any, Path]], list[Path]]) -> int:
-    """``scan`` without ``--slices`` (mobility 3 or more: the slices it chooses)."""
+    """``scan`` without ``--slices``: one scan, or for mobility 3 or more without holds the
+    stack of slices it chooses (``paint((result, folder))`` draws the pictures)."""
     from .report import EXAMPLES, scan_text
     from .scan import prepare_output, scan, write_results
 

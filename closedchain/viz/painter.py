@@ -7,17 +7,17 @@ imports the plotting code and warms its caches on the other core while the paren
 analyses; sent the results, it forks once more per further part of the pictures (a copy
 with matplotlib imported costs a few milliseconds) and draws the first part itself, the
 parent waiting. The pictures are the ones the parent would draw (the children are copies
-of it: the same mechanism, the same code; tested byte for byte), the CPU time about the
-same, and the command's wall time shorter by the overlap and by the parts drawn side by
-side.
+of it: the same mechanism, the same code; tested byte for byte); the wall time is shorter
+by the overlap and by the parts drawn side by side, the CPU time a little longer (a second
+sheet, the forks, processes sharing the cores).
 
 Where a fork is not safe or not possible -- not Linux (Windows has no fork; macOS's
 system libraries are not fork-safe), other threads already running in this process (a fork
 copies only the calling one) -- or when the child fails or is gone, the pictures are drawn
-in this process as before, so an error in them is raised here, as it always was. The child ignores
-SIGINT (an interrupted command ends it) and is ended with the :class:`Painter` context,
-whatever ends it (a part's process, should the child be killed while it draws, ends when
-its part is drawn).
+in this process as before, so an error in them is raised here, as it always was. The
+child ignores SIGINT (an interrupted command ends it) and is ended with the
+:class:`Painter` context, whatever ends it (a part's process, should the child be killed
+while it draws, ends when its part is drawn).
 """
 
 from __future__ import annotations
