@@ -234,3 +234,17 @@ def test_no_fork_but_on_linux(tmp_path, monkeypatch):
         assert not paint.forked
         (path,) = paint("f.txt")
     assert int(path.read_text()) == os.getpid()
+
+
+def test_no_process_to_be_had_draws_here(tmp_path, monkeypatch):
+    """A fork that fails (EAGAIN under a process limit): no child, drawn here."""
+    import multiprocessing.process
+
+    def refuse(self):
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", refuse)
+    with Painter(_pid_writer(tmp_path)) as paint:
+        assert not paint.forked
+        (path,) = paint("g.txt")
+    assert int(path.read_text()) == os.getpid()

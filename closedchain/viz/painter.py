@@ -115,7 +115,12 @@ class Painter(Generic[Job]):
             proc = ctx.Process(target=_serve, daemon=True, name="closedchain-painter",
                                args=(self._prepare, self._warm, self._parts, jobs_r,
                                      jobs_w, replies_r, replies_w))
-            proc.start()
+            try:
+                proc.start()
+            except OSError:  # no process to be had (a process limit, no memory): draw here
+                for conn in (jobs_r, jobs_w, replies_r, replies_w):
+                    conn.close()
+                return self
             jobs_r.close()
             replies_w.close()
             self._proc, self._jobs, self._replies = proc, jobs_w, replies_r
