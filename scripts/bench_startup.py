@@ -3,7 +3,8 @@
 split by stage measured inside one process (CPU seconds, one core); and the whole
 ``closedchain scan`` of the crank-rocker and of the five-bar (``--models``; ``all``: every
 shipped model of mobility 1 or 2) with their pictures, with them on one core
-(``sched_setaffinity``: the pictures' process then shares the core with the analysis), and
+(``sched_setaffinity``: on one processor no pictures' process is started, the pictures are
+drawn after the analysis as before), and
 without them: CPU seconds of the process and its children (the figure that holds on a busy
 machine) and wall seconds (what a user waits; with pictures on two cores it is below the
 CPU time, the pictures' process importing matplotlib while the analysis runs:

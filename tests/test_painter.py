@@ -15,7 +15,8 @@ from closedchain.viz.painter import Painter
 from closedchain.viz.plots import plot_all
 
 ROOT = Path(__file__).resolve().parents[1]
-pytestmark = pytest.mark.skipif(not painter_mod.fork_safe(), reason="no fork here")
+pytestmark = pytest.mark.skipif(not painter_mod.fork_safe() or painter_mod.cores() < 2,
+                                reason="no fork here, or one processor")
 
 
 def _write_pid(path: Path) -> list[Path]:
@@ -247,4 +248,13 @@ def test_no_process_to_be_had_draws_here(tmp_path, monkeypatch):
     with Painter(_pid_writer(tmp_path)) as paint:
         assert not paint.forked
         (path,) = paint("g.txt")
+    assert int(path.read_text()) == os.getpid()
+
+
+def test_no_child_on_one_processor(tmp_path, monkeypatch):
+    """On one core a child would only add its CPU time: drawn here."""
+    monkeypatch.setattr(painter_mod, "cores", lambda: 1)
+    with Painter(_pid_writer(tmp_path)) as paint:
+        assert not paint.forked
+        (path,) = paint("h.txt")
     assert int(path.read_text()) == os.getpid()

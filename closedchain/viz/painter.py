@@ -11,7 +11,9 @@ of it: the same mechanism, the same code; tested byte for byte); the wall time i
 by the overlap and by the parts drawn side by side, the CPU time a little longer (a second
 sheet, the forks, processes sharing the cores).
 
-Where a fork is not safe or not possible -- not Linux (Windows has no fork; macOS's
+On one processor (the process's affinity mask) there is no child: nothing could run beside
+the analysis, and a child would only add its CPU time. Where a fork is not safe or not
+possible -- not Linux (Windows has no fork; macOS's
 system libraries are not fork-safe), other threads already running in this process (a fork
 copies only the calling one) -- or when the child fails or is gone, the pictures are drawn
 in this process as before, so an error in them is raised here, as it always was. The
@@ -72,6 +74,14 @@ def fork_safe() -> bool:
             and threading.active_count() == 1)
 
 
+def cores() -> int:
+    """The processors this process may run on (its affinity mask, e.g. ``taskset``)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 class Painter(Generic[Job]):
     """Draw jobs in a forked process started now, or in this one.
 
@@ -108,7 +118,8 @@ class Painter(Generic[Job]):
         return self._proc is not None
 
     def __enter__(self) -> Painter[Job]:
-        if self._enabled and fork_safe():
+        # on one core a child only adds its own CPU time: nothing runs beside the analysis
+        if self._enabled and fork_safe() and cores() >= 2:
             ctx = multiprocessing.get_context("fork")
             jobs_r, jobs_w = ctx.Pipe(duplex=False)
             replies_r, replies_w = ctx.Pipe(duplex=False)
