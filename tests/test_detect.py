@@ -11,6 +11,7 @@ from conftest import MODELS
 import closedchain as cc
 from closedchain.assembly import assemble_nominal
 from closedchain.classify import TYPES
+from closedchain.scan import detect
 from closedchain.scan.detect import (
     MIN_RUN,
     MINIMUM_THRESHOLD,
@@ -174,3 +175,20 @@ def test_singular_runs_skip_only_curves_that_cannot_hold_one(seed):
     ref = _runs_curve_by_curve(sig, curve, closed, tol)
     assert [(k, i.tolist(), w) for k, i, w in got] == [(k, i.tolist(), w) for k, i, w in ref]
     assert len(got) >= 3
+
+
+@pytest.mark.parametrize("spec", ["delta/delta.toml", "three_rpr/three_rpr.toml"])
+def test_within_blocks_equal_all_pairs(spec, monkeypatch):
+    """detect._within forms the pairwise differences in blocks (bounded memory: the Delta's
+    detections at a coarse resolution took gigabytes as one array): the same matrix as all
+    pairs at once, with blocks of a few rows."""
+    mech = cc.load(MODELS / spec)
+    rng = np.random.default_rng(3)
+    Q = np.array([mech.random_configuration(rng) for _ in range(300)])
+    C = mech.coordinates(Q)
+    full = mech.coordinate_distances(C[:, None, :], C[None, :, :])
+    monkeypatch.setattr(detect, "PAIR_BLOCK", 7 * Q.shape[0] * C.shape[1])  # 7 rows a block
+    for r in (0.3, 1.0, 3.0):
+        got = detect._within(mech, Q, r)
+        assert np.array_equal(got, full < r)
+    assert 0 < (full < 1.0).sum() < full.size

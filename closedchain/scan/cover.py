@@ -34,6 +34,10 @@ from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
 
+#: Elements of one block of pairwise joint differences (rows × rows × joints): all pairs of
+#: a few thousand samples at once would take gigabytes, a block a few tens of MB.
+PAIR_BLOCK = 2_000_000
+
 Limits = Callable[[np.ndarray], bool]
 
 
@@ -174,7 +178,7 @@ class CoverBuilder:
             qi, si = np.flatnonzero(gq == g), np.flatnonzero(gs == g)
             if not len(si):
                 continue
-            step = max(1, 2_000_000 // (len(si) * CS.shape[1]))  # bounded temporaries
+            step = max(1, PAIR_BLOCK // (len(si) * CS.shape[1]))  # bounded temporaries
             for a in range(0, len(qi), step):
                 rows = qi[a:a + step]
                 d = mech.coordinate_distances(CQ[rows][:, None, :], CS[si][None, :, :])

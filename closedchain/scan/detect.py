@@ -43,7 +43,7 @@ from ..curves import curve_order
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
-from .cover import Limits
+from .cover import PAIR_BLOCK, Limits
 from .results import ScanResult, SingularBranch, SingularPoint
 
 #: σ below this (relative) at a local minimum along a curve is worth refining.
@@ -187,7 +187,7 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
         if not order:
             continue
         rows = [i for _, i in order]
-        near = _pairwise(mech, Q[rows]) < radius  # samples of one crossing
+        near = _within(mech, Q[rows], radius)  # samples of one crossing
         refined: list[np.ndarray | None] = [None] * len(rows)
         tried = np.zeros(len(rows), dtype=bool)
         while True:
@@ -200,7 +200,7 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
                 refined[k], tried[k] = qr, True
         qs = [refined[k] for k in taken]
         # refined onto one point: the first of them stands for it
-        same = _pairwise(mech, np.array(qs)) < 1e-6 if qs else np.zeros((0, 0), dtype=bool)
+        same = _within(mech, np.array(qs), 1e-6) if qs else np.zeros((0, 0), dtype=bool)
         repeated = np.zeros(len(taken), dtype=bool)
         for i, qr in enumerate(qs):
             if not repeated[i]:
@@ -223,12 +223,24 @@ def _taken(near: np.ndarray, refined: list[np.ndarray | None], tried: np.ndarray
     return taken
 
 
-def _pairwise(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
-    """Nondimensional joint-space distances between every two rows of ``Q``, ``(n, n)``."""
-    if mech.scalar_joints:
-        C = mech.coordinates(Q)
-        return mech.coordinate_distances(C[:, None, :], C[None, :, :])
-    return np.array([mech.distances(q, Q) for q in Q]).reshape(len(Q), len(Q))
+def _within(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
+    """Which rows of ``Q`` lie within ``radius`` (nondimensional joint-space distance) of
+    which, ``(n, n)`` bool. The differences are formed in blocks of rows of at most
+    :data:`~closedchain.scan.cover.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
+    slice thousands of detections, and all their pairs at once took gigabytes (the Delta's
+    default stack at ``--resolution 8`` was killed for memory)."""
+    n = len(Q)
+    out = np.empty((n, n), dtype=bool)
+    if not mech.scalar_joints:
+        for i, q in enumerate(Q):
+            out[i] = mech.distances(q, Q) < radius
+        return out
+    C = mech.coordinates(Q)
+    step = max(1, PAIR_BLOCK // max(1, n * C.shape[1]))
+    for a in range(0, n, step):
+        out[a:a + step] = mech.coordinate_distances(C[a:a + step, None, :],
+                                                    C[None, :, :]) < radius
+    return out
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
