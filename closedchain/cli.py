@@ -7,7 +7,6 @@ exit code 2.
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import math
 import os
@@ -223,18 +222,17 @@ def cmd_scan(args: argparse.Namespace) -> int:
 def _picture_parts(mech: Mechanism, axes: Sequence[str] | None
                    ) -> Callable[[tuple[Any, Path]], list[Callable[[], list[Path]]]]:
     """The pictures of a scan or of a stack of slices, ``parts((result, folder))``: a scan's
-    two groups of pictures (:data:`closedchain.viz.plots.PICTURE_GROUPS`), drawn side by
-    side by :class:`closedchain.viz.painter.Painter`, or a stack's."""
+    two groups of pictures (:func:`closedchain.viz.plots.plot_parts`), drawn side by side
+    by :class:`closedchain.viz.painter.Painter`, or a stack's."""
 
     def parts(job: tuple[Any, Path]) -> list[Callable[[], list[Path]]]:
         from .scan.stack import SliceStack
-        from .viz.plots import PICTURE_GROUPS, default_axes, plot_group, plot_stack
+        from .viz.plots import default_axes, plot_parts, plot_stack
 
         result, d = job
         if isinstance(result, SliceStack):
             return [lambda: plot_stack(mech, result, d)]
-        ax = axes or default_axes(mech, result.mobility)
-        return [functools.partial(plot_group, mech, result, d, ax, g) for g in PICTURE_GROUPS]
+        return plot_parts(mech, result, d, axes or default_axes(mech, result.mobility))
 
     return parts
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Benchmark the pictures of ``closedchain scan``: CPU seconds to write the five-bar's four
-PNGs (:func:`closedchain.viz.plots.plot_all`, what the CLI calls), one core.
+PNGs (:func:`closedchain.viz.plots.plot_all`: the CLI's pictures, drawn in turn), one core.
 
     python scripts/bench_plots.py [--runs N] [--spec SPEC] [--profile]
 
@@ -125,16 +125,12 @@ def side_by_side(runs: int, mech: Any, result: Any, out: Path, axes: list[str]
     the scan's picture groups side by side (``None`` where it cannot fork)."""
     from closedchain.viz import painter, plots
 
-    if not painter.fork_safe():
-        return None
-
-    def parts(job: Any) -> list[Callable[[], list[Path]]]:
-        return [lambda g=g: plots.plot_group(mech, job, out, axes, g)
-                for g in plots.PICTURE_GROUPS]
-
     best = math.inf
     for _ in range(runs):
-        with painter.Painter(parts, warm=lambda: None) as paint:
+        with painter.Painter(lambda job: plots.plot_parts(mech, job, out, axes),
+                             warm=lambda: None) as paint:
+            if not paint.forked:  # (not Linux, one processor, ...): nothing side by side
+                return None
             time.sleep(0.5)  # the child prepared, as after a scan's analysis
             t0 = time.perf_counter()
             paint(result)

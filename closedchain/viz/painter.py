@@ -13,13 +13,12 @@ sheet, the forks, processes sharing the cores).
 
 On one processor (the process's affinity mask) there is no child: nothing could run beside
 the analysis, and a child would only add its CPU time. Where a fork is not safe or not
-possible -- not Linux (Windows has no fork; macOS's
-system libraries are not fork-safe), other threads already running in this process (a fork
-copies only the calling one) -- or when the child fails or is gone, the pictures are drawn
-in this process as before, so an error in them is raised here, as it always was. The
-child ignores SIGINT (an interrupted command ends it) and is ended with the
-:class:`Painter` context, whatever ends it (a part's process, should the child be killed
-while it draws, ends when its part is drawn).
+possible -- not Linux (Windows has no fork; macOS's system libraries are not fork-safe),
+other threads already running in this process (a fork copies only the calling one) -- or
+when the child fails or is gone, the pictures are drawn in this process as before, so an
+error in them is raised here, as it always was. The child ignores SIGINT (an interrupted
+command ends it) and is ended with the :class:`Painter` context, whatever ends it (a part's
+process, should the child be killed while it draws, ends when its part is drawn).
 """
 
 from __future__ import annotations

@@ -11,8 +11,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -407,10 +408,19 @@ def plot_group(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[st
     return [f for f in files if f is not None]
 
 
+def plot_parts(mech: Mechanism, result: ScanResult, out: Path,
+               axes: Sequence[str] | None = None) -> list[Callable[[], list[Path]]]:
+    """The pictures of :func:`plot_all` as one call per group of :data:`PICTURE_GROUPS`
+    (independent: drawn in turn, or side by side by :class:`closedchain.viz.painter.
+    Painter`), each returning the files it wrote."""
+    return [functools.partial(plot_group, mech, result, out, axes, names)
+            for names in PICTURE_GROUPS]
+
+
 def plot_all(mech: Mechanism, result: ScanResult, out: Path, axes: Sequence[str] | None = None
              ) -> list[Path]:
     """Write every picture that applies; returns the files written."""
-    return [f for names in PICTURE_GROUPS for f in plot_group(mech, result, out, axes, names)]
+    return [f for part in plot_parts(mech, result, out, axes) for f in part()]
 
 
 def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
