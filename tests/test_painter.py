@@ -37,11 +37,9 @@ def _pid_writer(folder: Path, n: int = 1):
 
 
 def _gone(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return True
-    return state == "Z"  # (reaped by its parent's join: a zombie would mean it was not)
+    """Whether process ``pid`` has exited and been reaped by its parent (a zombie, exited but
+    not waited for, is not gone)."""
+    return not Path(f"/proc/{pid}").exists()
 
 
 def _nothing() -> None:
