@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import linalg, lockstep
+from .arrays import PAIR_BLOCK
 from .constraints import kinematics_batch, kinematics_rows, residual_batch, residual_rows
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
@@ -398,27 +399,60 @@ Hook = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, lis
                 list[tuple[np.ndarray, str]]]
 
 
+#: Samples a page of :class:`_History` holds.
+_PAGE = 32
+
+
 class _History:
-    """Every curve's samples as rows of growing arrays: the configurations' joint values
-    (for :func:`_rejoined`, vectorised over curves) and the tangents' joint parts."""
+    """Every curve's samples, for :func:`_rejoined` (vectorised over curves): the
+    configurations' joint values and the tangents' joint parts, in pages of :data:`_PAGE`
+    samples a curve.
+
+    Memory follows the samples traced: a curve takes a page when it fills its last, from a
+    pool that doubles when full (one dense row per curve, as long as the longest curve,
+    would take gigabytes for the Delta's 11,000 short curves beside a few 20,000-sample ones).
+    """
 
     def __init__(self, K: int, coords: int, nt: int) -> None:
-        self.C = np.empty((K, 64, coords))
-        self.T = np.empty((K, 64, nt))
+        self.C = np.zeros((K, _PAGE, coords))  # the pool of pages; page k first of curve k
+        self.T = np.zeros((K, _PAGE, nt))
+        self.pages = np.arange(K)[:, None]  # (K, columns): curve k's j-th page, -1 none yet
+        self.used = K  # pages of the pool taken
         self.n = np.zeros(K, dtype=int)
 
     def append(self, idx: np.ndarray, C: np.ndarray, T: np.ndarray) -> None:
-        top = int(self.n[idx].max()) + 1 if len(idx) else 0
-        if top > self.C.shape[1]:
-            cap = max(top, 2 * self.C.shape[1])
-            for name in ("C", "T"):
-                old = getattr(self, name)
-                new = np.empty((old.shape[0], cap, old.shape[2]))
-                new[:, :old.shape[1]] = old
-                setattr(self, name, new)
-        k = self.n[idx]
-        self.C[idx, k], self.T[idx, k] = C, T
+        col, row = np.divmod(self.n[idx], _PAGE)
+        fresh = np.flatnonzero((row == 0) & (col > 0))
+        if len(fresh):
+            need = self.used + len(fresh)
+            if need > len(self.C):
+                cap = max(need, 2 * len(self.C))
+                for name in ("C", "T"):
+                    old = getattr(self, name)
+                    new = np.zeros((cap, *old.shape[1:]))
+                    new[:self.used] = old[:self.used]
+                    setattr(self, name, new)
+            top = int(col[fresh].max()) + 1
+            if top > self.pages.shape[1]:
+                wider = np.full((len(self.pages), max(top, 2 * self.pages.shape[1])), -1)
+                wider[:, :self.pages.shape[1]] = self.pages
+                self.pages = wider
+            self.pages[idx[fresh], col[fresh]] = np.arange(self.used, need)
+            self.used = need
+        page = self.pages[idx, col]
+        self.C[page, row], self.T[page, row] = C, T
         self.n[idx] += 1
+
+    def configs(self, idx: np.ndarray, m: int) -> np.ndarray:
+        """The first ``m`` samples' joint values of curves ``idx``, ``(len(idx), m, coords)``
+        (rows past a curve's own samples hold any values)."""
+        pages = self.pages[idx, :-(-m // _PAGE)]
+        return self.C[pages].reshape(len(idx), -1, self.C.shape[2])[:, :m]
+
+    def tangent(self, idx: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """The tangents' joint parts of curves ``idx`` at their samples ``j``."""
+        col, row = np.divmod(j, _PAGE)
+        return self.T[self.pages[idx, col], row]
 
 
 def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, h: float,
@@ -1160,17 +1194,26 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
     if metric is not None and hist is not None:
         coords, distance = metric[0], metric[1]
         n = hist.n[idx] - _RECENT
-        m = int(n.max())
-        if m <= 0:
-            return out
-        dist = distance(coords(system.config_batch(Zn))[:, None, :], hist.C[idx, :m])
-        dist[np.arange(m)[None, :] >= n[:, None]] = np.inf
-        j = np.argmin(dist, axis=1)
-        rows = np.arange(len(idx))
-        near = dist[rows, j] < 0.5 * h
-        b = hist.T[idx, j]
-        same = np.einsum("ij,ij->i", Tq, b) > 0.9 * _norms(Tq) * _norms(b)
-        out[near & same] = j[near & same]
+        C = coords(system.config_batch(Zn))
+        # shortest histories first, in blocks of bounded size: the distances of all of them
+        # at once, as long as the longest, could take gigabytes
+        order = np.argsort(n, kind="stable")
+        order = order[n[order] > 0]
+        a = 0
+        while a < len(order):
+            rows = order[a:a + max(1, PAIR_BLOCK // (int(n[order[a]]) * C.shape[1]))]
+            m = int(n[rows].max())
+            rows = rows[:max(1, PAIR_BLOCK // (m * C.shape[1]))]
+            a += len(rows)
+            m = int(n[rows].max())
+            dist = distance(C[rows, None, :], hist.configs(idx[rows], m))
+            dist[np.arange(m)[None, :] >= n[rows, None]] = np.inf
+            j = np.argmin(dist, axis=1)
+            near = dist[np.arange(len(rows)), j] < 0.5 * h
+            b = hist.tangent(idx[rows], j)
+            t = Tq[rows]
+            same = np.einsum("ij,ij->i", t, b) > 0.9 * _norms(t) * _norms(b)
+            out[rows[near & same]] = j[near & same]
         return out
     dist_fn = getattr(system, "distances", None)
     if dist_fn is None:

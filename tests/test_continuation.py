@@ -10,6 +10,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from closedchain import continuation
 from closedchain.continuation import RowLimits, trace_linked, trace_many
 
 H = 2 * math.pi / 48  # the scan's step at its default mobility-2 resolution
@@ -257,3 +258,89 @@ def test_joint_bound_keeps_every_pair_within_the_radius(spec):
             assert kept.sum() < 0.8 * len(kept) or (d < r).mean() > 0.5
     gaps = np.array([mech.coordinate_gap(C[ia, c], C[ib, c], c) for c in range(C.shape[1])])
     assert np.all(gaps <= d_loop * (1 + 1e-12) + 1e-15)
+
+
+def test_history_pages_hold_every_sample_of_every_curve():
+    """The tracer's history keeps each curve's samples in pages (memory follows the samples
+    traced, not curves × the longest curve): appended in the tracer's ragged order, every
+    sample reads back where the dense rows would have it."""
+    rng = np.random.default_rng(5)
+    K, c, nt = 9, 4, 3
+    hist = continuation._History(K, c, nt)
+    rows: list[list[np.ndarray]] = [[] for _ in range(K)]
+    tans: list[list[np.ndarray]] = [[] for _ in range(K)]
+    rate = ((np.arange(K) + 1) / K) ** 2  # curves of a few samples to hundreds
+    for step in range(300):
+        idx = np.arange(K) if step == 0 else np.flatnonzero(rng.random(K) < rate)
+        C, T = rng.normal(size=(len(idx), c)), rng.normal(size=(len(idx), nt))
+        hist.append(idx, C, T)
+        for r, k in enumerate(idx.tolist()):
+            rows[k].append(C[r])
+            tans[k].append(T[r])
+    n = np.array([len(r) for r in rows])
+    assert n.min() < continuation._PAGE < 4 * continuation._PAGE < n.max()
+    assert np.array_equal(hist.n, n)
+    assert hist.used == sum(-(-n // continuation._PAGE))  # no page beyond the samples
+    got = hist.configs(np.arange(K), int(n.max()))
+    for k in range(K):
+        assert np.array_equal(got[k, :n[k]], np.array(rows[k]))
+        j = rng.integers(0, n[k], size=5)
+        assert np.array_equal(hist.tangent(np.full(5, k), j), np.array(tans[k])[j])
+
+
+class MetricPlane(PlaneCurve):
+    """A plane curve with the joint-value metric the tracer's rejoin check vectorises."""
+
+    def __init__(self, *args) -> None:
+        super().__init__(*args)
+        self.largest = 0  # elements of the largest block of history compared at once
+
+        def distance(Ca: np.ndarray, Cb: np.ndarray) -> np.ndarray:
+            self.largest = max(self.largest, Cb.size)
+            return np.sqrt(((Cb - Ca) ** 2).sum(-1))
+
+        self.metric = (lambda Q: np.array(Q, dtype=float), distance)
+
+
+def test_rejoin_in_blocks_equals_all_at_once(monkeypatch):
+    """_rejoined compares each curve's new sample with all its history in blocks of bounded
+    size (the Delta's 11,000 curves beside a few long ones took gigabytes at once): the same
+    earlier samples found with blocks of a few curves as with one block; a new sample near
+    an earlier one moving the other way is not a rejoin."""
+    rng = np.random.default_rng(8)
+    system = MetricPlane(circle().f, circle().grad)
+    K = 40
+    hist = continuation._History(K, 2, 2)
+    lengths = rng.integers(1, 200, size=K)
+    lengths[:3] = continuation._RECENT + np.arange(3)  # 0, 1 and 2 samples to compare
+    a = [np.linspace(0, 2 * math.pi * rng.uniform(0.3, 1.2), n) for n in lengths]
+    for s in range(int(lengths.max())):
+        idx = np.flatnonzero(lengths > s)
+        t = np.array([a[k][s] for k in idx])
+        hist.append(idx, np.column_stack([np.cos(t), np.sin(t)]),
+                    np.column_stack([-np.sin(t), np.cos(t)]))
+    idx = rng.permutation(K)[:30]
+    t = rng.uniform(0, 2 * math.pi, size=len(idx))
+    Zn = np.column_stack([np.cos(t), np.sin(t)]) + rng.normal(scale=0.01, size=(len(idx), 2))
+    Tq = np.column_stack([-np.sin(t), np.cos(t)]) * rng.choice([-1.0, 1.0], size=(len(idx), 1))
+    idx[:3], Zn[:3], Tq[:3] = [0, 1, 2], [1.0, 0.0], [0.0, 1.0]  # back at their first sample
+    whole = continuation._rejoined(system, hist, [], idx, Zn, Tq, H)
+    assert whole[:3].tolist() == [-1, 0, 0]
+    assert (whole >= 0).sum() >= 5 and (whole < 0).sum() >= 5
+    for block in (1, 2 * 150, 2 * 7 * 150):
+        monkeypatch.setattr(continuation, "PAIR_BLOCK", block)
+        system.largest = 0
+        assert np.array_equal(continuation._rejoined(system, hist, [], idx, Zn, Tq, H), whole)
+        assert system.largest <= max(block, 2 * int(lengths.max()))  # one curve at least
+    # the reference: each curve alone, all its samples before the recent ones
+    for r, k in enumerate(idx.tolist()):
+        m = hist.n[k] - continuation._RECENT
+        if m <= 0:
+            assert whole[r] == -1
+            continue
+        C = hist.configs(np.array([k]), m)[0]
+        d = np.sqrt(((C - Zn[r]) ** 2).sum(-1))
+        j = int(np.argmin(d))
+        b = hist.tangent(np.array([k]), np.array([j]))[0]
+        same = Tq[r] @ b > 0.9 * np.linalg.norm(Tq[r]) * np.linalg.norm(b)
+        assert whole[r] == (j if d[j] < 0.5 * H and same else -1)

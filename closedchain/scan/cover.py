@@ -18,6 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from .. import linalg
+from ..arrays import PAIR_BLOCK
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import DEFAULT_TOL, GenericRanks
 from ..constraints import Kinematics, kinematics_batch
@@ -33,10 +34,6 @@ from ..continuation import (
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
-
-#: Elements of one block of pairwise joint differences (rows × rows × joints): all pairs of
-#: a few thousand samples at once would take gigabytes, a block a few tens of MB.
-PAIR_BLOCK = 2_000_000
 
 Limits = Callable[[np.ndarray], bool]
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import linalg
 from ..angles import wrap_angle
+from ..arrays import PAIR_BLOCK
 from ..assembly import assemble
 from ..classify import (
     GOSSELIN_ANGELES,
@@ -43,7 +44,7 @@ from ..curves import curve_order
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
-from .cover import PAIR_BLOCK, Limits
+from .cover import Limits
 from .results import ScanResult, SingularBranch, SingularPoint
 
 #: σ below this (relative) at a local minimum along a curve is worth refining.
@@ -226,7 +227,7 @@ def _taken(near: np.ndarray, refined: list[np.ndarray | None], tried: np.ndarray
 def _within(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
     """Which rows of ``Q`` lie within ``radius`` (nondimensional joint-space distance) of
     which, ``(n, n)`` bool. The differences are formed in blocks of rows of at most
-    :data:`~closedchain.scan.cover.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
+    :data:`~closedchain.arrays.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
     slice thousands of detections, and all their pairs at once took gigabytes (the Delta's
     default stack at ``--resolution 8`` was killed for memory)."""
     n = len(Q)
