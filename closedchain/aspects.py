@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import linalg
+from .arrays import PAIR_BLOCK
 from .classify import DEFAULT_TOL, GenericRanks
 from .constraints import kinematics_batch
 from .continuation import LoopSystem, newton_batch
@@ -63,6 +64,9 @@ if TYPE_CHECKING:  # the scan package imports this module; no cycle at run time
 MIN_SAMPLES = 3
 #: Longest step of a densified path, as a fraction of the cover's step.
 PATH_STEP = 0.25
+#: Path points projected in one batch (:meth:`_Projector.links`): the Delta's slice asked
+#: for 350,000 at once, gigabytes of kinematics temporaries.
+PATH_BLOCK = 20_000
 #: Nodes tried when a configuration is located on the graph.
 LOCATE_CANDIDATES = 24
 
@@ -607,7 +611,8 @@ def _far_from(mech: Mechanism, Q: np.ndarray, avoid: np.ndarray, r: float) -> np
 
 def _nearest_chord(EA: np.ndarray, EB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each row of ``EA``, the index of the nearest row of ``EB`` and its squared
-    Euclidean distance (blocks of 1024 rows: memory bounded).
+    Euclidean distance (blocks of at most 1024 rows and :data:`~closedchain.arrays.PAIR_BLOCK`
+    pairs: memory bounded).
 
     The nearest is chosen on |a|² + |b|² − 2 a·b (one matrix product, ≈ 7× faster than
     forming every difference), whose round-off (≈ 1e-16 |a|²) can only swap rows whose
@@ -615,8 +620,9 @@ def _nearest_chord(EA: np.ndarray, EB: np.ndarray) -> tuple[np.ndarray, np.ndarr
     difference."""
     nb = np.einsum("ij,ij->i", EB, EB)
     idx, d2 = [], []
-    for s in range(0, len(EA), 1024):
-        A = EA[s:s + 1024]
+    rows = min(1024, max(1, PAIR_BLOCK // max(1, len(EB))))
+    for s in range(0, len(EA), rows):
+        A = EA[s:s + rows]
         k = np.argmin(nb[None, :] - 2.0 * (A @ EB.T), axis=1)  # |a|² is the row's own
         d = A - EB[k]
         idx.append(k)
@@ -690,6 +696,11 @@ class Connection:
                 "reason": self.reason}
 
 
+def _path_points(d: np.ndarray, max_step: float) -> np.ndarray:
+    """Points of each densified path of length ``d``: steps of at most ``max_step``."""
+    return np.maximum(1, np.ceil(d / max_step)).astype(int)
+
+
 class _Projector:
     """Projection onto the loops (and the holds) and the regularity checks of a path."""
 
@@ -715,8 +726,16 @@ class _Projector:
               avoid: np.ndarray | None = None, clearance: float = 0.0) -> np.ndarray:
         """:meth:`link` for the pairs of rows of ``QA`` and ``QB`` at once: whether each
         pair is joined, every path point at least ``clearance`` from the rows of
-        ``avoid``."""
-        return self._paths(QA, QB, signs, max_step, avoid, clearance)[2]
+        ``avoid``; the pairs' paths in batches of about :data:`PATH_BLOCK` points."""
+        ends = np.cumsum(_path_points(self.mech.row_distances(QA, QB), max_step))
+        ok = np.zeros(len(QA), dtype=bool)
+        a = 0
+        while a < len(QA):
+            b = max(a + 1, int(np.searchsorted(ends, (ends[a - 1] if a else 0) + PATH_BLOCK,
+                                               side="right")))
+            ok[a:b] = self._paths(QA[a:b], QB[a:b], signs[a:b], max_step, avoid, clearance)[2]
+            a = b
+        return ok
 
     def _paths(self, QA: np.ndarray, QB: np.ndarray, signs: np.ndarray, max_step: float,
                avoid: np.ndarray | None = None, clearance: float = 0.0
@@ -737,7 +756,7 @@ class _Projector:
         if not P:
             return np.zeros((0, mech.nq)), np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
         d = mech.row_distances(QA, QB)
-        k = np.maximum(1, np.ceil(d / max_step)).astype(int)
+        k = _path_points(d, max_step)
         V = mech.wrapped_difference_batch(QA, QB)
         pid = np.repeat(np.arange(P), k)  # path points: k per pair, the last one QB
         i = np.arange(len(pid)) - np.repeat(np.cumsum(k) - k, k) + 1

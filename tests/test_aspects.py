@@ -262,12 +262,16 @@ def test_numpy_pairs_and_components_match_scipy():
         assert firsts == sorted(firsts)
 
 
-def test_nearest_chord_is_the_brute_force_nearest():
+@pytest.mark.parametrize("pairs", [None, 300 * 7])
+def test_nearest_chord_is_the_brute_force_nearest(pairs, monkeypatch):
     """The matrix-product nearest rows (points far from the origin, close to each other, and
-    more rows than one block) against every difference formed: the same nearest distance,
-    and the distance returned is the chosen pair's own."""
+    more rows than one block; blocks of 1024 rows, or of 7 where the pairs a block may hold
+    say so) against every difference formed: the same nearest distance, and the distance
+    returned is the chosen pair's own."""
     from closedchain import aspects
 
+    if pairs is not None:
+        monkeypatch.setattr(aspects, "PAIR_BLOCK", pairs)
     rng = np.random.default_rng(8)
     EA = 30.0 + rng.random((2500, 6))
     EB = 30.0 + rng.random((300, 6))
@@ -320,3 +324,35 @@ def test_curve_edges_join_consecutive_samples_and_close_rings():
     closed = {0: True, 1: True, 3: True, 4: False}
     got = {tuple(e) for e in aspects._curve_edges(curve, closed).tolist()}
     assert got == {(0, 2), (2, 4), (4, 0), (1, 5), (6, 7), (7, 8), (8, 6), (9, 10)}
+
+
+def test_links_in_batches_equal_one_batch(five_bar, monkeypatch):
+    """The bridges' paths are projected in batches of about PATH_BLOCK points (the Delta's
+    slice asked for 350,000 at once): with batches of a few pairs, every pair is joined or
+    not exactly as in one batch, and each batch stays within its bound."""
+    from closedchain import aspects
+
+    mech, result, _ = five_bar
+    Q = np.asarray(result.cover.q)
+    rng = np.random.default_rng(4)
+    a = rng.integers(0, len(Q), size=60)
+    b = np.array([int(np.argsort(mech.distances(Q[i], Q))[rng.integers(1, 40)]) for i in a])
+    b[30:] = rng.integers(0, len(Q), size=30)  # far: many cross the singular set
+    det, _ = aspects.actuator_values(mech, result.generic, result.row_space, Q)
+    proj = aspects._Projector(mech, result, 1e-6)
+    step = aspects.PATH_STEP * result.cover.step
+    whole = proj.links(Q[a], Q[b], np.sign(det[a]), step)
+    assert 5 <= whole.sum() <= len(a) - 5
+    sizes: list[int] = []
+    paths = proj._paths
+
+    def spy(QA, *args, **kwargs):
+        out = paths(QA, *args, **kwargs)
+        sizes.append(len(out[0]))
+        return out
+
+    monkeypatch.setattr(proj, "_paths", spy)
+    monkeypatch.setattr(aspects, "PATH_BLOCK", 40)
+    assert np.array_equal(proj.links(Q[a], Q[b], np.sign(det[a]), step), whole)
+    assert len(sizes) > 5 and max(sizes) <= 40 + max(aspects._path_points(
+        mech.row_distances(Q[a], Q[b]), step))
