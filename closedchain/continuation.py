@@ -179,13 +179,14 @@ def _solvers(A: np.ndarray, normal: bool) -> np.ndarray:
     """The Gauss–Newton step operators of a stack of A: with ``normal`` (a bordered system --
     the curve's equations and one row across it, full column rank at a regular point of the
     curve -- of a well-conditioned system) :func:`closedchain.linalg.lsq_operator`;
-    otherwise the pseudo-inverse: for a projection onto the solution set (rank-deficient by
-    the curve's dimension) its minimum-norm step does not drift along the set, and for the
-    extended systems (finite-difference Jacobians, conditioning squared by the normal
+    otherwise the pseudo-inverse (:func:`closedchain.linalg.full_rank_pinv`: QR or LU, the
+    SVD where the rank falls short): for a projection onto the solution set (rank-deficient
+    by the curve's dimension) its minimum-norm step does not drift along the set, and for
+    the extended systems (finite-difference Jacobians, conditioning squared by the normal
     equations) it keeps the feet of perpendiculars to 1e-6."""
     if normal and A.shape[-2] >= A.shape[-1]:
         return linalg.lsq_operator(A)
-    return np.linalg.pinv(A)
+    return linalg.full_rank_pinv(A)
 
 
 def newton_batch(system: BatchSystem, Z: np.ndarray, *,

@@ -50,6 +50,45 @@ def lsq_operator(A: np.ndarray) -> np.ndarray:
     return np.linalg.inv(M) @ At
 
 
+#: :func:`full_rank_pinv` leaves to the SVD the matrices whose max|A|·max|A⁺| exceeds this
+#: (a lower bound of cond(A) to within max(m, n)^1.5: far below the SVD's own cut-off, 1e15).
+FULL_RANK_COND = 1e10
+
+
+def full_rank_pinv(A: np.ndarray) -> np.ndarray:
+    """The pseudo-inverse A⁺ (n × m) of a stack of small matrices A (N × m × n) of full rank,
+    of their rows or of their columns, without an SVD (a third to a seventh of its cost for
+    14 to 36 columns).
+
+    Square A: A⁻¹ from an LU factorisation with partial pivoting. Tall A = Q R (Householder):
+    A⁺ = R⁻¹Qᵀ; wide A, Aᵀ = Q R: A⁺ = Q R⁻ᵀ, the minimum-norm right inverse. All backward
+    stable, as the SVD is, and equal to ``np.linalg.pinv`` to about cond(A)·1e-16 relative.
+    Neither factorisation reveals a rank reliably, so a matrix whose result is not finite or
+    shows cond(A) ≳ :data:`FULL_RANK_COND` (rank-deficient or nearly: rows that vanish
+    identically, a bifurcation) takes ``np.linalg.pinv`` itself, with its cut-off.
+    """
+    N, m, n = A.shape
+    out = None
+    if m == n:
+        try:
+            out = np.linalg.inv(A)
+        except np.linalg.LinAlgError:  # an exactly singular one stops the stack's LU
+            pass
+    if out is None:
+        out = np.full((N, n, m), np.nan)
+        Q, R = np.linalg.qr(np.swapaxes(A, 1, 2) if m < n else A)
+        d = np.abs(np.einsum("kii->ki", R))
+        ok = np.flatnonzero(d.min(axis=1, initial=np.inf) > 1e-300)  # solvable
+        X = np.linalg.solve(R[ok], np.swapaxes(Q[ok], 1, 2))
+        out[ok] = np.swapaxes(X, 1, 2) if m < n else X
+    with np.errstate(invalid="ignore"):
+        cond = np.abs(A).max(axis=(1, 2), initial=0.0) * np.abs(out).max(axis=(1, 2), initial=0.0)
+    bad = ~(cond <= FULL_RANK_COND)  # NaN too
+    if bad.any():
+        out[bad] = np.linalg.pinv(A[bad])
+    return out
+
+
 def right_singular(H: np.ndarray, rank: int, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """σ(H) ``(N, min(nr, nv))`` and an orthonormal ``vt`` ``(N, nv, nv)`` for a batch of
     Jacobians ``H`` ``(N, nr, nv)`` of generic rank ``rank``: what a full SVD gives for

@@ -182,3 +182,35 @@ def test_orthogonal_factor_is_the_svds_polar_factor(k):
     np.testing.assert_allclose(got, W @ Vt, atol=5e-15)
     np.testing.assert_allclose(np.swapaxes(got, 1, 2) @ got,
                                np.broadcast_to(np.eye(k), (n, k, k)), atol=5e-15)
+
+
+@pytest.mark.parametrize("shape", [(36, 36), (35, 36), (18, 14), (14, 18), (3, 3)])
+def test_full_rank_pinv_equals_the_svds_pseudo_inverse(shape):
+    """The corrector's operator from QR or LU is the pseudo-inverse (Penrose's four
+    conditions, and the SVD's to cond·1e-15) over conditioning from 1 to 1e8; where the rank
+    falls short (a zero matrix, a zero column, two equal rows, a near-repeated row) it is
+    the SVD's own, cut-off included."""
+    rng = np.random.default_rng(11)
+    m, n = shape
+    k = min(m, n)
+    N = 60
+    U = np.linalg.qr(rng.normal(size=(N, m, k)))[0]
+    V = np.linalg.qr(rng.normal(size=(N, n, k)))[0]
+    s = np.exp(-np.linspace(0, np.log(1e8), k))[None] * np.logspace(-3, 3, N)[:, None]
+    A = np.einsum("nik,nk,njk->nij", U, s, V)
+    P = linalg.full_rank_pinv(A)
+    ref = np.linalg.pinv(A)
+    cond = s[:, 0] / s[:, -1]
+    scale = np.abs(ref).max(axis=(1, 2))
+    assert np.all(np.abs(P - ref).max(axis=(1, 2)) <= 1e-15 * cond * scale * 10 * k)
+    def penrose(X: np.ndarray) -> np.ndarray:  # A X A = A and A X symmetric, per matrix
+        AX = A @ X
+        return np.maximum(np.abs(AX @ A - A).max(axis=(1, 2)) / np.abs(A).max(axis=(1, 2)),
+                          np.abs(AX - np.swapaxes(AX, 1, 2)).max(axis=(1, 2)))
+
+    assert np.all(penrose(P) <= 1e-15 * cond * 10 * k)
+    # short of full rank (a zero matrix, a zero singular value, one of 1e-13·σ₁): the SVD's
+    s[:3, -1] = 0.0, 0.0, 1e-13 * s[2, 0]
+    B = np.einsum("nik,nk,njk->nij", U[:3], s[:3], V[:3])
+    B[0] = 0.0
+    assert np.array_equal(linalg.full_rank_pinv(B), np.linalg.pinv(B))
