@@ -39,12 +39,13 @@ def _run(argv: list[str]) -> tuple[int, str]:
     return rc, buf.getvalue().replace(str(ROOT), "<ROOT>")  # trees in other folders compare
 
 
-def snapshot(out: Path) -> None:
-    """Write every output of every shipped model into ``out``."""
+def snapshot(out: Path, pattern: str = "*") -> None:
+    """Write every output of every shipped model whose spec's stem matches ``pattern`` (a
+    glob) into ``out``."""
     import closedchain as cc
 
     out.mkdir(parents=True, exist_ok=True)
-    for spec in sorted((ROOT / "models").glob("*/*.toml")):
+    for spec in sorted((ROOT / "models").glob(f"*/{pattern}.toml")):
         tag = spec.stem
         print(f"snapshot: {tag}", file=sys.stderr, flush=True)
         rc, text = _run(["info", str(spec), "--json"])
@@ -64,7 +65,8 @@ def snapshot(out: Path) -> None:
                                 if not line.startswith("wrote "))
             (out / f"{tag}.scan.txt").write_text(f"rc={rc}\n{summary}\n")
             (out / f"{tag}.scan.json").write_text((Path(d) / "scan.json").read_text())
-            (out / f"{tag}.cover.csv").write_text((Path(d) / "cover.csv").read_text())
+            if (Path(d) / "cover.csv").exists():  # a stack of slices writes none
+                (out / f"{tag}.cover.csv").write_text((Path(d) / "cover.csv").read_text())
     with tempfile.TemporaryDirectory() as d:
         spec = ROOT / "models" / "four_bar" / "crank_rocker.toml"
         rc, text = _run(["sweep", str(spec), "--param", "crank=0.2:1.2:3", "--param",
@@ -90,7 +92,8 @@ def _close(a: object, b: object, path: str, diffs: list[str], new: frozenset[str
             for i, (x, y) in enumerate(zip(a, b, strict=True)):
                 _close(x, y, f"{path}[{i}]", diffs, new)
     elif isinstance(a, float) and isinstance(b, float):
-        if not math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12):
+        if not (math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+                or (math.isnan(a) and math.isnan(b))):
             diffs.append(f"{path}: {a!r} -> {b!r}")
     elif a != b:
         diffs.append(f"{path}: {a!r} -> {b!r}")
@@ -143,6 +146,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folder", type=Path, nargs="+")
     ap.add_argument("--compare", action="store_true", help="compare two snapshot folders")
+    ap.add_argument("--models", default="*", metavar="GLOB",
+                    help="only the specs whose stem matches (e.g. 'five_bar*'; default all)")
     ap.add_argument("--allow-new", action="append", default=[], metavar="KEY",
                     help="a JSON key the newer version adds (repeatable)")
     a = ap.parse_args()
@@ -150,7 +155,7 @@ def main() -> int:
         if len(a.folder) != 2:
             ap.error("--compare takes two folders")
         return compare(a.folder[0], a.folder[1], frozenset(a.allow_new))
-    snapshot(a.folder[0])
+    snapshot(a.folder[0], a.models)
     return 0
 
 
