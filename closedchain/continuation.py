@@ -937,6 +937,41 @@ def _duplicates(bs: BatchSystem, Z0: np.ndarray, G: np.ndarray, radius: float
     return rep
 
 
+class _HeadValues:
+    """What the linking hook reads of every head -- the tangents' joint parts and their
+    norms, the joint values of the metric and of the bound -- kept from one lock-step to
+    the next and computed again only for the heads that moved (a few of thousands, late in
+    a trace: the Delta's held slice spent 9 % of its time on the others)."""
+
+    def __init__(self, bs: BatchSystem, coords: Callable[[np.ndarray], np.ndarray] | None
+                 ) -> None:
+        self.bs, self.coords = bs, coords
+        self.Z: np.ndarray | None = None  # the heads' samples and tangents at the last call
+        self.T = np.zeros(0)
+        self.values: list[np.ndarray | None] = []
+
+    def _compute(self, Z: np.ndarray, T: np.ndarray) -> list[np.ndarray | None]:
+        bs = self.bs
+        Tq = bs.q_part_batch(T)
+        C = None if self.coords is None else self.coords(bs.config_batch(Z))
+        return [Tq, np.maximum(_norms(Tq), 1e-300), C, _bound_values(bs, C, bs.config_batch(Z))]
+
+    def at(self, Z: np.ndarray, T: np.ndarray) -> list[Any]:
+        """(Tq, |Tq|, C, B) of every head at samples ``Z`` and tangents ``T``."""
+        if self.Z is None:
+            self.values = self._compute(Z, T)
+            self.values = [None if v is None else np.array(v) for v in self.values]
+        else:
+            moved = np.flatnonzero(np.any(Z != self.Z, axis=1) | np.any(T != self.T, axis=1))
+            if len(moved):
+                for old, new in zip(self.values, self._compute(Z[moved], T[moved]),
+                                    strict=True):
+                    if old is not None and new is not None:
+                        old[moved] = new
+        self.Z, self.T = Z.copy(), T.copy()
+        return self.values
+
+
 def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray, h: float,
                   max_points: int, in_limits: Callable[[np.ndarray], np.ndarray] | None,
                   tol: float, sample_tangents: bool) -> list[Linked]:
@@ -972,6 +1007,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
     spent = np.zeros(2 * S, dtype=bool)  # closed alone, rejoined itself: never linked
     still = np.zeros(2 * S, dtype=bool)  # stationary at the seed: passed over, not a port
     running = np.ones(2 * S, dtype=bool)  # as at the hook's last call
+    heads = _HeadValues(bs, coords)
 
     def hook(A: np.ndarray, Z: np.ndarray, T: np.ndarray, travelled: np.ndarray,
              active: np.ndarray, curves: list[Curve]) -> list[tuple[np.ndarray, str]]:
@@ -992,10 +1028,7 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
         a = A[(link[A] < 0) & ~spent[A]]
         if not len(a) or len(free) < 2:
             return [(np.array(ends, dtype=int), "linked")] if ends else []
-        Tq = bs.q_part_batch(T)
-        nT = np.maximum(_norms(Tq), 1e-300)
-        C = None if coords is None else coords(bs.config_batch(Z))
-        B = _bound_values(bs, C, bs.config_batch(Z))
+        Tq, nT, C, B = heads.at(Z, T)
         # heads meeting head to head
         pa, pc = _group_pairs(a, HG[a], free, HG[free])
         sel = pa != pc

@@ -344,3 +344,24 @@ def test_rejoin_in_blocks_equals_all_at_once(monkeypatch):
         b = hist.tangent(np.array([k]), np.array([j]))[0]
         same = Tq[r] @ b > 0.9 * np.linalg.norm(Tq[r]) * np.linalg.norm(b)
         assert whole[r] == (j if d[j] < 0.5 * H and same else -1)
+
+
+def test_head_values_follow_the_heads_that_moved():
+    """The linking hook's per-head values are kept between lock-steps and computed again
+    only where a head's sample or tangent changed: after any sequence of moves they equal
+    the values computed afresh for every head."""
+    rng = np.random.default_rng(2)
+    system = MetricPlane(circle().f, circle().grad)
+    bs = continuation.as_batch(system)
+    heads = continuation._HeadValues(bs, system.metric[0])
+    Z, T = rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
+    for _ in range(6):
+        got = heads.at(Z, T)
+        fresh = continuation._HeadValues(bs, system.metric[0]).at(Z.copy(), T.copy())
+        for g, f in zip(got, fresh, strict=True):
+            assert (g is None) == (f is None)
+            if g is not None:
+                assert np.array_equal(g, f)
+        moved = rng.random(50) < 0.2
+        Z[moved] += rng.normal(size=(moved.sum(), 2))  # in place, as the tracer does
+        T[rng.random(50) < 0.1] *= -1.0
