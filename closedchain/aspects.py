@@ -193,7 +193,8 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     ``r`` on the (up to) three principal directions of the rows; each row is compared with
     the rows after it in its own cell and with those of the 13 neighbouring cells ahead of
     it (the other 13 look back), pruned on those directions, then on the distance.
-    Candidates are made in blocks of about ``chunk``."""
+    Candidates are made in blocks of about ``chunk``, their distances in blocks of
+    :data:`~closedchain.arrays.PAIR_BLOCK` elements."""
     n = len(E)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
@@ -225,7 +226,11 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
             for d in axes.tolist():  # prune on single coordinates (cheap gathers) first
                 near = np.abs(Yo[i, d] - Yo[j, d]) <= side
                 i, j = i[near], j[near]
-            keep = np.einsum("ij,ij->i", X[i] - X[j], X[i] - X[j]) <= r * r
+            keep = np.empty(len(i), dtype=bool)
+            step = max(1, PAIR_BLOCK // X.shape[1])  # the differences: the Delta's 18 joints
+            for s in range(0, len(i), step):        # made 2 million rows 549 MB an array
+                D = X[i[s:s + step]] - X[j[s:s + step]]
+                keep[s:s + step] = np.einsum("ij,ij->i", D, D) <= r * r
             out.append(np.column_stack([order[i[keep]], order[j[keep]]]))
     return np.sort(np.vstack(out), axis=1)
 

@@ -235,7 +235,8 @@ def test_four_bar_change_points_aspects_from_their_branches(spec, expected):
     assert cc.scan(mech).aspects == expected
 
 
-def test_numpy_pairs_and_components_match_scipy():
+@pytest.mark.parametrize("pair_block", [None, 37])
+def test_numpy_pairs_and_components_match_scipy(pair_block, monkeypatch):
     """The numpy sweep-and-prune pairs and hook-and-compress components (no scipy import on
     the scan's path) against scipy's k-d tree and connected_components on random data."""
     from scipy.sparse import coo_matrix
@@ -244,6 +245,8 @@ def test_numpy_pairs_and_components_match_scipy():
 
     from closedchain import aspects
 
+    if pair_block is not None:  # the candidates' distances in blocks of a few rows
+        monkeypatch.setattr(aspects, "PAIR_BLOCK", pair_block)
     rng = np.random.default_rng(3)
     for n, dim, r in ((300, 2, 0.05), (800, 6, 0.4), (50, 3, 2.0)):
         E = rng.random((n, dim))
