@@ -154,7 +154,14 @@ def job_stack(A: ModuleType, pairs: int) -> float:
         def summary(stack: Any) -> list[Any]:
             return [(len(s.cover.q), len(s.singular_branches), len(s.singular_points),
                      s.free_radius) if not isinstance(s, str) else s for s in stack.slices]
-        return "identical summaries" if summary(sa) == summary(sb) else "DIFFERENT summaries"
+        a, b = summary(sa), summary(sb)
+        if a == b:
+            return "identical summaries"
+        diffs = [f"slice {i}: {x} -> {y}" for i, (x, y) in enumerate(zip(a, b, strict=True))
+                 if x != y]
+        counts = all(isinstance(x, str) or x[:3] == y[:3] for x, y in zip(a, b, strict=True))
+        return (f"{'same counts, ' if counts else ''}DIFFERENT summaries "
+                f"({len(diffs)} slices, e.g. {diffs[0]})")
 
     return paired("3-RPR stack, 21 slices", runs[0], runs[1], pairs, same)
 
