@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+import os
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -24,6 +25,7 @@ import pinocchio as pin
 from . import linalg, lockstep
 from .arrays import PAIR_BLOCK
 from .constraints import kinematics_batch, kinematics_rows, residual_batch, residual_rows
+from .exceptions import ClosedChainError, TooLarge
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
@@ -400,6 +402,53 @@ Hook = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, lis
                 list[tuple[np.ndarray, str]]]
 
 
+#: Resident memory [GiB] of the process past which :func:`trace_many` stops with
+#: :class:`~closedchain.exceptions.TooLarge` (environment variable ``CLOSEDCHAIN_TRACE_GB``)
+#: instead of driving the machine into swap: the Delta's default stack of five slices at
+#: resolution 24 passed 3.6 GB within five minutes and kept growing, where its held slice
+#: at resolution 8 peaks at 1.65 GB and the 3-RPR's 21-slice stack at 0.4 GB.
+TRACE_GB = 3.0
+
+
+def trace_budget() -> float:
+    """The budget [GiB] of :data:`TRACE_GB`, or the environment's ``CLOSEDCHAIN_TRACE_GB``."""
+    text = os.environ.get("CLOSEDCHAIN_TRACE_GB")
+    if text is None:
+        return TRACE_GB
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not value > 0 or not math.isfinite(value):
+        raise ClosedChainError(f"environment variable CLOSEDCHAIN_TRACE_GB={text!r}: not a "
+                               "positive number of GiB")
+    return value
+
+
+def check_budget(samples: int, extra_bytes: float = 0.0) -> None:
+    """Raise :class:`~closedchain.exceptions.TooLarge` when this process's resident memory,
+    plus ``extra_bytes`` about to be allocated, passes :func:`trace_budget` (``samples``:
+    what the scan has traced, for the message)."""
+    rss = resident_gib()
+    if rss is None:
+        return
+    need = rss + extra_bytes / 2**30
+    budget = trace_budget()
+    if need > budget:
+        raise TooLarge(samples, need, budget)
+
+
+def resident_gib() -> float | None:
+    """This process's resident memory [GiB] (Linux's ``/proc/self/statm``; ``None``
+    where it cannot be read)."""
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            pages = int(f.read().split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**30
+
+
 #: Samples a page of :class:`_History` holds.
 _PAGE = 32
 
@@ -526,6 +575,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
         for c in curves:
             c.end = "length"
         return curves
+    trace_budget()  # a malformed budget is refused before any work
 
     def end(idx: np.ndarray, why: str) -> None:
         for i in idx.tolist():
@@ -619,6 +669,7 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             hist.append(A, coords(bs.config_batch(Zn)), bs.q_part_batch(Tn))
         step[A] = np.minimum(h, 2 * step[A])
         counts[A] += 1
+        check_budget(int(counts.sum()))
         full = counts[A] >= max_points
         if full.any():
             end(A[full], "length")

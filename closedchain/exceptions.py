@@ -286,3 +286,23 @@ class StaleError(ClosedChainError):
         self.reason = reason
         super().__init__(f"{what} cannot be used: {reason}; compute it again "
                          "(e.g. closedchain.generic_ranks(mech))")
+
+
+class TooLarge(ClosedChainError):
+    """A scan's tracer has made the process larger than its memory budget allows (the
+    default stack of an 18-joint Delta at resolution 24 would take many gigabytes and
+    hours).
+
+    Attributes:
+        samples: Samples the scan had traced.
+        gib: The process's resident memory then, with what it was about to allocate [GiB].
+        budget: The budget [GiB] (environment variable ``CLOSEDCHAIN_TRACE_GB``).
+    """
+
+    def __init__(self, samples: int, gib: float, budget: float) -> None:
+        self.samples, self.gib, self.budget = samples, gib, budget
+        super().__init__(
+            f"the scan stopped at {samples:,} traced samples: it would take {gib:.1f} GiB, "
+            f"past its budget CLOSEDCHAIN_TRACE_GB={budget:g}; use a coarser --resolution "
+            "or hold more coordinates (--hold), or raise the budget if this machine has the "
+            "memory")

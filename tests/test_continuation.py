@@ -365,3 +365,46 @@ def test_head_values_follow_the_heads_that_moved():
         moved = rng.random(50) < 0.2
         Z[moved] += rng.normal(size=(moved.sum(), 2))  # in place, as the tracer does
         T[rng.random(50) < 0.1] *= -1.0
+
+
+def test_a_trace_past_its_memory_budget_stops_with_a_clear_error(monkeypatch):
+    """Past the budget (CLOSEDCHAIN_TRACE_GB, on the process's resident memory) the tracer
+    raises TooLarge, naming the samples, the memory and the way out, instead of driving
+    the machine into swap; within it, the same curves as without one; a budget that is not
+    a positive number is refused by name."""
+    from closedchain.exceptions import ClosedChainError, TooLarge
+
+    rss = continuation.resident_gib()
+    assert rss is not None and 0.01 < rss < 8  # this process, read from /proc
+    system = circle()
+    seeds = seeds_on(np.linspace(0, 2 * math.pi, 12, endpoint=False))
+    tangents = np.column_stack([-seeds[:, 1], seeds[:, 0]])
+    free = trace_many(system, seeds, tangents, h=H)
+    memory = iter(np.linspace(rss, rss + 1.0, 1000))  # a process growing as it traces
+    monkeypatch.setattr(continuation, "resident_gib", lambda: float(next(memory)))
+    monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", str(rss + 0.004))
+    with pytest.raises(TooLarge) as info:
+        trace_many(system, seeds, tangents, h=H)
+    assert info.value.gib > rss + 0.004 and 12 <= info.value.samples < 12 * 8
+    assert "--resolution" in str(info.value) and "CLOSEDCHAIN_TRACE_GB" in str(info.value)
+    monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", str(rss + 2.0))
+    got = trace_many(system, seeds, tangents, h=H)
+    assert [len(c.points) for c in got] == [len(c.points) for c in free]
+    for bad in ("-1", "zero", "nan", "inf"):
+        monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", bad)
+        with pytest.raises(ClosedChainError, match="CLOSEDCHAIN_TRACE_GB"):
+            trace_many(system, seeds, tangents, h=H)
+
+
+def test_check_budget_counts_what_is_about_to_be_allocated(monkeypatch):
+    """The cover's frames of a whole round (a few nv² numbers a sample) are checked before
+    they are allocated: resident memory plus the allocation against the budget."""
+    from closedchain.exceptions import TooLarge
+
+    rss = continuation.resident_gib()
+    assert rss is not None
+    monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", str(rss + 0.5))
+    continuation.check_budget(10, 0.1 * 2**30)
+    with pytest.raises(TooLarge) as info:
+        continuation.check_budget(10, 1.0 * 2**30)
+    assert info.value.samples == 10 and info.value.gib > rss + 0.9

@@ -136,3 +136,19 @@ def test_cover_csv_rows_are_the_joint_values_and_sigmas():
                     *[f"{r.cover.sigma[k][i]:.6g}" for k in cols]])
     assert text == buf.getvalue()
     assert text.count("\r\n") == len(r.cover.q) + 1
+
+
+def test_scan_past_the_trace_budget_exits_2_with_one_message(tmp_path, capsys, monkeypatch):
+    """A scan whose tracer would take more memory than CLOSEDCHAIN_TRACE_GB allows (the
+    Delta's default stack, here a five-bar with a tiny budget) exits 2 with one message
+    that says what to change, writes no scan.json, and leaves no process behind."""
+    import multiprocessing
+
+    monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", "1e-5")
+    out = tmp_path / "o"
+    code = main(["scan", str(MODELS / "five_bar" / "five_bar.toml"), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and "--resolution" in err[0] and "CLOSEDCHAIN_TRACE_GB" in err[0]
+    assert not (out / "scan.json").exists()
+    assert not multiprocessing.active_children()

@@ -27,6 +27,7 @@ from ..continuation import (
     Equations,
     Linked,
     LoopSystem,
+    check_budget,
     newton_batch,
     on_rows,
     trace_linked,
@@ -206,6 +207,9 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
     to sample), one kinematics pass for all of them."""
     if not curves:
         return
+    n = sum(len(c.points) for _, c in curves)
+    # the batch's Jacobians, SVD factors and frames (H, vt, aligned bases: a few nv² a row)
+    check_budget(n, 8.0 * n * (3 * mech.nr * mech.nv + 3 * mech.nv ** 2))
     parts = [np.array(c.points) for _, c in curves]
     bounds = np.cumsum([0, *(len(p) for p in parts)])
     k = kinematics_batch(mech, np.concatenate(parts), scaled=True)
