@@ -438,6 +438,13 @@ def check_budget(samples: int, extra_bytes: float = 0.0) -> None:
         raise TooLarge(samples, need, budget)
 
 
+def rows_bytes(mech: Mechanism, n: int) -> float:
+    """Estimated bytes of the per-configuration matrices a batch of ``n`` rows allocates
+    (H, its SVD factors and the tangent frames: a few nv² numbers a row), for
+    :func:`check_budget` before a cover round's frames or a detection."""
+    return 8.0 * n * (3 * mech.nr * mech.nv + 3 * mech.nv ** 2)
+
+
 def resident_gib() -> float | None:
     """This process's resident memory [GiB] (Linux's ``/proc/self/statm``; ``None``
     where it cannot be read)."""

@@ -152,3 +152,16 @@ def test_scan_past_the_trace_budget_exits_2_with_one_message(tmp_path, capsys, m
     assert len(err) == 1 and "--resolution" in err[0] and "CLOSEDCHAIN_TRACE_GB" in err[0]
     assert not (out / "scan.json").exists()
     assert not multiprocessing.active_children()
+
+
+def test_the_detection_checks_the_budget_before_it_allocates(monkeypatch):
+    """A cover within the budget whose detection would not be (its copies of the cover, σ
+    and Jacobians) stops before the detection with TooLarge: the Delta's default stack
+    grew to 5 GB there after its cover."""
+    import closedchain as cc
+    from closedchain.exceptions import TooLarge
+    from closedchain.scan import run
+
+    monkeypatch.setattr(run, "rows_bytes", lambda mech, n: 1e15)
+    with pytest.raises(TooLarge):
+        cc.scan(cc.load(FOUR_BAR))

@@ -30,6 +30,7 @@ from ..continuation import (
     check_budget,
     newton_batch,
     on_rows,
+    rows_bytes,
     trace_linked,
 )
 from ..mechanism import Mechanism
@@ -208,8 +209,7 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
     if not curves:
         return
     n = sum(len(c.points) for _, c in curves)
-    # the batch's Jacobians, SVD factors and frames (H, vt, aligned bases: a few nv² a row)
-    check_budget(n, 8.0 * n * (3 * mech.nr * mech.nv + 3 * mech.nv ** 2))
+    check_budget(n, rows_bytes(mech, n))  # the batch's H, SVD factors and frames
     parts = [np.array(c.points) for _, c in curves]
     bounds = np.cumsum([0, *(len(p) for p in parts)])
     k = kinematics_batch(mech, np.concatenate(parts), scaled=True)

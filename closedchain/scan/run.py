@@ -13,6 +13,7 @@ from ..aspects import aspect_graph
 from ..assembly import assemble_nominal
 from ..classify import DEFAULT_TOL, TYPES, GenericRanks, generic_ranks
 from ..constraints import kinematics_batch
+from ..continuation import check_budget, rows_bytes
 from ..exceptions import CannotAssemble, ConfigurationError, StructureError
 from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
@@ -110,6 +111,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     # detect again on the new curves, until no new branch appears
     switched: list[np.ndarray] = []
     for _ in range(MAX_ROUNDS):
+        # the detection's copies of the cover, its σ and Jacobians: a few nv² numbers a row
+        check_budget(len(cov.q), rows_bytes(mech, len(cov.q)))
         Q = np.array(cov.q)
         frames = np.array(cov.frames) if method == "continuation" else None
         sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
