@@ -297,6 +297,11 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism,
     stack = scan_stack(mech, args.spec, args.hold, axis, workers=args.workers,
                        resolution=args.resolution, seed=args.seed,
                        limits=not args.ignore_limits, tol=args.tol)
+    failed = [(v, s) for v, s in zip(axis.values(), stack.slices, strict=True)
+              if isinstance(s, str)]
+    if len(failed) == len(stack.slices):  # nothing to write: not a result that looks done
+        raise ClosedChainError(f"every slice of the stack failed; the first, {axis.name}="
+                               f"{failed[0][0]:.4g}: {failed[0][1]}")
     files = write_stack(stack, mech, out,
                         None if args.no_plots else lambda d: paint((stack, d)))
     return _report(args, out, stack_text(stack), files)

@@ -165,3 +165,19 @@ def test_the_detection_checks_the_budget_before_it_allocates(monkeypatch):
     monkeypatch.setattr(run, "rows_bytes", lambda mech, n: 1e15)
     with pytest.raises(TooLarge):
         cc.scan(cc.load(FOUR_BAR))
+
+
+def test_a_stack_whose_every_slice_fails_exits_2_and_writes_nothing(tmp_path, capsys,
+                                                                     monkeypatch):
+    """Every slice stopped by the memory budget (the Delta's default stack): exit 2 with one
+    message naming the first slice and why, and no scan.json that would look like a
+    result."""
+    monkeypatch.setenv("CLOSEDCHAIN_TRACE_GB", "1e-5")
+    out = tmp_path / "o"
+    code = main(["scan", str(MODELS / "three_rpr" / "three_rpr.toml"), "--slices",
+                 "yaw=-0.2:0.2:2", "--resolution", "16", "--workers", "1", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "every slice of the stack failed; the first, yaw=-0.2:" in err[0]
+    assert "CLOSEDCHAIN_TRACE_GB" in err[0]
+    assert not (out / "scan.json").exists()
