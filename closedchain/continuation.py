@@ -1292,12 +1292,11 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
         order = np.argsort(n, kind="stable")
         order = order[n[order] > 0]
         a = 0
-        while a < len(order):
+        while a < len(order):  # (ascending: a block's longest history is its last row's)
             rows = order[a:a + max(1, PAIR_BLOCK // (int(n[order[a]]) * C.shape[1]))]
-            m = int(n[rows].max())
-            rows = rows[:max(1, PAIR_BLOCK // (m * C.shape[1]))]
+            rows = rows[:max(1, PAIR_BLOCK // (int(n[rows[-1]]) * C.shape[1]))]
             a += len(rows)
-            m = int(n[rows].max())
+            m = int(n[rows[-1]])
             dist = distance(C[rows, None, :], hist.configs(idx[rows], m))
             dist[np.arange(m)[None, :] >= n[rows, None]] = np.inf
             j = np.argmin(dist, axis=1)
