@@ -289,9 +289,9 @@ class StaleError(ClosedChainError):
 
 
 class TooLarge(ClosedChainError):
-    """A scan's tracer has made the process larger than its memory budget allows (the
-    default stack of an 18-joint Delta at resolution 24 would take many gigabytes and
-    hours).
+    """A scan would make the process larger than its memory budget allows, checked as it
+    traces, before a cover round's frames and before a detection (the default stack of an
+    18-joint Delta at resolution 24 would take many gigabytes and hours).
 
     Attributes:
         samples: Samples the scan had traced.

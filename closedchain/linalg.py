@@ -57,8 +57,9 @@ FULL_RANK_COND = 1e10
 
 def full_rank_pinv(A: np.ndarray) -> np.ndarray:
     """The pseudo-inverse A⁺ (n × m) of a stack of small matrices A (N × m × n) of full rank,
-    of their rows or of their columns, without an SVD (a third to a seventh of its cost for
-    14 to 36 columns).
+    of their rows or of their columns, without an SVD (``scripts/bench_linalg.py``: 0.17×
+    its cost at 36 × 36, about 0.4× at 35 × 36 and 18 × 14; a rank-deficient matrix pays
+    the QR on top of the SVD, 1.4×).
 
     Square A: A⁻¹ from an LU factorisation with partial pivoting. Tall A = Q R (Householder):
     A⁺ = R⁻¹Qᵀ; wide A, Aᵀ = Q R: A⁺ = Q R⁻ᵀ, the minimum-norm right inverse. All backward
