@@ -66,7 +66,10 @@ def full_rank_pinv(A: np.ndarray) -> np.ndarray:
     stable, as the SVD is, and equal to ``np.linalg.pinv`` to about cond(A)·1e-16 relative.
     Neither factorisation reveals a rank reliably, so a matrix whose result is not finite or
     shows cond(A) ≳ :data:`FULL_RANK_COND` (rank-deficient or nearly: rows that vanish
-    identically, a bifurcation) takes ``np.linalg.pinv`` itself, with its cut-off.
+    identically, a bifurcation) takes ``np.linalg.pinv`` itself, with its cut-off. A matrix
+    with a NaN or infinite entry (a corrector iterate where the equations are undefined),
+    or whose SVD does not converge, gets NaN, not an exception: its row's Newton step
+    fails, the stack's others go on.
     """
     N, m, n = A.shape
     out = None
@@ -85,9 +88,27 @@ def full_rank_pinv(A: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         cond = np.abs(A).max(axis=(1, 2), initial=0.0) * np.abs(out).max(axis=(1, 2), initial=0.0)
     bad = ~(cond <= FULL_RANK_COND)  # NaN too
+    finite = np.isfinite(A).all(axis=(1, 2))
+    out[~finite] = np.nan  # no pseudo-inverse: the caller's step fails on that row
+    bad &= finite
     if bad.any():
-        out[bad] = np.linalg.pinv(A[bad])
+        out[bad] = _pinv_or_nan(A[bad])
     return out
+
+
+def _pinv_or_nan(A: np.ndarray) -> np.ndarray:
+    """``np.linalg.pinv`` of a stack; a matrix whose SVD does not converge (finite, but
+    with entries of wildly different magnitudes: a diverging corrector iterate) gets NaN."""
+    try:
+        return np.linalg.pinv(A)
+    except np.linalg.LinAlgError:
+        out = np.full(A.shape[:-2] + A.shape[:-3:-1], np.nan)
+        for k in range(len(A)):
+            try:
+                out[k] = np.linalg.pinv(A[k])
+            except np.linalg.LinAlgError:
+                pass
+        return out
 
 
 def right_singular(H: np.ndarray, rank: int, tol: float) -> tuple[np.ndarray, np.ndarray]:

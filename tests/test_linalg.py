@@ -214,3 +214,40 @@ def test_full_rank_pinv_equals_the_svds_pseudo_inverse(shape):
     B = np.einsum("nik,nk,njk->nij", U[:3], s[:3], V[:3])
     B[0] = 0.0
     assert np.array_equal(linalg.full_rank_pinv(B), np.linalg.pinv(B))
+
+
+@pytest.mark.parametrize("shape", [(6, 6), (5, 6), (6, 5)])
+def test_full_rank_pinv_of_a_non_finite_matrix_is_nan_and_spares_the_others(shape):
+    """A corrector iterate where the equations are undefined gives a matrix with NaN or inf
+    entries: its operator is NaN (so that row's Newton step fails), and the stack's other
+    matrices, rank-deficient ones included, are what they are alone -- no LinAlgError (the
+    SVD of a NaN matrix does not converge)."""
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(4, *shape))
+    A[1, 0, 0] = np.nan
+    A[2, -1, -1] = np.inf
+    A[3, 0] = A[3, 1]  # rank-deficient: the SVD's
+    P = linalg.full_rank_pinv(A)
+    assert np.isnan(P[1]).all() and np.isnan(P[2]).all()
+    np.testing.assert_array_equal(P[[0, 3]], linalg.full_rank_pinv(A[[0, 3]]))
+    np.testing.assert_allclose(P[3], np.linalg.pinv(A[3]), atol=1e-12)
+
+
+def test_full_rank_pinv_survives_an_svd_that_does_not_converge(monkeypatch):
+    """LAPACK's SVD can fail to converge on a finite matrix of wild magnitudes (a diverging
+    corrector iterate, seen on the Delta's slice): that matrix's operator is NaN, the
+    stack's other rank-deficient ones are the SVD's."""
+    real = np.linalg.pinv
+
+    def pinv(A, *args, **kwargs):
+        if np.any(np.asarray(A) == 7.0):  # the marked matrix "does not converge"
+            raise np.linalg.LinAlgError("SVD did not converge")
+        return real(A, *args, **kwargs)
+
+    monkeypatch.setattr(np.linalg, "pinv", pinv)
+    A = np.zeros((3, 4, 5))
+    A[:, 0, 0] = 1.0  # rank 1: every one takes the SVD
+    A[1, 2, 3] = 7.0
+    P = linalg.full_rank_pinv(A)
+    assert np.isnan(P[1]).all()
+    np.testing.assert_array_equal(P[[0, 2]], real(A[[0, 2]]))
