@@ -130,11 +130,13 @@ def _runs_curve_by_curve(sig, curve_ids, closed, tol):
         for kind in TYPES:
             if kind not in sig:
                 continue
-            low = sig[kind][idx] < tol
+            own = sig[kind] < tol
+            low = own[idx].copy()
             if cs is not None and kind != "configuration_space":
                 low |= cs[idx] < math.sqrt(tol)
             if low.all() and len(idx) >= MIN_RUN:
-                found.append((kind, idx, wrap))
+                if own[idx].sum() >= MIN_RUN:
+                    found.append((kind, idx, wrap))
                 continue
             # a closed curve is walked from its first sample above tol: no run wraps round
             first = int(np.argmin(low)) if wrap else 0
@@ -144,7 +146,7 @@ def _runs_curve_by_curve(sig, curve_ids, closed, tol):
                 if step < len(idx) and low[k]:
                     run.append(int(idx[k]))
                     continue
-                if len(run) >= MIN_RUN:
+                if len(run) >= MIN_RUN and own[run].sum() >= MIN_RUN:
                     found.append((kind, np.array(run), False))
                 run = []
     out = []
@@ -171,10 +173,21 @@ def test_singular_runs_skip_only_curves_that_cannot_hold_one(seed):
     sig["configuration_space"] = np.where(rng.uniform(size=n) < 0.1, 1e-9, 0.3)
     for c in (3, 5):  # curves low throughout
         sig["actuator"][curve == c] = 1e-9
+    # curves near a C-space singular set (σ_cs < √tol, not < tol): on curve 4 σ_a is small
+    # but above tol at all but two samples -- no actuator run; on curve 7 the samples of
+    # σ_a < tol join into runs across the others
+    for c in (4, 7):
+        sig["configuration_space"][curve == c] = 1e-4
+    four = np.flatnonzero(curve == 4)
+    sig["actuator"][four] = 1e-3
+    sig["actuator"][four[[3, 9]]] = 1e-9
     got = singular_runs(sig, curve, closed, tol)
     ref = _runs_curve_by_curve(sig, curve, closed, tol)
     assert [(k, i.tolist(), w) for k, i, w in got] == [(k, i.tolist(), w) for k, i, w in ref]
     assert len(got) >= 3
+    assert not [i for k, i, _ in got if k == "actuator" and np.isin(i, four).any()]
+    seven = np.flatnonzero(curve == 7)
+    assert [i for k, i, _ in got if k == "actuator" and np.isin(i, seven).any()]
 
 
 @pytest.mark.parametrize("spec", ["delta/delta.toml", "three_rpr/three_rpr.toml"])

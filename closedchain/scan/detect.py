@@ -260,7 +260,8 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
 
     Returns:
         ``(type, sample indices in curve order, closed)`` per interval of at least
-        :data:`MIN_RUN` samples; ``closed`` when it is a whole closed curve. An interval is
+        :data:`MIN_RUN` samples, :data:`MIN_RUN` of them with that type's own σ below
+        ``tol``; ``closed`` when it is a whole closed curve. An interval is
         one singular set whatever the types that hold on it (a C-space singularity is an
         actuator singularity too): it is listed once, under the first type in
         :data:`~closedchain.classify.TYPES` order, and classified as a whole later.
@@ -269,15 +270,18 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
     cs = sig.get("configuration_space")
     curve_ids = np.asarray(curve_ids)
     lows: dict[str, np.ndarray] = {}
+    own: dict[str, np.ndarray] = {}  # σ itself below tol
     for kind in TYPES:
         if kind in sig:
-            low = np.asarray(sig[kind]) < tol
+            low = own[kind] = np.asarray(sig[kind]) < tol
             if cs is not None and kind != "configuration_space":
                 # a sample within σ_cs < √tol of a C-space singular point (a bifurcation
                 # the run passes through) has an ill-conditioned tangent: its other σ are
                 # round-off amplified by 1/σ_cs (a locked output's σ_e ≈ 1e-6 at σ_cs ≈
-                # 2e-5 on the rhombus four-bar), so it does not cut a run
-                low |= np.asarray(cs) < math.sqrt(tol)
+                # 2e-5 on the rhombus four-bar), so it does not cut a run -- nor makes one:
+                # a run needs MIN_RUN samples of its own σ below tol (the Delta's slice
+                # runs near its C-space singular curves with σ_a ≈ 1e-3, regular)
+                low = low | (np.asarray(cs) < math.sqrt(tol))
             lows[kind] = low
     # only a curve with MIN_RUN low samples of some type can hold a run
     co = curve_order(curve_ids)
@@ -291,7 +295,8 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
         for kind, low_all in lows.items():
             low = low_all[idx]
             if low.all() and len(idx) >= MIN_RUN:
-                found.append((kind, idx, wrap))
+                if np.count_nonzero(own[kind][idx]) >= MIN_RUN:
+                    found.append((kind, idx, wrap))
                 continue
             # a closed curve is cut where σ is above the tolerance, so no run wraps around
             order = np.roll(np.arange(len(idx)), -int(np.argmin(low))) if wrap else \
@@ -299,8 +304,9 @@ def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
             edges = np.diff(np.concatenate([[0], low[order].astype(np.int8), [0]]))
             for i, j in zip(np.flatnonzero(edges == 1).tolist(),
                             np.flatnonzero(edges == -1).tolist(), strict=True):
-                if j - i >= MIN_RUN:  # the run of low samples i .. j - 1
-                    found.append((kind, idx[order[i:j]], False))
+                run = idx[order[i:j]]  # the run of low samples i .. j - 1
+                if j - i >= MIN_RUN and np.count_nonzero(own[kind][run]) >= MIN_RUN:
+                    found.append((kind, run, False))
     out: list[tuple[str, np.ndarray, bool]] = []
     for kind, idx, wrap in found:
         mine = set(idx.tolist())
