@@ -397,8 +397,11 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     held): slices at a grid of one more joint, each traced on all its branches.
 
     Every slice is seeded from the nominal pose and ``n_seeds`` random guesses, and all
-    slices are traced together; then each slice's new curves seed the next slice (six
-    samples a curve, the slice joint moved on), until no slice gains a curve.
+    slices are traced together; then each slice's new curves seed both neighbouring slices
+    (six samples a curve, the slice joint moved on or back; round the turn for a joint
+    without limits), until no slice gains a curve. Carried one way only, a sheet that the
+    random seeds first met at slice k was missed at the slices before k (the Delta's
+    slices lost whole working modes).
     """
     fixed = dict(fixed or {})
     free = [j for j in mech.joints if j.nv == 1 and j.name not in fixed]
@@ -424,13 +427,20 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     bar = progress_bar(n_slices, "scan: slices", "slice", quiet=quiet)
     done = np.zeros(n_slices, dtype=bool)
 
+    wraps = not slice_joint.limited  # the grid of a full turn: slice 0 follows the last
+
     def carry(new: list[tuple[int, Curve]]) -> list[tuple[int, np.ndarray]]:
         gs, qs = [], []
         for k, c in new:
-            if k + 1 < n_slices:
+            # both ways: a sheet that a random seed first meets at slice k may reach back
+            for k2 in (k - 1, k + 1):
+                if wraps:
+                    k2 %= n_slices
+                if not 0 <= k2 < n_slices or k2 == k:
+                    continue
                 for q in c.points[:: max(1, len(c.points) // 6)]:
-                    qs.append(set_joint(mech, q, name, float(grid[k + 1])))
-                    gs.append(k + 1)
+                    qs.append(set_joint(mech, q, name, float(grid[k2])))
+                    gs.append(k2)
             if bar is not None and not done[k]:
                 done[k] = True
                 bar.update(1)
