@@ -360,6 +360,12 @@ def dietmaier(name: str) -> Urdf:
     return u
 
 
+#: The Delta's universal joints' second angle and its ball joint's middle one [rad]: a real
+#: universal or ball joint bends well short of 90°, where its two revolutes lock and past
+#: which each rod would have a twin (its U joint turned by π, the rod spun about its axis).
+DELTA_BEND = (-math.pi / 3, math.pi / 3)
+
+
 def delta(name: str) -> Urdf:
     """Delta robot: three arms at 0°, 120°, 240°, each a base revolute (actuated, axis
     tangent, positive = arm down) with an upper arm, and a parallelogram forearm of two rods
@@ -382,16 +388,19 @@ def delta(name: str) -> Urdf:
             u.link(f"rod{k}{tag}")
             u.joint(f"r{k}{tag}1", "continuous", f"arm{k}", f"rod{k}{tag}_u",
                     (d["upper"], sgn * d["width"] / 2, 0), axis="0 1 0")
-            u.joint(f"r{k}{tag}2", "continuous", f"rod{k}{tag}_u", f"rod{k}{tag}", (0, 0, 0),
-                    axis="0 0 1")
+            u.joint(f"r{k}{tag}2", "revolute", f"rod{k}{tag}_u", f"rod{k}{tag}", (0, 0, 0),
+                    axis="0 0 1", limit=DELTA_BEND)
             u.link(f"rod{k}{tag}_tip")
             u.joint(f"rod{k}{tag}_tip_fixed", "fixed", f"rod{k}{tag}", f"rod{k}{tag}_tip",
                     (d["fore"], 0, 0))
     u.link("s_a")
     u.link("s_b")
     u.link("platform_body")
-    u.joint("s1x", "continuous", "rod1p", "s_a", (d["fore"], 0, 0), axis="1 0 0")
-    u.joint("s1y", "continuous", "s_a", "s_b", (0, 0, 0), axis="0 1 0")
+    # the spherical joint's axes: y (the elbow bar's direction), x, z -- they lock where the
+    # rod's y axis meets the platform's z (the rod along the bar: never in the workspace);
+    # x first would lock with the rod vertical, at the middle of the workspace
+    u.joint("s1y", "continuous", "rod1p", "s_a", (d["fore"], 0, 0), axis="0 1 0")
+    u.joint("s1x", "revolute", "s_a", "s_b", (0, 0, 0), axis="1 0 0", limit=DELTA_BEND)
     u.joint("s1z", "continuous", "s_b", "platform_body", (0, 0, 0), axis="0 0 1")
     pts = delta_platform_points()
     u.link("platform")

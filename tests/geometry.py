@@ -364,13 +364,17 @@ def stewart_line_det(B, P, conn, R, t) -> float:
 DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
 
 
-def delta_q(p, elbow: int = 0, theta1: float | None = None) -> dict[str, float]:
+def delta_q(p, elbow: int | tuple[int, int, int] = 0,
+            theta1: float | None = None) -> dict[str, float]:
     """Joint values of the Delta for a platform position p (platform level): each arm's angle
     from |p + rp r̂ − E(θ)| = fore, E(θ) = B + upper (cos θ r̂ − sin θ ẑ); the rods' universal
     joints from the rod direction in the upper arm's frame; the spherical joint so that the
-    platform stays level. ``theta1`` forces arm 1's angle (for a chosen p)."""
+    platform stays level. ``elbow``: each arm's root of that equation (0 or 1; one for all,
+    or per arm: the eight working modes). ``theta1`` forces arm 1's angle (for a chosen p).
+    Where an arm cannot reach p, its angle is the nearest (the loop does not close)."""
     d = DELTA
     p = np.asarray(p, float)
+    elbows = (elbow,) * 3 if isinstance(elbow, int) else tuple(elbow)
     q = {}
     Rrod1 = None
     for i in range(3):
@@ -383,7 +387,7 @@ def delta_q(p, elbow: int = 0, theta1: float | None = None) -> dict[str, float]:
         K = (D @ D + d["upper"] ** 2 - d["fore"] ** 2) / (2 * d["upper"])
         # dr cos θ − dz sin θ = K  ->  R cos(θ + δ) = K
         R, delta = math.hypot(dr, dz), math.atan2(dz, dr)
-        th = -delta + (1 if elbow == 0 else -1) * math.acos(max(-1.0, min(1.0, K / R)))
+        th = -delta + (1 if elbows[i] == 0 else -1) * math.acos(max(-1.0, min(1.0, K / R)))
         if i == 0 and theta1 is not None:
             th = theta1
         q[f"a{i + 1}"] = wrap(th)
@@ -398,11 +402,71 @@ def delta_q(p, elbow: int = 0, theta1: float | None = None) -> dict[str, float]:
         if i == 0:
             Rarm = _rz(phi) @ _ry(th)
             Rrod1 = Rarm @ _ry(g1) @ _rz(g2)
-    M = Rrod1.T  # platform level: R_rod · Rx(a) Ry(b) Rz(c) = I
-    q["s1x"] = math.atan2(-M[1, 2], M[2, 2])
-    q["s1y"] = math.asin(max(-1.0, min(1.0, M[0, 2])))
-    q["s1z"] = math.atan2(-M[0, 1], M[0, 0])
+    M = Rrod1.T  # platform level: R_rod · Ry(a) Rx(b) Rz(c) = I
+    q["s1y"] = math.atan2(M[0, 2], M[2, 2])
+    q["s1x"] = math.asin(max(-1.0, min(1.0, -M[1, 2])))
+    q["s1z"] = math.atan2(M[1, 0], M[1, 1])
     return q
+
+
+def delta_rods(C: np.ndarray, names) -> tuple[np.ndarray, np.ndarray]:
+    """The Delta's six rods from joint values: their elbow ends and their tips, shapes
+    (n, 6, 3), rods in the order (1+, 1−, 2+, 2−, 3+, 3−). Arm i's frame is Rz(φ_i)·Ry(a_i)
+    at B_i = rb·r̂_i; its rods start at (upper, ±width/2, 0) in it and point along
+    Ry(g1)·Rz(g2)·x̂, ``fore`` long (the URDF of scripts/make_models.py, here in numpy
+    rotations, not Pinocchio's). ``C``: rows of joint values [rad] in the order ``names``."""
+    d = DELTA
+    col = {n: np.asarray(C)[:, i] for i, n in enumerate(names)}
+    n = len(np.asarray(C))
+    E, T = np.zeros((n, 6, 3)), np.zeros((n, 6, 3))
+    for i in range(3):
+        phi = math.radians(120 * i)
+        for j, (sgn, tag) in enumerate(((1, "p"), (-1, "m"))):
+            for k in range(n):
+                R = _rz(phi) @ _ry(col[f"a{i + 1}"][k])
+                e = R @ np.array([d["upper"], sgn * d["width"] / 2, 0.0])
+                u = R @ _ry(col[f"r{i + 1}{tag}1"][k]) @ _rz(col[f"r{i + 1}{tag}2"][k]) \
+                    @ np.array([1.0, 0.0, 0.0])
+                b = d["rb"] * np.array([math.cos(phi), math.sin(phi), 0.0])
+                E[k, 2 * i + j] = b + e
+                T[k, 2 * i + j] = b + e + d["fore"] * u
+    return E, T
+
+
+def delta_platform_offsets() -> np.ndarray:
+    """The rods' attachment points in the platform frame, (6, 3), rods as
+    :func:`delta_rods`: rp·r̂_i ± (width/2)·t̂_i."""
+    d = DELTA
+    out = []
+    for i in range(3):
+        phi = math.radians(120 * i)
+        r = np.array([math.cos(phi), math.sin(phi), 0.0])
+        t = np.array([-math.sin(phi), math.cos(phi), 0.0])
+        out += [d["rp"] * r + d["width"] / 2 * t, d["rp"] * r - d["width"] / 2 * t]
+    return np.array(out)
+
+
+def delta_platform(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Platform centres (n, 3) and rotations (n, 3, 3) from the rod tips (n, 6, 3): the
+    rigid motion taking the attachment points onto the tips (Kabsch)."""
+    P = delta_platform_offsets()
+    pc = P.mean(axis=0)
+    c = T.mean(axis=1)
+    M = np.einsum("kja,jb->kab", T - c[:, None], P - pc)
+    U, _, Vt = np.linalg.svd(M)
+    D = np.ones((len(T), 3))
+    D[:, 2] = np.sign(np.linalg.det(U @ Vt))
+    R = U @ (D[:, :, None] * Vt)
+    return c - np.einsum("kab,b->ka", R, pc), R
+
+
+def delta_line_det(E: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """det[u_j, T_j × u_j] over the six rods (u_j unit rod directions): zero where the rods'
+    lines are linearly dependent, i.e. where the platform, the arms locked, can move (each
+    rod a distance constraint between its ends: Type II, the actuator singularities)."""
+    u = T - E
+    u = u / np.linalg.norm(u, axis=2, keepdims=True)
+    return np.linalg.det(np.concatenate([u, np.cross(T, u)], axis=2))
 
 
 def segments_distance(p: np.ndarray, P: np.ndarray) -> float:

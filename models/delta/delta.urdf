@@ -45,11 +45,12 @@
     <origin xyz="0.2 0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r1p2" type="continuous">
+  <joint name="r1p2" type="revolute">
     <parent link="rod1p_u"/>
     <child link="rod1p"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod1p_tip_fixed" type="fixed">
     <parent link="rod1p"/>
@@ -62,11 +63,12 @@
     <origin xyz="0.2 -0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r1m2" type="continuous">
+  <joint name="r1m2" type="revolute">
     <parent link="rod1m_u"/>
     <child link="rod1m"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod1m_tip_fixed" type="fixed">
     <parent link="rod1m"/>
@@ -85,11 +87,12 @@
     <origin xyz="0.2 0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r2p2" type="continuous">
+  <joint name="r2p2" type="revolute">
     <parent link="rod2p_u"/>
     <child link="rod2p"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod2p_tip_fixed" type="fixed">
     <parent link="rod2p"/>
@@ -102,11 +105,12 @@
     <origin xyz="0.2 -0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r2m2" type="continuous">
+  <joint name="r2m2" type="revolute">
     <parent link="rod2m_u"/>
     <child link="rod2m"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod2m_tip_fixed" type="fixed">
     <parent link="rod2m"/>
@@ -125,11 +129,12 @@
     <origin xyz="0.2 0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r3p2" type="continuous">
+  <joint name="r3p2" type="revolute">
     <parent link="rod3p_u"/>
     <child link="rod3p"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod3p_tip_fixed" type="fixed">
     <parent link="rod3p"/>
@@ -142,28 +147,30 @@
     <origin xyz="0.2 -0.025 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
-  <joint name="r3m2" type="continuous">
+  <joint name="r3m2" type="revolute">
     <parent link="rod3m_u"/>
     <child link="rod3m"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="rod3m_tip_fixed" type="fixed">
     <parent link="rod3m"/>
     <child link="rod3m_tip"/>
     <origin xyz="0.45 0 0" rpy="0 0 0"/>
   </joint>
-  <joint name="s1x" type="continuous">
+  <joint name="s1y" type="continuous">
     <parent link="rod1p"/>
     <child link="s_a"/>
     <origin xyz="0.45 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="0 1 0"/>
   </joint>
-  <joint name="s1y" type="continuous">
+  <joint name="s1x" type="revolute">
     <parent link="s_a"/>
     <child link="s_b"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-1.0471975511965976" upper="1.0471975511965976" effort="100" velocity="10"/>
   </joint>
   <joint name="s1z" type="continuous">
     <parent link="s_b"/>

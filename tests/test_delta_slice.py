@@ -1,0 +1,262 @@
+"""The Delta robot at constant height (``scan --hold z=-0.3``) against the geometry of its
+rods.
+
+With the three arms locked, each of the six rods (a universal joint at the elbow bar, a
+ball joint at the platform) keeps its two ends at the rod's length: six distance
+constraints on the platform. The platform can move -- an actuator (Type II) singularity
+-- exactly where the six rod lines are linearly dependent: the 6×6 matrix of their
+Plücker coordinates (unit direction u_j, moment T_j × u_j at the rod's tip T_j) is
+singular. That covers every assembly mode of the slice, the level platform of the robot
+in use and the tilted and upside-down ones of the ideal joints alike. With the platform
+level, each arm's two rods are parallel and the determinant factorises: det[s_i] (three
+forearms parallel to one plane: the platform translates) times det[t_i × s_i] (the
+parallelograms' planes through one line: it tilts, where the level sheet meets a tilted
+one -- a configuration-space singularity too).
+
+Everything true here is computed from the numbers of scripts/make_models.py (base and
+platform radii, arm and rod lengths, the joints' axes) with numpy (tests/geometry.py):
+the rods of a configuration by this file's own forward kinematics, the platform's pose by
+fitting its attachment points to the rods' tips, the locus's nearest point by constrained
+minimisation; not by the code under test.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from conftest import MODELS
+from geometry import (
+    DELTA,
+    delta_line_det,
+    delta_platform,
+    delta_platform_offsets,
+    delta_q,
+    delta_rods,
+    segments_distance,
+)
+from scipy.optimize import brentq, minimize
+
+import closedchain as cc
+from closedchain.holds import parse_holds
+
+SPEC = MODELS / "delta" / "delta.toml"
+Z = -0.3  # [m] below the base: the three forearms are parallel on a circle of radius 0.126
+RESOLUTION = 16  # 16-45 s on this project's 2-core machine (24: 37-68 s)
+W3 = DELTA["width"] ** 3  # the determinant's scale: each arm's two rods are 0.05 m apart
+
+
+@pytest.fixture(scope="module")
+def sliced():
+    mech = cc.load(SPEC)
+    return mech, cc.scan(mech, hold=parse_holds([f"z={Z}"], mech), resolution=RESOLUTION)
+
+
+def rods(mech: cc.Mechanism, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return delta_rods(mech.coordinates(Q), mech.joint_names)
+
+
+def test_every_sample_holds_the_height_and_closes(sliced):
+    mech, r = sliced
+    assert r.slice_mobility == 2 and r.mobility == 3
+    for Q in [r.cover.q] + [b.q for b in r.singular_branches]:
+        E, T = rods(mech, Q)
+        c, R = delta_platform(T)
+        assert np.abs(np.linalg.norm(T - E, axis=2) - DELTA["fore"]).max() < 1e-9
+        fit = c[:, None] + np.einsum("kab,jb->kja", R, delta_platform_offsets())
+        assert np.abs(T - fit).max() < 1e-9  # the tips are the platform's points
+        assert np.abs(c[:, 2] - Z).max() < 1e-9
+
+
+def test_every_traced_actuator_sample_is_on_the_rod_line_locus(sliced):
+    """Soundness, over every assembly mode: the Plücker determinant vanishes at each
+    actuator-singular sample (to 1e-9 of its scale; across the slice's cover its median is
+    ≈ 1e-2 of it), and the level ones are where three forearms are parallel to a plane or
+    the parallelograms' planes pass through one line."""
+    mech, r = sliced
+    act = [b for b in r.singular_branches if "actuator" in b.types]
+    assert len(act) >= 10 and sum(len(b.q) for b in act) > 300
+    typical = np.median(np.abs(delta_line_det(*rods(mech, r.cover.q)))) / W3
+    assert typical > 1e-3
+    level = 0
+    for b in act:
+        E, T = rods(mech, b.q)
+        assert np.abs(delta_line_det(E, T)).max() / W3 < 1e-9
+        _, R = delta_platform(T)
+        flat = np.abs(R[:, 2, 2] - 1.0) < 1e-12
+        s = (T - E)[flat][:, ::2] / DELTA["fore"]  # one rod of each arm
+        t = np.array([[-math.sin(a), math.cos(a), 0.0] for a in np.radians([0, 120, 240])])
+        both = np.abs(np.linalg.det(s)) * np.abs(np.linalg.det(np.cross(t, s)))
+        assert np.all(both < 1e-12)
+        level += int(flat.sum())
+    assert level > 20  # the robot's own, level platform: on the locus too
+
+
+PHI = np.radians([0, 120, 240])
+R_HAT = np.column_stack([np.cos(PHI), np.sin(PHI), np.zeros(3)])
+T_HAT = np.column_stack([-np.sin(PHI), np.cos(PHI), np.zeros(3)])
+
+
+def level_factors(x: np.ndarray, y: np.ndarray, elbows: tuple[int, int, int]
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """det[s_i] and det[t_i × s_i] (unit forearms s_i) of the level platform at (x, y, Z) in
+    a working mode (each arm's root of |p + rp r̂ − E(θ)| = fore, as ``delta_q``), and each
+    point's largest |K/R| over the arms (≥ 1: an arm cannot reach)."""
+    d = DELTA
+    p = np.stack([x, y, np.full_like(x, Z)], axis=-1)
+    s, reach = [], np.zeros(x.shape)
+    for i in range(3):
+        D = p + (d["rp"] - d["rb"]) * R_HAT[i]
+        dr, dz = D @ R_HAT[i], D[..., 2]
+        K = (np.einsum("...k,...k->...", D, D) + d["upper"] ** 2 - d["fore"] ** 2) \
+            / (2 * d["upper"])
+        R = np.hypot(dr, dz)
+        reach = np.maximum(reach, np.abs(K / R))
+        th = -np.arctan2(dz, dr) + (1 if elbows[i] == 0 else -1) * np.arccos(
+            np.clip(K / R, -1, 1))
+        E = d["upper"] * (np.cos(th)[..., None] * R_HAT[i] - np.sin(th)[..., None]
+                          * np.array([0.0, 0.0, 1.0]))
+        v = D - E
+        s.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
+    S = np.stack(s, axis=-2)
+    return np.linalg.det(S), np.linalg.det(np.cross(T_HAT, S)), reach
+
+
+def level_locus(n: int = 21, fine: int = 401) -> list[tuple[np.ndarray, dict[str, float]]]:
+    """Points of the level platform's actuator locus in the slice, in each of the eight
+    working modes, by root finding of either factor on lines x = c and y = c: where every
+    arm reaches with a margin (|K/R| < 0.97) and the universal and ball joints bend less
+    than 1 rad (inside the URDF's ±π/3). Each with its joint values (``delta_q``)."""
+    out = []
+    t = np.linspace(-0.5, 0.5, fine)
+    for el in itertools.product((0, 1), repeat=3):
+        for c in np.linspace(-0.5, 0.5, n):
+            for vertical in (True, False):
+                for which in (0, 1):
+                    def f(u: float, c: float = c, vertical: bool = vertical,
+                          which: int = which, el: tuple = el) -> float:
+                        x, y = (np.array(c), np.array(u)) if vertical else (np.array(u),
+                                                                           np.array(c))
+                        return float(level_factors(x, y, el)[which])
+                    xs, ys = (np.full(fine, c), t) if vertical else (t, np.full(fine, c))
+                    F = level_factors(xs, ys, el)
+                    vals = np.where(F[2] < 1, F[which], np.nan)
+                    for k in np.flatnonzero(vals[:-1] * vals[1:] < 0).tolist():
+                        u = brentq(f, t[k], t[k + 1], xtol=1e-13)
+                        x, y = (c, u) if vertical else (u, c)
+                        if level_factors(np.array(x), np.array(y), el)[2] > 0.97:
+                            continue
+                        v = delta_q([x, y, Z], el)
+                        bend = max(abs(v[j]) for j in v if j[0] == "r" and j.endswith("2"))
+                        if bend < 1.0 and abs(v["s1x"]) < 1.0:
+                            out.append((np.array([x, y]), v))
+    return out
+
+
+def test_the_level_locus_lies_on_traced_branches_of_its_working_mode(sliced):
+    """Completeness, for the robot's own level platform: the points of its locus in every
+    working mode -- among them the circle of radius 0.126 where two or three forearms are
+    parallel, on which those arms' angles stay fixed (a1 among them: no cover curve at
+    another a1 crosses it) -- lie within 2.5 cm (the samples' spacing at this resolution)
+    of a traced actuator branch in the same mode (arm angles within 0.15 rad). All but a
+    few near the workspace's rim (0.41 m from the centre, arms almost stretched: 10 of 92
+    at this resolution, 4 at 24); with the cover's seeds carried one way only, 51 were
+    missed, most of them on the circle."""
+    mech, r = sliced
+    pts = level_locus()
+    assert len(pts) > 60
+    names = mech.joint_names
+    polys = []
+    for b in r.singular_branches:
+        if "actuator" in b.types and len(b.q) > 1:
+            C = mech.coordinates(b.q)
+            c, _ = delta_platform(delta_rods(C, names)[1])
+            polys.append((c[:, :2], C[:, [names.index(f"a{i}") for i in (1, 2, 3)]]))
+    far = []
+    for xy, v in pts:
+        a = np.array([v["a1"], v["a2"], v["a3"]])
+        best = math.inf
+        for P, A in polys:
+            same = np.abs(np.angle(np.exp(1j * (A - a)))).max(axis=1) < 0.15
+            for k in np.flatnonzero(same).tolist():  # a sample, and its segments on
+                seg = P[k:k + 2] if k + 1 < len(P) and same[k + 1] else P[k:k + 1]
+                best = min(best, segments_distance(xy, seg) if len(seg) > 1
+                           else float(np.linalg.norm(seg[0] - xy)))
+        if best > 2.5e-2:
+            far.append(xy)
+    assert len(far) <= 0.12 * len(pts), f"{len(far)} of {len(pts)} missed, e.g. {far[:4]}"
+    assert all(np.hypot(*xy) > 0.39 for xy in far), far
+
+
+def test_slice_points_classify_as_the_mechanism(sliced):
+    """A slice's branches carry the types that ``analyze`` gives the unheld mechanism."""
+    mech, r = sliced
+    for b in r.singular_branches:
+        for c in cc.classify_batch(mech, b.q[:: max(1, len(b.q) // 3)], r.generic):
+            assert c.types == b.types and c.mobility == 3
+
+
+def test_free_radius_is_the_distance_to_the_rod_line_locus(sliced):
+    """The largest singularity-free disk around the nominal (x, y) = (0, 0): minimise x² + y²
+    over platform poses at z = Z and arm angles with six rods of the rod's length and a
+    singular Plücker matrix, from the traced actuator samples nearest the centre."""
+    mech, r = sliced
+    P = delta_platform_offsets()
+    d = DELTA
+
+    def elbows(a: np.ndarray) -> np.ndarray:
+        out = []
+        for i, phi in enumerate(np.radians([0, 120, 240])):
+            c, s = math.cos(phi), math.sin(phi)
+            Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+            ca, sa = math.cos(a[i]), math.sin(a[i])
+            Ry = np.array([[ca, 0, sa], [0, 1, 0], [-sa, 0, ca]])
+            b = Rz @ np.array([d["rb"], 0, 0])
+            out += [b + Rz @ Ry @ np.array([d["upper"], w * d["width"] / 2, 0])
+                    for w in (1, -1)]
+        return np.array(out)
+
+    def pose(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w = v[2:5]
+        th = np.linalg.norm(w)
+        K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        R = np.eye(3) + (math.sin(th) / th * K + (1 - math.cos(th)) / th**2 * K @ K
+                         if th > 1e-12 else K)
+        tips = np.array([v[0], v[1], Z]) + P @ R.T
+        return elbows(v[5:8]), tips
+
+    def lengths(v: np.ndarray) -> np.ndarray:
+        E, T = pose(v)
+        return np.linalg.norm(T - E, axis=1) - d["fore"]
+
+    def det(v: np.ndarray) -> float:
+        E, T = pose(v)
+        return float(delta_line_det(E[None], T[None])[0]) / W3
+
+    starts = []
+    for b in r.singular_branches:
+        if "actuator" not in b.types:
+            continue
+        _, T = rods(mech, b.q)
+        c, R = delta_platform(T)
+        for k in np.argsort(np.hypot(c[:, 0], c[:, 1]))[:2]:
+            ang, ax = math.acos(np.clip((np.trace(R[k]) - 1) / 2, -1, 1)), np.array(
+                [R[k][2, 1] - R[k][1, 2], R[k][0, 2] - R[k][2, 0], R[k][1, 0] - R[k][0, 1]])
+            w = ax / np.linalg.norm(ax) * ang if np.linalg.norm(ax) > 1e-12 else np.zeros(3)
+            a = mech.coordinates(b.q[k:k + 1])[0][[mech.joint_names.index(f"a{i}")
+                                                  for i in (1, 2, 3)]]
+            starts.append((math.hypot(c[k, 0], c[k, 1]), np.concatenate([c[k, :2], w, a])))
+    starts.sort(key=lambda s: s[0])
+    best = math.inf
+    for _, v0 in starts[:6]:
+        assert np.abs(lengths(v0)).max() < 1e-9 and abs(det(v0)) < 1e-9  # a locus point
+        res = minimize(lambda v: v[0] ** 2 + v[1] ** 2, v0, method="SLSQP",
+                       constraints=[{"type": "eq", "fun": lengths},
+                                    {"type": "eq", "fun": lambda v: [det(v)]}],
+                       options={"ftol": 1e-14, "maxiter": 300})
+        if res.success and np.abs(lengths(res.x)).max() < 1e-9 and abs(det(res.x)) < 1e-9:
+            best = min(best, math.hypot(res.x[0], res.x[1]))
+    assert r.free_radius is not None and 0 < r.free_radius < 0.126
+    assert r.free_radius == pytest.approx(best, abs=2e-4)
