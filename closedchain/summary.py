@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from .balls import LOCK_WARNING, lock_margins
 from .classify import GenericRanks
 from .mechanism import Mechanism
 
@@ -123,6 +124,15 @@ def describe(mech: Mechanism, generic: GenericRanks) -> MechanismInfo:
                    "no joint locks them at every sampled configuration")
             warnings.append(f"{mech.idle.count} idle freedom(s) kept ({why}): the mobility "
                             f"{m} counts them, and so does every rank")
+    for b in lock_margins(mech, mech.nominal()):
+        if b.margin < LOCK_WARNING:
+            warnings.append(
+                f"joints {', '.join(b.joints)} (a ball joint as three revolutes) are "
+                f"{math.degrees(b.margin):.1f}° from their lock at the nominal pose (the axes "
+                f"of {b.joints[0]} and {b.joints[2]} aligned): the configurations of that lock "
+                "are singular in these joint coordinates, not in the robot, and scan reports "
+                "them as singularities; order the axes so that the lock lies outside the "
+                "workspace")
     ee = None
     if mech.ee_frame_id is not None and mech.spec.end_effector is not None:
         ee = {"frame": mech.spec.end_effector.frame, "outputs": list(mech.outputs),
