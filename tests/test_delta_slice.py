@@ -190,6 +190,25 @@ def test_the_level_locus_lies_on_traced_branches_of_its_working_mode(sliced):
     assert all(np.hypot(*xy) > 0.39 for xy in far), far
 
 
+def test_the_rod_line_determinant_changes_sign_only_near_traced_branches(sliced):
+    """Completeness in every mode the cover reached, tilted ones too (no closed form
+    enumerates those): wherever the Plücker determinant of the rod lines changes sign
+    between two consecutive samples of a cover curve, a traced actuator branch passes
+    within one step. All but a few: 3 of 178 at this resolution (tilted platforms near the
+    rim, σ_a ≈ 1e-2 at both samples; 3 of 280 at resolution 24)."""
+    mech, r = sliced
+    d = delta_line_det(*rods(mech, r.cover.q))
+    cur = np.asarray(r.cover.curve)
+    Q = r.cover.q
+    B = np.concatenate([b.q for b in r.singular_branches if "actuator" in b.types])
+    h = 2 * math.pi / RESOLUTION
+    i = np.flatnonzero((cur[:-1] == cur[1:]) & (d[:-1] * d[1:] < 0))
+    assert len(i) > 100
+    far = [k for k in i.tolist()
+           if min(mech.distances(Q[k], B).min(), mech.distances(Q[k + 1], B).min()) > h]
+    assert len(far) <= 0.03 * len(i), f"{len(far)} of {len(i)} sign changes missed"
+
+
 def test_slice_points_classify_as_the_mechanism(sliced):
     """A slice's branches carry the types that ``analyze`` gives the unheld mechanism."""
     mech, r = sliced
