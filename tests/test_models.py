@@ -323,3 +323,28 @@ def test_delta_type_one_at_an_aligned_forearm():
         c = cc.classify(mech, mech.q_from_values(G.delta_q(p), "t"), g)
         assert c.types == ()
         assert np.linalg.norm(cc.residual(mech, mech.q_from_values(G.delta_q(p), "t"))) < 1e-12
+
+
+def test_delta_three_parallel_forearms():
+    """Each elbow right above its arm's platform joint (cos θ = (rp − rb)/upper) puts the
+    three forearms parallel, to p − E: with the arms locked the level platform translates
+    on a sphere and can tilt (the parallelograms' planes all contain the forearms'
+    direction). It happens on a circle at each height: at z = −0.3, radius √(fore² −
+    (z − E_z)²) ≈ 0.125. There the C-space is singular (H loses a rank, four tangent
+    directions) and S_a T keeps rank 1 (the arms move only together)."""
+    import geometry as G
+
+    d = G.DELTA
+    mech = cc.load(MODELS / "delta" / "delta.toml")
+    g = cc.generic_ranks(mech)
+    ct = (d["rp"] - d["rb"]) / d["upper"]
+    ez = d["upper"] * math.sqrt(1 - ct**2)  # the elbows' height (θ < 0: above the base)
+    r = math.sqrt(d["fore"] ** 2 - (-0.3 - ez) ** 2)
+    for ang in (0.0, 1.0, 2.5):
+        v = G.delta_q((r * math.cos(ang), r * math.sin(ang), -0.3))
+        assert all(abs(v[f"a{i}"] + math.acos(ct)) < 1e-9 for i in (1, 2, 3))
+        q = mech.q_from_values(v, "t")
+        assert np.linalg.norm(cc.residual(mech, q)) < 1e-12
+        c = cc.classify(mech, q, g)
+        assert c.types == ("configuration_space", "actuator")
+        assert (c.ranks.constraint, c.ranks.tangent_dimension, c.ranks.actuator) == (14, 4, 1)
