@@ -405,8 +405,9 @@ Hook = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, lis
 #: Resident memory [GiB] of the process past which :func:`trace_many` stops with
 #: :class:`~closedchain.exceptions.TooLarge` (environment variable ``CLOSEDCHAIN_TRACE_GB``)
 #: instead of driving the machine into swap: the Delta's default stack of five slices at
-#: resolution 24 passed 3.6 GB within five minutes and kept growing, where its held slice
-#: at resolution 8 peaks at 1.65 GB and the 3-RPR's 21-slice stack at 0.4 GB.
+#: resolution 24, before its ball joint's lock was moved out of the workspace, passed 3.6
+#: GB within five minutes and kept growing; now it peaks at 1.6 GB, the 3-RPR's 21-slice
+#: stack at 0.4 GB.
 TRACE_GB = 3.0
 
 

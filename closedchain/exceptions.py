@@ -290,8 +290,9 @@ class StaleError(ClosedChainError):
 
 class TooLarge(ClosedChainError):
     """A scan would make the process larger than its memory budget allows, checked as it
-    traces, before a cover round's frames and before a detection (the default stack of an
-    18-joint Delta at resolution 24 would take many gigabytes and hours).
+    traces, before a cover round's frames and before a detection (the default stack of the
+    18-joint Delta, whose ball joint locked in its workspace until 2026-12-23, grew past 5 GB
+    without finishing).
 
     Attributes:
         samples: Samples the scan had traced.
