@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .idle import ball_groups
+from .idle import ball_groups, revolute_axis
 from .mechanism import Mechanism
 
 #: ``closedchain info`` warns when a ball joint at the nominal pose is nearer its lock
@@ -67,13 +67,11 @@ def lock_margins(mech: Mechanism, q: np.ndarray) -> list[BallLock]:
         return []
     model, data = mech.model, mech.model.createData()
     pin.computeJointJacobians(model, data, q)
-
-    def axis(jid: int) -> np.ndarray:
-        col = pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        w = col[3:, model.joints[jid].idx_v]
-        return w / np.linalg.norm(w)
-
-    out = [BallLock((model.names[t[0]], model.names[t[1]], model.names[t[2]]),
-                    math.acos(min(1.0, abs(float(axis(t[0]) @ axis(t[2]))))))
-           for t in triples]
+    out = []
+    for g, p, j in triples:
+        a, c = revolute_axis(model, data, g), revolute_axis(model, data, j)
+        assert a is not None and c is not None  # ball_groups holds revolutes only
+        cos = abs(float(a @ c)) / float(np.linalg.norm(a) * np.linalg.norm(c))
+        out.append(BallLock((model.names[g], model.names[p], model.names[j]),
+                            math.acos(min(1.0, cos))))
     return sorted(out, key=lambda b: b.margin)

@@ -1012,8 +1012,9 @@ class _HeadValues:
     def _compute(self, Z: np.ndarray, T: np.ndarray) -> list[np.ndarray | None]:
         bs = self.bs
         Tq = bs.q_part_batch(T)
-        C = None if self.coords is None else self.coords(bs.config_batch(Z))
-        return [Tq, np.maximum(_norms(Tq), 1e-300), C, _bound_values(bs, C, bs.config_batch(Z))]
+        Q = bs.config_batch(Z)
+        C = None if self.coords is None else self.coords(Q)
+        return [Tq, np.maximum(_norms(Tq), 1e-300), C, _bound_values(bs, C, Q)]
 
     def at(self, Z: np.ndarray, T: np.ndarray) -> list[Any]:
         """(Tq, |Tq|, C, B) of every head at samples ``Z`` and tangents ``T``."""

@@ -89,6 +89,16 @@ def _axis(col: np.ndarray) -> np.ndarray:
     return col[:3] / n if n > 0 else col[:3]
 
 
+def revolute_axis(model: pin.Model, data: pin.Data, jid: int) -> np.ndarray | None:
+    """The world direction of joint ``jid``'s axis (``data`` after
+    ``computeJointJacobians``), or ``None`` if it is not a revolute."""
+    jm = model.joints[jid]
+    if jm.nv != 1:
+        return None
+    col = pin.getJointJacobian(model, data, jid, _LWA)[:, jm.idx_v]
+    return col[3:] if np.linalg.norm(col[3:]) > 0.5 else None  # revolutes only
+
+
 def ball_groups(mech: Mechanism) -> set[int]:
     """Joint ids that belong to a spherical or universal joint modelled as revolutes: two or
     three consecutive revolutes (parent and child) with one origin and orthogonal axes (at
@@ -98,18 +108,11 @@ def ball_groups(mech: Mechanism) -> set[int]:
     q = pin.neutral(model)
     pin.computeJointJacobians(model, data, q)
     L = mech.length_scale
-
-    def axis(jid: int) -> np.ndarray | None:
-        jm = model.joints[jid]
-        if jm.nv != 1:
-            return None
-        col = pin.getJointJacobian(model, data, jid, _LWA)[:, jm.idx_v]
-        return col[3:] if np.linalg.norm(col[3:]) > 0.5 else None  # revolutes only
-
     out: set[int] = set()
     for jid in range(2, model.njoints):
         p = int(model.parents[jid])
-        a, b = axis(jid), axis(p) if p > 0 else None
+        a = revolute_axis(model, data, jid)
+        b = revolute_axis(model, data, p) if p > 0 else None
         if a is None or b is None:
             continue
         same = np.linalg.norm(data.oMi[jid].translation - data.oMi[p].translation) < 1e-9 * L

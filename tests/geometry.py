@@ -364,6 +364,34 @@ def stewart_line_det(B, P, conn, R, t) -> float:
 DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
 
 
+def delta_forearms(P, elbows: tuple[int, int, int]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The level platform's arms at positions ``P`` (..., 3) in a working mode: each arm's
+    angle θ_i from |p + rp r̂_i − E(θ_i)| = fore, E(θ) = B + upper (cos θ r̂ − sin θ ẑ)
+    (``elbows``: each arm's root, 0 or 1), the forearm vectors p + rp r̂_i − E(θ_i)
+    (..., 3, 3) and each point's largest |K/R| over the arms (> 1: an arm cannot reach p;
+    there the angle is the nearest)."""
+    d = DELTA
+    P = np.asarray(P, float)
+    th, s, reach = [], [], np.zeros(P.shape[:-1])
+    for i in range(3):
+        phi = math.radians(120 * i)
+        r = np.array([math.cos(phi), math.sin(phi), 0.0])
+        D = P + (d["rp"] - d["rb"]) * r
+        dr, dz = D @ r, D[..., 2]
+        K = (np.einsum("...k,...k->...", D, D) + d["upper"] ** 2 - d["fore"] ** 2) \
+            / (2 * d["upper"])
+        # dr cos θ − dz sin θ = K  ->  R cos(θ + δ) = K
+        R = np.hypot(dr, dz)
+        reach = np.maximum(reach, np.abs(K / R))
+        t = -np.arctan2(dz, dr) + (1 if elbows[i] == 0 else -1) * np.arccos(
+            np.clip(K / R, -1.0, 1.0))
+        ex = np.cos(t)[..., None] * r - np.sin(t)[..., None] * np.array([0.0, 0.0, 1.0])
+        th.append(t)
+        s.append(D - d["upper"] * ex)
+    return np.stack(th, axis=-1), np.stack(s, axis=-2), reach
+
+
 def delta_q(p, elbow: int | tuple[int, int, int] = 0,
             theta1: float | None = None) -> dict[str, float]:
     """Joint values of the Delta for a platform position p (platform level): each arm's angle
@@ -375,6 +403,7 @@ def delta_q(p, elbow: int | tuple[int, int, int] = 0,
     d = DELTA
     p = np.asarray(p, float)
     elbows = (elbow,) * 3 if isinstance(elbow, int) else tuple(elbow)
+    angles, forearms, _ = delta_forearms(p, elbows)
     q = {}
     Rrod1 = None
     for i in range(3):
@@ -382,18 +411,13 @@ def delta_q(p, elbow: int | tuple[int, int, int] = 0,
         r = np.array([math.cos(phi), math.sin(phi), 0.0])
         t = np.array([-math.sin(phi), math.cos(phi), 0.0])
         z = np.array([0.0, 0.0, 1.0])
-        D = p + d["rp"] * r - d["rb"] * r
-        dr, dz = D @ r, D @ z
-        K = (D @ D + d["upper"] ** 2 - d["fore"] ** 2) / (2 * d["upper"])
-        # dr cos θ − dz sin θ = K  ->  R cos(θ + δ) = K
-        R, delta = math.hypot(dr, dz), math.atan2(dz, dr)
-        th = -delta + (1 if elbows[i] == 0 else -1) * math.acos(max(-1.0, min(1.0, K / R)))
+        th, v = float(angles[i]), forearms[i]
         if i == 0 and theta1 is not None:
             th = theta1
+            v = p + (d["rp"] - d["rb"]) * r - d["upper"] * (math.cos(th) * r - math.sin(th) * z)
         q[f"a{i + 1}"] = wrap(th)
         ex = math.cos(th) * r - math.sin(th) * z
         ez = math.sin(th) * r + math.cos(th) * z
-        v = D - d["upper"] * ex
         vl = np.array([v @ ex, v @ t, v @ ez]) / np.linalg.norm(v)
         g2 = math.asin(max(-1.0, min(1.0, vl[1])))
         g1 = math.atan2(-vl[2], vl[0])
@@ -409,6 +433,21 @@ def delta_q(p, elbow: int | tuple[int, int, int] = 0,
     return q
 
 
+def delta_elbow_ends(A: np.ndarray) -> np.ndarray:
+    """The six rods' elbow ends (n, 6, 3) for arm angles ``A`` (n, 3) [rad], rods as
+    :func:`delta_rods`: B_i + Rz(φ_i)·Ry(a_i)·(upper, ±width/2, 0)."""
+    d = DELTA
+    A = np.asarray(A, float)
+    E = np.zeros((len(A), 6, 3))
+    for i in range(3):
+        phi = math.radians(120 * i)
+        b = d["rb"] * np.array([math.cos(phi), math.sin(phi), 0.0])
+        for j, sgn in enumerate((1, -1)):
+            e = np.array([d["upper"], sgn * d["width"] / 2, 0.0])
+            E[:, 2 * i + j] = b + np.array([_rz(phi) @ _ry(a) @ e for a in A[:, i]]).reshape(-1, 3)
+    return E
+
+
 def delta_rods(C: np.ndarray, names) -> tuple[np.ndarray, np.ndarray]:
     """The Delta's six rods from joint values: their elbow ends and their tips, shapes
     (n, 6, 3), rods in the order (1+, 1−, 2+, 2−, 3+, 3−). Arm i's frame is Rz(φ_i)·Ry(a_i)
@@ -417,19 +456,15 @@ def delta_rods(C: np.ndarray, names) -> tuple[np.ndarray, np.ndarray]:
     rotations, not Pinocchio's). ``C``: rows of joint values [rad] in the order ``names``."""
     d = DELTA
     col = {n: np.asarray(C)[:, i] for i, n in enumerate(names)}
-    n = len(np.asarray(C))
-    E, T = np.zeros((n, 6, 3)), np.zeros((n, 6, 3))
+    E = delta_elbow_ends(np.column_stack([col[f"a{i}"] for i in (1, 2, 3)]))
+    T = np.zeros_like(E)
     for i in range(3):
         phi = math.radians(120 * i)
-        for j, (sgn, tag) in enumerate(((1, "p"), (-1, "m"))):
-            for k in range(n):
-                R = _rz(phi) @ _ry(col[f"a{i + 1}"][k])
-                e = R @ np.array([d["upper"], sgn * d["width"] / 2, 0.0])
-                u = R @ _ry(col[f"r{i + 1}{tag}1"][k]) @ _rz(col[f"r{i + 1}{tag}2"][k]) \
-                    @ np.array([1.0, 0.0, 0.0])
-                b = d["rb"] * np.array([math.cos(phi), math.sin(phi), 0.0])
-                E[k, 2 * i + j] = b + e
-                T[k, 2 * i + j] = b + e + d["fore"] * u
+        for j, tag in enumerate(("p", "m")):
+            for k in range(len(E)):
+                u = _rz(phi) @ _ry(col[f"a{i + 1}"][k]) @ _ry(col[f"r{i + 1}{tag}1"][k]) \
+                    @ _rz(col[f"r{i + 1}{tag}2"][k]) @ np.array([1.0, 0.0, 0.0])
+                T[k, 2 * i + j] = E[k, 2 * i + j] + d["fore"] * u
     return E, T
 
 

@@ -30,6 +30,8 @@ import pytest
 from conftest import MODELS
 from geometry import (
     DELTA,
+    delta_elbow_ends,
+    delta_forearms,
     delta_line_det,
     delta_platform,
     delta_platform_offsets,
@@ -38,13 +40,14 @@ from geometry import (
     segments_distance,
 )
 from scipy.optimize import brentq, minimize
+from scipy.spatial.transform import Rotation
 
 import closedchain as cc
 from closedchain.holds import parse_holds
 
 SPEC = MODELS / "delta" / "delta.toml"
 Z = -0.3  # [m] below the base: the three forearms are parallel on a circle of radius 0.126
-RESOLUTION = 16  # 16-45 s on this project's 2-core machine (24: 37-68 s)
+RESOLUTION = 16  # 39-53 s on this project's 2-core machine (24: 59-68 s)
 W3 = DELTA["width"] ** 3  # the determinant's scale: each arm's two rods are 0.05 m apart
 
 
@@ -95,32 +98,16 @@ def test_every_traced_actuator_sample_is_on_the_rod_line_locus(sliced):
 
 
 PHI = np.radians([0, 120, 240])
-R_HAT = np.column_stack([np.cos(PHI), np.sin(PHI), np.zeros(3)])
 T_HAT = np.column_stack([-np.sin(PHI), np.cos(PHI), np.zeros(3)])
 
 
 def level_factors(x: np.ndarray, y: np.ndarray, elbows: tuple[int, int, int]
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """det[s_i] and det[t_i × s_i] (unit forearms s_i) of the level platform at (x, y, Z) in
-    a working mode (each arm's root of |p + rp r̂ − E(θ)| = fore, as ``delta_q``), and each
-    point's largest |K/R| over the arms (≥ 1: an arm cannot reach)."""
-    d = DELTA
-    p = np.stack([x, y, np.full_like(x, Z)], axis=-1)
-    s, reach = [], np.zeros(x.shape)
-    for i in range(3):
-        D = p + (d["rp"] - d["rb"]) * R_HAT[i]
-        dr, dz = D @ R_HAT[i], D[..., 2]
-        K = (np.einsum("...k,...k->...", D, D) + d["upper"] ** 2 - d["fore"] ** 2) \
-            / (2 * d["upper"])
-        R = np.hypot(dr, dz)
-        reach = np.maximum(reach, np.abs(K / R))
-        th = -np.arctan2(dz, dr) + (1 if elbows[i] == 0 else -1) * np.arccos(
-            np.clip(K / R, -1, 1))
-        E = d["upper"] * (np.cos(th)[..., None] * R_HAT[i] - np.sin(th)[..., None]
-                          * np.array([0.0, 0.0, 1.0]))
-        v = D - E
-        s.append(v / np.linalg.norm(v, axis=-1, keepdims=True))
-    S = np.stack(s, axis=-2)
+    a working mode (``delta_forearms``, as ``delta_q``), and each point's largest |K/R|
+    over the arms (≥ 1: an arm cannot reach)."""
+    _, S, reach = delta_forearms(np.stack([x, y, np.full_like(x, Z)], axis=-1), elbows)
+    S = S / np.linalg.norm(S, axis=-1, keepdims=True)
     return np.linalg.det(S), np.linalg.det(np.cross(T_HAT, S)), reach
 
 
@@ -162,8 +149,8 @@ def test_the_level_locus_lies_on_traced_branches_of_its_working_mode(sliced):
     another a1 crosses it) -- lie within 2.5 cm (the samples' spacing at this resolution)
     of a traced actuator branch in the same mode (arm angles within 0.15 rad). All but a
     few near the workspace's rim (0.41 m from the centre, arms almost stretched: 10 of 92
-    at this resolution, 4 at 24); with the cover's seeds carried one way only, 51 were
-    missed, most of them on the circle."""
+    at this resolution, 4 within 2 cm at 24); with the cover's seeds carried one way only,
+    50 were missed, most of them on the circle."""
     mech, r = sliced
     pts = level_locus()
     assert len(pts) > 60
@@ -225,26 +212,10 @@ def test_free_radius_is_the_distance_to_the_rod_line_locus(sliced):
     P = delta_platform_offsets()
     d = DELTA
 
-    def elbows(a: np.ndarray) -> np.ndarray:
-        out = []
-        for i, phi in enumerate(np.radians([0, 120, 240])):
-            c, s = math.cos(phi), math.sin(phi)
-            Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-            ca, sa = math.cos(a[i]), math.sin(a[i])
-            Ry = np.array([[ca, 0, sa], [0, 1, 0], [-sa, 0, ca]])
-            b = Rz @ np.array([d["rb"], 0, 0])
-            out += [b + Rz @ Ry @ np.array([d["upper"], w * d["width"] / 2, 0])
-                    for w in (1, -1)]
-        return np.array(out)
-
     def pose(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        w = v[2:5]
-        th = np.linalg.norm(w)
-        K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-        R = np.eye(3) + (math.sin(th) / th * K + (1 - math.cos(th)) / th**2 * K @ K
-                         if th > 1e-12 else K)
-        tips = np.array([v[0], v[1], Z]) + P @ R.T
-        return elbows(v[5:8]), tips
+        """Elbow ends and rod tips of (x, y, rotation vector, arm angles)."""
+        tips = np.array([v[0], v[1], Z]) + P @ Rotation.from_rotvec(v[2:5]).as_matrix().T
+        return delta_elbow_ends(v[None, 5:8])[0], tips
 
     def lengths(v: np.ndarray) -> np.ndarray:
         E, T = pose(v)
@@ -261,9 +232,7 @@ def test_free_radius_is_the_distance_to_the_rod_line_locus(sliced):
         _, T = rods(mech, b.q)
         c, R = delta_platform(T)
         for k in np.argsort(np.hypot(c[:, 0], c[:, 1]))[:2]:
-            ang, ax = math.acos(np.clip((np.trace(R[k]) - 1) / 2, -1, 1)), np.array(
-                [R[k][2, 1] - R[k][1, 2], R[k][0, 2] - R[k][2, 0], R[k][1, 0] - R[k][0, 1]])
-            w = ax / np.linalg.norm(ax) * ang if np.linalg.norm(ax) > 1e-12 else np.zeros(3)
+            w = Rotation.from_matrix(R[k]).as_rotvec()
             a = mech.coordinates(b.q[k:k + 1])[0][[mech.joint_names.index(f"a{i}")
                                                   for i in (1, 2, 3)]]
             starts.append((math.hypot(c[k, 0], c[k, 1]), np.concatenate([c[k, :2], w, a])))
