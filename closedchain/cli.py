@@ -797,11 +797,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scan each design ignoring the URDF joint limits")
     pw.add_argument("--hold", action="append", default=[], metavar="NAME=VALUE",
                     help="scan each design's slice with these values held (as scan --hold); "
-                         "--metric free_radius then ranks designs by their free disk")
+                         "--metric free_radius (or mode_free_radius: in the nominal's mode) "
+                         "then ranks designs by their free disk")
     pw.add_argument("--slices", metavar="NAME=LO:HI:N",
                     help="scan each design on a stack of N slices (as scan --slices, besides "
-                         "the --hold values); its record is its worst slice's: free_radius is "
-                         "the smallest over the slices")
+                         "the --hold values); its record is its worst slice's: free_radius "
+                         "and mode_free_radius are the smallest over the slices")
     pw.set_defaults(func=cmd_sweep)
 
     pm = sub.add_parser("modes", help="every assembly or working mode under holds",

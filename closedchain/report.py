@@ -174,7 +174,9 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
         held = "  ".join(f"{h.name}={h.value:g}" for h in result.hold)
         lines.append(f"  slice: {held} held, slice mobility {result.slice_mobility}"
                      + (f"; free radius {result.free_radius:.4g} m"
-                        if result.free_radius is not None else ""))
+                        if result.free_radius is not None else "")
+                     + (f"; in the nominal's mode {result.mode_free_radius:.4g} m"
+                        if result.mode_free_radius is not None else ""))
     lines.append(aspects_line(result))
     counts = result.counts()
     for k in TYPES:
@@ -237,9 +239,14 @@ def stack_text(stack: SliceStack) -> str:
                          for k, c in counts.items() if c["points"] or c["branches"]) or \
             "no singular set"
         radius = "" if s.free_radius is None else f"; free radius {s.free_radius:.4g} m"
+        if s.mode_free_radius is not None:
+            radius += f"; in the nominal's mode {s.mode_free_radius:.4g} m"
         lines.append(f"  {name}={v:<8.4g} {sets}{radius}")
     if stack.free_radius is not None:
         lines.append(f"  smallest free radius over the slices: {stack.free_radius:.4g} m")
+    if stack.mode_free_radius is not None:
+        lines.append("  smallest free radius in the nominal's mode over the slices: "
+                     f"{stack.mode_free_radius:.4g} m")
     return "\n".join(lines)
 
 

@@ -268,7 +268,8 @@ def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, An
     stack free radius: slices without an actuator singularity, hence without a radius, and
     slices that cannot be scanned are passed over), or the first scanned slice if none has
     a radius. Its metrics are the record's, plus ``worst_slice`` (the stepped coordinate's
-    value there [m or rad]) and ``slices_failed`` (how many slices could not be scanned).
+    value there [m or rad]) and ``slices_failed`` (how many slices could not be scanned);
+    ``mode_free_radius`` is the smallest over the slices too (it may be another slice's).
 
     Raises:
         ClosedChainError: No slice could be scanned (the first slice's error).
@@ -297,6 +298,8 @@ def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, An
     v, worst = scanned[min(radii)[1] if radii else 0]
     metrics = design_metrics(mech, generic, worst)
     metrics.update(worst_slice=v, slices_failed=axis.n - len(scanned))
+    modes = [r.mode_free_radius for _, r in scanned if r.mode_free_radius is not None]
+    metrics["mode_free_radius"] = min(modes) if modes else None  # the stack's, as free_radius
     return worst, metrics
 
 

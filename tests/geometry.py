@@ -511,3 +511,58 @@ def segments_distance(p: np.ndarray, P: np.ndarray) -> float:
     t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab),
                                                                 1e-300), 0, 1)
     return float(np.linalg.norm(a + t[:, None] * ab - p, axis=1).min())
+
+
+def first_crossing(barriers, centre, theta: float, smax: float, ds: float = 2e-3) -> float:
+    """The first distance s in (0, smax] at which an entry of ``barriers(x, y)`` (a vector
+    function, each entry of one sign on the centre's side) changes sign along the ray
+    centre + s (cos θ, sin θ): each root by Brent's method; ``inf`` if none."""
+    from scipy.optimize import brentq
+
+    u = np.array([math.cos(theta), math.sin(theta)])
+    centre = np.asarray(centre, float)
+    prev = np.asarray(barriers(*centre), float)
+    s0, s = 0.0, ds
+    while s <= smax + 1e-12:
+        cur = np.asarray(barriers(*(centre + s * u)), float)
+        changed = np.flatnonzero(np.sign(cur) != np.sign(prev))
+        if len(changed):
+            return min(brentq(lambda t, k=k: float(barriers(*(centre + t * u))[k]), s0, s,
+                              xtol=1e-13) for k in changed.tolist())
+        prev, s0, s = cur, s, s + ds
+    return math.inf
+
+
+def free_disk(barriers, centre, smax: float, n: int = 72, ds: float = 2e-3) -> float:
+    """The radius of the largest disk about ``centre`` that no barrier crosses (as seen along
+    rays): the least :func:`first_crossing` over n rays, refined by a bounded scalar
+    minimisation in θ around the least."""
+    from scipy.optimize import minimize_scalar
+
+    th = 2 * math.pi * np.arange(n) / n
+    s = [first_crossing(barriers, centre, t, smax, ds) for t in th]
+    k = int(np.argmin(s))
+    res = minimize_scalar(lambda t: first_crossing(barriers, centre, t, smax, ds),
+                          bounds=(th[k] - 2 * math.pi / n, th[k] + 2 * math.pi / n),
+                          method="bounded", options={"xatol": 1e-9})
+    return min(float(s[k]), float(res.fun))
+
+
+def delta_mode_barriers(z: float, elbows: tuple[int, int, int] = (0, 0, 0),
+                        limit: float = math.pi / 3):
+    """The level Delta's barriers in a working mode at height z, as functions of (x, y): the
+    two factors of its rod-line determinant, det[s_i] and det[t_i × s_i] (unit forearms
+    s_i; actuator singularities), 1 − reach (the rim: an arm stretched or folded) and the
+    margin of the universal and ball joints' bends to their limits (±π/3 in
+    scripts/make_models.py)."""
+    phi = np.radians([0, 120, 240])
+    t_hat = np.column_stack([-np.sin(phi), np.cos(phi), np.zeros(3)])
+
+    def barriers(x: float, y: float) -> np.ndarray:
+        _, S, reach = delta_forearms(np.array([x, y, z]), elbows)
+        S = S / np.linalg.norm(S, axis=-1, keepdims=True)
+        v = delta_q([x, y, z], elbows)
+        bend = max(max(abs(v[j]) for j in v if j[0] == "r" and j.endswith("2")), abs(v["s1x"]))
+        return np.array([np.linalg.det(S), np.linalg.det(np.cross(t_hat, S)),
+                         1.0 - float(reach), limit - bend])
+    return barriers

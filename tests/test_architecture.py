@@ -165,7 +165,7 @@ def test_an_output_format_is_one_class(five_bar_scan, tmp_path, monkeypatch):
 def test_metric_registry_and_the_sweep_signature(tmp_path, monkeypatch):
     """A store made with other metric versions is refused, not silently mixed."""
     assert [m.name for m in metrics.metrics()] == ["counts", "free_region", "grashof",
-                                                  "free_radius"]
+                                                  "free_radius", "mode_free_radius"]
     spec = MODELS / "four_bar" / "crank_rocker.toml"
     kw = dict(out=tmp_path, workers=1, resolution=32, progress=False)
     cc.sweep(spec, [cc.Range("crank", 0.4, 0.4, 1)], **kw)

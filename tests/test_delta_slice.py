@@ -33,10 +33,12 @@ from geometry import (
     delta_elbow_ends,
     delta_forearms,
     delta_line_det,
+    delta_mode_barriers,
     delta_platform,
     delta_platform_offsets,
     delta_q,
     delta_rods,
+    free_disk,
     segments_distance,
 )
 from scipy.optimize import brentq, minimize
@@ -248,3 +250,18 @@ def test_free_radius_is_the_distance_to_the_rod_line_locus(sliced):
             best = min(best, math.hypot(res.x[0], res.x[1]))
     assert r.free_radius is not None and 0 < r.free_radius < 0.126
     assert r.free_radius == pytest.approx(best, abs=2e-4)
+
+
+def test_mode_free_radius_is_the_nominal_working_modes_disk(sliced):
+    """In the robot's own mode (the level platform, every elbow as at the nominal) the disk
+    ends at the circle where the parallelograms' planes pass through one line
+    (det[t_i × s_i] = 0, 0.1250 m; ``geometry.free_disk`` along rays): not at the 1.7 mm
+    of ``free_radius``, which avoids every mode's locus. Configurations within 1.5 µm of
+    the circle have an actuator σ_min below the tolerance, so the scan's disk ends there."""
+    mech, r = sliced
+    c = delta_platform(rods(mech, r.nominal[None])[1])[0][0, :2]
+    expected = free_disk(delta_mode_barriers(Z), c, 0.6, n=24)
+    assert r.free_radius is not None and r.free_radius < 0.01
+    assert r.mode_free_radius is not None
+    assert r.mode_free_radius == pytest.approx(expected, abs=5e-6)
+    assert r.mode_free_radius <= expected

@@ -21,13 +21,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import MODELS
-from geometry import segments_distance
+from geometry import free_disk, segments_distance
 from processes import default_sigint, kill_all, left_behind, live_processes
 from scipy.optimize import brentq, minimize
 
 import closedchain as cc
 from closedchain.cli import main
 from closedchain.holds import parse_holds
+from closedchain.scan import zones
+from closedchain.scan.cover import JointLimits
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
 A = np.array([(0.0, 0.0), (1.591, 0.0), (0.0, 1.0)])
@@ -155,9 +157,10 @@ def test_held_scan_cli_and_json(tmp_path, capsys):
                  "--quiet", "--resolution", "24"]) == 0
     out = capsys.readouterr().out
     assert f"slice: yaw={YAW:g} held, slice mobility 2; free radius" in out
+    assert "; in the nominal's mode " in out
     d = json.loads((tmp_path / "scan.json").read_text())
     assert d["hold"] == {"yaw": YAW} and d["slice_mobility"] == 2
-    assert d["free_radius"] > 0
+    assert d["free_radius"] > 0 and d["mode_free_radius"] > 0
 
 
 @pytest.mark.parametrize("argv,message", [
@@ -220,7 +223,9 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
                         resolution=24)
         assert rec["counts"] == alone.counts()
         assert rec["free_radius"] == pytest.approx(alone.free_radius, abs=1e-12)
+        assert rec["mode_free_radius"] == pytest.approx(alone.mode_free_radius, abs=1e-12)
     assert d["free_radius"] == min(s["free_radius"] for s in d["slices"])
+    assert d["mode_free_radius"] == min(s["mode_free_radius"] for s in d["slices"])
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
@@ -383,11 +388,14 @@ def test_sweep_of_slice_stacks_takes_each_designs_worst_slice(tmp_path):
     worst = []
     for r in res.records:
         mech.set_parameters({"platform_b2": r["params"]["platform_b2"]})
-        alone = {y: cc.scan(mech, hold=parse_holds([f"yaw={y!r}"], mech), resolution=24,
-                            quiet=True).free_radius for y in (-0.4, -0.2, 0.0)}
+        scans = {y: cc.scan(mech, hold=parse_holds([f"yaw={y!r}"], mech), resolution=24,
+                            quiet=True) for y in (-0.4, -0.2, 0.0)}
+        alone = {y: s.free_radius for y, s in scans.items()}
         assert all(v is not None for v in alone.values())
         y_min = min(alone, key=lambda y: alone[y])
         assert r["metrics"]["free_radius"] == pytest.approx(alone[y_min], abs=1e-12)
+        assert r["metrics"]["mode_free_radius"] == pytest.approx(
+            min(s.mode_free_radius for s in scans.values()), abs=1e-12)
         assert r["metrics"]["worst_slice"] == pytest.approx(y_min, abs=1e-12)
         assert r["metrics"]["slices_failed"] == 0
         worst.append(y_min)
@@ -434,3 +442,32 @@ def test_singular_curves_of_a_compact_slice_are_closed_and_traced_once():
             if a.traced == b.traced:
                 shared = np.mean([mech.distances(x, b.q).min() < 0.5 * h for x in a.q])
                 assert shared < 0.2  # two curves may cross; one is not traced twice
+
+
+def leg_barriers(x: float, y: float) -> np.ndarray:
+    """The leg-line determinant and the legs' strokes' margins at a platform position."""
+    n = np.linalg.norm(legs(x, y, YAW), axis=1)
+    return np.array([locus(x, y), *(n - STROKE[0]), *(STROKE[1] - n)])
+
+
+def test_mode_free_radius_is_the_geometric_disk(sliced):
+    """The 3-RPR has one configuration per pose (its legs' lengths and angles), so its mode's
+    disk is the first of the leg-line locus and the strokes' ends along rays from the
+    centre (``geometry.free_disk``): here the locus, as ``free_radius``."""
+    mech, r = sliced
+    centre = platform(mech, r.nominal[None])[0][0]  # B1 of the nominal as assembled
+    assert np.abs(centre - CENTRE).max() < 1e-5  # (the spec's joint values: 6 decimals)
+    expected = free_disk(leg_barriers, centre, 3.0, ds=5e-3)
+    assert r.mode_free_radius == pytest.approx(expected, abs=1e-6)
+    assert r.mode_free_radius == pytest.approx(r.free_radius, abs=1e-9)
+    assert json.loads(json.dumps(r.to_json(cc.load(SPEC))))["mode_free_radius"] == \
+        r.mode_free_radius
+
+
+def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
+    """Without the scan's branches, the rays' own detection (the leg lines' determinant
+    changing sign) and the refinement onto the locus give the same disk."""
+    mech, r = sliced
+    alone = zones.mode_free_radius(mech, r.generic, r.hold, r.nominal, r.row_space, 0.02,
+                                   r.cover.step, cc.DEFAULT_TOL, JointLimits(mech))
+    assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)

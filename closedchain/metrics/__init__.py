@@ -3,7 +3,8 @@
 Built in, in record order: ``counts`` (mobility, assembles, singular points and branches
 per type), ``free_region`` (``free_fraction`` and the manipulability over the nominal
 mode's singularity-free region), ``grashof`` (the Grashof class of a four-bar from its
-computed C-space), ``free_radius`` (the singularity-free disk of a held slice). A new
+computed C-space), ``free_radius`` (the singularity-free disk of a held slice),
+``mode_free_radius`` (that disk in the nominal's mode). A new
 metric is a module here with a :class:`Metric` subclass decorated with :func:`register`,
 imported below.
 """
@@ -17,6 +18,7 @@ from ..mechanism import Mechanism
 from ..scan.results import ScanResult
 from . import counts, free_region, grashof  # noqa: F401  (registers the built-in metrics)
 from . import free_radius as _free_radius_module  # noqa: F401  (registered after grashof)
+from . import mode_free_radius as _mode_free_radius_module  # noqa: F401  (then this one)
 from .base import Metric, metrics, register
 from .free_region import free_region as free_region_metrics
 from .grashof import GRASHOF_CLASSES, grashof_class

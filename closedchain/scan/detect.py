@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -22,7 +22,6 @@ import numpy as np
 from .. import linalg
 from ..angles import wrap_angle
 from ..arrays import PAIR_BLOCK
-from ..assembly import assemble
 from ..classify import (
     GOSSELIN_ANGELES,
     TYPES,
@@ -41,7 +40,7 @@ from ..continuation import (
     trace_linked,
 )
 from ..curves import curve_order
-from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
+from ..holds import HoldEquations
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
 from .cover import Limits
@@ -518,106 +517,3 @@ def _confirmed_batch(mech: Mechanism, generic: GenericRanks,
                          closure_tol=1e-9, degeneracy=degeneracy)
     return [(kind, q, c) for (kind, q), c in zip(refined, cls, strict=True)
             if kind in c.types]
-
-
-def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:
-    """The two position axes (0, 1, 2 for x, y, z) left free by pose holds, when the outputs
-    not held are exactly two positions; else ``None``."""
-    if mech.ee_frame_id is None:
-        return None
-    held = {h.name for h in hold if h.kind == "pose"}
-    free = [o for o in mech.outputs if OUTPUT_POSE[o] not in held]
-    if len(free) != 2 or any(o not in ("x", "y", "z") for o in free):
-        return None
-    return ["xyz".index(o) for o in free]
-
-
-def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
-                nominal: np.ndarray, points: list[SingularPoint],
-                branches: list[SingularBranch], P: np.ndarray, h: float,
-                holds: Equations | None, limits: Limits | None = None) -> float | None:
-    """The radius [m] of the largest disk in the slice's two free end-effector positions,
-    centred at the nominal pose's, that holds no actuator-singular configuration of the
-    slice: the distance to the nearest point of the actuator locus.
-
-    The nearest branch sample is refined onto the locus: from it, Newton along the branch's
-    extended system finds the foot of the perpendicular from the centre
-    (:func:`_refined_distance`).
-
-    Returns:
-        The radius, or ``None`` when the free outputs are not two positions or the slice
-        has no actuator singularity.
-    """
-    axes = free_positions(mech, hold)
-    if axes is None:
-        return None
-    c = ee_poses(mech, nominal)[0, axes]
-    # the centre of the slice itself may be singular (a slice that is singular throughout,
-    # as the Gough-Stewart turned 90° about the vertical): then there is no free disk
-    centre = [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
-    res = assemble(mech, nominal, extra=HoldEquations(mech, centre))
-    if res.is_closed() and (limits is None or limits(res.q)) and "actuator" in classify_batch(
-            mech, res.q[None], generic, degeneracy=False)[0].types:
-        return 0.0
-    best = math.inf
-    for p in points:
-        if "actuator" in p.classification.types:
-            q = mech.q_from_values(p.classification.q)
-            best = min(best, float(np.linalg.norm(ee_poses(mech, q)[0, axes] - c)))
-    near = []
-    for b in branches:
-        if "actuator" not in b.types or not len(b.q):
-            continue
-        X = ee_poses(mech, b.q)[:, axes]
-        d = np.linalg.norm(X - c, axis=1)
-        gap = float(np.linalg.norm(np.diff(X, axis=0), axis=1).max()) if len(X) > 1 else 0.0
-        near.append((float(d.min()), gap, b, int(np.argmin(d))))
-    # nearest first; a branch none of whose points between samples (at most a sample gap
-    # from one) can come closer than the best refined distance is not refined
-    for d_min, gap, b, i in sorted(near, key=lambda x: x[0]):
-        best = min(best, d_min)
-        if d_min - gap < best:
-            best = min(best, _refined_distance(mech, generic, b, i, c, axes, P, h, holds))
-    return None if not math.isfinite(best) else best
-
-
-def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch, i: int,
-                      c: np.ndarray, axes: list[int], P: np.ndarray, h: float,
-                      holds: Equations | None, max_iter: int = 30) -> float:
-    """The distance [m] from ``c`` to the locus of ``b`` near its sample ``i``, at the foot
-    of the perpendicular: the point where f(s) = |x(s) − c|² (x the free end-effector
-    positions, s the arclength of the extended system's solution curve) is stationary.
-
-    Newton on f'(s) = 2 (x − c)·x'(s) along the curve, its derivative by secant (the first
-    step from 2 |x'|², the curvature term left out); each step is a predictor along the
-    tangent and a corrector perpendicular to it. Steps that would leave the sample's
-    neighbourhood (3 h) stop it, and the nearest point met is returned.
-    """
-    system = ExtendedSystem(mech, b.traced, generic, P, holds)
-    z, _, ok = newton(system, system.start(b.q[i]), tol=1e-13, max_iter=40)
-    if not ok:
-        return math.inf
-    best, t_prev = math.inf, None
-    s = 0.0
-    s_old = g_old = None
-    for _ in range(max_iter):
-        ee = kinematics_batch(mech, system.config(z)[None]).end_effector
-        assert ee is not None and ee.J is not None
-        t = tangent(system, z, t_prev)
-        e = ee.p[0, axes] - c
-        xt = ee.J[0, axes] @ (system.q_part(t) / mech.v_scale)  # dx/ds [m]
-        f, g = float(e @ e), float(2 * e @ xt)
-        best = min(best, f)
-        slope = 2 * float(xt @ xt) if s_old is None or s == s_old \
-            else (g - g_old) / (s - s_old)  # type: ignore[operator]
-        if slope <= 0:
-            break  # not near a minimum along the curve
-        ds = -g / slope
-        if abs(ds) < 1e-12 or abs(s + ds) > 3 * h:
-            break
-        zp = system.retract(z, ds * t)
-        zn, _, ok = newton(system, zp, extra=(t, zp), tol=1e-13, max_iter=20)
-        if not ok:
-            break
-        s_old, g_old, s, z, t_prev = s, g, s + ds, zn, t
-    return math.sqrt(best)

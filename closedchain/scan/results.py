@@ -173,6 +173,11 @@ class ScanResult:
         free_radius: With holds leaving two free end-effector positions: the radius [m] of
             the largest disk in them, centred at the nominal pose's values, holding no
             actuator-singular configuration of the slice (``None`` if there is none).
+        mode_free_radius: With two free positions: the radius [m] of the largest disk
+            about the same centre that the robot's own mode (the slice's configuration
+            there assembled from the nominal one) covers with no singularity: no actuator
+            singularity, no rim of its workspace, no joint limit
+            (:mod:`closedchain.scan.zones`); ``None`` where undefined.
         aspects: The number of aspects: connected components of the C-space (or slice)
             minus the actuator singular set, on the cover (:mod:`closedchain.aspects`);
             ``None`` where undefined (:attr:`aspects_note` says why).
@@ -192,6 +197,7 @@ class ScanResult:
     hold: tuple[Hold, ...] = ()
     slice_mobility: int | None = None
     free_radius: float | None = None
+    mode_free_radius: float | None = None
     aspects: int | None = None
     aspects_note: str | None = None
 
@@ -215,7 +221,8 @@ class ScanResult:
         g = self.generic
         held = {"hold": {h.name: h.value for h in self.hold},
                 "slice_mobility": self.slice_mobility,
-                "free_radius": self.free_radius} if self.hold else {}
+                "free_radius": self.free_radius,
+                "mode_free_radius": self.mode_free_radius} if self.hold else {}
         return {
             "mechanism": self.mechanism, "mobility": self.mobility, **held,
             "joints": mech.joint_names, "actuated": list(mech.actuated),
@@ -263,4 +270,5 @@ class ScanResult:
         return cls(d["mechanism"], int(d["mobility"]), generic, cover, points, branches,
                    nominal, dict(d["nearest_to_nominal"]), dict(d["options"]), hold=hold,
                    slice_mobility=d.get("slice_mobility"), free_radius=d.get("free_radius"),
-                   aspects=d.get("aspects"), aspects_note=d.get("aspects_note"))
+                   mode_free_radius=d.get("mode_free_radius"), aspects=d.get("aspects"),
+                   aspects_note=d.get("aspects_note"))

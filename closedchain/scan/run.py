@@ -29,7 +29,6 @@ from .cover import (
 from .detect import (
     MINIMUM_THRESHOLD,
     candidates,
-    free_radius,
     make_branch,
     min_distance,
     refine_all,
@@ -38,6 +37,7 @@ from .detect import (
     singular_sets,
 )
 from .results import Cover, ScanResult, SingularBranch, SingularPoint
+from .zones import cover_spacing, free_positions, free_radius, mode_free_radius
 
 #: Rounds of branch switching at new bifurcation points (mobility 1) before giving up.
 MAX_ROUNDS = 8
@@ -156,6 +156,11 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                         nearest_distances(mech, nominal, points, branches), options, P,
                         hold=tuple(hold), slice_mobility=ms, free_radius=radius)
+    axes = free_positions(mech, hold) if hold else None
+    if axes is not None:
+        step = cover_spacing(mech, Q, np.array(cov.curve), axes)
+        result = replace(result, mode_free_radius=mode_free_radius(
+            mech, generic, hold, nominal, P, step, h, tol, lim, points, branches))
     graph = aspect_graph(mech, result, tol, H=H, T=frames)
     return replace(result, aspects=graph.count, aspects_note=graph.reason)
 

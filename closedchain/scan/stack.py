@@ -87,6 +87,14 @@ class SliceStack:
              and s.free_radius is not None]
         return min(r) if r else None
 
+    @property
+    def mode_free_radius(self) -> float | None:
+        """The smallest free radius in the nominal's mode over the slices that have one
+        [m]."""
+        r = [s.mode_free_radius for s in self.slices if isinstance(s, ScanResult)
+             and s.mode_free_radius is not None]
+        return min(r) if r else None
+
     def to_json(self, mech: Mechanism) -> dict[str, Any]:
         """The stack's ``scan.json``: the mechanism, the axis and the per-slice records."""
         recs: list[dict[str, Any]] = []
@@ -98,7 +106,8 @@ class SliceStack:
         return {"mechanism": mech.name, "joints": mech.joint_names,
                 "slices_along": {"name": self.axis.name, "lo": self.axis.lo,
                                  "hi": self.axis.hi, "n": self.axis.n},
-                "free_radius": self.free_radius, "slices": recs}
+                "free_radius": self.free_radius, "mode_free_radius": self.mode_free_radius,
+                "slices": recs}
 
 
 _MECH: dict[str, Mechanism] = {}

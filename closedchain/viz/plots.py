@@ -341,6 +341,11 @@ def plot_workspace(mech: Mechanism, result: ScanResult, path: Path, *,
                                 color=hex_color("free_region"), zorder=1,
                                 label=f"singularity-free disk, r = "
                                       f"{result.free_radius:.3g} m"))
+        if result.mode_free_radius is not None:
+            ax.add_patch(Circle((c[0], c[1]), result.mode_free_radius, fill=False, lw=1.4,
+                                ls="--", color=hex_color("free_region"), zorder=6,
+                                label=f"free in the nominal's mode, r = "
+                                      f"{result.mode_free_radius:.3g} m"))
     _label_outputs(ax, mech, labels, periodic)
     ee = mech.spec.end_effector
     assert ee is not None  # _output_axes returned axes
@@ -453,10 +458,11 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.set_zlabel(f"{name} [{unit}]")
-    fr = stack.free_radius
+    fr, fm = stack.free_radius, stack.mode_free_radius
+    radii = ", ".join([*([f"smallest free radius {fr:.3g} m"] if fr is not None else []),
+                       *([f"in the nominal's mode {fm:.3g} m"] if fm is not None else [])])
     files = [_finish(fig, ax, f"{mech.name}: singular sets of {len(done)} slices along {name}"
-                     + (f"\n(smallest free radius {fr:.3g} m)" if fr is not None else ""),
-                     out / "stack.png")]
+                     + (f"\n({radii})" if radii else ""), out / "stack.png")]
     shown = done[:: max(1, math.ceil(len(done) / 12))][:12]
     if shown:
         n = len(shown)
@@ -473,6 +479,9 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
             if s.free_radius is not None:
                 a.add_patch(Circle((c[0], c[1]), s.free_radius, alpha=0.15,
                                    color=hex_color("free_region")))
+            if s.mode_free_radius is not None:
+                a.add_patch(Circle((c[0], c[1]), s.mode_free_radius, fill=False, lw=1.0,
+                                   ls="--", color=hex_color("free_region")))
             a.set_title(f"{name} = {v:.3g}", fontsize=9)
             a.set_aspect("equal", adjustable="datalim")
             a.tick_params(labelsize=7)

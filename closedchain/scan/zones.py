@@ -1,0 +1,502 @@
+"""Singularity-free zones of a held slice: the largest disks, in the slice's two free
+end-effector positions, about the nominal pose's values c.
+
+Two radii [m]:
+
+* ``free_radius`` (issue #10): the disk holds no actuator-singular configuration of the
+  slice at all, in any assembly or working mode -- the distance from c to the nearest
+  point of the actuator locus (:func:`free_radius`). Where the locus depends on the pose
+  only (a 3-RPR's or a Gough-Stewart platform's leg lines), that is the classical
+  singularity-free zone (Li, Gosselin & Richard 2006), the same for every mode. Where it
+  depends on the mode too (a Delta: its elbows, and the tilted platforms of its ideal
+  joints' other assembly modes), some mode's locus passes near every centre, and the
+  radius says little about the robot in use.
+* ``mode_free_radius``: the disk lies in the workspace of the robot's own mode and holds
+  none of its singularities. The robot starts at the *home* (:func:`home`: the slice's
+  configuration at c assembled from the nominal configuration, so in the nominal's
+  working and assembly mode) and follows its end effector to every point of the disk
+  without meeting an actuator singularity, the rim of that mode's workspace (an
+  end-effector singularity, where its sheet folds back) or a joint limit
+  (:func:`mode_free_radius`). This is the number to rank Delta designs by. It can be
+  larger than ``free_radius`` (other modes' loci come nearer) or smaller (the rim
+  does): for a 3-RPR or a Gough-Stewart platform at constant orientation, whose locus
+  depends on the pose only, it is the smaller of ``free_radius`` and the distance to
+  the rim.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .. import lockstep
+from ..aspects import actuator_values_of
+from ..assembly import assemble
+from ..classify import GenericRanks, classify_batch
+from ..constraints import kinematics_batch
+from ..continuation import Equations, LoopSystem, newton, tangent
+from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
+from ..linalg import lsq_operator
+from ..mechanism import Mechanism
+from ..singular import ExtendedSystem
+from .cover import JointLimits, Limits
+from .results import SingularBranch, SingularPoint
+
+
+def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:
+    """The two position axes (0, 1, 2 for x, y, z) left free by pose holds, when the outputs
+    not held are exactly two positions; else ``None``."""
+    if mech.ee_frame_id is None:
+        return None
+    held = {h.name for h in hold if h.kind == "pose"}
+    free = [o for o in mech.outputs if OUTPUT_POSE[o] not in held]
+    if len(free) != 2 or any(o not in ("x", "y", "z") for o in free):
+        return None
+    return ["xyz".index(o) for o in free]
+
+
+def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
+                nominal: np.ndarray, points: list[SingularPoint],
+                branches: list[SingularBranch], P: np.ndarray, h: float,
+                holds: Equations | None, limits: Limits | None = None) -> float | None:
+    """The radius [m] of the largest disk in the slice's two free end-effector positions,
+    centred at the nominal pose's, that holds no actuator-singular configuration of the
+    slice: the distance to the nearest point of the actuator locus.
+
+    The nearest branch sample is refined onto the locus: from it, Newton along the branch's
+    extended system finds the foot of the perpendicular from the centre
+    (:func:`_refined_distance`).
+
+    Returns:
+        The radius, or ``None`` when the free outputs are not two positions or the slice
+        has no actuator singularity.
+    """
+    axes = free_positions(mech, hold)
+    if axes is None:
+        return None
+    c = centre(mech, nominal, axes)
+    # the centre of the slice itself may be singular (a slice that is singular throughout,
+    # as the Gough-Stewart turned 90° about the vertical): then there is no free disk
+    q = home(mech, hold, nominal, axes, limits)
+    if q is not None and "actuator" in classify_batch(mech, q[None], generic,
+                                                       degeneracy=False)[0].types:
+        return 0.0
+    best = math.inf
+    for p in points:
+        if "actuator" in p.classification.types:
+            q = mech.q_from_values(p.classification.q)
+            best = min(best, float(np.linalg.norm(ee_poses(mech, q)[0, axes] - c)))
+    near = []
+    for b in branches:
+        if "actuator" not in b.types or not len(b.q):
+            continue
+        X = ee_poses(mech, b.q)[:, axes]
+        d = np.linalg.norm(X - c, axis=1)
+        gap = float(np.linalg.norm(np.diff(X, axis=0), axis=1).max()) if len(X) > 1 else 0.0
+        near.append((float(d.min()), gap, b, int(np.argmin(d))))
+    # nearest first; a branch none of whose points between samples (at most a sample gap
+    # from one) can come closer than the best refined distance is not refined
+    for d_min, gap, b, i in sorted(near, key=lambda x: x[0]):
+        best = min(best, d_min)
+        if d_min - gap < best:
+            best = min(best, _refined_distance(mech, generic, b, i, c, axes, P, h, holds))
+    return None if not math.isfinite(best) else best
+
+
+def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch, i: int,
+                      c: np.ndarray, axes: list[int], P: np.ndarray, h: float,
+                      holds: Equations | None) -> float:
+    """:func:`_foot_distance` from sample ``i`` of branch ``b``, on its traced curve."""
+    return _foot_distance(mech, generic, b.traced, b.q[i], c, axes, P, h, holds)
+
+
+def _foot_distance(mech: Mechanism, generic: GenericRanks, kind: str, q0: np.ndarray,
+                   c: np.ndarray, axes: list[int], P: np.ndarray, h: float,
+                   holds: Equations | None, max_iter: int = 30) -> float:
+    """The distance [m] from ``c`` to the singular curve of type ``kind`` through (or near)
+    ``q0``, at the foot of the perpendicular: the point where f(s) = |x(s) − c|² (x the free
+    end-effector positions, s the arclength of the extended system's solution curve) is
+    stationary; ``inf`` if the extended system does not converge from ``q0``.
+
+    Newton on f'(s) = 2 (x − c)·x'(s) along the curve, its derivative by secant (the first
+    step from 2 |x'|², the curvature term left out); each step is a predictor along the
+    tangent and a corrector perpendicular to it. Steps that would leave the start's
+    neighbourhood (3 h, nondimensional) stop it, and the nearest point met is returned.
+    """
+    system = ExtendedSystem(mech, kind, generic, P, holds)
+    z, _, ok = newton(system, system.start(q0), tol=1e-13, max_iter=40)
+    if not ok:
+        return math.inf
+    best, t_prev = math.inf, None
+    s = 0.0
+    s_old = g_old = None
+    for _ in range(max_iter):
+        ee = kinematics_batch(mech, system.config(z)[None]).end_effector
+        assert ee is not None and ee.J is not None
+        t = tangent(system, z, t_prev)
+        e = ee.p[0, axes] - c
+        xt = ee.J[0, axes] @ (system.q_part(t) / mech.v_scale)  # dx/ds [m]
+        f, g = float(e @ e), float(2 * e @ xt)
+        best = min(best, f)
+        slope = 2 * float(xt @ xt) if s_old is None or s == s_old \
+            else (g - g_old) / (s - s_old)  # type: ignore[operator]
+        if slope <= 0:
+            break  # not near a minimum along the curve
+        ds = -g / slope
+        if abs(ds) < 1e-12 or abs(s + ds) > 3 * h:
+            break
+        zp = system.retract(z, ds * t)
+        zn, _, ok = newton(system, zp, extra=(t, zp), tol=1e-13, max_iter=20)
+        if not ok:
+            break
+        s_old, g_old, s, z, t_prev = s, g, s + ds, zn, t
+    return math.sqrt(best)
+
+
+def centre(mech: Mechanism, nominal: np.ndarray, axes: list[int]) -> np.ndarray:
+    """The disks' centre: the nominal pose's free positions [m], shape ``(2,)``."""
+    return ee_poses(mech, nominal)[0, axes]
+
+
+def home(mech: Mechanism, hold: Sequence[Hold], nominal: np.ndarray, axes: list[int],
+         limits: Limits | None = None) -> np.ndarray | None:
+    """The slice's configuration at the centre, assembled (Levenberg-Marquardt) from the
+    nominal configuration with the holds and the centre's two positions held: the nominal's
+    mode, where the slice is near the nominal. ``None`` where it does not assemble (or lies
+    outside ``limits``)."""
+    c = centre(mech, nominal, axes)
+    at = [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
+    res = assemble(mech, nominal, extra=HoldEquations(mech, at))
+    if not res.is_closed() or (limits is not None and not limits(res.q)):
+        return None
+    return res.q
+
+
+#: Rays from the home, evenly spaced in angle, for :func:`mode_free_radius`.
+RAYS = 36
+#: Rounds locating a ray's first event, and the points tried inside its interval a round
+#: (the interval shrinks 5-fold a round: 5^-8 of a step, ≈ 3e-6 of it, in all).
+SECTIONS = 8
+SECTION_POINTS = 4
+#: A ray step that moves the joints farther than this many times the ray's previous step
+#: did has jumped to another branch.
+JUMP = 4.0
+#: Rounds of rays closer together about a limit that ends the disk, and rays a round.
+ANGLE_ROUNDS = 3
+REFINE_RAYS = 9
+#: Events of the fan refined onto their loci at most (the nearest first).
+REFINE_EVENTS = 4
+#: Gauss-Newton iterations of a ray step, and the residual (nondimensional) it must reach.
+NEWTON_ITER = 12
+NEWTON_TOL = 1e-12
+#: Steps a ray may take (the workspace is bounded: a ray ends at its rim long before).
+MAX_STEPS = 4000
+
+
+def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
+                     nominal: np.ndarray, P: np.ndarray, step: float, h: float, tol: float,
+                     limits: JointLimits | None = None,
+                     points: Sequence[SingularPoint] = (),
+                     branches: Sequence[SingularBranch] = (), rays: int = RAYS
+                     ) -> float | None:
+    """The radius [m] of the largest disk about the centre over which the home's mode
+    reaches every position with no singularity: the module's ``mode_free_radius``.
+
+    From the home (:func:`home`), each of ``rays`` rays x(s) = c + s (cos θ, sin θ) in the
+    free positions is followed by continuation (Newton on the loops, the holds and x(s),
+    steps of ``step``) to its first event: the actuator determinant det[PᵀH; S_a] changes
+    sign or its σ_min falls below ``tol`` (an actuator or C-space singularity), the
+    continuation fails or jumps (the rim: an end-effector singularity, where the mode's
+    sheet folds back), or a joint leaves its limits. Each event is located by sectioning
+    its step (to 5^-SECTIONS of a step). Then the scan's own actuator and end-effector singular
+    points and branches nearer than the fan's nearest event are checked: a ray to each
+    one's point nearest to c that arrives at it (the same configuration) finds it on the
+    robot's sheet. The disk is free up to the nearest event: where that is a singularity,
+    the nearest point of that singular curve is refined onto the locus (Newton along its
+    extended system to the foot of the perpendicular from c, as :func:`free_radius`
+    refines); where it is a limit, by rays closer together about the nearest.
+
+    What this guarantees: the disk up to the value returned is free along every ray; a
+    singular set poking in between two rays, narrower than their spacing there, is missed
+    unless the scan traced it (as a cover misses what falls between its slices).
+    A crossing of the locus is located where the determinant changes sign, as the
+    foot refinement and :func:`free_radius` locate it; a step whose actuator σ_min is
+    below ``tol`` without a sign change (the locus touched, not crossed) ends the ray
+    there.
+
+    Args:
+        mech: The mechanism.
+        generic: Its generic ranks.
+        hold: The slice's holds (leaving two free positions).
+        nominal: The nominal configuration, shape ``(nq,)``.
+        P: Generic row-space basis of H (the scan's :attr:`ScanResult.row_space`).
+        step: Ray step [m] (a scan uses its cover's spacing in the free positions).
+        h: The refinement's reach along a singular curve (nondimensional: the cover's step).
+        tol: Relative singular-value tolerance.
+        limits: Joint limits to respect, if any.
+        points: The slice's singular points (a scan's).
+        branches: The slice's singular branches (a scan's).
+        rays: Number of rays.
+
+    Returns:
+        The radius; ``0.0`` when the home is actuator-singular; ``None`` when the free
+        outputs are not two positions, the home does not assemble, or no ray meets an
+        event.
+    """
+    axes = free_positions(mech, hold)
+    if axes is None:
+        return None
+    q0 = home(mech, hold, nominal, axes, limits)
+    if q0 is None:
+        return None
+    c = centre(mech, nominal, axes)
+    eqs = HoldEquations(mech, [*hold, *(Hold("xyz"[a], float(v), "pose")
+                                        for a, v in zip(axes, c, strict=True))])
+    det0, sig0 = actuator_values_of(mech, generic, P, kinematics_batch(mech, q0[None],
+                                                                         scaled=True).H)
+    if sig0[0] < tol:
+        return 0.0
+    theta = 2 * math.pi * np.arange(rays) / rays
+    ray = _Rays(mech, generic, P, eqs, c, tol, limits, float(np.sign(det0[0])))
+    s, kind, Q = ray.march(q0, theta, step)
+    found = [(float(v), str(w), q) for v, w, q in zip(s, kind, Q, strict=True)
+             if math.isfinite(v)]
+    k = int(np.argmin(s))
+    if kind[k] == "limit":
+        # a limit has no extended system to refine on: rays closer together about the
+        # nearest, ANGLE_ROUNDS times, each round REFINE_RAYS of them a quarter as far apart
+        width = 2 * math.pi / rays
+        th = float(theta[k])
+        for _ in range(ANGLE_ROUNDS):
+            t = th + width * np.linspace(-1.0, 1.0, REFINE_RAYS)
+            s3, kind3, Q3 = ray.march(q0, t, step)
+            j = int(np.argmin(s3))
+            if math.isfinite(s3[j]):
+                found.append((float(s3[j]), str(kind3[j]), Q3[j]))
+                th = float(t[j])
+            width /= 4
+    holds = HoldEquations(mech, hold) if hold else None
+
+    def refined(f: tuple[float, str, np.ndarray]) -> float:
+        """An event's distance, a singular one's refined onto its locus."""
+        v, what, q = f
+        if what in ("limit", "point"):
+            return v
+        return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
+
+    # the nearest event refined, and any other whose locus may come nearer between two
+    # rays (a straight piece of locus between two rays at distances s and more comes no
+    # nearer than s cos Δθ)
+    best = math.inf
+    for n, f in enumerate(sorted(found, key=lambda f: f[0])):
+        if n >= REFINE_EVENTS or f[0] * math.cos(2 * math.pi / rays) >= best:
+            break
+        best = min(best, refined(f))
+    # the scan's own singular sets nearer than that (an isolated point, a small loop
+    # between two rays): on the home's sheet where a ray to it arrives at it
+    near = _nearest_samples(mech, c, axes, points, branches, best)
+    if near:
+        X = np.array([x for _, _, x, _ in near])
+        d = np.linalg.norm(X - c, axis=1)
+        s2, kind2, Q2 = ray.march(q0, np.arctan2(X[:, 1] - c[1], X[:, 0] - c[0]), step,
+                                  stop=d)
+        arrived = np.linalg.norm(ee_poses(mech, Q2)[:, axes] - X, axis=1) <= 1e-9 * \
+            mech.length_scale
+        more = []
+        for (qb, wb, _, _), v, w, qe, db, at in zip(near, s2, kind2, Q2, d, arrived,
+                                                     strict=True):
+            if math.isfinite(v):
+                more.append((float(v), str(w), qe))
+            elif at and mech.distance(qe, qb) <= 2 * h:
+                more.append((float(db), wb, qb))
+        if more:
+            best = min(best, refined(min(more, key=lambda f: f[0])))
+    return best if math.isfinite(best) else None
+
+
+def _nearest_samples(mech: Mechanism, c: np.ndarray, axes: list[int],
+                     points: Sequence[SingularPoint], branches: Sequence[SingularBranch],
+                     within: float) -> list[tuple[np.ndarray, str, np.ndarray, float]]:
+    """The scan's actuator and end-effector singular points, and each such branch's sample
+    nearest to ``c`` (C-space singular branches too: they are actuator-singular), nearer
+    than ``within`` [m]: (configuration, the type an extended system refines it with --
+    ``"point"`` for a point --, its free positions, distance)."""
+    out = []
+    for p in points:
+        t = p.classification.types
+        if "actuator" in t or "end_effector" in t:
+            q = mech.q_from_values(p.classification.q)
+            out.append((q, "point", ee_poses(mech, q)[0, axes]))
+    for b in branches:
+        if len(b.q) and b.traced in ("actuator", "end_effector", "configuration_space"):
+            X = ee_poses(mech, b.q)[:, axes]
+            i = int(np.argmin(np.linalg.norm(X - c, axis=1)))
+            out.append((b.q[i], b.traced, X[i]))
+    return [(q, w, x, float(np.linalg.norm(x - c))) for q, w, x in out
+            if np.linalg.norm(x - c) < within]
+
+
+class _Rays:
+    """The rays of :func:`mode_free_radius`, advanced together: one Gauss-Newton batch
+    whose rows hold their own values (the slice's holds, then the row's point of its
+    ray)."""
+
+    def __init__(self, mech: Mechanism, generic: GenericRanks, P: np.ndarray,
+                 eqs: HoldEquations, c: np.ndarray, tol: float, limits: JointLimits | None,
+                 sign: float) -> None:
+        self.mech, self.generic, self.P, self.c = mech, generic, P, c
+        self.eqs, self.tol, self.limits, self.sign = eqs, tol, limits, sign
+        self.system = LoopSystem(mech, extra=eqs)
+        self.fixed = np.asarray(eqs.targets, dtype=float)[:-2]
+
+    def solve(self, Q: np.ndarray, X: np.ndarray, reach: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """From the rows of ``Q``, the configurations at free positions ``X`` ``(K, 2)``
+        [m] (Gauss-Newton on the loops, the holds and the two positions, every row at once):
+        each converged, within ``reach`` (nondimensional joint distance) of its start,
+        inside the limits and regular with the home's determinant sign.
+
+        Returns:
+            (configurations ``(K, nq)``; per row ``""`` where it holds, else what ended it:
+            ``"actuator"`` (the determinant's sign changed), ``"end_effector"`` or
+            ``"limit"``; and per row whether it holds but its actuator σ_min is below the
+            tolerance: a singularity touched without a sign change)
+        """
+        K = len(Q)
+        targets = np.column_stack([np.broadcast_to(self.fixed, (K, len(self.fixed))), X])
+        if lockstep.current() is not None:
+            # the slices of a stack: every slice's rays as one batch (their rows hold their
+            # own values; the merge key makes the systems one but for them)
+            key = ("zones.gauss_newton", id(self.mech), self.mech.revision,
+                   self.eqs.signature)
+            R, H, ok = lockstep.submit(_merged_gauss_newton, key, (self, Q, targets))
+        else:
+            R, H, ok = self.gauss_newton(Q, targets)
+        why = np.where(ok & (self.mech.row_distances(Q, R) <= reach), "", "end_effector")
+        if self.limits is not None:
+            why = np.where((why == "") & ~self.limits.batch(R), "limit", why)
+        det, sig = actuator_values_of(self.mech, self.generic, self.P, H)
+        why = np.where((why == "") & (np.sign(det) != self.sign), "actuator", why)
+        return R, why, (why == "") & (sig < self.tol)
+
+    def gauss_newton(self, Q: np.ndarray, targets: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gauss-Newton from the rows of ``Q`` on the loops and the holds at their rows'
+        ``targets`` ``(K, size)``.
+
+        Returns:
+            (configurations ``(K, nq)``, nondimensional H there ``(K, nr, nv)``, converged
+            ``(K,)``)
+        """
+        K, nr = len(Q), self.mech.nr
+        R = np.array(Q, dtype=float)
+        H = np.zeros((K, nr, self.mech.nv))
+        ok = np.zeros(K, dtype=bool)
+        act = np.arange(K)
+        for _ in range(NEWTON_ITER + 1):
+            sysm = self.system.with_held(self.eqs.with_values(targets[act]))
+            F, J = sysm.evaluate_batch(R[act])
+            H[act] = J[:, :nr]
+            done = np.linalg.norm(F, axis=1) <= NEWTON_TOL
+            ok[act[done]] = True
+            act, F, J = act[~done], F[~done], J[~done]
+            if not len(act):
+                break
+            dz = -np.einsum("kij,kj->ki", lsq_operator(J), F)
+            R[act] = sysm.retract_batch(R[act], dz)
+        return R, H, ok
+
+    @staticmethod
+    def _reach(moved: np.ndarray) -> np.ndarray:
+        """How far a step may move the joints: :data:`JUMP` times the last step's motion."""
+        return np.where(np.isfinite(moved), JUMP * moved, math.inf)
+
+    def march(self, q0: np.ndarray, theta: np.ndarray, step: float,
+              stop: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each ray to its first event (or to its distance ``stop`` [m], with no event).
+
+        Returns:
+            (the event's distance from the centre [m] per ray, ``inf`` if none within
+            :data:`MAX_STEPS`; what it is, as :meth:`solve`; the last configuration before
+            it ``(rays, nq)``)
+        """
+        K = len(theta)
+        U = np.column_stack([np.cos(theta), np.sin(theta)])
+        Q = np.repeat(q0[None], K, axis=0)
+        s = np.zeros(K)
+        moved = np.full(K, math.inf)  # the joint distance of each ray's last step
+        event = np.full(K, math.inf)
+        kind = np.full(K, "", dtype=object)
+        alive = np.ones(K, dtype=bool)
+        hi = np.full(K, math.inf)  # where each ended ray first failed
+        end = np.full(K, math.inf) if stop is None else np.asarray(stop, dtype=float)
+        for _ in range(MAX_STEPS):
+            # a ray already past the nearest failure found cannot bring the disk's edge nearer
+            alive &= (s < hi.min()) & (s < end)
+            idx = np.flatnonzero(alive)
+            if not len(idx):
+                break
+            s1 = np.minimum(s[idx] + step, end[idx])
+            R, why, low = self.solve(Q[idx], self.c + s1[:, None] * U[idx],
+                                     self._reach(moved[idx]))
+            why = np.where(low, "actuator", why)
+            good = why == ""
+            moved[idx[good]] = self.mech.row_distances(Q[idx[good]], R[good])
+            Q[idx[good]], s[idx[good]] = R[good], s1[good]
+            hi[idx[~good]], kind[idx[~good]] = s1[~good], why[~good]
+            alive[idx[~good]] = False
+        # every ended ray's event at once: SECTIONS rounds, each trying SECTION_POINTS
+        # points inside each ray's interval from its last good configuration (one batch:
+        # the interval shrinks (SECTION_POINTS + 1)-fold a round)
+        bad = np.flatnonzero(np.isfinite(hi))
+        lo, top = s[bad].copy(), hi[bad]
+        m = SECTION_POINTS
+        frac = np.arange(1, m + 1) / (m + 1)
+        for _ in range(SECTIONS if len(bad) else 0):
+            S = lo[:, None] + (top - lo)[:, None] * frac  # (rays, m)
+            rows = np.repeat(bad, m)
+            # (located by the sign: a σ below the tolerance alone, a touch, stays where
+            # the step found it)
+            Rm, wm, _ = self.solve(Q[rows], self.c + S.reshape(-1)[:, None] * U[rows],
+                                   self._reach(moved[rows]))
+            good = (wm == "").reshape(-1, m)
+            # the points before the first failure hold: the last of them is the new lo
+            first_bad = np.where(good.all(axis=1), m, np.argmin(good, axis=1))
+            r = np.arange(len(bad))
+            ok = first_bad > 0
+            last = np.maximum(first_bad - 1, 0)
+            Rm = Rm.reshape(len(bad), m, -1)
+            Q[bad[ok]] = Rm[r[ok], last[ok]]
+            fail = first_bad < m
+            kind[bad[fail]] = wm.reshape(-1, m)[r[fail], first_bad[fail]]
+            lo = np.where(ok, S[r, last], lo)
+            top = np.where(fail, S[r, np.minimum(first_bad, m - 1)], top)
+        event[bad] = 0.5 * (lo + top)
+        return event, kind, Q
+
+
+def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
+                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:meth:`_Rays.gauss_newton` of several slices' calls (one merge key) as one batch;
+    each call's rows back."""
+    Q = np.concatenate([c[1] for c in calls])
+    T = np.concatenate([c[2] for c in calls])
+    R, H, ok = calls[0][0].gauss_newton(Q, T)
+    b = np.cumsum([0, *(len(c[1]) for c in calls)])
+    return [(R[i:j], H[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
+
+
+def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, axes: list[int]) -> float:
+    """The median distance [m] in the free positions between consecutive samples of the
+    cover's curves (:func:`mode_free_radius`'s ray step); the slice's extent / 100 where
+    the curves have no steps."""
+    X = ee_poses(mech, Q)[:, axes] if len(Q) else np.zeros((0, 2))
+    same = curve[1:] == curve[:-1]
+    d = np.linalg.norm(np.diff(X, axis=0), axis=1)[same]
+    d = d[d > 0]
+    if len(d):
+        return float(np.median(d))
+    return float(np.ptp(X, axis=0).max()) / 100 if len(X) > 1 else 1e-2

@@ -1,0 +1,177 @@
+"""The singularity-free disk in the robot's own mode (closedchain.scan.zones) against the
+geometry of the Delta and of the 3-RRR.
+
+The Delta's level platform, in the nominal's working mode (every elbow root 0 of
+tests/geometry.py's ``delta_forearms``), is singular where det[s_i] or det[t_i × s_i]
+vanishes, cannot go past where an arm is stretched or folded, and stops at its joints'
+limits. The disk's radius is the first of those met along rays from the centre, minimised
+over the rays' angle (``geometry.free_disk``) -- numpy and scipy on the numbers of
+scripts/make_models.py, not the code under test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import MODELS
+from geometry import (
+    RRR,
+    circle_intersections,
+    delta_forearms,
+    delta_mode_barriers,
+    delta_platform,
+    delta_q,
+    delta_rods,
+    free_disk,
+    three_rrr_points,
+)
+
+import closedchain as cc
+from closedchain.assembly import assemble, assemble_nominal
+from closedchain.constraints import kinematics_batch
+from closedchain.holds import HoldEquations, parse_holds
+from closedchain.linalg import row_space
+from closedchain.scan import zones
+from closedchain.scan.cover import JointLimits
+from closedchain.scan.results import SingularBranch
+
+SPEC = MODELS / "delta" / "delta.toml"
+
+
+@pytest.fixture(scope="module")
+def delta():
+    mech = cc.load(SPEC)
+    generic = cc.generic_ranks(mech)
+    q0 = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    return mech, generic, q0, P
+
+
+def centre(delta) -> np.ndarray:
+    """The nominal platform's (x, y) as the spec's joint values put it (from its rods)."""
+    mech, _, q0, _ = delta
+    return delta_platform(delta_rods(mech.coordinates(q0[None]), mech.joint_names)[1])[0][0, :2]
+
+
+def radius(delta, z: float, **kw) -> float | None:
+    mech, generic, q0, P = delta
+    return zones.mode_free_radius(mech, generic, parse_holds([f"z={z}"], mech), q0, P, 0.01,
+                                  2 * math.pi / 48, cc.DEFAULT_TOL, JointLimits(mech), **kw)
+
+
+@pytest.mark.parametrize("z, what", [(-0.35, "limit"), (-0.4, "det[s_i]")])
+def test_delta_disk_in_the_nominal_mode_is_the_geometric_one(delta, z, what):
+    """At the nominal height the disk ends at the joints' limits (0.3897 m); 5 cm lower,
+    where three forearms become parallel to a plane (0.3617 m), just inside the rim."""
+    barriers = delta_mode_barriers(z)
+    c = centre(delta)
+    expected = free_disk(barriers, c, 0.6)
+    r = radius(delta, z)
+    assert r is not None and r == pytest.approx(expected, abs=1e-6)
+    # which barrier it is: the one that vanishes at the disk's edge
+    edge = min((abs(b), k) for k, b in enumerate(
+        min((barriers(*(c + expected * np.array([math.cos(t), math.sin(t)]))) for t in
+             np.linspace(0, 2 * math.pi, 721)), key=lambda v: np.abs(v).min())))
+    assert ["det[s_i]", "det[t_i x s_i]", "rim", "limit"][edge[1]] == what
+
+
+def test_home_is_the_nominal_working_mode(delta):
+    """The home of a slice 5 cm above the nominal is assembled in the nominal's working mode:
+    its arm angles are the elbows-0 roots at the centre."""
+    mech, _, q0, _ = delta
+    hold = parse_holds(["z=-0.3"], mech)
+    q = zones.home(mech, hold, q0, [0, 1])
+    assert q is not None
+    A = mech.coordinates(q[None])[0][[mech.joint_names.index(f"a{i}") for i in (1, 2, 3)]]
+    angles, _, _ = delta_forearms(np.array([0.0, 0.0, -0.3]), (0, 0, 0))
+    assert np.abs(np.angle(np.exp(1j * (A - np.asarray(angles))))).max() < 1e-9
+
+
+def test_fewer_rays_give_a_bound_from_above(delta):
+    """At the nominal height, one ray (along x) meets the rim 4 mm farther off than the
+    joint limits that end the disk off its axis; the fan finds them."""
+    one, fan = radius(delta, -0.35, rays=1), radius(delta, -0.35)
+    assert one is not None and fan is not None and one > fan + 1e-3
+
+
+def test_a_limit_is_refined_between_rays(delta):
+    """Seven rays miss the limit's nearest direction by up to 26°; rays closer together
+    about the nearest find its edge (1.1 mm farther off without them)."""
+    expected = free_disk(delta_mode_barriers(-0.35), centre(delta), 0.6)
+    assert radius(delta, -0.35, rays=7) == pytest.approx(expected, abs=1e-5)
+
+
+def test_three_rrr_disk_in_the_nominal_elbows_is_the_geometric_one():
+    """The 3-RRR at constant orientation, in the nominal's elbows (each leg's elbow on the
+    side it is at the nominal): its disk ends where the three distal links' lines are
+    concurrent (det[u_i, C_i × u_i] = 0), where a leg is stretched or folded (the elbow's
+    cross product vanishes), or where a leg cannot reach: the first along rays
+    (``geometry.free_disk``), with the elbows by circle intersection."""
+    mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    generic = cc.generic_ranks(mech)
+    q0 = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    v = dict(zip(mech.joint_names, mech.coordinates(q0[None])[0], strict=True))
+    side = [math.copysign(1.0, math.sin(v[f"b{i}"])) for i in (1, 2, 3)]
+    l1, l2, rp = RRR["l1"], RRR["l2"], RRR["rp"]
+
+    def u(a: float) -> np.ndarray:
+        return np.array([math.cos(a), math.sin(a)])
+
+    # the nominal platform's centre from leg 1's joints (phi = a1 + b1 + c1)
+    A1 = three_rrr_points((0.0, 0.0), 0.0)[0][0]
+    phi0 = v["a1"] + v["b1"] + v["c1"]
+    centre = A1 + l1 * u(v["a1"]) + l2 * u(v["a1"] + v["b1"]) - rp * u(math.radians(90) + phi0)
+
+    def cross(a: np.ndarray, b: np.ndarray) -> float:
+        return float(a[0] * b[1] - a[1] * b[0])
+
+    def barriers(yaw: float):
+        def f(x: float, y: float) -> np.ndarray:
+            A, C = three_rrr_points((x, y), yaw)
+            reach = [l1 + l2 - float(np.linalg.norm(C[i] - A[i])) for i in range(3)]
+            if min(reach) <= 0:
+                return np.array([1.0, 1.0, 1.0, 1.0, *reach])
+            bends, lines = [], []
+            for i in range(3):
+                B = next(b for b in circle_intersections(A[i], l1, C[i], l2)
+                         if math.copysign(1.0, cross(b - A[i], C[i] - b)) == side[i])
+                bends.append(side[i] * cross(B - A[i], C[i] - B))
+                w = (C[i] - B) / l2
+                lines.append([w[0], w[1], cross(C[i], w)])
+            return np.array([np.linalg.det(np.array(lines)), *bends, *reach])
+        return f
+
+    for yaw in (-0.8, 0.2):
+        r = zones.mode_free_radius(mech, generic, parse_holds([f"yaw={yaw}"], mech), q0, P,
+                                   0.02, 2 * math.pi / 24, cc.DEFAULT_TOL, JointLimits(mech))
+        assert r == pytest.approx(free_disk(barriers(yaw), centre, 1.5), abs=1e-9)
+
+
+def test_a_scanned_singular_set_counts_where_the_robots_own_sheet_reaches_it(delta,
+                                                                          monkeypatch):
+    """The scan's singular sets nearer than the rays' edge are checked on the robot's own
+    sheet: a (stand-in) branch sample 5 cm from the centre in the nominal's working mode
+    ends the disk there; the same position in another working mode (arm 1's elbow
+    flipped) does not."""
+    mech, _, q0, _ = delta
+    monkeypatch.setattr(zones, "_foot_distance", lambda *a, **k: math.inf)
+    hold = parse_holds(["z=-0.35"], mech)
+    c = centre(delta)
+    at = HoldEquations(mech, [*hold, *parse_holds([f"x={c[0] + 0.05}", f"y={c[1]}"], mech)])
+    home = zones.home(mech, hold, q0, [0, 1])
+    own = assemble(mech, home, extra=at).q
+    other = assemble(mech, mech.q_from_values(delta_q([c[0] + 0.05, c[1], -0.35], (1, 0, 0))),
+                     extra=at).q
+    assert mech.distance(own, other) > 1.0
+    fan = radius(delta, -0.35)
+
+    def with_branch(q: np.ndarray) -> float | None:
+        b = SingularBranch(("actuator",), "nondegenerate", "II", (), False, "actuator",
+                           q[None])
+        return radius(delta, -0.35, branches=[b])
+
+    assert with_branch(own) == pytest.approx(0.05, abs=1e-12)
+    assert with_branch(other) == pytest.approx(fan, abs=1e-12)
