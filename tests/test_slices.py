@@ -471,3 +471,17 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     alone = zones.mode_free_radius(mech, r.generic, r.hold, r.nominal, r.row_space, 0.02,
                                    r.cover.step, cc.DEFAULT_TOL, JointLimits(mech))
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
+
+
+def test_no_free_disk_where_the_nominal_pose_does_not_assemble():
+    """A design the spec's joint values do not assemble (B2 3 m out: the legs at their
+    nominal lengths cannot reach it) has no centre for the disks: both radii are None, not
+    measured about an open configuration; the slice itself is still scanned."""
+    from closedchain.assembly import assemble_nominal
+
+    mech = cc.load(SPEC)
+    mech.set_parameters({"platform_b2": 3.0})
+    assert not assemble_nominal(mech).is_closed()
+    r = cc.scan(mech, hold=parse_holds([f"yaw={YAW}"], mech), resolution=16)
+    assert len(r.cover.q) > 100
+    assert r.free_radius is None and r.mode_free_radius is None

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from conftest import MODELS
 from geometry import (
+    DELTA,
     RRR,
     circle_intersections,
     delta_forearms,
@@ -175,3 +176,19 @@ def test_a_scanned_singular_set_counts_where_the_robots_own_sheet_reaches_it(del
 
     assert with_branch(own) == pytest.approx(0.05, abs=1e-12)
     assert with_branch(other) == pytest.approx(fan, abs=1e-12)
+
+
+@pytest.mark.parametrize("fore", [0.40, 0.50])
+def test_a_design_change_moves_the_disk_as_the_geometry_does(fore, monkeypatch):
+    """What ``sweep --metric mode_free_radius`` ranks: the Delta with other forearms (the
+    spec's ``forearm`` parameter) against the same barriers with that rod length."""
+    mech = cc.load(SPEC)
+    mech.set_parameters({"forearm": fore})
+    generic = cc.generic_ranks(mech)
+    q0 = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    monkeypatch.setitem(DELTA, "fore", fore)
+    c = delta_platform(delta_rods(mech.coordinates(q0[None]), mech.joint_names)[1])[0][0]
+    r = zones.mode_free_radius(mech, generic, parse_holds(["z=-0.35"], mech), q0, P, 0.01,
+                               2 * math.pi / 48, cc.DEFAULT_TOL, JointLimits(mech))
+    assert r == pytest.approx(free_disk(delta_mode_barriers(-0.35), c[:2], 0.7), abs=1e-6)

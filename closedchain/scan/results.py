@@ -172,7 +172,8 @@ class ScanResult:
         slice_mobility: The slice's mobility (``None`` without holds).
         free_radius: With holds leaving two free end-effector positions: the radius [m] of
             the largest disk in them, centred at the nominal pose's values, holding no
-            actuator-singular configuration of the slice (``None`` if there is none).
+            actuator-singular configuration of the slice (``None`` if there is none, or
+            where the nominal pose does not assemble: no centre).
         mode_free_radius: With two free positions: the radius [m] of the largest disk
             about the same centre that the robot's own mode (the slice's configuration
             there assembled from the nominal one) covers with no singularity: no actuator
