@@ -82,6 +82,10 @@ def worker_init(parent: int) -> None:
                      name="closedchain-parent-watch").start()
 
 
+#: Seconds :meth:`LocalPool.stop` waits for the executor's manager thread to finish.
+MANAGER_JOIN = 5.0
+
+
 class LocalPool(ProcessPoolExecutor):
     """A process pool whose workers die with this process (:func:`worker_init`) and which
     :meth:`stop` stops at once.
@@ -106,3 +110,11 @@ class LocalPool(ProcessPoolExecutor):
         for child in multiprocessing.active_children():
             if child not in self._before:
                 child.kill()
+        # Let the executor's manager thread see its workers die and close its wake-up pipe
+        # before the interpreter exits: CPython 3.11's exit hook (concurrent.futures.
+        # process._python_exit) otherwise races it, writing to the pipe as it closes, and
+        # prints an OSError traceback after the command's own message (seen once in this
+        # project's interrupted-stack test).
+        manager = getattr(self, "_executor_manager_thread", None)
+        if manager is not None:
+            manager.join(timeout=MANAGER_JOIN)

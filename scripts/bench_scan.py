@@ -95,6 +95,16 @@ whatever its width (the 3-RPR slice still has ≈ 100; tracing the cover at 8× 
 first to seed it densely cut them to ≈ 30 but cost as much as it saved -- a one-off
 trial, so it is not done). At ``--resolution 16`` (449 cover samples instead of 3950) a
 slice takes 0.43 s; at the default, 1.04 s, and the 21-slice stack 21.7 s.
+
+Session 17 (2026-12-23): a slice also measures its free disk in the nominal's mode
+(closedchain/scan/zones.py: 36 rays followed by continuation, one Gauss-Newton batch, its
+calls merged across a stack's slices). 8 % of the 3-RPR slice (0.59 s); ``bench_pair.py
+c9df940 --jobs stack,scans --pairs 3``: the slice 1.12x (1.09-1.14), the stack 1.18x
+(1.07-1.51; 7.8-9.8 s CPU, 68 merged calls of 1-20 slices, 0.4 s in them), identical
+results. Tried: locating each ray's event by bisection (32 halvings, 144 calls a slice)
+before sectioning it (4 points a round, 8 rounds: 36 calls); refining the nearest event
+before checking the scan's branches, so that they are marched to only when one is nearer
+(the 3-RPR: never).
 """
 
 from __future__ import annotations
@@ -129,7 +139,8 @@ STAGES = [("closedchain/assembly.py", "assemble_batch", "seeds (assembly)"),
           ("closedchain/scan/cover.py", "add_curves", "cover (tangent frames)"),
           ("closedchain/scan/detect.py", "refine_all", "refinement"),
           ("closedchain/scan/detect.py", "singular_sets", "singular curves"),
-          ("closedchain/scan/detect.py", "free_radius", "free radius"),
+          ("closedchain/scan/zones.py", "free_radius", "free radius"),
+          ("closedchain/scan/zones.py", "mode_free_radius", "free radius in the mode"),
           ("closedchain/scan/detect.py", "sigmas_and_jacobians", "detection (sigma_min)"),
           ("closedchain/aspects.py", "aspect_graph", "aspects")]
 
@@ -172,7 +183,8 @@ def bench_slices(repeat: int, pairs: int = 3) -> None:
     n = len(r.cover.q)
     print(f"\n3-RPR slice yaw=0.5: {dt:.2f} s, {n} cover samples, "
           f"{len(r.singular_branches)} branches, "
-          f"free radius {r.free_radius:.4f} m")
+          f"free radius {r.free_radius:.4f} m, in the nominal's mode "
+          f"{r.mode_free_radius:.4f} m")
     print(f"  split: {stage_split(lambda: scan(mech, hold=hold))}")
     dt, r = best_of(repeat, lambda: scan(mech, hold=hold, resolution=16))
     print(f"  at --resolution 16: {dt:.2f} s, {len(r.cover.q)} cover samples "

@@ -2,7 +2,7 @@
 
 With holds leaving two free end-effector positions (x, y with the orientation and height
 held), the radius [m] of the largest disk in them, centred at the nominal pose's, holding
-no actuator singularity of the slice (:func:`closedchain.scan.detect.free_radius`): the
+no actuator singularity of the slice (:func:`closedchain.scan.zones.free_radius`): the
 number Stewart and Delta designs are ranked by (Li, Gosselin & Richard 2006). ``None``
 without holds, or where the slice has no actuator singularity. With ``sweep --slices`` the
 record is the design's worst slice's (closedchain/sweep.py): the smallest free radius over
