@@ -106,15 +106,16 @@ class LocalPool(ProcessPoolExecutor):
         most of the job). ``kill -INT`` reaches this process only; a terminal's Ctrl-C
         reaches the workers too, and they die of it anyway. Children this process had
         before the pool (a caller's own) are left alone."""
+        # (shutdown forgets the executor's manager thread: keep it to wait for below)
+        manager = getattr(self, "_executor_manager_thread", None)
         self.shutdown(wait=False, cancel_futures=True)
         for child in multiprocessing.active_children():
             if child not in self._before:
                 child.kill()
-        # Let the executor's manager thread see its workers die and close its wake-up pipe
-        # before the interpreter exits: CPython 3.11's exit hook (concurrent.futures.
-        # process._python_exit) otherwise races it, writing to the pipe as it closes, and
-        # prints an OSError traceback after the command's own message (seen once in this
-        # project's interrupted-stack test).
-        manager = getattr(self, "_executor_manager_thread", None)
+        # Let the manager thread see its workers die and close its wake-up pipe before the
+        # interpreter exits: CPython 3.11's exit hook (concurrent.futures.process.
+        # _python_exit) otherwise races it, writing to the pipe as it closes, and prints an
+        # OSError traceback after the command's own message (seen once in this project's
+        # interrupted-stack test). It takes milliseconds; at most MANAGER_JOIN seconds.
         if manager is not None:
             manager.join(timeout=MANAGER_JOIN)

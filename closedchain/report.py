@@ -173,10 +173,7 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
     if result.hold:
         held = "  ".join(f"{h.name}={h.value:g}" for h in result.hold)
         lines.append(f"  slice: {held} held, slice mobility {result.slice_mobility}"
-                     + (f"; free radius {result.free_radius:.4g} m"
-                        if result.free_radius is not None else "")
-                     + (f"; in the nominal's mode {result.mode_free_radius:.4g} m"
-                        if result.mode_free_radius is not None else ""))
+                     + radii_text(result))
     lines.append(aspects_line(result))
     counts = result.counts()
     for k in TYPES:
@@ -225,6 +222,17 @@ def aspects_line(result: ScanResult) -> str:
             + " minus the actuator singular set)")
 
 
+def radii_text(result: ScanResult) -> str:
+    """A held slice's free disks, as its summary line ends: ``; free radius R m; in the
+    nominal's mode R m`` (each where it is defined)."""
+    out = ""
+    if result.free_radius is not None:
+        out += f"; free radius {result.free_radius:.4g} m"
+    if result.mode_free_radius is not None:
+        out += f"; in the nominal's mode {result.mode_free_radius:.4g} m"
+    return out
+
+
 def stack_text(stack: SliceStack) -> str:
     """The summary of a stack of slices: one line per slice."""
     name = stack.axis.name
@@ -238,10 +246,7 @@ def stack_text(stack: SliceStack) -> str:
         sets = ", ".join(f"{k.replace('_', '-')} {c['points']} points {c['branches']} branches"
                          for k, c in counts.items() if c["points"] or c["branches"]) or \
             "no singular set"
-        radius = "" if s.free_radius is None else f"; free radius {s.free_radius:.4g} m"
-        if s.mode_free_radius is not None:
-            radius += f"; in the nominal's mode {s.mode_free_radius:.4g} m"
-        lines.append(f"  {name}={v:<8.4g} {sets}{radius}")
+        lines.append(f"  {name}={v:<8.4g} {sets}{radii_text(s)}")
     if stack.free_radius is not None:
         lines.append(f"  smallest free radius over the slices: {stack.free_radius:.4g} m")
     if stack.mode_free_radius is not None:

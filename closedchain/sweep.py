@@ -496,12 +496,14 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
         resolution: Scan resolution per design.
         progress: Show a progress bar (on a terminal).
         hold: ``NAME=VALUE`` holds: each design's scan is of that slice (``free_radius``
-            then ranks designs by their singularity-free disk).
+            then ranks designs by their singularity-free disk, ``mode_free_radius`` by that
+            disk in the nominal's mode: :mod:`closedchain.scan.zones`).
         slices: ``NAME=LO:HI:N`` (as ``scan --slices``, besides ``hold``): each design is
             scanned on those N slices and its record is its worst slice's: ``free_radius``
             is the smallest over the slices [m] (the radius of the singularity-free
-            cylinder around the nominal pose along the stack), with ``worst_slice`` the
-            value of NAME there and ``slices_failed`` the slices that could not be scanned.
+            cylinder around the nominal pose along the stack), and so is
+            ``mode_free_radius``, with ``worst_slice`` the value of NAME there and
+            ``slices_failed`` the slices that could not be scanned.
         limits: Scan each design within the URDF joint limits (as ``scan``).
 
     Raises:

@@ -101,8 +101,8 @@ Session 17 (2026-12-23): a slice also measures its free disk in the nominal's mo
 calls merged across a stack's slices). 8 % of the 3-RPR slice (0.59 s); ``bench_pair.py
 c9df940 --jobs stack,scans --pairs 3``: the slice 1.12x (1.09-1.14), the stack 1.18x
 (1.07-1.51; 7.8-9.8 s CPU, 68 merged calls of 1-20 slices, 0.4 s in them), identical
-results. Tried: locating each ray's event by bisection (32 halvings, 144 calls a slice)
-before sectioning it (4 points a round, 8 rounds: 36 calls); refining the nearest event
+results. Kept: sectioning each ray's event (4 points a round, 8 rounds: 36 solver calls a
+slice) instead of bisecting it (32 halvings: 144 calls), and refining the nearest event
 before checking the scan's branches, so that they are marched to only when one is nearer
 (the 3-RPR: never).
 """

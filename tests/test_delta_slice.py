@@ -48,7 +48,7 @@ import closedchain as cc
 from closedchain.holds import parse_holds
 
 SPEC = MODELS / "delta" / "delta.toml"
-Z = -0.3  # [m] below the base: the three forearms are parallel on a circle of radius 0.126
+Z = -0.3  # [m] below the base: the three forearms are parallel on a circle of radius 0.125
 RESOLUTION = 16  # 39-53 s on this project's 2-core machine (24: 59-68 s)
 W3 = DELTA["width"] ** 3  # the determinant's scale: each arm's two rods are 0.05 m apart
 
@@ -146,7 +146,7 @@ def level_locus(n: int = 21, fine: int = 401) -> list[tuple[np.ndarray, dict[str
 
 def test_the_level_locus_lies_on_traced_branches_of_its_working_mode(sliced):
     """Completeness, for the robot's own level platform: the points of its locus in every
-    working mode -- among them the circle of radius 0.126 where two or three forearms are
+    working mode -- among them the circle of radius 0.125 where two or three forearms are
     parallel, on which those arms' angles stay fixed (a1 among them: no cover curve at
     another a1 crosses it) -- lie within 2.5 cm (the samples' spacing at this resolution)
     of a traced actuator branch in the same mode (arm angles within 0.15 rad). All but a
@@ -248,7 +248,7 @@ def test_free_radius_is_the_distance_to_the_rod_line_locus(sliced):
                        options={"ftol": 1e-14, "maxiter": 300})
         if res.success and np.abs(lengths(res.x)).max() < 1e-9 and abs(det(res.x)) < 1e-9:
             best = min(best, math.hypot(res.x[0], res.x[1]))
-    assert r.free_radius is not None and 0 < r.free_radius < 0.126
+    assert r.free_radius is not None and 0 < r.free_radius < 0.125
     assert r.free_radius == pytest.approx(best, abs=2e-4)
 
 

@@ -2,9 +2,12 @@
 
 With holds leaving two free end-effector positions (x, y with the orientation and height
 held), the radius [m] of the largest disk in them, centred at the nominal pose's, holding
-no actuator singularity of the slice (:func:`closedchain.scan.zones.free_radius`): the
-number Stewart and Delta designs are ranked by (Li, Gosselin & Richard 2006). ``None``
-without holds, or where the slice has no actuator singularity. With ``sweep --slices`` the
+no actuator singularity of the slice in any mode (:func:`closedchain.scan.zones.
+free_radius`): the classical singularity-free zone of a Gough-Stewart platform or a 3-RPR
+(Li, Gosselin & Richard 2006), whose locus depends on the pose only. Where it depends on
+the mode too (a Delta, a 3-RRR), rank by ``mode_free_radius``. ``None`` without such
+holds, where the nominal pose does not close the loops, or where the slice has no
+actuator singularity. With ``sweep --slices`` the
 record is the design's worst slice's (closedchain/sweep.py): the smallest free radius over
 the stack.
 """

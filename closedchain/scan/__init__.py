@@ -7,6 +7,9 @@ One module per job:
   singular sets with extended systems, tracing of singular curves;
 * :mod:`~closedchain.scan.results` -- the frozen results, to and from ``scan.json``;
 * :mod:`~closedchain.scan.io` -- the output files (a registry of formats) and reading them;
+* :mod:`~closedchain.scan.zones` -- a held slice's singularity-free disks (``free_radius``,
+  ``mode_free_radius``);
+* :mod:`~closedchain.scan.stack` -- stacks of slices (``--slices``), in parallel;
 * :mod:`~closedchain.scan.run` -- :func:`scan`, which runs them in order.
 
 The text summary is :func:`closedchain.report.scan_text`.

@@ -146,25 +146,23 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         points = [SingularPoint(p.classification, branches_through(
             cov, mech, mech.q_from_values(p.classification.q), 3 * h))
             if "configuration_space" in p.classification.types else p for p in points]
-    at_nominal = assemble_nominal(mech)
-    nominal = at_nominal.q
-    # the free disks' centre is the nominal pose's: none where the nominal does not close
-    # (a design the spec's joint values do not assemble)
-    centred = bool(hold) and at_nominal.is_closed()
+    nominal = assemble_nominal(mech).q
     cover = Cover(method, Q, np.array(cov.curve),
                   {k: v for k, v in sig.items() if k in (*TYPES, "manipulability")},
                   cov.n_curves, h, slice_joint, dict(cov.closed), dict(cov.ends))
     options: dict[str, Any] = {"resolution": R, "seed": seed, "limits": limits, "tol": tol}
+    # (both disks None where the nominal does not close the loops: no centre)
     radius = free_radius(mech, generic, hold, nominal, points, branches, P, h, eqs, lim) \
-        if centred else None
+        if hold else None
     result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                         nearest_distances(mech, nominal, points, branches), options, P,
                         hold=tuple(hold), slice_mobility=ms, free_radius=radius)
-    axes = free_positions(mech, hold) if centred else None
+    axes = free_positions(mech, hold) if hold else None
     if axes is not None:
-        step = cover_spacing(mech, Q, np.array(cov.curve), axes)
+        step, extent = cover_spacing(mech, Q, np.array(cov.curve), axes, nominal)
         result = replace(result, mode_free_radius=mode_free_radius(
-            mech, generic, hold, nominal, P, step, h, tol, lim, points, branches))
+            mech, generic, hold, nominal, P, step, h, tol, lim, points, branches,
+            extent=extent))
     graph = aspect_graph(mech, result, tol, H=H, T=frames)
     return replace(result, aspects=graph.count, aspects_note=graph.reason)
 

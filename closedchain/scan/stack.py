@@ -9,7 +9,8 @@ each advancing its share in lock-step.
 
 A slice that cannot be scanned (its value out of reach, say) is recorded with its error;
 the others go on. The stack's ``free_radius`` is the smallest over its slices: the radius
-of the largest singularity-free cylinder around the nominal pose along the stack.
+of the largest singularity-free cylinder around the nominal pose along the stack; its
+``mode_free_radius`` likewise, in the nominal's mode (:mod:`closedchain.scan.zones`).
 """
 
 from __future__ import annotations

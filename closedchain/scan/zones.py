@@ -18,10 +18,10 @@ Two radii [m]:
   without meeting an actuator singularity, the rim of that mode's workspace (an
   end-effector singularity, where its sheet folds back) or a joint limit
   (:func:`mode_free_radius`). This is the number to rank Delta designs by. It can be
-  larger than ``free_radius`` (other modes' loci come nearer) or smaller (the rim
-  does): for a 3-RPR or a Gough-Stewart platform at constant orientation, whose locus
-  depends on the pose only, it is the smaller of ``free_radius`` and the distance to
-  the rim.
+  larger than ``free_radius`` (other modes' loci come nearer) or smaller (the rim or a
+  joint limit does): for a 3-RPR or a Gough-Stewart platform at constant orientation,
+  whose locus depends on the pose only, it is the smaller of ``free_radius`` and the
+  distance to the legs' stroke limits.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import lockstep
 from ..aspects import actuator_values_of
-from ..assembly import assemble
+from ..assembly import CLOSURE_TOL, assemble, closure_residual
 from ..classify import GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, LoopSystem, newton, tangent
@@ -71,18 +71,18 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
     (:func:`_refined_distance`).
 
     Returns:
-        The radius, or ``None`` when the free outputs are not two positions or the slice
-        has no actuator singularity.
+        The radius, or ``None`` when the free outputs are not two positions, the nominal
+        configuration does not close the loops (no centre), or the slice has no actuator
+        singularity.
     """
     axes = free_positions(mech, hold)
-    if axes is None:
+    if axes is None or not closure_residual(mech, nominal)[1] <= CLOSURE_TOL:
         return None
     c = centre(mech, nominal, axes)
     # the centre of the slice itself may be singular (a slice that is singular throughout,
     # as the Gough-Stewart turned 90° about the vertical): then there is no free disk
     q = home(mech, hold, nominal, axes, limits)
-    if q is not None and "actuator" in classify_batch(mech, q[None], generic,
-                                                       degeneracy=False)[0].types:
+    if q is not None and home_singular(mech, generic, q):
         return 0.0
     best = math.inf
     for p in points:
@@ -167,12 +167,24 @@ def home(mech: Mechanism, hold: Sequence[Hold], nominal: np.ndarray, axes: list[
     nominal configuration with the holds and the centre's two positions held: the nominal's
     mode, where the slice is near the nominal. ``None`` where it does not assemble (or lies
     outside ``limits``)."""
-    c = centre(mech, nominal, axes)
-    at = [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
-    res = assemble(mech, nominal, extra=HoldEquations(mech, at))
+    res = assemble(mech, nominal, extra=HoldEquations(mech, centre_holds(mech, hold, nominal,
+                                                                       axes)))
     if not res.is_closed() or (limits is not None and not limits(res.q)):
         return None
     return res.q
+
+
+def centre_holds(mech: Mechanism, hold: Sequence[Hold], nominal: np.ndarray,
+                 axes: list[int]) -> list[Hold]:
+    """The slice's holds and the centre's two free positions held too."""
+    c = centre(mech, nominal, axes)
+    return [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
+
+
+def home_singular(mech: Mechanism, generic: GenericRanks, q: np.ndarray) -> bool:
+    """Whether the home is actuator-singular, as ``analyze`` classifies it (then both disks
+    have radius 0)."""
+    return "actuator" in classify_batch(mech, q[None], generic, degeneracy=False)[0].types
 
 
 #: Rays from the home, evenly spaced in angle, for :func:`mode_free_radius`.
@@ -192,7 +204,8 @@ REFINE_EVENTS = 4
 #: Gauss-Newton iterations of a ray step, and the residual (nondimensional) it must reach.
 NEWTON_ITER = 12
 NEWTON_TOL = 1e-12
-#: Steps a ray may take (the workspace is bounded: a ray ends at its rim long before).
+#: Steps a ray may take without an ``extent`` (a slice with unlimited prismatic joints and
+#: no singularity in some direction has none to end it).
 MAX_STEPS = 4000
 
 
@@ -200,32 +213,31 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold
                      nominal: np.ndarray, P: np.ndarray, step: float, h: float, tol: float,
                      limits: JointLimits | None = None,
                      points: Sequence[SingularPoint] = (),
-                     branches: Sequence[SingularBranch] = (), rays: int = RAYS
-                     ) -> float | None:
+                     branches: Sequence[SingularBranch] = (), rays: int = RAYS,
+                     extent: float | None = None) -> float | None:
     """The radius [m] of the largest disk about the centre over which the home's mode
     reaches every position with no singularity: the module's ``mode_free_radius``.
 
-    From the home (:func:`home`), each of ``rays`` rays x(s) = c + s (cos θ, sin θ) in the
-    free positions is followed by continuation (Newton on the loops, the holds and x(s),
-    steps of ``step``) to its first event: the actuator determinant det[PᵀH; S_a] changes
-    sign or its σ_min falls below ``tol`` (an actuator or C-space singularity), the
-    continuation fails or jumps (the rim: an end-effector singularity, where the mode's
-    sheet folds back), or a joint leaves its limits. Each event is located by sectioning
-    its step (to 5^-SECTIONS of a step). Then the scan's own actuator and end-effector singular
-    points and branches nearer than the fan's nearest event are checked: a ray to each
-    one's point nearest to c that arrives at it (the same configuration) finds it on the
-    robot's sheet. The disk is free up to the nearest event: where that is a singularity,
-    the nearest point of that singular curve is refined onto the locus (Newton along its
-    extended system to the foot of the perpendicular from c, as :func:`free_radius`
-    refines); where it is a limit, by rays closer together about the nearest.
+    1. From the home (:func:`home`), each of ``rays`` rays x(s) = c + s (cos θ, sin θ) in
+       the free positions is followed by continuation (Gauss-Newton on the loops, the holds
+       and x(s), steps of ``step``) to its first event: the actuator determinant
+       det[PᵀH; S_a] changes sign (an actuator or C-space singularity crossed) or its
+       σ_min falls below ``tol`` without a sign change (one touched), the continuation
+       fails or jumps (the rim: an end-effector singularity, where the mode's sheet folds
+       back), or a joint leaves its limits. A crossing, a rim or a limit is located by
+       sectioning its step (to 5^-SECTIONS of a step); a touch is placed at its step.
+    2. The nearest events (at most :data:`REFINE_EVENTS`; any whose locus may come nearer
+       between two rays than the best so far) are refined: a singularity onto its locus
+       (Newton along its extended system to the foot of the perpendicular from c, as
+       :func:`free_radius` refines), a limit by rays closer together about its ray.
+    3. The scan's own actuator and end-effector singular points and branches (C-space
+       singular ones too) nearer than that are checked: a ray to each one's point nearest
+       to c that arrives at it (the same configuration) finds it on the robot's sheet,
+       and the nearest found is refined as in 2.
 
     What this guarantees: the disk up to the value returned is free along every ray; a
     singular set poking in between two rays, narrower than their spacing there, is missed
     unless the scan traced it (as a cover misses what falls between its slices).
-    A crossing of the locus is located where the determinant changes sign, as the
-    foot refinement and :func:`free_radius` locate it; a step whose actuator σ_min is
-    below ``tol`` without a sign change (the locus touched, not crossed) ends the ray
-    there.
 
     Args:
         mech: The mechanism.
@@ -240,80 +252,80 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold
         points: The slice's singular points (a scan's).
         branches: The slice's singular branches (a scan's).
         rays: Number of rays.
+        extent: How far the rays go at most [m] (a scan: a step beyond its cover's
+            farthest sample from c; else :data:`MAX_STEPS` steps).
 
     Returns:
         The radius; ``0.0`` when the home is actuator-singular; ``None`` when the free
-        outputs are not two positions, the home does not assemble, or no ray meets an
-        event.
+        outputs are not two positions, the actuation is not exact (no actuator
+        determinant), the nominal configuration does not close the loops (no centre), the
+        home does not assemble, or nothing ends the disk within ``extent``.
     """
     axes = free_positions(mech, hold)
-    if axes is None:
+    if axes is None or mech.n_actuated != generic.mobility or \
+            not closure_residual(mech, nominal)[1] <= CLOSURE_TOL:
         return None
     q0 = home(mech, hold, nominal, axes, limits)
     if q0 is None:
         return None
-    c = centre(mech, nominal, axes)
-    eqs = HoldEquations(mech, [*hold, *(Hold("xyz"[a], float(v), "pose")
-                                        for a, v in zip(axes, c, strict=True))])
-    det0, sig0 = actuator_values_of(mech, generic, P, kinematics_batch(mech, q0[None],
-                                                                         scaled=True).H)
-    if sig0[0] < tol:
+    if home_singular(mech, generic, q0):
         return 0.0
-    theta = 2 * math.pi * np.arange(rays) / rays
+    c = centre(mech, nominal, axes)
+    eqs = HoldEquations(mech, centre_holds(mech, hold, nominal, axes))
+    det0, _ = actuator_values_of(mech, generic, P, kinematics_batch(mech, q0[None],
+                                                                     scaled=True).H)
     ray = _Rays(mech, generic, P, eqs, c, tol, limits, float(np.sign(det0[0])))
-    s, kind, Q = ray.march(q0, theta, step)
-    found = [(float(v), str(w), q) for v, w, q in zip(s, kind, Q, strict=True)
-             if math.isfinite(v)]
-    k = int(np.argmin(s))
-    if kind[k] == "limit":
-        # a limit has no extended system to refine on: rays closer together about the
-        # nearest, ANGLE_ROUNDS times, each round REFINE_RAYS of them a quarter as far apart
-        width = 2 * math.pi / rays
-        th = float(theta[k])
-        for _ in range(ANGLE_ROUNDS):
-            t = th + width * np.linspace(-1.0, 1.0, REFINE_RAYS)
-            s3, kind3, Q3 = ray.march(q0, t, step)
-            j = int(np.argmin(s3))
-            if math.isfinite(s3[j]):
-                found.append((float(s3[j]), str(kind3[j]), Q3[j]))
-                th = float(t[j])
-            width /= 4
+    far = math.inf if extent is None else float(extent)
+    theta = 2 * math.pi * np.arange(rays) / rays
+    s, kind, Q = ray.march(q0, theta, step, stop=np.full(rays, far))
     holds = HoldEquations(mech, hold) if hold else None
 
-    def refined(f: tuple[float, str, np.ndarray]) -> float:
-        """An event's distance, a singular one's refined onto its locus."""
-        v, what, q = f
-        if what in ("limit", "point"):
+    def refined(v: float, what: str, q: np.ndarray, th: float) -> float:
+        """An event's distance: a singular one's refined onto its locus, a limit's by rays
+        closer together about ``th``, ANGLE_ROUNDS times, each round REFINE_RAYS of them a
+        quarter as far apart."""
+        if what == "point":
             return v
-        return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
+        if what != "limit":
+            return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
+        width = 2 * math.pi / rays
+        for _ in range(ANGLE_ROUNDS):
+            t = th + width * np.linspace(-1.0, 1.0, REFINE_RAYS)
+            s3, _, _ = ray.march(q0, t, step, stop=np.full(len(t), far))
+            j = int(np.argmin(s3))
+            if math.isfinite(s3[j]):
+                v, th = min(v, float(s3[j])), float(t[j])
+            width /= 4
+        return v
 
-    # the nearest event refined, and any other whose locus may come nearer between two
+    # the nearest events refined, and any other whose locus may come nearer between two
     # rays (a straight piece of locus between two rays at distances s and more comes no
     # nearer than s cos Δθ)
     best = math.inf
-    for n, f in enumerate(sorted(found, key=lambda f: f[0])):
-        if n >= REFINE_EVENTS or f[0] * math.cos(2 * math.pi / rays) >= best:
+    order = [k for k in np.argsort(s).tolist() if math.isfinite(s[k])]
+    for n, k in enumerate(order):
+        if n >= REFINE_EVENTS or s[k] * math.cos(2 * math.pi / rays) >= best:
             break
-        best = min(best, refined(f))
+        best = min(best, refined(float(s[k]), str(kind[k]), Q[k], float(theta[k])))
     # the scan's own singular sets nearer than that (an isolated point, a small loop
     # between two rays): on the home's sheet where a ray to it arrives at it
-    near = _nearest_samples(mech, c, axes, points, branches, best)
+    near = _nearest_samples(mech, c, axes, points, branches, min(best, far))
     if near:
         X = np.array([x for _, _, x, _ in near])
         d = np.linalg.norm(X - c, axis=1)
-        s2, kind2, Q2 = ray.march(q0, np.arctan2(X[:, 1] - c[1], X[:, 0] - c[0]), step,
-                                  stop=d)
+        th2 = np.arctan2(X[:, 1] - c[1], X[:, 0] - c[0])
+        s2, kind2, Q2 = ray.march(q0, th2, step, stop=d)
         arrived = np.linalg.norm(ee_poses(mech, Q2)[:, axes] - X, axis=1) <= 1e-9 * \
             mech.length_scale
         more = []
-        for (qb, wb, _, _), v, w, qe, db, at in zip(near, s2, kind2, Q2, d, arrived,
-                                                     strict=True):
+        for (qb, wb, _, _), v, w, qe, db, t2, at in zip(near, s2, kind2, Q2, d, th2, arrived,
+                                                         strict=True):
             if math.isfinite(v):
-                more.append((float(v), str(w), qe))
+                more.append((float(v), str(w), qe, float(t2)))
             elif at and mech.distance(qe, qb) <= 2 * h:
-                more.append((float(db), wb, qb))
+                more.append((float(db), wb, qb, float(t2)))
         if more:
-            best = min(best, refined(min(more, key=lambda f: f[0])))
+            best = min(best, refined(*min(more, key=lambda f: f[0])))
     return best if math.isfinite(best) else None
 
 
@@ -489,14 +501,21 @@ def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
     return [(R[i:j], H[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
-def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, axes: list[int]) -> float:
-    """The median distance [m] in the free positions between consecutive samples of the
-    cover's curves (:func:`mode_free_radius`'s ray step); the slice's extent / 100 where
-    the curves have no steps."""
+def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, axes: list[int],
+                  nominal: np.ndarray) -> tuple[float, float]:
+    """:func:`mode_free_radius`'s ray step and extent [m] from a cover: the median distance
+    in the free positions between consecutive samples of its curves (the slice's extent /
+    100 where the curves have no steps), and a step beyond its farthest sample from the
+    centre."""
     X = ee_poses(mech, Q)[:, axes] if len(Q) else np.zeros((0, 2))
     same = curve[1:] == curve[:-1]
     d = np.linalg.norm(np.diff(X, axis=0), axis=1)[same]
     d = d[d > 0]
     if len(d):
-        return float(np.median(d))
-    return float(np.ptp(X, axis=0).max()) / 100 if len(X) > 1 else 1e-2
+        step = float(np.median(d))
+    else:
+        step = float(np.ptp(X, axis=0).max()) / 100 if len(X) > 1 else 0.0
+    step = step or 1e-2 * mech.length_scale
+    c = centre(mech, nominal, axes)
+    far = float(np.linalg.norm(X - c, axis=1).max()) if len(X) else 0.0
+    return step, far + step

@@ -318,6 +318,22 @@ def _label_outputs(ax, mech: Mechanism, labels: Sequence[str], periodic: Sequenc
         ax.set_aspect("equal", adjustable="datalim")
 
 
+def _draw_disks(ax: Any, result: ScanResult, c: np.ndarray, *, labelled: bool) -> None:
+    """A held slice's free disks about ``c``: ``free_radius`` filled, ``mode_free_radius``
+    dashed (labelled for a legend on a slice's own plot, not in a grid of slices)."""
+    colour = hex_color("free_region")
+    if result.free_radius is not None:
+        ax.add_patch(Circle((c[0], c[1]), result.free_radius, fill=True, alpha=0.15,
+                            color=colour, zorder=1,
+                            label=f"singularity-free disk, r = {result.free_radius:.3g} m"
+                            if labelled else None))
+    if result.mode_free_radius is not None:
+        ax.add_patch(Circle((c[0], c[1]), result.mode_free_radius, fill=False,
+                            lw=1.4 if labelled else 1.0, ls="--", color=colour, zorder=6,
+                            label=f"free in the nominal's mode, r = "
+                                  f"{result.mode_free_radius:.3g} m" if labelled else None))
+
+
 def plot_workspace(mech: Mechanism, result: ScanResult, path: Path, *,
                    cover_xy: np.ndarray | None = None, sheet: Figure | None = None
                    ) -> Path | None:
@@ -336,16 +352,7 @@ def plot_workspace(mech: Mechanism, result: ScanResult, path: Path, *,
         c = cols(np.asarray(result.nominal)[None])[0]
         ax.scatter([c[0]], [c[1]], marker="+", s=120, color="k", zorder=6,
                    label="nominal pose")
-        if result.free_radius is not None:
-            ax.add_patch(Circle((c[0], c[1]), result.free_radius, fill=True, alpha=0.15,
-                                color=hex_color("free_region"), zorder=1,
-                                label=f"singularity-free disk, r = "
-                                      f"{result.free_radius:.3g} m"))
-        if result.mode_free_radius is not None:
-            ax.add_patch(Circle((c[0], c[1]), result.mode_free_radius, fill=False, lw=1.4,
-                                ls="--", color=hex_color("free_region"), zorder=6,
-                                label=f"free in the nominal's mode, r = "
-                                      f"{result.mode_free_radius:.3g} m"))
+        _draw_disks(ax, result, c, labelled=True)
     _label_outputs(ax, mech, labels, periodic)
     ee = mech.spec.end_effector
     assert ee is not None  # _output_axes returned axes
@@ -476,12 +483,7 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
             _draw(a, _singular_sets(mech, s, cols), periodic, False)
             c = cols(np.asarray(s.nominal)[None])[0]
             a.scatter([c[0]], [c[1]], marker="+", s=60, color="k")
-            if s.free_radius is not None:
-                a.add_patch(Circle((c[0], c[1]), s.free_radius, alpha=0.15,
-                                   color=hex_color("free_region")))
-            if s.mode_free_radius is not None:
-                a.add_patch(Circle((c[0], c[1]), s.mode_free_radius, fill=False, lw=1.0,
-                                   ls="--", color=hex_color("free_region")))
+            _draw_disks(a, s, c, labelled=False)
             a.set_title(f"{name} = {v:.3g}", fontsize=9)
             a.set_aspect("equal", adjustable="datalim")
             a.tick_params(labelsize=7)
