@@ -328,8 +328,9 @@ def _draw_disks(ax: Any, result: ScanResult, c: np.ndarray, *, labelled: bool) -
                             label=f"singularity-free disk, r = {result.free_radius:.3g} m"
                             if labelled else None))
     if result.mode_free_radius is not None:
+        # (above the curves: on a Delta's slice every mode's curves crowd its edge)
         ax.add_patch(Circle((c[0], c[1]), result.mode_free_radius, fill=False,
-                            lw=1.4 if labelled else 1.0, ls="--", color=colour, zorder=6,
+                            lw=1.6, ls="--", color=colour, zorder=20,
                             label=f"free in the nominal's mode, r = "
                                   f"{result.mode_free_radius:.3g} m" if labelled else None))
 
