@@ -14,7 +14,8 @@ and whether the two give the same results:
 * ``scans``: ``scan`` of the four-bars, the slider-crank, the five-bar and a 3-RPR slice
   (``--hold yaw=0.5``): identical cover samples, branch samples and point counts;
 * ``stack``: the 21-slice 3-RPR yaw stack on one worker: identical per-slice summaries
-  (cover samples, branches, points, free radius);
+  (cover samples, branches, points, free radius, and the free radius in the nominal's mode
+  where both revisions have it);
 * ``classify``: ``classify_batch`` of 4,000 Gough–Stewart and TALOS configurations: the
   same types, and the largest relative difference of the σ_min.
 
@@ -151,9 +152,15 @@ def job_stack(A: ModuleType, pairs: int) -> float:
         runs.append(lambda st=st, m=mech, a=axis: st.scan_stack(m, spec, [], a, workers=1))
 
     def same(sa: Any, sb: Any) -> str:
+        # mode_free_radius where both revisions have it (a base from before 2026-12-23 does
+        # not)
+        both = all(hasattr(s, "mode_free_radius") for st in (sa, sb) for s in st.slices
+                   if not isinstance(s, str))
+
         def summary(stack: Any) -> list[Any]:
             return [(len(s.cover.q), len(s.singular_branches), len(s.singular_points),
-                     s.free_radius) if not isinstance(s, str) else s for s in stack.slices]
+                     s.free_radius, *([s.mode_free_radius] if both else []))
+                    if not isinstance(s, str) else s for s in stack.slices]
         a, b = summary(sa), summary(sb)
         if a == b:
             return "identical summaries"
