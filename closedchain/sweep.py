@@ -277,7 +277,7 @@ def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, An
     from .holds import parse_holds
     from .metrics import design_metrics
     from .scan import scan
-    from .scan.stack import SliceAxis
+    from .scan.stack import SliceAxis, smallest
 
     axis = SliceAxis(slices["name"], slices["lo"], slices["hi"], slices["n"])
     scanned: list[tuple[float, Any]] = []
@@ -298,8 +298,8 @@ def _worst_slice(mech: Any, generic: Any, holds: list[str], slices: dict[str, An
     v, worst = scanned[min(radii)[1] if radii else 0]
     metrics = design_metrics(mech, generic, worst)
     metrics.update(worst_slice=v, slices_failed=axis.n - len(scanned))
-    modes = [r.mode_free_radius for _, r in scanned if r.mode_free_radius is not None]
-    metrics["mode_free_radius"] = min(modes) if modes else None  # the stack's, as free_radius
+    # the stack's, as free_radius
+    metrics["mode_free_radius"] = smallest((r for _, r in scanned), "mode_free_radius")
     return worst, metrics
 
 

@@ -468,8 +468,11 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     """Without the scan's branches, the rays' own detection (the leg lines' determinant
     changing sign) and the refinement onto the locus give the same disk."""
     mech, r = sliced
-    alone = zones.mode_free_radius(mech, r.generic, r.hold, r.nominal, r.row_space, 0.02,
-                                   r.cover.step, cc.DEFAULT_TOL, JointLimits(mech))
+    lim = JointLimits(mech)
+    at = zones.slice_centre(mech, r.generic, r.hold, r.nominal, lim)
+    assert at is not None
+    alone = zones.mode_free_radius(mech, r.generic, at, r.row_space, 0.02, r.cover.step,
+                                   cc.DEFAULT_TOL, lim)
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
 
 

@@ -56,10 +56,18 @@ def centre(delta) -> np.ndarray:
     return delta_platform(delta_rods(mech.coordinates(q0[None]), mech.joint_names)[1])[0][0, :2]
 
 
+def disk_in_mode(mech: cc.Mechanism, generic: cc.GenericRanks, hold: list[str],
+                 q0: np.ndarray, P: np.ndarray, step: float, h: float, **kw) -> float | None:
+    """``zones.mode_free_radius`` of the slice ``hold`` about the nominal ``q0``."""
+    lim = JointLimits(mech)
+    at = zones.slice_centre(mech, generic, parse_holds(hold, mech), q0, lim)
+    assert at is not None
+    return zones.mode_free_radius(mech, generic, at, P, step, h, cc.DEFAULT_TOL, lim, **kw)
+
+
 def radius(delta, z: float, **kw) -> float | None:
     mech, generic, q0, P = delta
-    return zones.mode_free_radius(mech, generic, parse_holds([f"z={z}"], mech), q0, P, 0.01,
-                                  2 * math.pi / 48, cc.DEFAULT_TOL, JointLimits(mech), **kw)
+    return disk_in_mode(mech, generic, [f"z={z}"], q0, P, 0.01, 2 * math.pi / 48, **kw)
 
 
 @pytest.mark.parametrize("z, what", [(-0.35, "limit"), (-0.4, "det[s_i]")])
@@ -146,8 +154,7 @@ def test_three_rrr_disk_in_the_nominal_elbows_is_the_geometric_one():
         return f
 
     for yaw in (-0.8, 0.2):
-        r = zones.mode_free_radius(mech, generic, parse_holds([f"yaw={yaw}"], mech), q0, P,
-                                   0.02, 2 * math.pi / 24, cc.DEFAULT_TOL, JointLimits(mech))
+        r = disk_in_mode(mech, generic, [f"yaw={yaw}"], q0, P, 0.02, 2 * math.pi / 24)
         assert r == pytest.approx(free_disk(barriers(yaw), centre, 1.5), abs=1e-9)
 
 
@@ -189,6 +196,5 @@ def test_a_design_change_moves_the_disk_as_the_geometry_does(fore, monkeypatch):
     P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
     monkeypatch.setitem(DELTA, "fore", fore)
     c = delta_platform(delta_rods(mech.coordinates(q0[None]), mech.joint_names)[1])[0][0]
-    r = zones.mode_free_radius(mech, generic, parse_holds(["z=-0.35"], mech), q0, P, 0.01,
-                               2 * math.pi / 48, cc.DEFAULT_TOL, JointLimits(mech))
+    r = disk_in_mode(mech, generic, ["z=-0.35"], q0, P, 0.01, 2 * math.pi / 48)
     assert r == pytest.approx(free_disk(delta_mode_barriers(-0.35), c[:2], 0.7), abs=1e-6)

@@ -37,7 +37,7 @@ from .detect import (
     singular_sets,
 )
 from .results import Cover, ScanResult, SingularBranch, SingularPoint
-from .zones import cover_spacing, free_positions, free_radius, mode_free_radius
+from .zones import cover_spacing, free_radius, mode_free_radius, slice_centre
 
 #: Rounds of branch switching at new bifurcation points (mobility 1) before giving up.
 MAX_ROUNDS = 8
@@ -151,18 +151,18 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
                   {k: v for k, v in sig.items() if k in (*TYPES, "manipulability")},
                   cov.n_curves, h, slice_joint, dict(cov.closed), dict(cov.ends))
     options: dict[str, Any] = {"resolution": R, "seed": seed, "limits": limits, "tol": tol}
-    # (both disks None where the nominal does not close the loops: no centre)
-    radius = free_radius(mech, generic, hold, nominal, points, branches, P, h, eqs, lim) \
-        if hold else None
+    # the free disks: none without two free positions, or where the nominal does not close
+    # the loops (no centre)
+    at = slice_centre(mech, generic, hold, nominal, lim) if hold else None
     result = ScanResult(mech.name, m, generic, cover, tuple(points), tuple(branches), nominal,
                         nearest_distances(mech, nominal, points, branches), options, P,
-                        hold=tuple(hold), slice_mobility=ms, free_radius=radius)
-    axes = free_positions(mech, hold) if hold else None
-    if axes is not None:
-        step, extent = cover_spacing(mech, Q, np.array(cov.curve), axes, nominal)
-        result = replace(result, mode_free_radius=mode_free_radius(
-            mech, generic, hold, nominal, P, step, h, tol, lim, points, branches,
-            extent=extent))
+                        hold=tuple(hold), slice_mobility=ms)
+    if at is not None:
+        step, extent = cover_spacing(mech, Q, np.array(cov.curve), at)
+        result = replace(
+            result, free_radius=free_radius(mech, generic, at, points, branches, P, h, eqs),
+            mode_free_radius=mode_free_radius(mech, generic, at, P, step, h, tol, lim,
+                                              points, branches, extent=extent))
     graph = aspect_graph(mech, result, tol, H=H, T=frames)
     return replace(result, aspects=graph.count, aspects_note=graph.reason)
 

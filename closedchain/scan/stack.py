@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,6 +69,14 @@ def parse_slices(text: str, option: str = "--slices") -> SliceAxis:
     return SliceAxis(name.strip(), lo, hi, n)
 
 
+def smallest(slices: Iterable[ScanResult | str], key: str) -> float | None:
+    """The smallest ``key`` (``free_radius``, ``mode_free_radius``) [m] over the scanned
+    slices that have one; ``None`` if none has."""
+    r = [getattr(s, key) for s in slices
+         if isinstance(s, ScanResult) and getattr(s, key) is not None]
+    return min(r) if r else None
+
+
 @dataclass(frozen=True)
 class SliceStack:
     """The slices of a stack, in order.
@@ -84,17 +92,13 @@ class SliceStack:
     @property
     def free_radius(self) -> float | None:
         """The smallest free radius over the slices that have one [m]."""
-        r = [s.free_radius for s in self.slices if isinstance(s, ScanResult)
-             and s.free_radius is not None]
-        return min(r) if r else None
+        return smallest(self.slices, "free_radius")
 
     @property
     def mode_free_radius(self) -> float | None:
         """The smallest free radius in the nominal's mode over the slices that have one
         [m]."""
-        r = [s.mode_free_radius for s in self.slices if isinstance(s, ScanResult)
-             and s.mode_free_radius is not None]
-        return min(r) if r else None
+        return smallest(self.slices, "mode_free_radius")
 
     def to_json(self, mech: Mechanism) -> dict[str, Any]:
         """The stack's ``scan.json``: the mechanism, the axis and the per-slice records."""

@@ -29,6 +29,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -58,10 +59,9 @@ def free_positions(mech: Mechanism, hold: Sequence[Hold]) -> list[int] | None:
     return ["xyz".index(o) for o in free]
 
 
-def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
-                nominal: np.ndarray, points: list[SingularPoint],
-                branches: list[SingularBranch], P: np.ndarray, h: float,
-                holds: Equations | None, limits: Limits | None = None) -> float | None:
+def free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
+                points: Sequence[SingularPoint], branches: Sequence[SingularBranch],
+                P: np.ndarray, h: float, holds: Equations | None) -> float | None:
     """The radius [m] of the largest disk in the slice's two free end-effector positions,
     centred at the nominal pose's, that holds no actuator-singular configuration of the
     slice: the distance to the nearest point of the actuator locus.
@@ -70,19 +70,16 @@ def free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
     extended system finds the foot of the perpendicular from the centre
     (:func:`_refined_distance`).
 
+    Args:
+        at: The slice's centre and home (:func:`slice_centre`).
+
     Returns:
-        The radius, or ``None`` when the free outputs are not two positions, the nominal
-        configuration does not close the loops (no centre), or the slice has no actuator
-        singularity.
+        The radius, or ``None`` when the slice has no actuator singularity.
     """
-    axes = free_positions(mech, hold)
-    if axes is None or not closure_residual(mech, nominal)[1] <= CLOSURE_TOL:
-        return None
-    c = centre(mech, nominal, axes)
+    axes, c = at.axes, at.c
     # the centre of the slice itself may be singular (a slice that is singular throughout,
     # as the Gough-Stewart turned 90° about the vertical): then there is no free disk
-    q = home(mech, hold, nominal, axes, limits)
-    if q is not None and home_singular(mech, generic, q):
+    if at.singular:
         return 0.0
     best = math.inf
     for p in points:
@@ -167,24 +164,51 @@ def home(mech: Mechanism, hold: Sequence[Hold], nominal: np.ndarray, axes: list[
     nominal configuration with the holds and the centre's two positions held: the nominal's
     mode, where the slice is near the nominal. ``None`` where it does not assemble (or lies
     outside ``limits``)."""
-    res = assemble(mech, nominal, extra=HoldEquations(mech, centre_holds(mech, hold, nominal,
-                                                                       axes)))
+    res = assemble(mech, nominal, extra=HoldEquations(
+        mech, centre_holds(hold, axes, centre(mech, nominal, axes))))
     if not res.is_closed() or (limits is not None and not limits(res.q)):
         return None
     return res.q
 
 
-def centre_holds(mech: Mechanism, hold: Sequence[Hold], nominal: np.ndarray,
-                 axes: list[int]) -> list[Hold]:
-    """The slice's holds and the centre's two free positions held too."""
-    c = centre(mech, nominal, axes)
+def centre_holds(hold: Sequence[Hold], axes: list[int], c: np.ndarray) -> list[Hold]:
+    """The slice's holds and the centre ``c``'s two free positions held too."""
     return [*hold, *(Hold("xyz"[a], float(v), "pose") for a, v in zip(axes, c, strict=True))]
 
 
-def home_singular(mech: Mechanism, generic: GenericRanks, q: np.ndarray) -> bool:
-    """Whether the home is actuator-singular, as ``analyze`` classifies it (then both disks
-    have radius 0)."""
-    return "actuator" in classify_batch(mech, q[None], generic, degeneracy=False)[0].types
+@dataclass(frozen=True)
+class SliceCentre:
+    """Where a held slice's free disks are centred (:func:`slice_centre`).
+
+    Attributes:
+        hold: The slice's holds.
+        axes: The two free position axes (0, 1, 2 for x, y, z).
+        c: The centre: the nominal pose's free positions [m], shape ``(2,)``.
+        home: The slice's configuration at the centre (:func:`home`), ``None`` where it
+            does not assemble.
+        singular: Whether the home is actuator-singular, as ``analyze`` classifies it
+            (then both disks have radius 0).
+    """
+
+    hold: tuple[Hold, ...]
+    axes: list[int]
+    c: np.ndarray
+    home: np.ndarray | None
+    singular: bool
+
+
+def slice_centre(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
+                 nominal: np.ndarray, limits: Limits | None = None) -> SliceCentre | None:
+    """The centre and home of a held slice's free disks, computed once for both; ``None``
+    where there are no disks: the free outputs are not two positions, or the nominal
+    configuration does not close the loops (no centre)."""
+    axes = free_positions(mech, hold)
+    if axes is None or not closure_residual(mech, nominal)[1] <= CLOSURE_TOL:
+        return None
+    q = home(mech, hold, nominal, axes, limits)
+    singular = q is not None and "actuator" in classify_batch(
+        mech, q[None], generic, degeneracy=False)[0].types
+    return SliceCentre(tuple(hold), axes, centre(mech, nominal, axes), q, singular)
 
 
 #: Rays from the home, evenly spaced in angle, for :func:`mode_free_radius`.
@@ -209,8 +233,8 @@ NEWTON_TOL = 1e-12
 MAX_STEPS = 4000
 
 
-def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold],
-                     nominal: np.ndarray, P: np.ndarray, step: float, h: float, tol: float,
+def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
+                     P: np.ndarray, step: float, h: float, tol: float,
                      limits: JointLimits | None = None,
                      points: Sequence[SingularPoint] = (),
                      branches: Sequence[SingularBranch] = (), rays: int = RAYS,
@@ -242,8 +266,7 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold
     Args:
         mech: The mechanism.
         generic: Its generic ranks.
-        hold: The slice's holds (leaving two free positions).
-        nominal: The nominal configuration, shape ``(nq,)``.
+        at: The slice's centre and home (:func:`slice_centre`).
         P: Generic row-space basis of H (the scan's :attr:`ScanResult.row_space`).
         step: Ray step [m] (a scan uses its cover's spacing in the free positions).
         h: The refinement's reach along a singular curve (nondimensional: the cover's step).
@@ -256,22 +279,16 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold
             farthest sample from c; else :data:`MAX_STEPS` steps).
 
     Returns:
-        The radius; ``0.0`` when the home is actuator-singular; ``None`` when the free
-        outputs are not two positions, the actuation is not exact (no actuator
-        determinant), the nominal configuration does not close the loops (no centre), the
-        home does not assemble, or nothing ends the disk within ``extent``.
+        The radius; ``0.0`` when the home is actuator-singular; ``None`` when the
+        actuation is not exact (no actuator determinant), the home does not assemble, or
+        nothing ends the disk within ``extent``.
     """
-    axes = free_positions(mech, hold)
-    if axes is None or mech.n_actuated != generic.mobility or \
-            not closure_residual(mech, nominal)[1] <= CLOSURE_TOL:
+    q0, hold, axes, c = at.home, at.hold, at.axes, at.c
+    if mech.n_actuated != generic.mobility or q0 is None:
         return None
-    q0 = home(mech, hold, nominal, axes, limits)
-    if q0 is None:
-        return None
-    if home_singular(mech, generic, q0):
+    if at.singular:
         return 0.0
-    c = centre(mech, nominal, axes)
-    eqs = HoldEquations(mech, centre_holds(mech, hold, nominal, axes))
+    eqs = HoldEquations(mech, centre_holds(hold, axes, c))
     det0, _ = actuator_values_of(mech, generic, P, kinematics_batch(mech, q0[None],
                                                                      scaled=True).H)
     ray = _Rays(mech, generic, P, eqs, c, tol, limits, float(np.sign(det0[0])))
@@ -501,13 +518,13 @@ def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
     return [(R[i:j], H[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
-def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, axes: list[int],
-                  nominal: np.ndarray) -> tuple[float, float]:
+def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, at: SliceCentre
+                  ) -> tuple[float, float]:
     """:func:`mode_free_radius`'s ray step and extent [m] from a cover: the median distance
     in the free positions between consecutive samples of its curves (the slice's extent /
     100 where the curves have no steps), and a step beyond its farthest sample from the
     centre."""
-    X = ee_poses(mech, Q)[:, axes] if len(Q) else np.zeros((0, 2))
+    X = ee_poses(mech, Q)[:, at.axes] if len(Q) else np.zeros((0, 2))
     same = curve[1:] == curve[:-1]
     d = np.linalg.norm(np.diff(X, axis=0), axis=1)[same]
     d = d[d > 0]
@@ -516,6 +533,5 @@ def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, axes: list[
     else:
         step = float(np.ptp(X, axis=0).max()) / 100 if len(X) > 1 else 0.0
     step = step or 1e-2 * mech.length_scale
-    c = centre(mech, nominal, axes)
-    far = float(np.linalg.norm(X - c, axis=1).max()) if len(X) else 0.0
+    far = float(np.linalg.norm(X - at.c, axis=1).max()) if len(X) else 0.0
     return step, far + step
