@@ -216,14 +216,14 @@ def generic_ranks(mech: Mechanism, *, samples: int = 32, seed: int = 0,
             loops that cannot close).
     """
     rng = np.random.default_rng(seed)
-    guesses = [mech.nominal()] + [mech.random_configuration(rng) for _ in range(samples)]
-    A, res = assemble_batch(mech, np.array(guesses))
+    guesses = np.vstack([mech.nominal(), mech.random_configurations(rng, samples)])
+    A, res = assemble_batch(mech, guesses)
     closed = res <= CLOSURE_TOL
     if not closed.any():
         from .diagnose import cannot_assemble
 
         i = int(np.argmin(res))
-        raise cannot_assemble(mech, guesses, A[i], float(res[i]) * mech.length_scale)
+        raise cannot_assemble(mech, list(guesses), A[i], float(res[i]) * mech.length_scale)
     Q = A[closed]
     k = kinematics_batch(mech, Q, scaled=True)
     _, s, vt = np.linalg.svd(k.H, full_matrices=True)

@@ -306,8 +306,7 @@ def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold]
 
     eqs = HoldEquations(mech, holds)
     rng = np.random.default_rng(seed)
-    guesses = np.array([mech.nominal()] + [mech.random_configuration(rng)
-                                           for _ in range(samples)])
+    guesses = np.vstack([mech.nominal(), mech.random_configurations(rng, samples)])
     Q, res = assemble_batch(mech, guesses)
     Q = Q[res <= CLOSURE_TOL]
     if not len(Q):

@@ -262,7 +262,7 @@ def quotient_idle(mech: Mechanism, *, samples: int = 4, seed: int = 0,
     if not mech.loops or not _open_tree_candidates(mech, rng):
         return NONE
     closed: list[np.ndarray] = []
-    for g in [mech.nominal()] + [mech.random_configuration(rng) for _ in range(6 * samples)]:
+    for g in [mech.nominal(), *mech.random_configurations(rng, 6 * samples)]:
         res = assemble(mech, g)
         if res.is_closed():
             closed.append(res.q)

@@ -68,7 +68,7 @@ def _weld_residuals(spec: Any, seed: int = 0) -> dict[int, tuple[float, float | 
 
     mech = Mechanism(spec, idle=NONE)  # no idle search: the loops may not close as written
     rng = np.random.default_rng(seed)
-    guesses = [mech.nominal()] + [mech.random_configuration(rng) for _ in range(CLOSE_TRIES)]
+    guesses = [mech.nominal(), *mech.random_configurations(rng, CLOSE_TRIES)]
     tol = CLOSURE_TOL * mech.length_scale
     out: dict[int, tuple[float, float | None]] = {}
     for i, lp in enumerate(mech.loops):

@@ -635,11 +635,11 @@ class Mechanism:
                            "--assemble to solve for the missing ones)")
         return self.normalize(q)
 
-    def set_values_batch(self, Q: np.ndarray, names: Sequence[str], values: np.ndarray
-                         ) -> np.ndarray:
+    def set_values_batch(self, Q: np.ndarray, names: Sequence[str], values: np.ndarray,
+                         where: str = "values") -> np.ndarray:
         """Rows of ``Q`` with the one-DoF joints ``names`` set to the columns of ``values``
         (shape ``(N, len(names))`` [rad or m]), normalised: :meth:`q_from_values` with each
-        row as ``base``, vectorised.
+        row as ``base``, vectorised (``where``: as there, for error messages).
 
         Raises:
             ConfigurationError: As :meth:`q_from_values`.
@@ -649,7 +649,7 @@ class Mechanism:
         if not self.flat_groups or not np.all(np.isfinite(values)) or any(
                 n not in self._joint_by_name or n in self.idle.locked
                 or self._joint_by_name[n].nv != 1 for n in names):
-            return np.array([self.q_from_values(dict(zip(names, v, strict=True)), "values",
+            return np.array([self.q_from_values(dict(zip(names, v, strict=True)), where,
                                                 require_all=False, base=q)
                              for q, v in zip(Q, values.tolist(), strict=True)]
                             ).reshape(Q.shape)
@@ -963,6 +963,23 @@ class Mechanism:
                 x = rng.uniform(-2 * L, 2 * L)
             v[j.idx_v] = x
         return pin.integrate(self.model, q, v)
+
+    def random_configurations(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` rows of :meth:`random_configuration` ``(n, nq)``: the same draws from
+        ``rng`` in the same order, hence the same rows (vectorised where every joint has
+        one degree of freedom: one uniform draw a joint, row after row)."""
+        if not self.flat_groups or n < 1:
+            return np.array([self.random_configuration(rng) for _ in range(n)]
+                            ).reshape(max(n, 0), self.nq)
+        L = self.length_scale
+        lo, hi = np.empty(len(self.joints)), np.empty(len(self.joints))
+        for c, j in enumerate(self.joints):
+            lo[c], hi[c] = (j.lower, j.upper) if j.limited else \
+                (-math.pi, math.pi) if j.is_angle else (-2 * L, 2 * L)
+        X = rng.uniform(lo, hi, size=(n, len(self.joints)))
+        V = np.zeros((n, self.nv))
+        V[:, [j.idx_v for j in self.joints]] = X
+        return self.integrate_batch(np.tile(self.neutral(), (n, 1)), V)
 
     # ------------------------------------------------------------------ geometry
     def _characteristic_length(self) -> float:

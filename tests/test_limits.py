@@ -320,3 +320,26 @@ def test_a_traced_curve_ends_within_a_small_step_of_the_limit(tmp_path):
         gap = min(float(np.min(np.minimum(np.abs(X[i] - lo), np.abs(X[i] - hi))))
                   for i in ends)
         assert gap < 2 * math.pi / 32 / 64, (c, r.cover.ends[c], gap)
+
+
+@pytest.mark.parametrize("spec", [MODELS / "five_bar/five_bar.toml",
+                                  MODELS / "three_rpr/three_rpr.toml",
+                                  MODELS / "stewart_gough/stewart_gough.toml",
+                                  MODELS / "talos_double_support/talos_double_support.toml"],
+                         ids=lambda p: p.parent.name)
+def test_random_configurations_are_the_row_by_row_draws(spec):
+    """``random_configurations(rng, n)`` gives the rows n calls of ``random_configuration``
+    give, leaves the stream where they leave it (the seeds of a scan do not change when it
+    draws them in one call), and keeps limited joints within their limits."""
+    import closedchain as cc
+
+    mech = cc.load(spec)
+    r1, r2 = np.random.default_rng(11), np.random.default_rng(11)
+    rows = np.array([mech.random_configuration(r1) for _ in range(40)])
+    batch = mech.random_configurations(r2, 40)
+    assert np.array_equal(rows, batch)
+    assert r1.random() == r2.random()
+    for j in mech.joints:
+        if j.limited and j.nq == 1:
+            x = batch[:, j.idx_q]
+            assert np.all((x >= j.lower) & (x <= j.upper)), j.name

@@ -300,7 +300,7 @@ def seeds(mech: Mechanism, rng: np.random.Generator, n: int,
     """Assembled configurations from random guesses (the joints in ``hold``, by name, set and
     held; ``equations`` -- a slice's holds -- solved with the loops), inside the joint
     limits when ``limits`` is given."""
-    guesses = [*extra, *[mech.random_configuration(rng) for _ in range(n)]]
+    guesses = [*extra, *mech.random_configurations(rng, n)]
     return assemble_seeds(mech, guesses, dict(hold or {}), limits, equations)
 
 
@@ -319,8 +319,10 @@ def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str,
     """The assembled guesses ``(N, nq)`` and which of them close inside the limits."""
     if not len(guesses):
         return np.zeros((0, mech.nq)), np.zeros(0, dtype=bool)
-    G = np.array([mech.q_from_values(hold, "scan", require_all=False, base=g) if hold else g
-                  for g in guesses])
+    G = np.array(guesses, dtype=float)
+    if hold:
+        G = mech.set_values_batch(G, list(hold), np.tile(list(hold.values()), (len(G), 1)),
+                                  where="scan")
     Q, res = assemble_batch(mech, G, hold=[*hold, *held],
                             max_iter=60 if equations is None else 100, extra=equations)
     Q = mech.wrap(Q)  # an angle some turns out lands in the turn its limits allow
@@ -331,9 +333,13 @@ def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str,
     return Q, ok
 
 
-def set_joint(mech: Mechanism, q: np.ndarray, name: str, value: float) -> np.ndarray:
-    """``q`` with joint ``name`` set to ``value`` [rad or m]."""
-    return mech.q_from_values({name: value}, "scan", require_all=False, base=q)
+def set_joint(mech: Mechanism, Q: np.ndarray, name: str, values: np.ndarray | float
+              ) -> np.ndarray:
+    """The rows of ``Q`` ``(N, nq)`` with joint ``name`` set to ``values`` [rad or m]
+    (one a row, or one for all)."""
+    Q = np.atleast_2d(Q)
+    return mech.set_values_batch(Q, [name], np.broadcast_to(
+        np.asarray(values, dtype=float).reshape(-1, 1), (len(Q), 1)), where="scan")
 
 
 #: Values per joint of the held-joint seeds (multiples of π/6: collinear links included).
@@ -365,9 +371,8 @@ def held_joint_seeds(mech: Mechanism, rng: np.random.Generator, limits: Limits |
             grid = np.linspace(-math.pi, math.pi, n, endpoint=False)
         else:
             grid = np.linspace(-2 * mech.length_scale, 2 * mech.length_scale, n)
-        guesses = [set_joint(mech, mech.random_configuration(rng), name, float(c))
-                   for c in grid]
-        out += assemble_seeds(mech, guesses, {}, limits, held=[name])
+        guesses = set_joint(mech, mech.random_configurations(rng, n), name, grid)
+        out += assemble_seeds(mech, list(guesses), {}, limits, held=[name])
     return out
 
 
@@ -415,15 +420,12 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     cov = CoverBuilder(mech)
     nominal = assemble_nominal(mech).q
     name = slice_joint.name
-    guesses: list[np.ndarray] = []
-    groups: list[int] = []
-    for k, c in enumerate(grid):
-        g = [set_joint(mech, nominal, name, float(c)),
-             *[set_joint(mech, mech.random_configuration(rng), name, float(c))
-               for _ in range(n_seeds)]]
-        guesses += g
-        groups += [k] * len(g)
-    start = _assembled(mech, guesses, groups, fixed, name, limits, equations)
+    # per slice the nominal pose, then n_seeds random guesses (drawn slice after slice)
+    R = mech.random_configurations(rng, n_slices * n_seeds).reshape(n_slices, n_seeds, -1)
+    G = np.concatenate([np.broadcast_to(nominal, (n_slices, 1, mech.nq)), R], axis=1)
+    guesses = set_joint(mech, G.reshape(-1, mech.nq), name, np.repeat(grid, n_seeds + 1))
+    groups = np.repeat(np.arange(n_slices), n_seeds + 1).tolist()
+    start = _assembled(mech, list(guesses), groups, fixed, name, limits, equations)
     bar = progress_bar(n_slices, "scan: slices", "slice", quiet=quiet)
     done = np.zeros(n_slices, dtype=bool)
 
@@ -438,9 +440,10 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
                     k2 %= n_slices
                 if not 0 <= k2 < n_slices or k2 == k:
                     continue
-                for q in c.points[:: max(1, len(c.points) // 6)]:
-                    qs.append(set_joint(mech, q, name, float(grid[k2])))
-                    gs.append(k2)
+                Q = set_joint(mech, np.array(c.points[:: max(1, len(c.points) // 6)]),
+                              name, grid[k2])
+                qs += list(Q)
+                gs += [k2] * len(Q)
             if bar is not None and not done[k]:
                 done[k] = True
                 bar.update(1)
