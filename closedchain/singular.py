@@ -48,6 +48,8 @@ from .mechanism import Mechanism
 from .second_order import polarize, quadratic_zeros, second_derivative
 
 FD_EPS = 1e-6
+#: Elements of the largest array (the neighbours' H) a block of finite-difference rows forms.
+FD_BLOCK = 4_000_000
 
 
 class ExtendedSystem:
@@ -176,98 +178,95 @@ class ExtendedSystem:
         return out * self.mech.out_scale[:, None]
 
     def _cond(self, H: np.ndarray, M: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """The rank-loss residual (without the normalisation)."""
+        """The rank-loss residual (without the normalisation), on stacks: ``H``
+        ``(..., nr, nv)``, ``M`` ``(..., nm, nv)``, ``y`` ``(..., ny)``."""
         if self.form == "right":
-            return np.concatenate([H @ y, M @ y])
+            return np.concatenate([np.einsum("...ij,...j->...i", H, y),
+                                   np.einsum("...ij,...j->...i", M, y)], axis=-1)
+        assert self.P is not None
         if self.form == "left":
-            u, mu = y[: self.nm], y[self.nm:]
-            return M.T @ u - H.T @ (self.P @ mu)
-        return H.T @ (self.P @ y)
+            u, mu = y[..., : self.nm], y[..., self.nm:]
+            return np.einsum("...ji,...j->...i", M, u) \
+                - np.einsum("...ji,...j->...i", H, mu @ self.P.T)
+        return np.einsum("...ji,...j->...i", H, y @ self.P.T)
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return z[: self._nq], z[self._nq:]
 
     def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._evaluate(z, self.directional)
+        F, J = self.evaluate_batch(z[None])
+        return F[0], J[0]
 
     def fd_jacobian(self, z: np.ndarray) -> np.ndarray:
         """The Jacobian with ∂c/∂q by one central difference per tangent coordinate, as for
         any joints (what :meth:`evaluate`'s directional derivative must agree with)."""
-        return self._evaluate(z, False)[1]
+        return self._fd_batch(np.asarray(z, dtype=float)[None])[1][0]
 
-    def _evaluate(self, z: np.ndarray, directional: bool) -> tuple[np.ndarray, np.ndarray]:
-        q, y = self.split(z)
-        nv = self.nv
-        if directional:  # the configuration and q ⊕ ±εy in one batch
-            e = FD_EPS * y / self._vs
-            r, H, M, ee = self._kinematics(np.array([q, self.mech.integrate(q, e),
-                                                     self.mech.integrate(q, -e)]))
-            c0 = self._cond(H[0], M[0], y)
-            dM = (M[1] - M[2]) / (2 * FD_EPS)
-            if self._ang is not None:
-                assert ee is not None and ee.J is not None
-                dM = dM + self._bracket(ee.J[:1], y[None])[0]
-            dc_dq = np.vstack([(H[1] - H[2]) / (2 * FD_EPS), dM])
-        else:  # the configuration and 2·nv finite-difference neighbours in one batch
-            Q = [q]
-            for i in range(nv):
-                e = np.zeros(nv)
-                e[i] = FD_EPS / self._vs[i]
-                Q += [self.mech.integrate(q, e), self.mech.integrate(q, -e)]
-            r, H, M = self._mats(np.array(Q))
-            c0 = self._cond(H[0], M[0], y)
-            dc_dq = np.empty((len(c0), nv))
-            for i in range(nv):
-                dc_dq[:, i] = (self._cond(H[1 + 2 * i], M[1 + 2 * i], y)
-                               - self._cond(H[2 + 2 * i], M[2 + 2 * i], y)) / (2 * FD_EPS)
+    def _fd_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F and J at the rows of ``Z`` with ∂c/∂q by one central difference per tangent
+        coordinate (any joints): each row and its 2·nv neighbours q ⊕ ±ε e_i in one
+        kinematics pass, in blocks of rows that bound its arrays."""
+        K, nq, nv = len(Z), self._nq, self.nv
+        block = max(1, FD_BLOCK // ((2 * nv + 1) * (self.mech.nr + self.nm + 1) * nv))
+        if K > block:
+            parts = [self._fd_batch(Z[a:a + block]) for a in range(0, K, block)]
+            return np.concatenate([f for f, _ in parts]), np.concatenate([j for _, j in parts])
+        Q, Y = Z[:, :nq], Z[:, nq:]
+        E = np.tile(np.diag(FD_EPS / self._vs), (K, 1))  # row k·nv + i: coordinate i
+        Qr = np.repeat(Q, nv, axis=0)
+        r, H, M, ee = self._kinematics(np.concatenate([
+            Q, self.mech.integrate_batch(Qr, E), self.mech.integrate_batch(Qr, -E)]))
+        H0, M0, n = H[:K], M[:K], K * nv
+
+        def cond(a: int) -> np.ndarray:  # c at the neighbours from row a on, (K, nv, nc)
+            return self._cond(H[a:a + n].reshape(K, nv, *H.shape[1:]),
+                              M[a:a + n].reshape(K, nv, *M.shape[1:]), Y[:, None])
+
+        dc_dq = np.swapaxes(cond(K) - cond(K + n), 1, 2) / (2 * FD_EPS)
+        c0 = self._cond(H0, M0, Y)
         if self.form == "right":
-            dc_dy = np.vstack([H[0], M[0]])
-            norm_y = y
+            dc_dy = np.concatenate([H0, M0], axis=1)
+            norm_y = Y
         elif self.form == "left":
-            dc_dy = np.hstack([M[0].T, -H[0].T @ self.P])
-            norm_y = np.concatenate([y[: self.nm], np.zeros(self.ny - self.nm)])
+            assert self.P is not None
+            dc_dy = np.concatenate([np.swapaxes(M0, 1, 2), -np.swapaxes(H0, 1, 2) @ self.P],
+                                   axis=2)
+            norm_y = np.concatenate([Y[:, : self.nm], np.zeros((K, self.ny - self.nm))],
+                                    axis=1)
         else:
-            dc_dy = H[0].T @ self.P
-            norm_y = y
-        nr, nc = len(r[0]), len(c0)
-        F = np.empty(self._size)
-        J = np.zeros((self._size, self.n))
-        F[:nr], F[nr:nr + nc], F[nr + nc] = r[0], c0, 0.5 * (norm_y @ norm_y - 1.0)
-        J[:nr, :nv] = H[0]
-        J[nr:nr + nc, :nv] = dc_dq
-        J[nr:nr + nc, nv:] = dc_dy
-        J[nr + nc, nv:] = norm_y
+            assert self.P is not None
+            dc_dy = np.swapaxes(H0, 1, 2) @ self.P
+            norm_y = Y
+        nr, nc = r.shape[1], c0.shape[1]
+        F = np.empty((K, self._size))
+        J = np.zeros((K, self._size, self.n))
+        F[:, :nr], F[:, nr:nr + nc] = r[:K], c0
+        F[:, nr + nc] = 0.5 * (np.einsum("ij,ij->i", norm_y, norm_y) - 1.0)
+        J[:, :nr, :nv] = H0
+        J[:, nr:nr + nc, :nv] = dc_dq
+        J[:, nr:nr + nc, nv:] = dc_dy
+        J[:, nr + nc, nv:] = norm_y
         if self.holds is not None:
-            F[nr + nc + 1:], J[nr + nc + 1:, :nv] = self.holds.evaluate(q)
+            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(
+                self.holds, Q, _first_rows(ee, K))
         return F, J
 
     def residual(self, z: np.ndarray) -> np.ndarray:
+        if self.form != "right":
+            return self.residual_batch(np.asarray(z, dtype=float)[None])[0]
         q, y = self.split(z)
         r, H, Je = scaled_single(self.mech, q)
-        if self.form == "right":  # filled in place (the tracer's most frequent call)
-            nr = len(r)
-            F = np.empty(self._size)
-            F[:nr] = r
-            F[nr:2 * nr] = H @ y
-            k = 2 * nr + self.nm
-            F[2 * nr:k] = y[self.mech.actuated_v] if self.kind == "actuator" else Je @ y
-            F[k] = 0.5 * (y @ y - 1.0)
-            if self.holds is not None:  # scaled_single left q's placements in the workspace
-                F[k + 1:] = self.holds.residual(q, self.mech.workspace())
-            return F
-        M = self._S if self.kind == "actuator" else (Je if self.kind == "end_effector" else
-                                                      np.zeros((0, self.nv)))
-        c = self._cond(H, M, y)
-        r = r[None]
-        if self.form == "left":
-            ny = y[: self.nm]
-        else:
-            ny = y
-        F = np.concatenate([r[0], c, [0.5 * (ny @ ny - 1.0)]])
-        if self.holds is None:
-            return F
-        # scaled_single left q's joint placements in the workspace
-        return np.concatenate([F, self.holds.residual(q, self.mech.workspace())])
+        # filled in place (the tracer's most frequent call)
+        nr = len(r)
+        F = np.empty(self._size)
+        F[:nr] = r
+        F[nr:2 * nr] = H @ y
+        k = 2 * nr + self.nm
+        F[2 * nr:k] = y[self.mech.actuated_v] if self.kind == "actuator" else Je @ y
+        F[k] = 0.5 * (y @ y - 1.0)
+        if self.holds is not None:  # scaled_single left q's placements in the workspace
+            F[k + 1:] = self.holds.residual(q, self.mech.workspace())
+        return F
 
     def retract(self, z: np.ndarray, dz: np.ndarray) -> np.ndarray:
         q, y = self.split(z)
@@ -290,8 +289,7 @@ class ExtendedSystem:
         """:meth:`evaluate` on rows: one kinematics pass for every row and its two
         directional neighbours (other forms: row by row)."""
         if not self.directional:
-            out = [self._evaluate(z, False) for z in Z]
-            return np.array([f for f, _ in out]), np.array([j for _, j in out])
+            return self._fd_batch(np.asarray(Z, dtype=float))
         K, nq, nv = len(Z), self._nq, self.nv
         Q, Y = Z[:, :nq], Z[:, nq:]
         E = FD_EPS * Y / self._vs
@@ -320,19 +318,22 @@ class ExtendedSystem:
         J[:, 2 * nr:nr + nc, nv:] = M0
         J[:, nr + nc, nv:] = Y
         if self.holds is not None:
-            ee = k.end_effector
-            ee0 = None if ee is None else FrameBatch(ee.p[:K], None if ee.R is None
-                                                     else ee.R[:K],
-                                                     None if ee.J is None else ee.J[:K])
-            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(self.holds, Q, ee0)
+            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(
+                self.holds, Q, _first_rows(k.end_effector, K))
         return F, J
 
     def residual_batch(self, Z: np.ndarray) -> np.ndarray:
         """:meth:`residual` on rows (the right forms in one kinematics pass)."""
-        if self.form != "right":
-            return np.array([self.residual(z) for z in Z])
         K, nq = len(Z), self._nq
         Q, Y = Z[:, :nq], Z[:, nq:]
+        if self.form != "right":
+            r, H, M, ee = self._kinematics(Q)
+            ny = Y[:, : self.nm] if self.form == "left" else Y
+            F = np.concatenate([r, self._cond(H, M, Y),
+                                0.5 * (np.einsum("ij,ij->i", ny, ny) - 1.0)[:, None]], axis=1)
+            if self.holds is None:
+                return F
+            return np.concatenate([F, extra_residual(self.holds, Q, ee)], axis=1)
         k = kinematics_batch(self.mech, Q, scaled=True)
         nr = self.mech.nr
         F = np.empty((K, self._size))
@@ -365,27 +366,35 @@ class ExtendedSystem:
 
     # ------------------------------------------------------------------ start values
     def start_batch(self, Q: np.ndarray) -> np.ndarray:
-        """:meth:`start` for each row of ``Q`` (the right forms in one pass)."""
-        if self.form != "right":
-            return np.array([self.start(q) for q in Q])
+        """z = (q, y) for each row of ``Q``, y the best rank-loss vector at q (the smallest
+        right singular vector of the condition's matrix; for the left forms scaled to a
+        unit actuator or output part where it has one), every row in one pass."""
         _, H, M = self._mats(Q)
-        Y = np.linalg.svd(np.concatenate([H, M], axis=1))[2][:, -1]
+        if self.form == "right":
+            A = np.concatenate([H, M], axis=1)
+        else:
+            assert self.P is not None
+            A = np.swapaxes(H, 1, 2) @ self.P
+            if self.form == "left":
+                A = np.concatenate([np.swapaxes(M, 1, 2), -A], axis=2)
+        Y = np.linalg.svd(A)[2][:, -1]
+        if self.form == "left":
+            nu = np.linalg.norm(Y[:, : self.nm], axis=1)
+            Y = np.where(nu[:, None] > 1e-12, Y / np.where(nu > 1e-12, nu, 1.0)[:, None], Y)
         return np.concatenate([Q, Y], axis=1)
 
     def start(self, q: np.ndarray) -> np.ndarray:
-        """z = (q, y) with y the best rank-loss vector at q (smallest singular vector)."""
-        _, H, M = self._mats(q[None])
-        H, M = H[0], M[0]
-        if self.form == "right":
-            y = np.linalg.svd(np.vstack([H, M]))[2][-1]
-        elif self.form == "left":
-            A = np.hstack([M.T, -H.T @ self.P])
-            y = np.linalg.svd(A)[2][-1]
-            nu = np.linalg.norm(y[: self.nm])
-            y = y / nu if nu > 1e-12 else y
-        else:
-            y = np.linalg.svd(H.T @ self.P)[2][-1]
-        return np.concatenate([q, y])
+        """:meth:`start_batch` of one configuration."""
+        return self.start_batch(np.asarray(q, dtype=float)[None])[0]
+
+
+def _first_rows(ee: FrameBatch | None, K: int) -> FrameBatch | None:
+    """The first ``K`` rows of a pass's end-effector frame (the configurations themselves,
+    before their finite-difference neighbours)."""
+    if ee is None:
+        return None
+    return FrameBatch(ee.p[:K], None if ee.R is None else ee.R[:K],
+                      None if ee.J is None else ee.J[:K])
 
 
 def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: float = 1e-6,

@@ -84,3 +84,42 @@ def test_jacobian_matches_finite_differences_spatial(tmp_path, loop, actuated, o
         J = system.evaluate(z)[1]
         Jfd = residual_fd(system, z)
         assert np.abs(J - Jfd).max() < 1e-7 * max(1.0, np.abs(Jfd).max()), (loop, kind)
+
+
+@pytest.mark.parametrize("spec,kind,hold", [
+    ("five_bar/five_bar.toml", "configuration_space", None),
+    ("slider_crank/slider_crank.toml", "configuration_space", None),
+    ("three_rpr/three_rpr.toml", "end_effector", "yaw=0.5"),
+    ("delta/delta.toml", "configuration_space", "z=-0.35"),
+])
+def test_batched_rows_are_the_rows_alone(monkeypatch, spec, kind, hold):
+    """The finite-difference forms' batch (every row and its 2·nv neighbours in one pass,
+    in blocks of rows: here two a block) gives each row what it gets alone, its Jacobian
+    still the finite differences of the residual, and its residuals and starts too; with a
+    slice's holds where given."""
+    from closedchain import singular
+    from closedchain.holds import HoldEquations, parse_holds
+
+    mech = cc.load(MODELS / spec)
+    generic = generic_ranks(mech)
+    q = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q[None], scaled=True).H[0], generic.constraint)
+    holds = HoldEquations(mech, parse_holds([hold], mech)) if hold else None
+    system = ExtendedSystem(mech, kind, generic, P, holds)
+    rng = np.random.default_rng(2)
+    Q = np.array([cc.assemble(mech, mech.random_configuration(rng)).q for _ in range(5)])
+    Z = np.array([system.retract(z, 0.02 * rng.normal(size=system.n))
+                  for z in system.start_batch(Q)])
+    monkeypatch.setattr(singular, "FD_BLOCK", 2 * (2 * mech.nv + 1)
+                        * (mech.nr + system.nm + 1) * mech.nv)
+    F, J = system.evaluate_batch(Z)
+    R = system.residual_batch(Z)
+    S = system.start_batch(Q)
+    for i, z in enumerate(Z):
+        Fi, Ji = system.evaluate(z)
+        assert np.allclose(F[i], Fi, rtol=0, atol=1e-12) and np.allclose(J[i], Ji, atol=1e-9)
+        assert np.allclose(R[i], system.residual(z), rtol=0, atol=1e-12)
+        assert np.allclose(F[i], R[i], rtol=0, atol=1e-12)
+        assert np.allclose(S[i], system.start(Q[i]), rtol=0, atol=1e-12)
+    Jfd = residual_fd(system, Z[3])  # a row of the second block
+    assert np.abs(J[3] - Jfd).max() < 1e-6 * max(1.0, np.abs(Jfd).max())
