@@ -250,7 +250,8 @@ def _scan(args: argparse.Namespace, mech: Mechanism, hold: Sequence[Hold],
 
         generic = generic_ranks(mech, tol=args.tol, seed=args.seed)
         if generic.mobility >= 3:
-            plan = default_stack(mech, generic.mobility, seed=args.seed)
+            plan = default_stack(mech, generic.mobility, seed=args.seed,
+                                 limits=not args.ignore_limits)
             if plan.axis is not None:
                 a = plan.axis
                 print(f"scan: {plan.reason}: --slices {a.name}={a.lo:g}:{a.hi:g}:{a.n}"

@@ -362,7 +362,8 @@ def test_scan_without_hold_slices_a_mobility_three_robot(tmp_path, capsys):
     assert main(["scan", str(SPEC), "--out", str(tmp_path), "--quiet", "--resolution", "12"]
                 ) == 0
     out = capsys.readouterr().out
-    assert "scan: mobility 3: 5 slices along yaw over its reachable range: --slices yaw=" in out
+    assert ("scan: mobility 3: 5 slices along yaw over the range the nominal's mode reaches: "
+            "--slices yaw=") in out
     d = json.loads((tmp_path / "scan.json").read_text())
     assert d["slices_along"]["name"] == "yaw" and len(d["slices"]) == 5
     assert main(["scan", str(SPEC), "--out", str(tmp_path / "s"), "--quiet", "--sample",

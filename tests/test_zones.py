@@ -198,3 +198,75 @@ def test_a_design_change_moves_the_disk_as_the_geometry_does(fore, monkeypatch):
     c = delta_platform(delta_rods(mech.coordinates(q0[None]), mech.joint_names)[1])[0][0]
     r = disk_in_mode(mech, generic, ["z=-0.35"], q0, P, 0.01, 2 * math.pi / 48)
     assert r == pytest.approx(free_disk(delta_mode_barriers(-0.35), c[:2], 0.7), abs=1e-6)
+
+
+# ------------------------------------------------------------ the range of a default stack
+def first_change(f, z0: float, direction: float, dz: float = 1e-3) -> float:
+    """The first z from ``z0`` (upwards for ``direction`` 1, downwards for -1) where a
+    component of ``f(z)`` changes sign: steps of ``dz``, then bisection to 1e-12."""
+    s0, z = np.sign(f(z0)), z0
+    while np.all(np.sign(f(z + direction * dz)) == s0):
+        z += direction * dz
+    a, b = z, z + direction * dz
+    while abs(b - a) > 1e-12:
+        m = 0.5 * (a + b)
+        a, b = (m, b) if np.all(np.sign(f(m)) == s0) else (a, m)
+    return 0.5 * (a + b)
+
+
+def test_mode_range_of_the_delta_ends_at_its_level_platforms_singularities(delta):
+    """The default stack's z range: from the nominal height, straight up and down at the
+    nominal (x, y), the level platform in the nominal's elbows first meets det[t_i × s_i]
+    = 0 (a Type II singularity) both ways, before its rim and its joints' limits."""
+    mech, generic, q0, _ = delta
+    x, y = centre(delta)
+    z0 = float(delta_platform(delta_rods(mech.coordinates(q0[None]),
+                                         mech.joint_names)[1])[0][0, 2])
+
+    def f(z: float) -> np.ndarray:
+        return delta_mode_barriers(z)(x, y)
+
+    lo, hi = zones.mode_range(mech, generic, (), "z", JointLimits(mech))
+    assert hi == pytest.approx(first_change(f, z0, 1.0), abs=1e-6)
+    assert lo == pytest.approx(first_change(f, z0, -1.0), abs=1e-6)
+    assert lo < z0 < hi
+
+
+def test_mode_range_of_the_gough_stewart_ends_at_the_base_plane_and_the_strokes():
+    """The level, not turned Gough-Stewart platform above the nominal (x, y): its leg lines
+    (Plücker rows from the URDF's numbers) turn dependent where the platform reaches the
+    base plane, and its legs reach their 3 m stroke going up; the default stack slices the
+    range between, 5 % in from each end."""
+    from test_stewart_slice import SPEC, STROKE, A, P
+
+    from closedchain.scan.stack import default_stack
+
+    mech = cc.load(SPEC)
+    generic = cc.generic_ranks(mech)
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0"], mech)
+
+    def f(z: float) -> np.ndarray:
+        B = np.array([0.0, 0.0, z]) + P
+        d = B - A
+        n = np.linalg.norm(d, axis=1)
+        u = d / n[:, None]
+        return np.array([np.linalg.det(np.hstack([u, np.cross(A, u)])),
+                         *(n - STROKE[0]), *(STROKE[1] - n)])
+
+    x, y, z0 = ee_position(mech)
+    assert abs(x) < 1e-9 and abs(y) < 1e-9
+    lo, hi = zones.mode_range(mech, generic, hold, "z", JointLimits(mech))
+    assert hi == pytest.approx(first_change(f, z0, 1.0), abs=1e-6)
+    assert lo == pytest.approx(first_change(f, z0, -1.0), abs=1e-6)
+    assert abs(lo) < 1e-6  # the base plane
+    plan = default_stack(mech, generic.mobility)
+    assert plan.axis is not None and (plan.axis.lo, plan.axis.hi) == pytest.approx(
+        (lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)), abs=1e-4)
+    assert "the range the nominal's mode reaches" in plan.reason
+
+
+def ee_position(mech: cc.Mechanism) -> np.ndarray:
+    """The end effector's position at the assembled nominal configuration [m]."""
+    from closedchain.holds import ee_poses
+
+    return ee_poses(mech, assemble_nominal(mech).q)[0, :3]

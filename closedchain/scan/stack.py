@@ -216,17 +216,23 @@ class StackPlan:
 
 
 def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: int = 0,
-                  n: int = AUTO_SLICES) -> StackPlan:
+                  n: int = AUTO_SLICES, limits: bool = True) -> StackPlan:
     """Slices for a robot of mobility ≥ 3, as the field reads them (Merlet 2006).
 
     Mobility 3: slices of the output that is not a position (a planar robot's yaw), or of
     z for a translational robot (a Delta); mobility > 3: the orientation held at the
-    nominal pose, x–y free, slices of z. The stepped coordinate spans its reachable range
-    (5 % to 95 % of its values over ``samples`` assembled random configurations).
+    nominal pose, x–y free, slices of z. The stepped coordinate spans the range the
+    nominal's mode reaches along it from the nominal pose (:func:`closedchain.scan.zones.
+    mode_range`: up to the first singularity, rim or joint limit, with ``limits``; 5 % in
+    from each end), so that every slice holds the robot in use; where that cannot be
+    followed (no assembled, regular nominal pose), 5 % to 95 % of its values over
+    ``samples`` assembled random configurations.
     """
     from ..assembly import assemble, assemble_nominal
     from ..classify import generic_ranks
     from ..holds import OUTPUT_POSE, HoldEquations, parse_holds, slice_mobility
+    from .cover import JointLimits
+    from .zones import mode_range
 
     outs = mech.outputs
     if mech.ee_frame_id is None or not outs:
@@ -253,6 +259,15 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
     if ms not in (1, 2):
         return StackPlan((), None, f"holding {', '.join([*held, axis])} leaves slice mobility "
                                    f"{ms}; give --hold / --slices")
+    tail = f", {', '.join(held)} held at the nominal pose" if held else ""
+    span = mode_range(mech, generic, parse_holds(hold, mech), axis,
+                      JointLimits(mech) if limits else None)
+    if span is not None and span[1] - span[0] > 1e-6:
+        pad = 0.05 * (span[1] - span[0])
+        return StackPlan(hold, SliceAxis(axis, round(span[0] + pad, 4),
+                                         round(span[1] - pad, 4), n),
+                         f"mobility {mobility}: {n} slices along {axis} over the range the "
+                         f"nominal's mode reaches{tail}")
     rng = np.random.default_rng(seed)
     k = ("x", "y", "z", "roll", "pitch", "yaw").index(axis)
     vals = [eqs.values(r.q)[k] for r in (assemble(mech, mech.random_configuration(rng))
@@ -262,4 +277,4 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
     lo, hi = (float(x) for x in np.quantile(vals, [0.05, 0.95]))
     return StackPlan(hold, SliceAxis(axis, round(lo, 4), round(hi, 4), n),
                      f"mobility {mobility}: {n} slices along {axis} over its reachable range"
-                     + (f", {', '.join(held)} held at the nominal pose" if held else ""))
+                     + tail)

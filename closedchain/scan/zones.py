@@ -22,6 +22,10 @@ Two radii [m]:
   joint limit does): for a 3-RPR or a Gough-Stewart platform at constant orientation,
   whose locus depends on the pose only, it is the smaller of ``free_radius`` and the
   distance to the legs' stroke limits.
+
+The same march along one pose coordinate, the other outputs held at the nominal's, gives
+the interval of it that the nominal's mode reaches (:func:`mode_range`): the range a scan
+without holds slices (:func:`closedchain.scan.stack.default_stack`).
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ import numpy as np
 from .. import lockstep
 from ..aspects import actuator_values_of
 from ..assembly import CLOSURE_TOL, assemble, closure_residual
-from ..classify import GenericRanks, classify_batch
+from ..classify import DEFAULT_TOL, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, LoopSystem, newton, tangent
 from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
@@ -369,22 +373,22 @@ def _nearest_samples(mech: Mechanism, c: np.ndarray, axes: list[int],
 
 
 class _Rays:
-    """The rays of :func:`mode_free_radius`, advanced together: one Gauss-Newton batch
-    whose rows hold their own values (the slice's holds, then the row's point of its
-    ray)."""
+    """The rays of :func:`mode_free_radius` (and the two of :func:`mode_range`), advanced
+    together: one Gauss-Newton batch whose rows hold their own values (the slice's holds,
+    then the row's point of its ray: the last ``len(c)`` of ``eqs``' coordinates)."""
 
     def __init__(self, mech: Mechanism, generic: GenericRanks, P: np.ndarray,
                  eqs: HoldEquations, c: np.ndarray, tol: float, limits: JointLimits | None,
                  sign: float) -> None:
-        self.mech, self.generic, self.P, self.c = mech, generic, P, c
+        self.mech, self.generic, self.P, self.c = mech, generic, P, np.asarray(c, float)
         self.eqs, self.tol, self.limits, self.sign = eqs, tol, limits, sign
         self.system = LoopSystem(mech, extra=eqs)
-        self.fixed = np.asarray(eqs.targets, dtype=float)[:-2]
+        self.fixed = np.asarray(eqs.targets, dtype=float)[:-len(self.c)]
 
     def solve(self, Q: np.ndarray, X: np.ndarray, reach: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """From the rows of ``Q``, the configurations at free positions ``X`` ``(K, 2)``
-        [m] (Gauss-Newton on the loops, the holds and the two positions, every row at once):
+        """From the rows of ``Q``, the configurations at free coordinates ``X`` ``(K, len(c))``
+        [m, rad] (Gauss-Newton on the loops, the holds and the free ones, every row at once):
         each converged, within ``reach`` (nondimensional joint distance) of its start,
         inside the limits and regular with the home's determinant sign.
 
@@ -445,15 +449,25 @@ class _Rays:
 
     def march(self, q0: np.ndarray, theta: np.ndarray, step: float,
               stop: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each ray to its first event (or to its distance ``stop`` [m], with no event).
+        """Each ray (at angle ``theta`` in the two free positions) to its first event (or to
+        its distance ``stop`` [m], with no event): :meth:`march_along`."""
+        return self.march_along(q0, np.column_stack([np.cos(theta), np.sin(theta)]), step,
+                                stop)
+
+    def march_along(self, q0: np.ndarray, U: np.ndarray, step: float,
+                    stop: np.ndarray | None = None, *, nearest: bool = True
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each ray x(s) = c + s u (``U`` ``(rays, len(c))``, unit rows) to its first event
+        (or to its distance ``stop``, with no event); with ``nearest``, only as far as the
+        nearest event found on any ray (a disk's edge: the rays beyond it stop, their
+        distance ``inf``).
 
         Returns:
-            (the event's distance from the centre [m] per ray, ``inf`` if none within
+            (the event's distance from the centre [m, rad] per ray, ``inf`` if none within
             :data:`MAX_STEPS`; what it is, as :meth:`solve`; the last configuration before
             it ``(rays, nq)``)
         """
-        K = len(theta)
-        U = np.column_stack([np.cos(theta), np.sin(theta)])
+        K = len(U)
         Q = np.repeat(q0[None], K, axis=0)
         s = np.zeros(K)
         moved = np.full(K, math.inf)  # the joint distance of each ray's last step
@@ -464,7 +478,7 @@ class _Rays:
         end = np.full(K, math.inf) if stop is None else np.asarray(stop, dtype=float)
         for _ in range(MAX_STEPS):
             # a ray already past the nearest failure found cannot bring the disk's edge nearer
-            alive &= (s < hi.min()) & (s < end)
+            alive &= (s < (hi.min() if nearest else math.inf)) & (s < end)
             idx = np.flatnonzero(alive)
             if not len(idx):
                 break
@@ -505,6 +519,61 @@ class _Rays:
             top = np.where(fail, S[r, np.minimum(first_bad, m - 1)], top)
         event[bad] = 0.5 * (lo + top)
         return event, kind, Q
+
+
+#: The march of :func:`mode_range`: its step, a hundredth of the mechanism's length scale
+#: [m] or of a turn [rad], and how far it goes each way at most (steps; an angle: half a turn).
+RANGE_STEP = 0.01
+RANGE_STEPS = 400
+
+
+def mode_range(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold], axis: str,
+               limits: JointLimits | None = None, tol: float = DEFAULT_TOL
+               ) -> tuple[float, float] | None:
+    """The interval of the pose coordinate ``axis`` (``x`` ... ``yaw``) [m or rad] that the
+    nominal's mode reaches from the nominal pose, the coordinates in ``hold`` and every other
+    output at the nominal's values: the assembled nominal configuration followed by
+    continuation up and down ``axis`` to the first event of :func:`mode_free_radius`'s rays
+    (an actuator singularity, the rim of the mode's workspace, a joint limit), at most
+    :data:`RANGE_STEPS` steps (an angle: half a turn) each way.
+
+    Args:
+        hold: Pose coordinates held at other values than the nominal's (a stack's holds).
+
+    Returns:
+        ``(lo, hi)``; ``None`` where the nominal configuration does not close the loops or
+        lies outside ``limits``, is actuator-singular, or the actuation is not exact.
+    """
+    from ..assembly import assemble_nominal
+    from ..linalg import row_space
+
+    nominal = assemble_nominal(mech)
+    if mech.n_actuated != generic.mobility or not nominal.is_closed():
+        return None
+    coords = ("x", "y", "z", "roll", "pitch", "yaw")
+    pose = HoldEquations(mech, [Hold(c, 0.0, "pose") for c in coords]).values(nominal.q)
+    given = {h.name: h for h in hold}
+    others = [given.get(c, Hold(c, float(pose[coords.index(c)]), "pose"))
+              for c in (OUTPUT_POSE[o] for o in mech.outputs) if c != axis]
+    v0 = float(pose[coords.index(axis)])
+    eqs = HoldEquations(mech, [*others, Hold(axis, v0, "pose")])
+    res = assemble(mech, nominal.q, extra=eqs)  # the holds' values, in the nominal's mode
+    q0 = res.q
+    if not res.is_closed() or (limits is not None and not limits(q0)):
+        return None
+    H = kinematics_batch(mech, q0[None], scaled=True).H
+    P = row_space(H[0], generic.constraint)
+    det, sig = actuator_values_of(mech, generic, P, H)
+    if sig[0] < tol:
+        return None
+    angle = axis in ("roll", "pitch", "yaw")
+    step = RANGE_STEP * (2 * math.pi if angle else mech.length_scale)
+    far = math.pi if angle else RANGE_STEPS * step
+    ray = _Rays(mech, generic, P, eqs, np.array([v0]), tol, limits, float(np.sign(det[0])))
+    s, _, _ = ray.march_along(q0, np.array([[1.0], [-1.0]]), step, stop=np.full(2, far),
+                              nearest=False)
+    up, down = (min(float(x), far) for x in s)
+    return v0 - down, v0 + up
 
 
 def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
