@@ -105,6 +105,19 @@ results. Kept: sectioning each ray's event (4 points a round, 8 rounds: 36 solve
 slice) instead of bisecting it (32 halvings: 144 calls), and refining the nearest event
 before checking the scan's branches, so that they are marched to only when one is nearer
 (the 3-RPR: never).
+
+Session 18 (2026-12-24): the scan's random guesses drawn as one array
+(``Mechanism.random_configurations``) and their held joints set with ``set_values_batch``
+(21,000 ``q_from_values`` calls a 21-slice stack before), the same seeds: ``bench_pair.py
+5a74e6c --jobs scans,stack --pairs 3`` 0.96-1.05x on the scans, 0.975x (0.84-1.09) on the
+stack, identical results, in a slow hour (stack 12.5-14.3 s CPU). The finite-difference
+extended systems (C-space and left forms) batched over rows: the Delta's held slice
+(``--hold z=-0.35 --resolution 16 --no-plots``, farm-bench, 3 pairs) 0.58x, 22.9 s against
+37.8 s; a cProfile of it had put 10.6 of 21.2 s in the refinement, 6.7 s of that in
+row-by-row ``_evaluate`` calls. Left alone: a Gough-Stewart slice near its singular base
+plane (z = 0.15 m, level) spends 54 of 77 s refining 3,300 sigma minima of which none
+converges (every sample there is near-singular); stopping failing rows early was tried in
+session 11 and lost detections.
 """
 
 from __future__ import annotations
