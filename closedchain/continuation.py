@@ -193,14 +193,16 @@ def _solvers(A: np.ndarray, normal: bool) -> np.ndarray:
 
 def newton_batch(system: BatchSystem, Z: np.ndarray, *,
                  extra: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-12,
-                 max_iter: int = 12, J0: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 max_iter: int = 12, J0: np.ndarray | None = None,
+                 reach: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gauss–Newton on F(z) = 0 for each row of ``Z`` at once, optionally with one extra row
     tᵀ(z ⊖ z_ref) = 0 per row (``extra = (T, Z_ref)``).
 
     Each row starts from the Jacobian at its start (or the given ``J0``, ``(K, m, n)``) and
     keeps it while the residual falls at least fourfold per step (chord method), refreshing
-    it where convergence is slower.
+    it where convergence is slower. With ``reach``, a row whose configuration part moves
+    farther than that from its start (nondimensional) stops there, not converged: for
+    callers that would refuse where it lands anyway.
 
     Inside a lock-step run (:mod:`closedchain.lockstep`) a plain call (no ``extra``, no
     ``J0``) on a system with a merge key runs with the other jobs' calls of that key as one
@@ -213,10 +215,11 @@ def newton_batch(system: BatchSystem, Z: np.ndarray, *,
         key = _merge_key(system, None)
         if key is not None:
             out: tuple[np.ndarray, np.ndarray, np.ndarray] = lockstep.submit(
-                _merged_newton_batch, ("newton_batch", key, tol, max_iter),
-                (system, Z, tol, max_iter))
+                _merged_newton_batch, ("newton_batch", key, tol, max_iter, reach),
+                (system, Z, tol, max_iter, reach))
             return out
-    Z, nrm, ok, _ = _newton_batch(system, Z, extra=extra, tol=tol, max_iter=max_iter, J0=J0)
+    Z, nrm, ok, _ = _newton_batch(system, Z, extra=extra, tol=tol, max_iter=max_iter, J0=J0,
+                                  reach=reach)
     return Z, nrm, ok
 
 
@@ -224,21 +227,23 @@ def _merged_newton_batch(calls: list[tuple[Any, ...]]
                          ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """:func:`newton_batch` of several calls of one merge key as one: their rows tagged
     (:class:`TaggedSystem`); each call's rows back, untagged."""
-    _, _, tol, max_iter = calls[0]
+    _, _, tol, max_iter, reach = calls[0]
     Zs = [np.asarray(c[1], dtype=float) for c in calls]
     Z, nrm, ok, _ = _newton_batch(TaggedSystem([c[0] for c in calls]), TaggedSystem.tagged(Zs),
-                                  tol=tol, max_iter=max_iter)
+                                  tol=tol, max_iter=max_iter, reach=reach)
     b = np.cumsum([0, *(len(z) for z in Zs)])
     return [(Z[i:j, :-1], nrm[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
 def _newton_batch(system: BatchSystem, Z: np.ndarray, *,
                   extra: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-12,
-                  max_iter: int = 12, J0: np.ndarray | None = None
+                  max_iter: int = 12, J0: np.ndarray | None = None,
+                  reach: float | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """:func:`newton_batch`, and each row's last Jacobian of F (evaluated at the start or at
     a later iterate; ``None`` if it was ``J0`` throughout)."""
     Z = np.array(Z, dtype=float)
+    Zstart = Z.copy() if reach is not None else None
     K = len(Z)
     bordered = extra is not None
     normal = bordered and system.normal_equations
@@ -307,6 +312,10 @@ def _newton_batch(system: BatchSystem, Z: np.ndarray, *,
         Z[act], F[act], nrm[act] = Zn, Fn, nn
         if S is not None and Sn is not None:
             S[act] = Sn
+        if Zstart is not None:  # gone past where the caller accepts a result
+            assert reach is not None
+            far = _norms(system.q_part_batch(system.diff_batch(Zstart[act], Zn))) > reach
+            failed[act[far & (nn > tol)]] = True
     return Z, nrm, (nrm <= tol) & ~failed, last[0]
 
 

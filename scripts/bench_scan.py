@@ -114,10 +114,16 @@ stack, identical results, in a slow hour (stack 12.5-14.3 s CPU). The finite-dif
 extended systems (C-space and left forms) batched over rows: the Delta's held slice
 (``--hold z=-0.35 --resolution 16 --no-plots``, farm-bench, 3 pairs) 0.58x, 22.9 s against
 37.8 s; a cProfile of it had put 10.6 of 21.2 s in the refinement, 6.7 s of that in
-row-by-row ``_evaluate`` calls. Left alone: a Gough-Stewart slice near its singular base
-plane (z = 0.15 m, level) spends 54 of 77 s refining 3,300 sigma minima of which none
-converges (every sample there is near-singular); stopping failing rows early was tried in
-session 11 and lost detections.
+row-by-row ``_evaluate`` calls. A Gough-Stewart slice near its singular base plane (z =
+0.15 m, level, ``--resolution 24``) spent 54 of 77 s (profiled) refining 3,300 sigma
+minima of which none converged (every sample there is near-singular): each failing row
+ran 40 Newton iterations, a finite-difference Jacobian each. Their iterates leave the
+refinement's 0.5 radius in the first step or two, so a row is now given up once it is 3.0
+away (``detect.REFINE_REACH``; the farthest an accepted refinement went out, measured over
+seven models: 0.95, on the Delta): that slice 65 -> 30 s, every other result identical
+(``bench_pair.py HEAD --jobs scans,stack``: 0.96-1.03x; the Delta's held slice the same
+counts and radii). Session 11 had tried stopping rows that stop *improving*, which lost
+detections; this stops only rows that go where they would be refused.
 """
 
 from __future__ import annotations

@@ -408,3 +408,29 @@ def test_check_budget_counts_what_is_about_to_be_allocated(monkeypatch):
     with pytest.raises(TooLarge) as info:
         continuation.check_budget(10, 1.0 * 2**30)
     assert info.value.samples == 10 and info.value.gib > rss + 0.9
+
+
+def test_newton_batch_gives_up_rows_that_go_past_their_reach():
+    """``reach``: a row whose iterates move farther than it from their start stops, not
+    converged (the refinement's rows that would land outside its radius anyway); rows
+    that converge within it get exactly what they get without it."""
+    from conftest import MODELS
+
+    import closedchain as cc
+    from closedchain.continuation import LoopSystem, newton_batch
+
+    mech = cc.load(MODELS / "four_bar" / "crank_rocker.toml")
+    system = LoopSystem(mech)
+    q = cc.assemble(mech, mech.nominal()).q
+    rng = np.random.default_rng(4)
+    near = mech.integrate(q, 1e-3 * rng.normal(size=mech.nv))  # a small correction away
+    far = mech.integrate(q, 0.5 * rng.normal(size=mech.nv))    # a large one
+    Z = np.array([q, near, far])
+    Z0, n0, ok0 = newton_batch(system, Z, tol=1e-12, max_iter=40)
+    assert ok0.all()
+    moved = np.linalg.norm(system.q_part_batch(system.diff_batch(Z, Z0)), axis=1)
+    reach = 0.5 * (moved[1] + moved[2])  # between the near row's correction and the far's
+    assert moved[1] < reach < moved[2]
+    Z1, n1, ok1 = newton_batch(system, Z, tol=1e-12, max_iter=40, reach=reach)
+    assert ok1.tolist() == [True, True, False]
+    assert np.array_equal(Z1[:2], Z0[:2]) and np.array_equal(n1[:2], n0[:2])

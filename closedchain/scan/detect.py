@@ -48,6 +48,10 @@ from .results import ScanResult, SingularBranch, SingularPoint
 
 #: σ below this (relative) at a local minimum along a curve is worth refining.
 MINIMUM_THRESHOLD = 0.08
+#: A refinement is kept within this joint distance (nondimensional) of its detection, and
+#: given up once its Newton iterates wander farther than REFINE_REACH.
+REFINE_RADIUS = 0.5
+REFINE_REACH = 3.0
 #: A cover curve on which a σ_min stays below the rank tolerance for this many consecutive
 #: samples holds a singular *branch* of that type, not isolated points.
 MIN_RUN = 3
@@ -158,13 +162,17 @@ def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarra
                  P: np.ndarray, holds: Equations | None = None) -> list[np.ndarray | None]:
     """Refine each row of ``Q`` onto the singular set of ``kind`` (within the slice of
     ``holds``), all in one batched Newton on the extended system; ``None`` where it does not
-    converge, or converges farther than 0.5 away (somewhere else entirely)."""
+    converge, or converges farther than :data:`REFINE_RADIUS` away (somewhere else
+    entirely)."""
     if not len(Q):
         return []
     system = ExtendedSystem(mech, kind, generic, P, holds)
-    Z, _, ok = newton_batch(system, system.start_batch(Q), tol=1e-13, max_iter=40)
+    # a row that wanders past REFINE_REACH is given up (it would have to come back within
+    # REFINE_RADIUS; the farthest a refinement that did went out was 0.95, on the Delta)
+    Z, _, ok = newton_batch(system, system.start_batch(Q), tol=1e-13, max_iter=40,
+                            reach=REFINE_REACH)
     qz = system.config_batch(Z)
-    ok &= mech.row_distances(Q, qz) <= 0.5  # else converged somewhere else entirely
+    ok &= mech.row_distances(Q, qz) <= REFINE_RADIUS  # else converged somewhere else
     return [qz[i] if ok[i] else None for i in range(len(Q))]
 
 
