@@ -26,8 +26,11 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: Mobility ≥ 3 models are sampled; a low resolution keeps the snapshot quick.
-SAMPLED_RESOLUTION = "8"
+#: Mobility ≥ 3 models are scanned as stacks of slices (sampled where they cannot be
+#: sliced); a low resolution keeps the snapshot quick, but not too low: at 8 a slice's
+#: tracer steps (π/4) jump between branches, and the Gough-Stewart's old default stack took
+#: 40 minutes (2026-12-24; at 12 its stack takes 14 s).
+SAMPLED_RESOLUTION = "12"
 
 
 def _run(argv: list[str]) -> tuple[int, str]:
