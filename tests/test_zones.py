@@ -270,3 +270,30 @@ def ee_position(mech: cc.Mechanism) -> np.ndarray:
     from closedchain.holds import ee_poses
 
     return ee_poses(mech, assemble_nominal(mech).q)[0, :3]
+
+
+def test_a_ray_step_that_jumps_to_another_euler_sheet_is_no_singularity():
+    """The level Gough-Stewart platform near its base plane (z = 0.1468 m) with rays of a
+    coarse cover's step (0.0765 m, ``--resolution 12``): a step there turns leg 1's middle
+    spherical revolute past 90° onto the other Euler angles of the same poses, whose
+    actuator determinant has the other sign. That is not a crossing: approached from just
+    before it the ray's own sheet goes on, and the disk is the leg geometry's (Plücker
+    determinant and 0.1-3 m strokes along 72 rays: 2.377 m), not 0.138 m."""
+    from test_stewart_slice import SPEC, STROKE, A, P
+
+    mech = cc.load(SPEC)
+    generic = cc.generic_ranks(mech)
+    q0 = assemble_nominal(mech).q
+    Pr = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    z = 0.1468
+
+    def barriers(x: float, y: float) -> np.ndarray:
+        d = np.array([x, y, z]) + P - A
+        n = np.linalg.norm(d, axis=1)
+        u = d / n[:, None]
+        return np.array([np.linalg.det(np.hstack([u, np.cross(A, u)])),
+                         *(n - STROKE[0]), *(STROKE[1] - n)])
+
+    r = disk_in_mode(mech, generic, ["roll=0", "pitch=0", "yaw=0", f"z={z}"], q0, Pr, 0.0765,
+                     2 * math.pi / 12, extent=2.7)
+    assert r == pytest.approx(free_disk(barriers, (0.0, 0.0), 3.5), abs=1e-5)

@@ -232,6 +232,8 @@ REFINE_EVENTS = 4
 #: Gauss-Newton iterations of a ray step, and the residual (nondimensional) it must reach.
 NEWTON_ITER = 12
 NEWTON_TOL = 1e-12
+#: Times a ray goes on past a failure that its own sheet passes (a jump, not an event).
+RESUMES = 4
 #: Steps a ray may take without an ``extent`` (a slice with unlimited prismatic joints and
 #: no singularity in some direction has none to end it).
 MAX_STEPS = 4000
@@ -473,9 +475,38 @@ class _Rays:
         moved = np.full(K, math.inf)  # the joint distance of each ray's last step
         event = np.full(K, math.inf)
         kind = np.full(K, "", dtype=object)
-        alive = np.ones(K, dtype=bool)
         hi = np.full(K, math.inf)  # where each ended ray first failed
         end = np.full(K, math.inf) if stop is None else np.asarray(stop, dtype=float)
+        located = np.zeros(K, dtype=bool)
+        for _ in range(RESUMES + 1):
+            alive = ~np.isfinite(hi) & (s < end)
+            self._advance(Q, U, s, moved, kind, alive, hi, end, step, nearest)
+            bad = np.flatnonzero(np.isfinite(hi) & ~located)
+            if not len(bad):
+                break
+            lo, top = self._section(Q, U, moved, kind, bad, s[bad].copy(), hi[bad])
+            event[bad], located[bad] = 0.5 * (lo + top), True
+            # the failure approached from just before it (5^-SECTIONS of a step): a step
+            # that jumped onto another sheet of the joint space -- a copy of the same
+            # poses whose determinant has the other sign, as the other Euler angles of
+            # three revolutes -- is followed there on the ray's own sheet, and the ray
+            # goes on
+            R, why, low = self.solve(Q[bad], self.c + top[:, None] * U[bad],
+                                     self._reach(moved[bad]))
+            false = (why == "") & ~low
+            if not false.any():
+                break
+            f = bad[false]
+            Q[f], s[f] = R[false], top[false]
+            hi[f], event[f], located[f] = math.inf, math.inf, False
+            kind[f] = ""
+        return event, kind, Q
+
+    def _advance(self, Q: np.ndarray, U: np.ndarray, s: np.ndarray, moved: np.ndarray,
+                 kind: np.ndarray, alive: np.ndarray, hi: np.ndarray, end: np.ndarray,
+                 step: float, nearest: bool) -> None:
+        """:meth:`march_along`'s steps: the ``alive`` rays advanced by ``step`` until each
+        fails (``hi``: where; ``kind``: why) or reaches ``end`` (in place)."""
         for _ in range(MAX_STEPS):
             # a ray already past the nearest failure found cannot bring the disk's edge nearer
             alive &= (s < (hi.min() if nearest else math.inf)) & (s < end)
@@ -491,14 +522,21 @@ class _Rays:
             Q[idx[good]], s[idx[good]] = R[good], s1[good]
             hi[idx[~good]], kind[idx[~good]] = s1[~good], why[~good]
             alive[idx[~good]] = False
-        # every ended ray's event at once: SECTIONS rounds, each trying SECTION_POINTS
-        # points inside each ray's interval from its last good configuration (one batch:
-        # the interval shrinks (SECTION_POINTS + 1)-fold a round)
-        bad = np.flatnonzero(np.isfinite(hi))
-        lo, top = s[bad].copy(), hi[bad]
+
+    def _section(self, Q: np.ndarray, U: np.ndarray, moved: np.ndarray, kind: np.ndarray,
+                 bad: np.ndarray, lo: np.ndarray, top: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The events of the rays ``bad`` located between their last good distance ``lo``
+        and their failure ``top``: SECTIONS rounds, each trying SECTION_POINTS points inside
+        each ray's interval from its last good configuration (one batch: the interval
+        shrinks (SECTION_POINTS + 1)-fold a round); ``Q`` and ``kind`` updated in place.
+
+        Returns:
+            (lo, top) of each ray, the last interval.
+        """
         m = SECTION_POINTS
         frac = np.arange(1, m + 1) / (m + 1)
-        for _ in range(SECTIONS if len(bad) else 0):
+        for _ in range(SECTIONS):
             S = lo[:, None] + (top - lo)[:, None] * frac  # (rays, m)
             rows = np.repeat(bad, m)
             # (located by the sign: a σ below the tolerance alone, a touch, stays where
@@ -517,8 +555,7 @@ class _Rays:
             kind[bad[fail]] = wm.reshape(-1, m)[r[fail], first_bad[fail]]
             lo = np.where(ok, S[r, last], lo)
             top = np.where(fail, S[r, np.minimum(first_bad, m - 1)], top)
-        event[bad] = 0.5 * (lo + top)
-        return event, kind, Q
+        return lo, top
 
 
 #: The march of :func:`mode_range`: its step, a hundredth of the mechanism's length scale
