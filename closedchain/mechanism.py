@@ -955,14 +955,17 @@ class Mechanism:
                 v[j.idx_v:j.idx_v + j.nv] = rng.normal(size=j.nv) * np.where(
                     np.array(_LINEAR_DOFS.get(j.kind, (False,) * j.nv)), L, 1.0)
                 continue
-            if j.limited:
-                x = rng.uniform(j.lower, j.upper)
-            elif j.is_angle:
-                x = rng.uniform(-math.pi, math.pi)
-            else:
-                x = rng.uniform(-2 * L, 2 * L)
-            v[j.idx_v] = x
+            v[j.idx_v] = rng.uniform(*self._draw_range(j))
         return pin.integrate(self.model, q, v)
+
+    def _draw_range(self, j: JointInfo) -> tuple[float, float]:
+        """Where :meth:`random_configuration` draws a 1-DoF joint's value uniformly: its
+        limits, else (-π, π] for an angle, ±2L for a length [rad or m]."""
+        if j.limited:
+            return j.lower, j.upper
+        if j.is_angle:
+            return -math.pi, math.pi
+        return -2 * self.length_scale, 2 * self.length_scale
 
     def random_configurations(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` rows of :meth:`random_configuration` ``(n, nq)``: the same draws from
@@ -971,11 +974,7 @@ class Mechanism:
         if not self.flat_groups or n < 1:
             return np.array([self.random_configuration(rng) for _ in range(n)]
                             ).reshape(max(n, 0), self.nq)
-        L = self.length_scale
-        lo, hi = np.empty(len(self.joints)), np.empty(len(self.joints))
-        for c, j in enumerate(self.joints):
-            lo[c], hi[c] = (j.lower, j.upper) if j.limited else \
-                (-math.pi, math.pi) if j.is_angle else (-2 * L, 2 * L)
+        lo, hi = np.array([self._draw_range(j) for j in self.joints]).T
         X = rng.uniform(lo, hi, size=(n, len(self.joints)))
         V = np.zeros((n, self.nv))
         V[:, [j.idx_v for j in self.joints]] = X

@@ -190,6 +190,16 @@ class ExtendedSystem:
                 - np.einsum("...ji,...j->...i", H, mu @ self.P.T)
         return np.einsum("...ji,...j->...i", H, y @ self.P.T)
 
+    def _cond_matrix(self, H: np.ndarray, M: np.ndarray) -> np.ndarray:
+        """The rank-loss residual's matrix in y, :meth:`_cond` = A y (``(K, nc, ny)`` from
+        ``H`` ``(K, nr, nv)`` and ``M`` ``(K, nm, nv)``): [H; M], [Mᵀ, −HᵀP] or HᵀP."""
+        if self.form == "right":
+            return np.concatenate([H, M], axis=1)
+        assert self.P is not None
+        HP = np.swapaxes(H, 1, 2) @ self.P
+        return np.concatenate([np.swapaxes(M, 1, 2), -HP], axis=2) if self.form == "left" \
+            else HP
+
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return z[: self._nq], z[self._nq:]
 
@@ -224,19 +234,9 @@ class ExtendedSystem:
 
         dc_dq = np.swapaxes(cond(K) - cond(K + n), 1, 2) / (2 * FD_EPS)
         c0 = self._cond(H0, M0, Y)
-        if self.form == "right":
-            dc_dy = np.concatenate([H0, M0], axis=1)
-            norm_y = Y
-        elif self.form == "left":
-            assert self.P is not None
-            dc_dy = np.concatenate([np.swapaxes(M0, 1, 2), -np.swapaxes(H0, 1, 2) @ self.P],
-                                   axis=2)
-            norm_y = np.concatenate([Y[:, : self.nm], np.zeros((K, self.ny - self.nm))],
-                                    axis=1)
-        else:
-            assert self.P is not None
-            dc_dy = np.swapaxes(H0, 1, 2) @ self.P
-            norm_y = Y
+        dc_dy = self._cond_matrix(H0, M0)
+        norm_y = Y if self.form != "left" else np.concatenate(
+            [Y[:, : self.nm], np.zeros((K, self.ny - self.nm))], axis=1)
         nr, nc = r.shape[1], c0.shape[1]
         F = np.empty((K, self._size))
         J = np.zeros((K, self._size, self.n))
@@ -287,7 +287,7 @@ class ExtendedSystem:
     # ------------------------------------------------------------------ batched
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`evaluate` on rows: one kinematics pass for every row and its two
-        directional neighbours (other forms: row by row)."""
+        directional neighbours (other forms: :meth:`_fd_batch`, its 2·nv)."""
         if not self.directional:
             return self._fd_batch(np.asarray(Z, dtype=float))
         K, nq, nv = len(Z), self._nq, self.nv
@@ -314,8 +314,7 @@ class ExtendedSystem:
         if self._ang is not None:
             assert k.end_effector is not None and k.end_effector.J is not None
             J[:, 2 * nr:nr + nc, :nv] += self._bracket(k.end_effector.J[:K], Y)
-        J[:, nr:2 * nr, nv:] = H0
-        J[:, 2 * nr:nr + nc, nv:] = M0
+        J[:, nr:nr + nc, nv:] = self._cond_matrix(H0, M0)
         J[:, nr + nc, nv:] = Y
         if self.holds is not None:
             F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(
@@ -370,14 +369,7 @@ class ExtendedSystem:
         right singular vector of the condition's matrix; for the left forms scaled to a
         unit actuator or output part where it has one), every row in one pass."""
         _, H, M = self._mats(Q)
-        if self.form == "right":
-            A = np.concatenate([H, M], axis=1)
-        else:
-            assert self.P is not None
-            A = np.swapaxes(H, 1, 2) @ self.P
-            if self.form == "left":
-                A = np.concatenate([np.swapaxes(M, 1, 2), -A], axis=2)
-        Y = np.linalg.svd(A)[2][:, -1]
+        Y = np.linalg.svd(self._cond_matrix(H, M))[2][:, -1]
         if self.form == "left":
             nu = np.linalg.norm(Y[:, : self.nm], axis=1)
             Y = np.where(nu[:, None] > 1e-12, Y / np.where(nu > 1e-12, nu, 1.0)[:, None], Y)

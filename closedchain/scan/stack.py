@@ -230,7 +230,13 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
     """
     from ..assembly import assemble, assemble_nominal
     from ..classify import generic_ranks
-    from ..holds import OUTPUT_POSE, HoldEquations, parse_holds, slice_mobility
+    from ..holds import (
+        OUTPUT_POSE,
+        POSE_COORDINATES,
+        HoldEquations,
+        parse_holds,
+        slice_mobility,
+    )
     from .cover import JointLimits
     from .zones import mode_range
 
@@ -249,10 +255,10 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
         if len(rot) < 3 or "z" not in outs:
             return StackPlan((), None, "slices need the outputs z, rx, ry, rz")
         axis, held = "z", ["roll", "pitch", "yaw"]
-    everything = parse_holds([f"{c}=0" for c in ("x", "y", "z", "roll", "pitch", "yaw")], mech)
+    everything = parse_holds([f"{c}=0" for c in POSE_COORDINATES], mech)
     eqs = HoldEquations(mech, everything)
     nominal = eqs.values(assemble_nominal(mech).q)
-    coords = ("x", "y", "z", "roll", "pitch", "yaw")
+    coords = POSE_COORDINATES
     hold = tuple(f"{c}={round(float(nominal[coords.index(c)]), 10)!r}" for c in held)
     generic = generic_ranks(mech, seed=seed)
     ms = slice_mobility(mech, generic, parse_holds([*hold, f"{axis}=0"], mech), seed=seed)
@@ -269,9 +275,10 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
                          f"mobility {mobility}: {n} slices along {axis} over the range the "
                          f"nominal's mode reaches{tail}")
     rng = np.random.default_rng(seed)
-    k = ("x", "y", "z", "roll", "pitch", "yaw").index(axis)
-    vals = [eqs.values(r.q)[k] for r in (assemble(mech, mech.random_configuration(rng))
-                                         for _ in range(samples)) if r.is_closed()]
+    k = POSE_COORDINATES.index(axis)
+    vals = [eqs.values(r.q)[k] for r in (assemble(mech, g)
+                                         for g in mech.random_configurations(rng, samples))
+            if r.is_closed()]
     if len(vals) < 3:
         return StackPlan((), None, "too few assembled samples to find the range of " + axis)
     lo, hi = (float(x) for x in np.quantile(vals, [0.05, 0.95]))
