@@ -43,7 +43,7 @@ from ..assembly import CLOSURE_TOL, assemble, closure_residual
 from ..classify import DEFAULT_TOL, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, LoopSystem, newton, tangent
-from ..holds import OUTPUT_POSE, Hold, HoldEquations, ee_poses
+from ..holds import OUTPUT_POSE, POSE_COORDINATES, Hold, HoldEquations, ee_poses
 from ..linalg import lsq_operator
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
@@ -478,7 +478,7 @@ class _Rays:
         hi = np.full(K, math.inf)  # where each ended ray first failed
         end = np.full(K, math.inf) if stop is None else np.asarray(stop, dtype=float)
         located = np.zeros(K, dtype=bool)
-        for _ in range(RESUMES + 1):
+        for resumes in range(RESUMES + 1):
             alive = ~np.isfinite(hi) & (s < end)
             self._advance(Q, U, s, moved, kind, alive, hi, end, step, nearest)
             bad = np.flatnonzero(np.isfinite(hi) & ~located)
@@ -494,7 +494,7 @@ class _Rays:
             R, why, low = self.solve(Q[bad], self.c + top[:, None] * U[bad],
                                      self._reach(moved[bad]))
             false = (why == "") & ~low
-            if not false.any():
+            if not false.any() or resumes == RESUMES:  # (the last: its events stand)
                 break
             f = bad[false]
             Q[f], s[f] = R[false], top[false]
@@ -587,7 +587,7 @@ def mode_range(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold], axi
     nominal = assemble_nominal(mech)
     if mech.n_actuated != generic.mobility or not nominal.is_closed():
         return None
-    coords = ("x", "y", "z", "roll", "pitch", "yaw")
+    coords = POSE_COORDINATES
     pose = HoldEquations(mech, [Hold(c, 0.0, "pose") for c in coords]).values(nominal.q)
     given = {h.name: h for h in hold}
     others = [given.get(c, Hold(c, float(pose[coords.index(c)]), "pose"))
