@@ -119,8 +119,8 @@ row-by-row ``_evaluate`` calls. A Gough-Stewart slice near its singular base pla
 minima of which none converged (every sample there is near-singular): each failing row
 ran 40 Newton iterations, a finite-difference Jacobian each. Their iterates leave the
 refinement's 0.5 radius in the first step or two, so a row is now given up once it is 3.0
-away (``detect.REFINE_REACH``; the farthest an accepted refinement went out, measured over
-seven models: 0.95, on the Delta): that slice 65 -> 30 s, every other result identical
+away (``detect.REFINE_REACH``; the farthest an accepted refinement went out, measured on
+eight models' scans: 0.95, on the Delta): that slice 65 -> 30 s, every other result identical
 (``bench_pair.py HEAD --jobs scans,stack``: 0.96-1.03x; the Delta's held slice the same
 counts and radii). Session 11 had tried stopping rows that stop *improving*, which lost
 detections; this stops only rows that go where they would be refused.
