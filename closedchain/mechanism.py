@@ -894,6 +894,24 @@ class Mechanism:
         return out
 
 
+    def nearest_limit(self, q: np.ndarray) -> tuple[str, float] | None:
+        """The limited 1-DoF joint nearest one of its limits at ``q`` (the gap to it
+        nondimensional: lengths over :attr:`length_scale`; angles modulo 2π) and that
+        limit [rad or m]; ``None`` without limited joints (mimic joints are not looked at).
+        """
+        idx, lo, hi, angle = self._limit_table
+        limited = np.isfinite(lo)
+        if not limited.any():
+            return None
+        x = np.asarray(q, dtype=float)[idx]
+        x = np.where(angle, wrap_angle(x, lo, hi), x)
+        scale = np.where(angle, 1.0, self.length_scale)
+        below, above = np.abs(x - lo) / scale, np.abs(hi - x) / scale
+        gap = np.where(limited, np.minimum(below, above), math.inf)
+        k = int(np.argmin(gap))
+        js = [j for j in self.joints if j.nq == 1]
+        return js[k].name, float(lo[k] if below[k] <= above[k] else hi[k])
+
     def in_limits(self, q: np.ndarray, margin: float = 0.0) -> bool:
         """Whether every limited 1-DoF joint is within its limits (± margin), revolute
         angles modulo 2π (one turn of the angle within them is enough), mimic joints

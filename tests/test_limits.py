@@ -343,3 +343,22 @@ def test_random_configurations_are_the_row_by_row_draws(spec):
         if j.limited and j.nq == 1:
             x = batch[:, j.idx_q]
             assert np.all((x >= j.lower) & (x <= j.upper)), j.name
+
+
+def test_nearest_limit_names_the_joint_at_its_bound(tmp_path):
+    """The joint nearest its limit, gaps compared in the joints' own scales (a length over
+    the mechanism's length scale, an angle as it is, one turn of it wrapped), and that
+    limit; none without limited joints."""
+    import closedchain as cc
+
+    rpr = cc.load(MODELS / "three_rpr" / "three_rpr.toml")  # strokes p1-p3 in [0.1, 3.0] m
+    q = rpr.q_from_values({**rpr.q_to_values(rpr.nominal()), "p2": 0.1 + 1e-7, "p3": 2.99})
+    assert rpr.nearest_limit(q) == ("p2", 0.1)
+    q = rpr.q_from_values({**rpr.q_to_values(rpr.nominal()), "p3": 3.0 - 1e-7})
+    assert rpr.nearest_limit(q) == ("p3", 3.0)
+    five = cc.load(limited_five_bar(tmp_path))
+    values = five.q_to_values(five.nominal())
+    q = five.q_from_values({**values, "j4": 2.2 - 1e-6 + 2 * math.pi})  # a turn away
+    assert five.nearest_limit(q) == ("j4", 2.2)
+    rrr = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    assert rrr.nearest_limit(rrr.nominal()) is None

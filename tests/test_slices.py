@@ -477,6 +477,38 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
 
 
+@pytest.mark.parametrize("rays", [36, 5])
+def test_a_disk_ended_by_a_stroke_is_the_distance_to_its_circle(tmp_path, rays):
+    """With the legs' strokes cut to 2.4 m, leg 3 (2.184 m at the centre) reaches its end
+    before the leg-line locus (0.32 m off): at constant orientation, the platform
+    positions where leg i has length ρ are the circle of radius ρ about A_i − R b_i, so
+    the disk's radius is ρ − |d_3|. Five rays miss the circle's nearest point by up to
+    36°; the refinement onto the curve where p3 stays at its limit finds it."""
+    urdf = (MODELS / "three_rpr" / "three_rpr.urdf").read_text()
+    assert urdf.count('upper="3.0"') == 3
+    (tmp_path / "short.urdf").write_text(urdf.replace('upper="3.0"', 'upper="2.4"'))
+    spec = tmp_path / "short.toml"
+    spec.write_text(SPEC.read_text().replace('urdf = "three_rpr.urdf"', 'urdf = "short.urdf"'))
+    mech = cc.load(spec)
+    generic = cc.generic_ranks(mech)
+    from closedchain.assembly import assemble_nominal
+    from closedchain.constraints import kinematics_batch
+    from closedchain.linalg import row_space
+
+    q0 = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    lim = JointLimits(mech)
+    at = zones.slice_centre(mech, generic, parse_holds([f"yaw={YAW}"], mech), q0, lim)
+    assert at is not None
+    c = platform(mech, q0[None])[0][0]
+    lengths = np.linalg.norm(legs(*c, YAW), axis=1)
+    expected = 2.4 - lengths.max()
+    assert expected == pytest.approx(0.2156, abs=1e-4)
+    r = zones.mode_free_radius(mech, generic, at, P, 0.02, 2 * math.pi / 48, cc.DEFAULT_TOL,
+                               lim, rays=rays)
+    assert r == pytest.approx(expected, abs=1e-9)
+
+
 def test_no_free_disk_where_the_nominal_pose_does_not_assemble():
     """A design the spec's joint values do not assemble (B2 3 m out: the legs at their
     nominal lengths cannot reach it) has no centre for the disks: both radii are None, not

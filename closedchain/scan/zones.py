@@ -42,7 +42,7 @@ from ..aspects import actuator_values_of
 from ..assembly import CLOSURE_TOL, assemble, closure_residual
 from ..classify import DEFAULT_TOL, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
-from ..continuation import Equations, LoopSystem, newton, tangent
+from ..continuation import Equations, LoopSystem, System, newton, tangent
 from ..holds import OUTPUT_POSE, POSE_COORDINATES, Hold, HoldEquations, ee_poses
 from ..linalg import lsq_operator
 from ..mechanism import Mechanism
@@ -116,27 +116,57 @@ def _refined_distance(mech: Mechanism, generic: GenericRanks, b: SingularBranch,
 
 def _foot_distance(mech: Mechanism, generic: GenericRanks, kind: str, q0: np.ndarray,
                    c: np.ndarray, axes: list[int], P: np.ndarray, h: float,
-                   holds: Equations | None, max_iter: int = 30) -> float:
+                   holds: Equations | None) -> float:
     """The distance [m] from ``c`` to the singular curve of type ``kind`` through (or near)
-    ``q0``, at the foot of the perpendicular: the point where f(s) = |x(s) − c|² (x the free
-    end-effector positions, s the arclength of the extended system's solution curve) is
-    stationary; ``inf`` if the extended system does not converge from ``q0``.
+    ``q0``, at the foot of the perpendicular (:func:`_foot_on` on its extended system);
+    ``inf`` if the extended system does not converge from ``q0``."""
+    system = ExtendedSystem(mech, kind, generic, P, holds)
+    return _foot_on(mech, system, system.start(q0), c, axes, reach=3 * h)
+
+
+def _limit_foot_distance(mech: Mechanism, hold: Sequence[Hold], q0: np.ndarray,
+                         c: np.ndarray, axes: list[int], within: float) -> float:
+    """The distance [m] from ``c`` to the slice's curve where the joint nearest its limit at
+    ``q0`` (a ray's last configuration before a limit) is at that limit, at the foot of the
+    perpendicular (:func:`_foot_on` on the loops, the holds and that joint held at its
+    bound, a point at most ``within`` [m] from where it starts); ``inf`` without one."""
+    at = mech.nearest_limit(q0)
+    if at is None:
+        return math.inf
+    joint, bound = at
+    system = LoopSystem(mech, extra=HoldEquations(mech, [*hold, Hold(joint, bound, "joint")]))
+    return _foot_on(mech, system, q0, c, axes, within=within)
+
+
+def _foot_on(mech: Mechanism, system: System, z0: np.ndarray, c: np.ndarray,
+             axes: list[int], *, reach: float = math.inf, within: float = math.inf,
+             max_iter: int = 30) -> float:
+    """The smallest distance [m] from ``c`` met going from ``z0`` (corrected onto the
+    curve) to the foot of the perpendicular on the solution curve of ``system`` (one
+    dimensional in the slice): the point where f(s) = |x(s) − c|² (x the free end-effector
+    positions, s the curve's arclength) is stationary; ``inf`` if Newton does not converge
+    from ``z0``.
 
     Newton on f'(s) = 2 (x − c)·x'(s) along the curve, its derivative by secant (the first
     step from 2 |x'|², the curvature term left out); each step is a predictor along the
-    tangent and a corrector perpendicular to it. Steps that would leave the start's
-    neighbourhood (3 h, nondimensional) stop it, and the nearest point met is returned.
+    tangent and a corrector perpendicular to it. A step that would take it farther than
+    ``reach`` along the curve (nondimensional) or ``within`` [m] in x from its start stops
+    it, and the nearest point met is returned.
     """
-    system = ExtendedSystem(mech, kind, generic, P, holds)
-    z, _, ok = newton(system, system.start(q0), tol=1e-13, max_iter=40)
+    z, _, ok = newton(system, z0, tol=1e-13, max_iter=40)
     if not ok:
         return math.inf
     best, t_prev = math.inf, None
     s = 0.0
     s_old = g_old = None
+    x0 = None
     for _ in range(max_iter):
         ee = kinematics_batch(mech, system.config(z)[None]).end_effector
         assert ee is not None and ee.J is not None
+        if x0 is None:
+            x0 = ee.p[0, axes]
+        elif np.linalg.norm(ee.p[0, axes] - x0) > within:
+            break
         t = tangent(system, z, t_prev)
         e = ee.p[0, axes] - c
         xt = ee.J[0, axes] @ (system.q_part(t) / mech.v_scale)  # dx/ds [m]
@@ -147,7 +177,7 @@ def _foot_distance(mech: Mechanism, generic: GenericRanks, kind: str, q0: np.nda
         if slope <= 0:
             break  # not near a minimum along the curve
         ds = -g / slope
-        if abs(ds) < 1e-12 or abs(s + ds) > 3 * h:
+        if abs(ds) < 1e-12 or abs(s + ds) > reach:
             break
         zp = system.retract(z, ds * t)
         zn, _, ok = newton(system, zp, extra=(t, zp), tol=1e-13, max_iter=20)
@@ -224,9 +254,6 @@ SECTION_POINTS = 4
 #: A ray step that moves the joints farther than this many times the ray's previous step
 #: did has jumped to another branch.
 JUMP = 4.0
-#: Rounds of rays closer together about a limit that ends the disk, and rays a round.
-ANGLE_ROUNDS = 3
-REFINE_RAYS = 9
 #: Events of the fan refined onto their loci at most (the nearest first).
 REFINE_EVENTS = 4
 #: Gauss-Newton iterations of a ray step, and the residual (nondimensional) it must reach.
@@ -259,7 +286,8 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
     2. The nearest events (at most :data:`REFINE_EVENTS`; any whose locus may come nearer
        between two rays than the best so far) are refined: a singularity onto its locus
        (Newton along its extended system to the foot of the perpendicular from c, as
-       :func:`free_radius` refines), a limit by rays closer together about its ray.
+       :func:`free_radius` refines), a limit onto the curve where its joint stays at its
+       bound (the same Newton on the loops, the holds and that joint held).
     3. The scan's own actuator and end-effector singular points and branches (C-space
        singular ones too) nearer than that are checked: a ray to each one's point nearest
        to c that arrives at it (the same configuration) finds it on the robot's sheet,
@@ -303,23 +331,16 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
     s, kind, Q = ray.march(q0, theta, step, stop=np.full(rays, far))
     holds = HoldEquations(mech, hold) if hold else None
 
-    def refined(v: float, what: str, q: np.ndarray, th: float) -> float:
-        """An event's distance: a singular one's refined onto its locus, a limit's by rays
-        closer together about ``th``, ANGLE_ROUNDS times, each round REFINE_RAYS of them a
-        quarter as far apart."""
+    def refined(v: float, what: str, q: np.ndarray) -> float:
+        """An event's distance refined onto its locus: a singularity's, or the curve where
+        the joint at its limit stays there (its foot at most two ray spacings' chord from
+        the ray's event)."""
         if what == "point":
             return v
-        if what != "limit":
-            return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
-        width = 2 * math.pi / rays
-        for _ in range(ANGLE_ROUNDS):
-            t = th + width * np.linspace(-1.0, 1.0, REFINE_RAYS)
-            s3, _, _ = ray.march(q0, t, step, stop=np.full(len(t), far))
-            j = int(np.argmin(s3))
-            if math.isfinite(s3[j]):
-                v, th = min(v, float(s3[j])), float(t[j])
-            width /= 4
-        return v
+        if what == "limit":
+            return min(v, _limit_foot_distance(mech, hold, q, c, axes,
+                                               2 * v * math.sin(2 * math.pi / rays)))
+        return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
 
     # the nearest events refined, and any other whose locus may come nearer between two
     # rays (a straight piece of locus between two rays at distances s and more comes no
@@ -329,7 +350,7 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
     for n, k in enumerate(order):
         if n >= REFINE_EVENTS or s[k] * math.cos(2 * math.pi / rays) >= best:
             break
-        best = min(best, refined(float(s[k]), str(kind[k]), Q[k], float(theta[k])))
+        best = min(best, refined(float(s[k]), str(kind[k]), Q[k]))
     # the scan's own singular sets nearer than that (an isolated point, a small loop
     # between two rays): on the home's sheet where a ray to it arrives at it
     near = _nearest_samples(mech, c, axes, points, branches, min(best, far))
@@ -341,12 +362,12 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
         arrived = np.linalg.norm(ee_poses(mech, Q2)[:, axes] - X, axis=1) <= 1e-9 * \
             mech.length_scale
         more = []
-        for (qb, wb, _, _), v, w, qe, db, t2, at in zip(near, s2, kind2, Q2, d, th2, arrived,
-                                                         strict=True):
+        for (qb, wb, _, _), v, w, qe, db, came in zip(near, s2, kind2, Q2, d, arrived,
+                                                     strict=True):
             if math.isfinite(v):
-                more.append((float(v), str(w), qe, float(t2)))
-            elif at and mech.distance(qe, qb) <= 2 * h:
-                more.append((float(db), wb, qb, float(t2)))
+                more.append((float(v), str(w), qe))
+            elif came and mech.distance(qe, qb) <= 2 * h:
+                more.append((float(db), wb, qb))
         if more:
             best = min(best, refined(*min(more, key=lambda f: f[0])))
     return best if math.isfinite(best) else None
