@@ -88,9 +88,11 @@ def actuator_values_of(mech: Mechanism, generic: GenericRanks, P: np.ndarray, H:
     """:func:`actuator_values` from the configurations' nondimensional constraint
     Jacobians ``H`` (shape ``(N, nr, nv)``; computed already by the scan's detection)."""
     det = actuator_det_of(mech, P, H)
-    vt = np.linalg.svd(H, full_matrices=True)[2]
+    # null(H) and σ(S_a T) as the detection and classify_batch take them: a QR of H's rows,
+    # the singular values from the Gram matrix (each about half the SVD's cost)
+    _, vt = linalg.right_singular(H, generic.constraint, DEFAULT_TOL)
     T = linalg.null_space(vt, generic.constraint)
-    sA = np.linalg.svd(T[:, mech.actuated_v, :], compute_uv=False)
+    sA = linalg.singular_values(T[:, mech.actuated_v, :])
     return det, linalg.relative_sigma(sA, T.shape[2], 1.0)
 
 

@@ -115,13 +115,16 @@ class CoverBuilder:
         self._H: list[np.ndarray] = []  # per curve: nondimensional H, J_e at its samples
         self._Je: list[np.ndarray] = []
         self._sH: list[np.ndarray] = []  # and the singular values of H
+        self._P: list[np.ndarray] = []  # and the end-effector frame's origins [m]
 
     def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0,
-            kin: Kinematics | None = None, sigma_h: np.ndarray | None = None) -> None:
+            kin: Kinematics | None = None, sigma_h: np.ndarray | None = None,
+            ee_origins: np.ndarray | None = None) -> None:
         """Add one curve: samples ``(n, nq)``, tangent frames ``(n, nv, m)``, why its
         tracing ended (:attr:`closedchain.continuation.Curve.end`, ``"bwd/fwd"`` for a
         curve traced both ways), its group (the slice it lies in) and, if computed, the
-        nondimensional kinematics at its samples."""
+        nondimensional kinematics at its samples (with the singular values of H and the
+        end-effector frame's origins [m] ``(n, 3)``)."""
         cid = self.n_curves
         self.n_curves += 1
         self.q += list(Q)
@@ -133,6 +136,8 @@ class CoverBuilder:
             self._Je.append(kin.J_e)
             if sigma_h is not None:
                 self._sH.append(sigma_h)
+            if ee_origins is not None:
+                self._P.append(ee_origins)
         self.closed[cid] = closed
         self.ends[cid] = end
 
@@ -150,6 +155,13 @@ class CoverBuilder:
         if not self._sH or sum(len(x) for x in self._sH) != len(self.q):
             return None
         return np.concatenate(self._sH)
+
+    def ee_origins(self) -> np.ndarray | None:
+        """The end-effector frame's origin [m] at every sample ``(n, 3)``, in order, if every
+        curve came with them."""
+        if not self._P or sum(len(p) for p in self._P) != len(self.q):
+            return None
+        return np.concatenate(self._P)
 
     def near(self, q: np.ndarray, radius: float, group: int | None = None) -> bool:
         """Whether a sample (of ``group`` only, if given) lies within ``radius`` of ``q``."""
@@ -222,7 +234,8 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
         kin = Kinematics(k.residual[a:b], k.H[a:b], k.J_e[a:b])
         T = aligned[a:b] if aligned is not None else \
             tangent_frames(mech, sysm, curve, held_v, kin.H, generic.constraint, vt=vt[a:b])
-        cov.add(Q, T, curve.closed, curve.end, group, kin=kin, sigma_h=sH[a:b])
+        cov.add(Q, T, curve.closed, curve.end, group, kin=kin, sigma_h=sH[a:b],
+                ee_origins=None if k.end_effector is None else k.end_effector.p[a:b])
 
 
 def cover_rounds(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem, generic: GenericRanks,

@@ -158,7 +158,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
                         nearest_distances(mech, nominal, points, branches), options, P,
                         hold=tuple(hold), slice_mobility=ms)
     if at is not None:
-        step, extent = cover_spacing(mech, Q, np.array(cov.curve), at)
+        step, extent = cover_spacing(mech, Q, np.array(cov.curve), at, cov.ee_origins())
         result = replace(
             result, free_radius=free_radius(mech, generic, at, points, branches, P, h, eqs),
             mode_free_radius=mode_free_radius(mech, generic, at, P, step, h, tol, lim,

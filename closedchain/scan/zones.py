@@ -645,13 +645,16 @@ def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
     return [(R[i:j], H[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
-def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, at: SliceCentre
-                  ) -> tuple[float, float]:
+def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, at: SliceCentre,
+                  origins: np.ndarray | None = None) -> tuple[float, float]:
     """:func:`mode_free_radius`'s ray step and extent [m] from a cover: the median distance
     in the free positions between consecutive samples of its curves (the slice's extent /
     100 where the curves have no steps), and a step beyond its farthest sample from the
-    centre."""
-    X = ee_poses(mech, Q)[:, at.axes] if len(Q) else np.zeros((0, 2))
+    centre. ``origins``: the end-effector frame's origins at the samples ``(n, 3)`` [m], if
+    computed already."""
+    if origins is None or len(origins) != len(Q):
+        origins = ee_poses(mech, Q)[:, :3] if len(Q) else np.zeros((0, 3))
+    X = origins[:, at.axes]
     same = curve[1:] == curve[:-1]
     d = np.linalg.norm(np.diff(X, axis=0), axis=1)[same]
     d = d[d > 0]
