@@ -124,6 +124,23 @@ eight models' scans: 0.95, on the Delta): that slice 65 -> 30 s, every other res
 (``bench_pair.py HEAD --jobs scans,stack``: 0.96-1.03x; the Delta's held slice the same
 counts and radii). Session 11 had tried stopping rows that stop *improving*, which lost
 detections; this stops only rows that go where they would be refused.
+
+Session 19 (2026-12-24): a thread-time split of the stack (8.6 s wall) put 1.0 s in the
+slices' own ``mode_free_radius`` and 0.75 s in its merged Gauss-Newton calls, 80 % of it
+(a profiled slice) refining joint limits by three rounds of nine rays from the home. A
+limit is now refined onto the curve where its joint stays at the bound, by the same
+foot-of-the-perpendicular Newton as a singular locus (exact: the old rounds were 1e-7 m
+off): ``bench_pair.py 52df828 --jobs stack,scans --pairs 4`` 0.96x (0.75-1.13, a slow
+phase). The cover keeps its end-effector origins for the rays' step (a residual pass of
+every sample less) and the rays' and aspects' actuator values take null(H) from a QR and
+sigma(S_a T) from the Gram matrix, as the detection does (8.5 -> 5.2 us a 3-RPR row):
+against 12d6a1d 0.88x (0.86-0.98, 4 pairs), identical summaries. Left as measured: the
+stack is 7.3-11.3 s in this session's runs (03:00-03:20 UTC: one hour's drift, the
+merged tracing alone 2.3-3.6 s); what remains is per row (about 60-100 us a cover sample
+over tracing, frames, detection and aspects: numpy's per-matrix cost on 6 x 7 stacks), so
+merging further does not shrink it. Tried and not kept: the feet of perpendiculars of a
+slice batched (one secant-Newton over all its candidates): the same 0.5-0.6 s, results
+equal to 1e-16, no faster in pairs.
 """
 
 from __future__ import annotations

@@ -477,13 +477,15 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
 
 
-@pytest.mark.parametrize("rays", [36, 5])
+@pytest.mark.parametrize("rays", [36, 5, 3, 1])
 def test_a_disk_ended_by_a_stroke_is_the_distance_to_its_circle(tmp_path, rays):
     """With the legs' strokes cut to 2.4 m, leg 3 (2.184 m at the centre) reaches its end
     before the leg-line locus (0.32 m off): at constant orientation, the platform
     positions where leg i has length ρ are the circle of radius ρ about A_i − R b_i, so
     the disk's radius is ρ − |d_3|. Five rays miss the circle's nearest point by up to
-    36°; the refinement onto the curve where p3 stays at its limit finds it."""
+    36°, one ray (along x, which meets the stroke 0.41 m off) by 63°; the refinement onto
+    the curve where p3 stays at its limit finds it (with four rays or fewer it may search
+    the whole disk)."""
     urdf = (MODELS / "three_rpr" / "three_rpr.urdf").read_text()
     assert urdf.count('upper="3.0"') == 3
     (tmp_path / "short.urdf").write_text(urdf.replace('upper="3.0"', 'upper="2.4"'))

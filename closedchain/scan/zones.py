@@ -334,12 +334,13 @@ def mode_free_radius(mech: Mechanism, generic: GenericRanks, at: SliceCentre,
     def refined(v: float, what: str, q: np.ndarray) -> float:
         """An event's distance refined onto its locus: a singularity's, or the curve where
         the joint at its limit stays there (its foot at most two ray spacings' chord from
-        the ray's event)."""
+        the ray's event: with four rays or fewer, anywhere in the disk)."""
         if what == "point":
             return v
         if what == "limit":
+            spread = min(2 * math.pi / rays, math.pi / 2)
             return min(v, _limit_foot_distance(mech, hold, q, c, axes,
-                                               2 * v * math.sin(2 * math.pi / rays)))
+                                               2 * v * math.sin(spread)))
         return min(v, _foot_distance(mech, generic, what, q, c, axes, P, h, holds))
 
     # the nearest events refined, and any other whose locus may come nearer between two
