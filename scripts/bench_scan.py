@@ -135,7 +135,7 @@ phase). The cover keeps its end-effector origins for the rays' step (a residual 
 every sample less) and the rays' and aspects' actuator values take null(H) from a QR and
 sigma(S_a T) from the Gram matrix, as the detection does (8.5 -> 5.2 us a 3-RPR row):
 against 12d6a1d 0.88x (0.86-0.98, 4 pairs), identical summaries. Left as measured: the
-stack is 7.3-11.3 s in this session's runs (03:00-03:20 UTC: one hour's drift, the
+stack is 7.3-11.6 s in this session's runs (02:50-03:30 UTC: one hour's drift, the
 merged tracing alone 2.3-3.6 s); what remains is per row (about 60-100 us a cover sample
 over tracing, frames, detection and aspects: numpy's per-matrix cost on 6 x 7 stacks), so
 merging further does not shrink it. Tried and not kept: the feet of perpendiculars of a
