@@ -893,7 +893,6 @@ class Mechanism:
             out.append((mj, wrap_angle(x, mj.lower, mj.upper) if mj.is_angle else x))
         return out
 
-
     def nearest_limit(self, q: np.ndarray) -> tuple[str, float] | None:
         """The limited 1-DoF joint nearest one of its limits at ``q`` (the gap to it
         nondimensional: lengths over :attr:`length_scale`; angles modulo 2π) and that
