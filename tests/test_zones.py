@@ -185,6 +185,61 @@ def test_a_scanned_singular_set_counts_where_the_robots_own_sheet_reaches_it(del
     assert with_branch(other) == pytest.approx(fan, abs=1e-12)
 
 
+def test_a_ray_step_onto_another_working_mode_is_not_taken(delta, monkeypatch):
+    """A ray at 45° whose third step's Gauss-Newton lands on another working mode (arm 1's
+    elbow flipped, as ``geometry.delta_q`` builds it: the same determinant sign, four
+    nondimensional units away) does not follow it: the step moved the joints far more than
+    ``JUMP`` times the last one did, so the ray approaches it again from just before, on
+    its own sheet, and ends where it does without the fault, at its actuator singularity.
+    Followed (the jump test off), the ray would end at the flipped elbow's rim 3 mm
+    farther out."""
+    mech, generic, q0, P = delta
+    hold = parse_holds(["z=-0.35"], mech)
+    lim = JointLimits(mech)
+    at = zones.slice_centre(mech, generic, hold, q0, lim)
+    assert at is not None
+    u = np.array([1.0, 1.0]) / math.sqrt(2.0)
+    target = at.c + 0.03 * u
+    solve = zones._Rays.gauss_newton
+
+    def march(fault: bool) -> tuple[float, str]:
+        done = []
+
+        def gauss_newton(self, Q, targets):
+            R, H, ok = solve(self, Q, targets)
+            hit = np.flatnonzero(np.abs(targets[:, -2:] - target).max(axis=1) < 1e-12)
+            if fault and not done and len(hit):
+                done.append(True)
+                k = hit[0]
+                here = HoldEquations(mech, [*hold, *parse_holds(
+                    [f"x={float(target[0])!r}", f"y={float(target[1])!r}"], mech)])
+                flipped = assemble(mech, mech.q_from_values(
+                    delta_q([*target, -0.35], (1, 0, 0))), extra=here)
+                assert flipped.is_closed() and mech.distance(flipped.q, R[k]) > 3.0
+                R, H = R.copy(), H.copy()
+                R[k] = flipped.q
+                H[k] = kinematics_batch(mech, flipped.q[None], scaled=True).H[0]
+            return R, H, ok
+
+        monkeypatch.setattr(zones._Rays, "gauss_newton", gauss_newton)
+        eqs = HoldEquations(mech, zones.centre_holds(at.hold, at.axes, at.c))
+        det = zones.actuator_values_of(mech, generic, P, kinematics_batch(
+            mech, at.home[None], scaled=True).H)[0]
+        ray = zones._Rays(mech, generic, P, eqs, at.c, cc.DEFAULT_TOL, lim,
+                          float(np.sign(det[0])))
+        s, kind, _ = ray.march_along(at.home, u[None], 0.01, nearest=False)
+        assert done == ([True] if fault else [])
+        return float(s[0]), str(kind[0])
+
+    clean = march(False)
+    assert clean[1] == "actuator"
+    faulty = march(True)
+    assert faulty[1] == clean[1] and faulty[0] == pytest.approx(clean[0], abs=1e-12)
+    monkeypatch.setattr(zones, "JUMP", 1e9)  # the jump test off: the fault is followed
+    taken = march(True)
+    assert taken[1] == "end_effector" and taken[0] > clean[0] + 2e-3
+
+
 @pytest.mark.parametrize("fore", [0.40, 0.50])
 def test_a_design_change_moves_the_disk_as_the_geometry_does(fore, monkeypatch):
     """What ``sweep --metric mode_free_radius`` ranks: the Delta with other forearms (the
