@@ -477,6 +477,59 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
 
 
+def test_a_held_angle_is_the_same_one_turn_away():
+    """Yaw held at 3.1 rad beside a position hold (x = 0.6 m: slice mobility 1) and at
+    3.1 − 2π: the same platforms, the same slice -- the yaw the platform's rotation gives
+    lies in (−π, π], so the hold's residual must be wrapped (without it the second slice
+    would not assemble)."""
+    mech = cc.load(SPEC)
+    generic = cc.generic_ranks(mech)
+    a = cc.scan(mech, generic, hold={"yaw": 3.1, "x": 0.6}, resolution=64)
+    b = cc.scan(mech, generic, hold={"yaw": 3.1 - 2 * math.pi, "x": 0.6}, resolution=64)
+    assert len(a.cover.q) == len(b.cover.q) > 20
+    assert np.abs(mech.coordinates(a.cover.q) - mech.coordinates(b.cover.q)).max() < 1e-9
+    _, yaw = platform(mech, np.asarray(b.cover.q))
+    assert np.abs(np.angle(np.exp(1j * (yaw - 3.1)))).max() < 1e-9
+    assert len(a.singular_points) == len(b.singular_points) >= 1
+
+
+def test_a_held_continuous_joint_keeps_its_value():
+    """The five-bar with its actuated joint j1 (continuous) held at 1.2 rad: every cover
+    sample and singular point of the slice has j1 = 1.2, read from the joint values
+    (``Mechanism.coordinates``), not from the hold's own equations."""
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    r = cc.scan(mech, hold={"j1": 1.2})
+    j1 = mech.joint_names.index("j1")
+    Q = np.asarray(r.cover.q)
+    assert len(Q) > 50
+    assert np.abs(np.angle(np.exp(1j * (mech.coordinates(Q)[:, j1] - 1.2)))).max() < 1e-9
+    for p in r.singular_points:
+        assert math.isclose(p.classification.q["j1"], 1.2, abs_tol=1e-9)
+
+
+def test_slice_mobility_is_the_generic_rank_whatever_one_sample_says(monkeypatch):
+    """The five-bar (mobility 2) with x and y held has slice mobility 0, even where one of
+    the assembled samples the rank is measured on lies on an end-effector singularity
+    (there J_e T has rank 1): the generic rank is the largest met, not the smallest."""
+    import closedchain.assembly as assembly
+    from closedchain.holds import slice_mobility
+
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    generic = cc.generic_ranks(mech)
+    scan = cc.scan(mech, generic)
+    q_sing = next(b.q[0] for b in scan.singular_branches if "end_effector" in b.types)
+    real = assembly.assemble_batch
+
+    def with_a_singular_sample(m, guesses, **kw):
+        Q, res = real(m, guesses, **kw)
+        Q[0], res[0] = q_sing, 0.0
+        return Q, res
+
+    monkeypatch.setattr(assembly, "assemble_batch", with_a_singular_sample)
+    holds = parse_holds(["x=0.1", "y=0.2"], mech)
+    assert slice_mobility(mech, generic, holds) == 0
+
+
 @pytest.mark.parametrize("rays", [36, 5, 3, 1])
 def test_a_disk_ended_by_a_stroke_is_the_distance_to_its_circle(tmp_path, rays):
     """With the legs' strokes cut to 2.4 m, leg 3 (2.184 m at the centre) reaches its end
