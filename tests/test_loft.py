@@ -14,7 +14,7 @@ from conftest import MODELS, THREE_RPR_YAWS
 import closedchain as cc
 from closedchain.cli import main
 from closedchain.scan.io import read_stack
-from closedchain.viz.loft import Curve, loft, loft_curves, resample
+from closedchain.viz.loft import Curve, _pieces, loft, loft_curves, resample
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
 YAWS = THREE_RPR_YAWS
@@ -81,6 +81,17 @@ def test_resample_by_arclength():
     np.testing.assert_allclose(np.linalg.norm(np.diff(np.vstack([Q, Q[:1]]), axis=0), axis=1),
                                0.5, atol=1e-12)
     assert resample(np.array([[2.0, 3.0]]), True, 4).tolist() == [[2, 3]] * 4
+
+
+def test_a_curve_is_cut_where_its_angle_wraps_round():
+    """A free output that is an angle (a slice's yaw) jumps by 2π where it wraps round in
+    (−π, π]: the curve is cut there, so that no strip crosses the whole turn; a length that
+    jumps as far is kept in one piece."""
+    X = np.array([[0.0, 3.0], [0.1, 3.1], [0.2, -3.1], [0.3, -3.0]])
+    cut = _pieces(X, (False, True))
+    assert [p.tolist() for p in cut] == [X[:2].tolist(), X[2:].tolist()]
+    assert len(_pieces(X, (False, False))) == 1
+    assert len(_pieces(X[:, ::-1], (True, False))) == 2
 
 
 def test_two_concentric_circles_make_a_frustum():

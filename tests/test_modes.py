@@ -165,6 +165,31 @@ def test_three_rrr_eight_working_modes_are_the_elbow_choices():
     assert r.distinct_outputs == 1  # one pose, eight elbow choices
 
 
+def test_twins_inside_ball_joints_are_one_mode():
+    """Of a Gough-Stewart pose's joint-space solutions, the ones that differ only inside
+    its universal and spherical joints (modelled as revolutes: legs 2 and 5 turned half a
+    turn about themselves, leg 1's spherical joint on its other Euler angles) are one
+    mode; a leg 1 cm longer is another."""
+    import geometry as G
+    from test_idle import STEWART, _stewart_pose_values
+
+    from closedchain.modes import _without_twins
+
+    mech = cc.load(STEWART)
+    vals, _ = _stewart_pose_values(G._rz(0.3) @ G._rx(0.2), np.array([0.05, -0.02, 1.0]))
+    twin = dict(vals)
+    for k in (2, 5):
+        twin[f"u{k}x"] += math.pi
+        twin[f"u{k}y"] = math.pi - twin[f"u{k}y"]
+    twin["s1x"], twin["s1y"], twin["s1z"] = (twin["s1x"] + math.pi, math.pi - twin["s1y"],
+                                             twin["s1z"] + math.pi)
+    q, qt = mech.q_from_values(vals, "t"), mech.q_from_values(twin, "t")
+    other = mech.q_from_values(dict(vals, p3=vals["p3"] + 0.01), "t")
+    assert mech.distance(q, qt) > 1.0
+    kept = _without_twins(mech, [q, qt, other])
+    assert len(kept) == 2 and kept[0] is q and kept[1] is other
+
+
 # ---------------------------------------------------------------------- command line
 def test_modes_json_and_text(capsys):
     spec = str(MODELS / "three_rpr" / "three_rpr.toml")
