@@ -23,6 +23,7 @@ other system, and a parent that died before the worker asked).
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import itertools
 import json
@@ -413,15 +414,20 @@ def _client(scheduler: str, workers: int):
     except TypeError:  # Dask's way of saying that TLS has no certificates
         if not scheduler.startswith("tls://"):
             raise
-        raise SweepError(
+        message = (
             f"--scheduler {scheduler}: no TLS certificates are configured for Dask; set "
             "distributed.comm.tls.ca-file, .client.cert and .client.key in Dask's "
             "configuration (e.g. the environment variables DASK_DISTRIBUTED__COMM__TLS__CA_FILE, "
             "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT and "
-            "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY)") from None
+            "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY)")
     except (OSError, TimeoutError, ValueError) as exc:
-        raise SweepError(f"--scheduler {scheduler}: cannot reach the Dask scheduler "
-                         f"({exc})") from None
+        message = f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc})"
+    # The half-made Client lives on in reference cycles through the exception's traceback.
+    # Left to the garbage collector, its __del__ closes its event loop from whichever thread
+    # the collector happens to run in, and can deadlock there against a later Dask loop's
+    # start (the shared loop runner's lock). Collect it here, in this thread, now.
+    gc.collect()
+    raise SweepError(message)
 
 
 def _run_dask(todo, spec, options, metric_fn, scheduler, workers, on_result) -> None:

@@ -215,8 +215,23 @@ def test_bad_params(tmp_path, capsys, argv, needle):
     assert needle in capsys.readouterr().err
 
 
+def _clients_alive() -> list[object]:
+    """The ``distributed.Client`` objects this process still holds, garbage not collected
+    included: a half-made one left to the garbage collector closes its event loop from
+    whichever thread the collector runs in, which can deadlock a later cluster's start
+    (seen in CI: a LocalCluster's loop thread stuck in a stale Client's ``__del__``)."""
+    import gc
+
+    import distributed
+
+    return [o for o in gc.get_objects() if isinstance(o, distributed.Client)]
+
+
 def test_unreachable_scheduler_fails_fast(tmp_path, capsys):
     pytest.importorskip("distributed")
+    import gc
+
+    gc.collect()  # (other tests' garbage)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -225,16 +240,21 @@ def test_unreachable_scheduler_fails_fast(tmp_path, capsys):
                  str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"])
     assert code == 2 and time.time() - t0 < 30
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+    assert not _clients_alive()
 
 
 def test_tls_scheduler_without_certificates_is_a_clear_error(tmp_path, capsys):
     pytest.importorskip("distributed")
+    import gc
+
+    gc.collect()  # (other tests' garbage)
     code = main(["sweep", str(FOUR_BAR), "--param", "crank=0.3:0.5:2", "--out",
                  str(tmp_path / "o"), "--scheduler", "tls://127.0.0.1:8786"])
     err = capsys.readouterr().err
     assert code == 2 and "Traceback" not in err
     assert "no TLS certificates are configured for Dask" in err
     assert "DASK_DISTRIBUTED__COMM__TLS__CA_FILE" in err
+    assert not _clients_alive()
 
 
 def _certificates(folder: Path) -> dict[str, Path]:
