@@ -181,3 +181,19 @@ def test_a_stack_whose_every_slice_fails_exits_2_and_writes_nothing(tmp_path, ca
     assert "every slice of the stack failed; the first, yaw=-0.2:" in err[0]
     assert "CLOSEDCHAIN_TRACE_GB" in err[0]
     assert not (out / "scan.json").exists()
+
+
+def test_an_interrupted_write_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """A result written through a temporary file and a rename: where the rename fails (or
+    the write is interrupted), neither the result nor the temporary file is left."""
+    import os
+
+    from closedchain.scan.io import atomic_write
+
+    def refuse(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", refuse)
+    with pytest.raises(OSError):
+        atomic_write(tmp_path / "scan.json", "{}")
+    assert list(tmp_path.iterdir()) == []

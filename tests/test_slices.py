@@ -443,6 +443,12 @@ def test_singular_curves_of_a_compact_slice_are_closed_and_traced_once():
             if a.traced == b.traced:
                 shared = np.mean([mech.distances(x, b.q).min() < 0.5 * h for x in a.q])
                 assert shared < 0.2  # two curves may cross; one is not traced twice
+    # read back from its scan.json (as `view --from` and a stack's workers do), the curves
+    # stay closed
+    from closedchain.scan.results import ScanResult
+
+    back = ScanResult.from_json(json.loads(json.dumps(r.to_json(mech))), mech)
+    assert [b.closed for b in back.singular_branches] == [True] * len(r.singular_branches)
 
 
 def leg_barriers(x: float, y: float) -> np.ndarray:
@@ -475,6 +481,25 @@ def test_mode_free_radius_finds_the_disk_from_the_fan_alone(sliced):
     alone = zones.mode_free_radius(mech, r.generic, at, r.row_space, 0.02, r.cover.step,
                                    cc.DEFAULT_TOL, lim)
     assert alone == pytest.approx(r.mode_free_radius, abs=1e-12)
+
+
+def test_a_held_scan_reads_back_from_its_json(sliced, tmp_path):
+    """A held slice's scan.json, read back (``view --from``, a stack's workers): the same
+    holds -- a joint hold still a joint's, not a pose coordinate -- the slice mobility and
+    both radii."""
+    from closedchain.scan.io import read_scan
+    from closedchain.scan.results import ScanResult
+
+    mech, r = sliced
+    (tmp_path / "scan.json").write_text(json.dumps(r.to_json(mech)))
+    back = read_scan(tmp_path / "scan.json", mech)
+    assert back.hold == r.hold and back.slice_mobility == r.slice_mobility == 2
+    assert (back.free_radius, back.mode_free_radius) == (r.free_radius, r.mode_free_radius)
+    assert r.free_radius is not None
+    five = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    held = cc.scan(five, hold={"j1": 1.2}, resolution=64)
+    again = ScanResult.from_json(json.loads(json.dumps(held.to_json(five))), five)
+    assert again.hold == held.hold and held.hold[0].kind == "joint"
 
 
 def test_a_held_angle_is_the_same_one_turn_away():
