@@ -230,13 +230,7 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
     """
     from ..assembly import assemble, assemble_nominal
     from ..classify import generic_ranks
-    from ..holds import (
-        OUTPUT_POSE,
-        POSE_COORDINATES,
-        HoldEquations,
-        parse_holds,
-        slice_mobility,
-    )
+    from ..holds import OUTPUT_POSE, POSE_COORDINATES, ee_poses, parse_holds, slice_mobility
     from .cover import JointLimits
     from .zones import mode_range
 
@@ -255,9 +249,7 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
         if len(rot) < 3 or "z" not in outs:
             return StackPlan((), None, "slices need the outputs z, rx, ry, rz")
         axis, held = "z", ["roll", "pitch", "yaw"]
-    everything = parse_holds([f"{c}=0" for c in POSE_COORDINATES], mech)
-    eqs = HoldEquations(mech, everything)
-    nominal = eqs.values(assemble_nominal(mech).q)
+    nominal = ee_poses(mech, assemble_nominal(mech).q)[0]
     coords = POSE_COORDINATES
     hold = tuple(f"{c}={round(float(nominal[coords.index(c)]), 10)!r}" for c in held)
     generic = generic_ranks(mech, seed=seed)
@@ -276,7 +268,7 @@ def default_stack(mech: Mechanism, mobility: int, *, samples: int = 40, seed: in
                          f"nominal's mode reaches{tail}")
     rng = np.random.default_rng(seed)
     k = POSE_COORDINATES.index(axis)
-    vals = [eqs.values(r.q)[k] for r in (assemble(mech, g)
+    vals = [ee_poses(mech, r.q)[0, k] for r in (assemble(mech, g)
                                          for g in mech.random_configurations(rng, samples))
             if r.is_closed()]
     if len(vals) < 3:

@@ -610,7 +610,7 @@ def mode_range(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold], axi
     if mech.n_actuated != generic.mobility or not nominal.is_closed():
         return None
     coords = POSE_COORDINATES
-    pose = HoldEquations(mech, [Hold(c, 0.0, "pose") for c in coords]).values(nominal.q)
+    pose = ee_poses(mech, nominal.q)[0]
     given = {h.name: h for h in hold}
     others = [given.get(c, Hold(c, float(pose[coords.index(c)]), "pose"))
               for c in (OUTPUT_POSE[o] for o in mech.outputs) if c != axis]
