@@ -209,32 +209,30 @@ def cmd_scan(args: argparse.Namespace) -> int:
             if a not in mech.joint_names:
                 raise JointNotFound(a, mech.joint_names, "--axes")
     from .holds import parse_holds
-    from .viz.painter import Painter
 
     hold = parse_holds(args.hold, mech)
-    # the pictures' process, started now: matplotlib's import overlaps the analysis
-    with Painter(_picture_parts(mech, axes), enabled=not args.no_plots) as paint:
-        if args.slices:
-            return _scan_stack(args, mech, paint)
-        return _scan(args, mech, hold, paint)
+    paint = _pictures(mech, axes)
+    if args.slices:
+        return _scan_stack(args, mech, paint)
+    return _scan(args, mech, hold, paint)
 
 
-def _picture_parts(mech: Mechanism, axes: Sequence[str] | None
-                   ) -> Callable[[tuple[Any, Path]], list[Callable[[], list[Path]]]]:
-    """The pictures of a scan or of a stack of slices, ``parts((result, folder))``: a scan's
-    two groups of pictures (:func:`closedchain.viz.plots.plot_parts`), drawn side by side
-    by :class:`closedchain.viz.painter.Painter`, or a stack's."""
+def _pictures(mech: Mechanism, axes: Sequence[str] | None
+              ) -> Callable[[tuple[Any, Path]], list[Path]]:
+    """The pictures of a scan or of a stack of slices: ``paint((result, folder))`` writes
+    them (:func:`closedchain.viz.plots.plot_all`, :func:`~closedchain.viz.plots.plot_stack`)
+    and returns the files."""
 
-    def parts(job: tuple[Any, Path]) -> list[Callable[[], list[Path]]]:
+    def paint(job: tuple[Any, Path]) -> list[Path]:
         from .scan.stack import SliceStack
-        from .viz.plots import default_axes, plot_parts, plot_stack
+        from .viz.plots import default_axes, plot_all, plot_stack
 
         result, d = job
         if isinstance(result, SliceStack):
-            return [lambda: plot_stack(mech, result, d)]
-        return plot_parts(mech, result, d, axes or default_axes(mech, result.mobility))
+            return plot_stack(mech, result, d)
+        return plot_all(mech, result, d, axes or default_axes(mech, result.mobility))
 
-    return parts
+    return paint
 
 
 def _scan(args: argparse.Namespace, mech: Mechanism, hold: Sequence[Hold],

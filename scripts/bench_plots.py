@@ -1,50 +1,36 @@
 #!/usr/bin/env python3
 """Benchmark the pictures of ``closedchain scan``: CPU seconds to write the five-bar's four
-PNGs (:func:`closedchain.viz.plots.plot_all`: the CLI's pictures, drawn in turn), one core.
+SVGs (:func:`closedchain.viz.plots.plot_all`), one core.
 
     python scripts/bench_plots.py [--runs N] [--spec SPEC] [--profile]
 
 The model is scanned once; then the pictures are written into a temporary folder: the first
-call in the process (what ``closedchain scan`` pays: fonts and first-figure caches load), the
-best of ``--runs`` later calls, each picture alone (best of ``--runs``), the wall time of
-the two picture groups drawn side by side by the pictures' processes, as ``closedchain
-scan`` draws them (:mod:`closedchain.viz.painter`; best of ``--runs``), and the split of one
-call by stage (shares of a cProfile'd call). The matplotlib import is timed apart, in fresh
-interpreters (best of ``--runs``): commands that draw nothing must not pay it, which is
-checked too. ``--profile`` prints the profile's top lines. Target (issue #13): ≤ 0.3 s for
-the five-bar's pictures, matplotlib imported only by commands that draw.
+call in the process (what ``closedchain scan`` pays: the picture modules' import), the best
+of ``--runs`` later calls, each picture alone (best of ``--runs``), a 21-slice 3-RPR stack's
+two pictures, and the split of one call by stage (shares of a cProfile'd call).
+``--profile`` prints the profile's top lines. Target (issue #13): ≤ 0.3 s for the
+five-bar's pictures. Also checked: no plotting library is imported by any command.
 
-Profile before (2026-12-15, 2 shared cores, cProfile, cumulative; 1.10–1.18 s per call
-unprofiled, 1.26 s the first call, + 0.52 s ``import matplotlib.pyplot``)::
-
-    2.006  plot_all
-    1.512  savefig (4 calls)            -- of which Agg draw 1.27, PNG encode 0.24
-    1.110  Axes.draw (5)                -- ticks (axis.draw) 0.53, 138 Tick objects built 0.26
-    0.662  plot_manipulability          -- 5852 coloured markers + a colorbar
-    0.635  plot_cspace                  -- 3-D: 72 Line3D segments (0.18, each one
-                                           re-autoscaling the 3-D axes), 5852-point scatter
-    0.437  plot_workspace
-    0.272  plot_actuator_space
-    0.213  _draw (singular sets: one ``plot`` per segment between angle wraps)
-    0.105  ee_poses (11 calls: the cover's outputs computed twice)
-
-Profile after (same machine and hour; 0.64–0.65 s per call, 0.66–0.67 s the first;
-``closedchain scan`` of the five-bar 9.4–9.5 s CPU against 10.0–10.2 s before and 8.1 s
-with ``--no-plots``)::
+History. Until session 20 the pictures were PNGs drawn by matplotlib (Agg): 0.64–0.65 s a
+call after two sessions of trimming (1.10–1.18 s before), + 0.4–0.5 s ``import
+matplotlib.pyplot``, and a pictures' process forked at start-up to hide the import behind
+the analysis (``closedchain/viz/painter.py``). Its profile (2026-12-15, cumulative)::
 
     1.499  plot_all
     1.146  savefig (4 calls)            -- of which Agg draw 0.98, PNG encode 0.16
     0.330  Text.draw (185)              -- matplotlib 3.11 draws text glyph by glyph in
-                                           Python (~150 µs a glyph): titles, tick labels,
-                                           legends
-    0.253  ticks (axis._update_ticks)   -- 60 Tick objects built (3-D axes, the sheet, the
-                                           colour bar)
+                                           Python (~150 µs a glyph)
+    0.253  ticks (axis._update_ticks)   -- 60 Tick objects built
     0.181  legends (3)
-    0.118  3-D grid lines
-    0.075  ee_poses (the cover's outputs, once)
 
-The target is not met: a bare 2-D picture (one line, a title, two axis labels, a one-entry
-legend) costs 85–95 ms here, so four of them already take 0.35 s; text is the largest part.
+A bare 2-D picture (one line, a title, two axis labels, a one-entry legend) cost 85–95 ms,
+so four already took 0.35 s: the target was out of matplotlib's reach. Session 20 writes
+the pictures as SVG text (:mod:`closedchain.viz.svg`): the viewer draws the glyphs.
+
+Session 20 (2026-12-24, SVG, this script, 5 runs): ``plot_all`` of the five-bar 0.06–0.09 s
+CPU (first call 0.07–0.10 s), 575 kB in four files; the split is string formatting of the
+marks' vertices (the cover's 6,000 samples, the manipulability's coloured dots) and
+``ee_poses`` of the cover.
 """
 
 from __future__ import annotations
@@ -69,24 +55,17 @@ from typing import Any  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 IMPORT = r"""
-import time, sys
-import numpy, pinocchio
-import closedchain.cli, closedchain.scan
-lazy = not any(n.split(".")[0] == "matplotlib" for n in sys.modules)
-t0 = time.process_time()
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot
-print(time.process_time() - t0, lazy)
+import sys
+import closedchain.cli, closedchain.scan, closedchain.viz.plots, closedchain.viz.sweep_plots
+print(any(n.split(".")[0] == "matplotlib" for n in sys.modules))
 """
 
 #: Stages of a call, by the function that does each (file suffix, function name, label).
 STAGES = [("closedchain/holds.py", "ee_poses", "output coordinates (ee_poses)"),
-          ("matplotlib/figure.py", "add_subplot", "figure and axes set-up"),
-          ("matplotlib/figure.py", "subplots", "figure and axes set-up"),
-          ("matplotlib/figure.py", "colorbar", "figure and axes set-up"),
-          ("matplotlib/backends/backend_agg.py", "draw", "Agg rendering"),
-          ("PIL/Image.py", "save", "PNG encoding")]
+          ("closedchain/viz/svg.py", "_draw_mark", "marks to SVG text"),
+          ("closedchain/viz/svg.py", "_ticks", "ticks"),
+          ("closedchain/viz/svg.py", "_legend_svg", "legends"),
+          ("closedchain/scan/io.py", "atomic_write", "writing the files")]
 
 
 def best_of(runs: int, run: Callable[[], Any]) -> float:
@@ -113,29 +92,10 @@ def stage_split(run: Callable[[], Any], top: int) -> str:
     for file, name, label in STAGES:
         cum = sum(v[3] for (f, _, fn), v in st.items() if f.endswith(file) and fn == name)
         shares[label] = shares.get(label, 0.0) + cum
-    shares["the rest (artists, legends, labels)"] = total - sum(shares.values())
+    shares["the rest (layout, text)"] = total - sum(shares.values())
     if top:
         stats.sort_stats("cumulative").print_stats(top)
     return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in shares.items())
-
-
-def side_by_side(runs: int, mech: Any, result: Any, out: Path, axes: list[str]
-                 ) -> float | None:
-    """Best wall time of ``runs`` jobs of :class:`closedchain.viz.painter.Painter` drawing
-    the scan's picture groups side by side (``None`` where it cannot fork)."""
-    from closedchain.viz import painter, plots
-
-    best = math.inf
-    for _ in range(runs):
-        with painter.Painter(lambda job: plots.plot_parts(mech, job, out, axes),
-                             warm=lambda: None) as paint:
-            if not paint.forked:  # (not Linux, one processor, ...): nothing side by side
-                return None
-            time.sleep(0.5)  # the child prepared, as after a scan's analysis
-            t0 = time.perf_counter()
-            paint(result)
-            best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main() -> int:
@@ -145,15 +105,10 @@ def main() -> int:
     ap.add_argument("--profile", action="store_true", help="print the profile's top lines")
     args = ap.parse_args()
 
-    imports, lazy = [], True
-    for _ in range(args.runs):
-        out = subprocess.run([sys.executable, "-c", IMPORT], check=True, capture_output=True,
-                             text=True, cwd="/").stdout.split()
-        imports.append(float(out[0]))
-        lazy = lazy and out[1] == "True"
-    print(f"import matplotlib (Agg, pyplot): {min(imports):.3f} / {max(imports):.3f} s CPU "
-          f"(best / worst of {args.runs} fresh interpreters); "
-          f"closedchain.cli and closedchain.scan import it: {'no' if lazy else 'YES'}")
+    heavy = subprocess.run([sys.executable, "-c", IMPORT], check=True, capture_output=True,
+                           text=True, cwd="/").stdout.split()
+    print(f"matplotlib imported by closedchain's command and picture modules: "
+          f"{'YES' if heavy == ['True'] else 'no'}")
 
     import closedchain as cc
     from closedchain.scan import scan
@@ -166,10 +121,8 @@ def main() -> int:
           f"{len(r.singular_branches)} singular branches, {len(r.singular_points)} points")
 
     t0 = time.process_time()
-    import matplotlib.pyplot  # noqa: F401
-
     from closedchain.viz import plots
-    print(f"import matplotlib + closedchain.viz.plots here: {time.process_time() - t0:.3f} s")
+    print(f"import closedchain.viz.plots here: {time.process_time() - t0:.3f} s")
     axes = plots.default_axes(mech, r.mobility)
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = Path(tmp)
@@ -177,24 +130,18 @@ def main() -> int:
         files = plots.plot_all(mech, r, out_dir, axes)
         first = time.process_time() - t0
         best = best_of(args.runs, lambda: plots.plot_all(mech, r, out_dir, axes))
-        print(f"plot_all ({len(files)} PNGs, "
+        print(f"plot_all ({len(files)} SVGs, "
               f"{sum(f.stat().st_size for f in files) / 1e3:.0f} kB): first call "
               f"{first:.3f} s CPU, then {best:.3f} s (best of {args.runs})")
         pictures: list[tuple[str, Callable[[], Any]]] = [
-            ("cspace", lambda: plots.plot_cspace(mech, r, axes, out_dir / "cspace.png")),
+            ("cspace", lambda: plots.plot_cspace(mech, r, axes, out_dir / "cspace.svg")),
             ("actuator_space",
-             lambda: plots.plot_actuator_space(mech, r, out_dir / "actuator_space.png")),
-            ("workspace", lambda: plots.plot_workspace(mech, r, out_dir / "workspace.png")),
+             lambda: plots.plot_actuator_space(mech, r, out_dir / "actuator_space.svg")),
+            ("workspace", lambda: plots.plot_workspace(mech, r, out_dir / "workspace.svg")),
             ("manipulability",
-             lambda: plots.plot_manipulability(mech, r, out_dir / "manipulability.png"))]
+             lambda: plots.plot_manipulability(mech, r, out_dir / "manipulability.svg"))]
         for name, run in pictures:
-            print(f"  {name + '.png':<20} {best_of(args.runs, run):.3f} s CPU (best)")
-        side = side_by_side(args.runs, mech, r, out_dir, axes)
-        if side is not None:
-            print(f"  what scan waits for: the two groups {plots.PICTURE_GROUPS} drawn side by "
-                  f"side by the pictures' processes (closedchain.viz.painter, each forked "
-                  f"from a process with matplotlib imported): {side:.3f} s wall (best of "
-                  f"{args.runs})")
+            print(f"  {name + '.svg':<20} {best_of(args.runs, run):.3f} s CPU (best)")
         split = stage_split(lambda: plots.plot_all(mech, r, out_dir, axes),
                             40 if args.profile else 0)
         print(f"  split (one profiled call): {split}")

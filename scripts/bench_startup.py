@@ -2,18 +2,14 @@
 """Benchmark start-up: ``closedchain info`` on a shipped model as a whole process, and its
 split by stage measured inside one process (CPU seconds, one core); and the whole
 ``closedchain scan`` of the crank-rocker and of the five-bar (``--models``; ``all``: every
-shipped model of mobility 1 or 2) with their pictures, with them on one core
-(``sched_setaffinity``: on one processor no pictures' process is started, the pictures are
-drawn after the analysis as before), and
-without them: CPU seconds of the process and its children (the figure that holds on a busy
-machine) and wall seconds (what a user waits; with pictures on two cores it is below the
-CPU time, the pictures' process importing matplotlib while the analysis runs:
-:mod:`closedchain.viz.painter`), min / median / max of ``--runs``.
+shipped model of mobility 1 or 2) with its pictures and without them: CPU seconds of the
+process (the figure that holds on a busy machine) and wall seconds (what a user waits),
+min / median / max of ``--runs``.
 
     python scripts/bench_startup.py [--runs N] [--spec SPEC] [--models all|SPEC,...]
 
 Stages: the interpreter with numpy and Pinocchio imported (the floor no closedchain change
-moves), closedchain's own imports (``closedchain.cli``: the scan, sweep, modes and plotting
+moves), closedchain's own imports (``closedchain.cli``: the scan, sweep, modes and picture
 machinery are imported on first use), loading the spec and building the model, the generic
 ranks (33 assemblies) and the report. Target (issue #13): ``closedchain info`` ≤ 0.4 s.
 
@@ -24,15 +20,11 @@ unmeasured ``info`` and ``scan`` write the caches first. With it set (as on the
 workplace's machines) every process compiles closedchain's ~60 modules from source:
 +0.08 s for ``info``, +0.15–0.2 s for a whole ``scan``.
 
-Where a whole ``scan`` with pictures spends its wall time (2026-12-23, session 14, the
-crank-rocker, timestamps logged by a patched copy of one run, seconds from the start): the
-interpreter and the imports until 0.25 (when the pictures' process is forked); the parent's
-analysis and outputs until 0.39; the child's ``import matplotlib`` and
-``closedchain.viz.plots`` until 0.65 (0.4 s: both cores busy meanwhile); its two picture
-groups side by side until 0.87; exit at 0.89. The child's import is the critical path of
-the small models; the five-bar's analysis (≈ 0.5 s) hides it. Paired against drawing in the
-command's process (farm-bench, 8 pairs, wall): one child 0.87× (crank-rocker) and 0.785×
-(five-bar); then the groups side by side, 0.91× and 0.90× of that.
+History: until session 20 the pictures were matplotlib PNGs, and a pictures' process
+forked at start-up imported matplotlib (0.4 s) on the second core while the analysis ran
+(session 14: the crank-rocker's whole scan with pictures 0.89 s wall, 1.2–1.6 s CPU). The
+SVG pictures (:mod:`closedchain.viz.svg`) cost a few milliseconds in the command's own
+process: a scan with pictures is now its ``--no-plots`` time plus ≈ 0.02–0.1 s.
 """
 
 from __future__ import annotations
@@ -118,7 +110,7 @@ def main() -> int:
         print(f"  {n:<22} {statistics.median(col):.3f} s CPU (median)")
     print(f"  heavy packages imported by info: {extra}")
     for spec in _scan_specs(args.models):
-        for flags, cores in (([], None), ([], {0}), (["--no-plots"], None)):
+        for flags in ([], ["--no-plots"]):
             cpu, wall = [], []
             with tempfile.TemporaryDirectory() as tmp:
                 for _ in range(args.runs):
@@ -126,14 +118,12 @@ def main() -> int:
                     t = time.perf_counter()
                     subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", spec,
                                     "--quiet", "--out", tmp, *flags],
-                                   check=True, capture_output=True, cwd="/", env=env,
-                                   preexec_fn=None if cores is None else
-                                   lambda c=cores: os.sched_setaffinity(0, c))
+                                   check=True, capture_output=True, cwd="/", env=env)
                     wall.append(time.perf_counter() - t)
                     after = resource.getrusage(resource.RUSAGE_CHILDREN)
                     cpu.append(after.ru_utime + after.ru_stime - before.ru_utime
                                - before.ru_stime)
-            what = " ".join(flags) or "(with pictures" + (", one core)" if cores else ")")
+            what = " ".join(flags) or "(with pictures)"
             print(f"closedchain scan {Path(spec).name} {what}: {_range(cpu)} s CPU, "
                   f"{_range(wall)} s wall")
     return 0

@@ -1,22 +1,23 @@
 """The scan's pictures: what each draws (the cover's traced curves as lines, each singular type
-in its colour, once in the legend) and that drawing several on one reused sheet changes no
-pixel."""
+in its colour, once in the legend), that the SVG library's marks land where their data say,
+and that a real browser renders the files."""
 
 from __future__ import annotations
 
+import os
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from conftest import MODELS
-from matplotlib.colors import to_hex
-from matplotlib.figure import Figure
-from PIL import Image
+from test_view import CHROMIUM, chromium
 
 import closedchain as cc
 from closedchain.scan import scan
-from closedchain.viz import plots
+from closedchain.viz import plots, svg
 from closedchain.viz.style import hex_color
+
+NS = "{http://www.w3.org/2000/svg}"
 
 
 @pytest.fixture(scope="module")
@@ -50,76 +51,79 @@ def test_cover_parts_follow_curves():
     assert parts == [] and alone.shape == (0, 2)
 
 
-def _drawn(monkeypatch) -> dict[str, list]:
-    """Record, picture by picture, the artists of each axes at the moment it is saved."""
-    seen: dict[str, list] = {}
-    save = Figure.savefig
-
-    def savefig(fig, path, **kw):
-        ax = fig.axes[0]
-        leg = ax.get_legend()
-        seen[path.name] = [
-            [(a.get_label(), to_hex(a.get_color()), int(np.isfinite(a.get_xydata()[:, 0]).sum()))
-             for a in ax.lines],
-            [(a.get_label(), len(a.get_offsets())) for a in ax.collections],
-            [t.get_text() for t in leg.get_texts()] if leg else []]
-        return save(fig, path, **kw)
-
-    monkeypatch.setattr(Figure, "savefig", savefig)
-    return seen
+def _marks(path):
+    return svg.marks(path.read_text())
 
 
-def test_five_bar_pictures_draw_curves_as_lines(five_bar, tmp_path, monkeypatch):
+def test_five_bar_pictures_draw_curves_as_lines(five_bar, tmp_path):
     """The cover's 48 traced curves are one grey line through every sample (no scatter of
     thousands of markers), each singular type one line in its colour, named once."""
     mech, r = five_bar
-    seen = _drawn(monkeypatch)
     files = plots.plot_all(mech, r, tmp_path)
-    assert [f.name for f in files] == ["cspace.png", "actuator_space.png", "workspace.png",
-                                       "manipulability.png"]
+    assert [f.name for f in files] == ["cspace.svg", "actuator_space.svg", "workspace.svg",
+                                       "manipulability.svg"]
     n = len(r.cover.q)
     closed = sum(r.cover.closed.values())
-    for name in ("cspace.png", "actuator_space.png", "workspace.png"):
-        lines, collections, legend = seen[name]
-        cover = [ln for ln in lines if ln[0] == plots.COVER_LINES["label"]]
-        assert len(cover) == 1 and cover[0][2] == n + closed, name
-        assert all(k < 10 for _, k in collections), name  # markers for points only
-        labels = [ln[0] for ln in lines if not ln[0].startswith("_")]
-        assert len(labels) == len(set(labels)) and legend[0] == plots.COVER_LINES["label"]
-        for label, color, _ in lines:
-            key = next((k for k, st in plots.STYLE.items() if st["label"] == label), None)
+    for f in files[:3]:
+        marks = _marks(f)
+        cover = [m for m in marks if m["label"] == plots.COVER_LINES["label"]]
+        assert len(cover) == 1 and cover[0]["kind"] == "line", f.name
+        assert cover[0]["n"] == n + closed, f.name  # every sample, a closed curve's start twice
+        assert all(m["n"] < 10 for m in marks if m["kind"] == "markers"), f.name  # points only
+        labels = [m["label"] for m in marks if m["label"]]
+        assert len(labels) == len(set(labels)), f.name
+        legend = svg.legend_labels(f.read_text())
+        assert legend == labels and legend[0] == plots.COVER_LINES["label"], f.name
+        for m in marks:
+            key = next((k for k, st in plots.STYLE.items() if st["label"] == m["label"]), None)
             if key is not None:
-                assert color == hex_color(key)
+                assert m["color"] == hex_color(key), (f.name, key)
     # the five-bar's types: every one in C-space and workspace, actuator ones in actuator space
-    for name, keys in (("cspace.png", plots.STYLE), ("workspace.png", plots.STYLE),
-                       ("actuator_space.png", ["actuator/nondegenerate",
+    for name, keys in (("cspace.svg", plots.STYLE), ("workspace.svg", plots.STYLE),
+                       ("actuator_space.svg", ["actuator/nondegenerate",
                                                "actuator/degenerate",
                                                "configuration_space"])):
-        legend = seen[name][2]
+        legend = svg.legend_labels((tmp_path / name).read_text())
         want = {plots.STYLE[k]["label"] for k in keys} - {"actuator"}
         assert want <= set(legend), (name, legend)
-    lines, collections, _ = seen["manipulability.png"]
-    assert lines == [] and sum(k for _, k in collections) == n  # one coloured dot a sample
+    marks = _marks(tmp_path / "manipulability.svg")
+    assert [m["kind"] for m in marks] == ["cmarkers"] and marks[0]["n"] == n  # a dot a sample
 
 
-@pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "four_bar/crank_rocker.toml"])
-def test_sheet_changes_no_pixel(spec, five_bar, tmp_path):
-    """plot_all draws its 2-D pictures on one sheet: the same pixels as fresh figures (the
-    crank-rocker's one-actuator strips fix the y ticks, the five-bar's workspace has equal
-    axes and its manipulability a colour bar)."""
-    mech, r = five_bar if spec.startswith("five") else (None, None)
-    if mech is None:
-        mech = cc.load(MODELS / spec)
-        r = scan(mech)
-    (tmp_path / "all").mkdir()
-    (tmp_path / "one").mkdir()
-    files = plots.plot_all(mech, r, tmp_path / "all")
-    one = tmp_path / "one"
-    plots.plot_cspace(mech, r, plots.default_axes(mech, r.mobility), one / "cspace.png")
-    plots.plot_actuator_space(mech, r, one / "actuator_space.png")
-    plots.plot_workspace(mech, r, one / "workspace.png")
-    plots.plot_manipulability(mech, r, one / "manipulability.png")
-    assert len(files) == 4
-    for f in files:
-        a, b = (np.asarray(Image.open(p)) for p in (f, one / f.name))
-        assert a.shape == b.shape and (a == b).all(), f.name
+def test_pictures_are_the_same_bytes_each_time(five_bar, tmp_path):
+    """Writing the pictures twice gives the same files (no ids, dates or random state)."""
+    mech, r = five_bar
+    for d in ("a", "b"):
+        (tmp_path / d).mkdir()
+    a = plots.plot_all(mech, r, tmp_path / "a")
+    b = plots.plot_all(mech, r, tmp_path / "b")
+    for f, g in zip(a, b, strict=True):
+        assert f.read_bytes() == g.read_bytes(), f.name
+
+
+@pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"),
+                    reason="chromium is not installed (.ci/run installs it)")
+def test_pictures_render_in_chromium(five_bar, tmp_path):
+    """Chromium draws the five-bar's workspace picture: the singular types' colours and the
+    cover's grey cover parts of the page."""
+    from PIL import Image
+
+    if CHROMIUM is None:
+        pytest.fail("CI must have chromium: .ci/run installs Debian's chromium")
+    mech, r = five_bar
+    page = plots.plot_workspace(mech, r, tmp_path / "workspace.svg")
+    png = tmp_path / "shot.png"
+    p = chromium([f"--screenshot={png}", page.as_uri()], tmp_path)
+    assert png.is_file(), p.stderr[-2000:]
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+
+    def share(colour: str, tol: int = 40) -> float:
+        c = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)])
+        return float((np.abs(img - c).max(axis=2) < tol).mean())
+
+    for key in ("actuator/nondegenerate", "actuator/degenerate", "end_effector"):
+        assert share(hex_color(key)) > 0.002, key
+    d = img.max(axis=2) - img.min(axis=2)
+    grey = (d < 8) & (img.min(axis=2) > 150) & (img.max(axis=2) < 240)
+    assert grey.mean() > 0.01  # the cover's grey mesh
+    assert share("#ffffff", 3) > 0.3  # the background

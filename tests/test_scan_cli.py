@@ -8,6 +8,7 @@ import pytest
 from conftest import MODELS
 
 from closedchain.cli import main
+from closedchain.viz import svg
 
 FOUR_BAR = MODELS / "four_bar" / "parallelogram.toml"
 
@@ -18,10 +19,11 @@ def test_scan_writes_everything(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "configuration-space    2 points" in text and "2 traced curves" in text
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["actuator_space.png", "cover.csv", "cspace.png", "manipulability.png",
-                     "scan.json", "workspace.png"]
-    for png in out.glob("*.png"):
-        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    assert names == ["actuator_space.svg", "cover.csv", "cspace.svg", "manipulability.svg",
+                     "scan.json", "workspace.svg"]
+    for pic in out.glob("*.svg"):  # a picture with the cover drawn in it
+        assert any(m["kind"] == "line" or m["kind"] == "cmarkers"
+                   for m in svg.marks(pic.read_text())), pic.name
     d = json.loads((out / "scan.json").read_text())
     assert d["cover"] == {"configurations": d["cover"]["configurations"], "branches": 2,
                           "method": "continuation", "step": d["cover"]["step"],

@@ -216,7 +216,7 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
     assert "3 slices along yaw from 0.3 to 0.5" in capsys.readouterr().out
     d = json.loads((tmp_path / "scan.json").read_text())
     assert [s["hold"] for s in d["slices"]] == [{"yaw": 0.3}, {"yaw": 0.4}, {"yaw": 0.5}]
-    assert {p.name for p in tmp_path.iterdir()} >= {"scan.json", "stack.png", "slices.png"}
+    assert {p.name for p in tmp_path.iterdir()} >= {"scan.json", "stack.svg", "slices.svg"}
     mech = cc.load(SPEC)
     for rec in d["slices"]:
         alone = cc.scan(mech, hold=parse_holds([f"yaw={rec['hold']['yaw']}"], mech),

@@ -469,24 +469,36 @@ def _running(pid: int) -> bool:
 
 def test_sweep_pictures_heatmaps_and_parallel_coordinates(tmp_path):
     """plot_sweep over a full 2-parameter grid: a heatmap per headline metric (and the
-    Grashof classes), the parallel-coordinates view; PNGs of the figures' size whose
-    cells differ where the designs do; drawn outside pyplot (no global figure state)."""
-    from matplotlib.image import imread
+    Grashof classes), the parallel-coordinates view: SVGs whose cells are coloured by the
+    designs' classes, a line a design; no plotting library imported."""
+    import xml.etree.ElementTree as ET
 
+    from closedchain.viz.svg import TAB10, legend_labels
     from closedchain.viz.sweep_plots import plot_sweep
 
     res = sweep(FOUR_BAR, [Range("crank", 0.2, 0.9, 2), Range("ground", 0.6, 1.2, 2)],
                 out=tmp_path / "store", workers=1, resolution=16, progress=False)
     files = plot_sweep(res.records, tmp_path, "free_fraction", ["crank", "ground"])
     names = {f.name for f in files}
-    assert {"heatmap_free_fraction.png", "heatmap_grashof.png",
-            "parallel_coordinates.png"} <= names
-    classes = {r["metrics"]["grashof"] for r in res.records}
+    assert {"heatmap_free_fraction.svg", "heatmap_grashof.svg",
+            "parallel_coordinates.svg"} <= names
+    classes = sorted({str(r["metrics"]["grashof"]) for r in res.records})
     assert len(classes) > 1  # the grid crosses the Grashof condition
-    img = imread(tmp_path / "heatmap_grashof.png")
-    assert img.shape[:2] == (500, 650)  # 6.5 x 5 in at 100 dpi
-    colours = {tuple(px) for px in (img[..., :3] * 255).astype(int).reshape(-1, 3)[::7]}
-    assert len(colours) > 10  # cells of several classes, axes, text: not a blank canvas
+    svg = ET.parse(tmp_path / "heatmap_grashof.svg").getroot()
+    assert (svg.get("width"), svg.get("height")) == ("650", "500")
+    ns = "{http://www.w3.org/2000/svg}"
+    (cells,) = [g for g in svg.iter(f"{ns}g") if g.get("class") == "cells"]
+    fills = [r.get("fill") for r in cells]
+    # the cells row by row from the bottom (ground), crank across: each its design's class
+    want = []
+    for g in (0.6, 1.2):
+        for c in (0.2, 0.9):
+            (rec,) = [r for r in res.records if r["params"] == {"crank": c, "ground": g}]
+            want.append(TAB10[classes.index(str(rec["metrics"]["grashof"]))])
+    assert fills == want
+    assert legend_labels((tmp_path / "heatmap_grashof.svg").read_text()) == classes
+    par = ET.parse(tmp_path / "parallel_coordinates.svg").getroot()
+    assert sum(g.get("class") == "line" for g in par.iter(f"{ns}g")) == len(res.records)
     code = ("import sys, closedchain.viz.sweep_plots; "
-            "sys.exit('matplotlib.pyplot' in sys.modules)")
+            "sys.exit(any(m.split('.')[0] == 'matplotlib' for m in sys.modules))")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -3,9 +3,9 @@
 * :func:`show` -- draw configurations in meshcat (from a notebook:
   ``vis = closedchain.viz.show(mech, [q]); vis.jupyter_cell()``);
 * :func:`export_html` -- the same as a self-contained static HTML file;
-* :mod:`closedchain.viz.plots` -- matplotlib pictures of a scan.
+* :mod:`closedchain.viz.plots` -- SVG pictures of a scan (:mod:`closedchain.viz.svg`).
 
-Imports are lazy: meshcat and matplotlib load only when used.
+Imports are lazy: meshcat loads only when used.
 """
 
 from __future__ import annotations

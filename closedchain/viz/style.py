@@ -1,4 +1,4 @@
-"""Colours by singularity type, shared by the matplotlib plots and the meshcat scenes."""
+"""Colours by singularity type, shared by the SVG pictures and the meshcat scenes."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ COLORS = {
 
 
 def hex_color(key: str) -> str:
-    """``COLORS[key]`` as a matplotlib / CSS colour, ``#rrggbb``."""
+    """``COLORS[key]`` as an SVG / CSS colour, ``#rrggbb``."""
     return f"#{COLORS[key]:06x}"
 
 

@@ -1,5 +1,5 @@
-"""Pictures of a sweep: a heatmap of each metric over two swept parameters, and a
-parallel-coordinates view for more (Agg figures outside pyplot: no global figure list)."""
+"""Pictures of a sweep (SVG, :mod:`closedchain.viz.svg`): a heat map of each metric over two
+swept parameters, and a parallel-coordinates view for more."""
 
 from __future__ import annotations
 
@@ -7,12 +7,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib import colormaps
-from matplotlib.cm import ScalarMappable
-from matplotlib.colors import Normalize
-from matplotlib.patches import Rectangle
 
-from .plots import agg_figure
+from .svg import Figure, categorical, grey, hex_of, viridis
 
 
 def _numeric(records: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -39,57 +35,66 @@ def plot_sweep(records: list[dict[str, Any]], out: Path, metric: str,
         if len(xs) * len(ys) == len(records):  # a full grid
             cats = sorted({str(r["metrics"].get("grashof")) for r in records})
             for key in [*metrics, *(["grashof"] if cats != ["None"] else [])]:
-                fig = agg_figure(6.5, 5)
-                ax = fig.add_subplot()
-                if key == "grashof":
-                    Z = np.full((len(ys), len(xs)), np.nan)
-                    for r in records:
-                        Z[ys.index(r["params"][names[1]]), xs.index(r["params"][names[0]])] = \
-                            cats.index(str(r["metrics"].get("grashof")))
-                    im = ax.imshow(Z, origin="lower", aspect="auto", cmap="tab10",
-                                   vmin=0, vmax=9, extent=_extent(xs, ys))
-                    handles = [Rectangle((0, 0), 1, 1, color=colormaps["tab10"](i))
-                               for i in range(len(cats))]
-                    ax.legend(handles, cats, fontsize=8, loc="upper right")
-                else:
-                    Z = np.full((len(ys), len(xs)), np.nan)
-                    vals = _numeric(records, key)
-                    for r, v in zip(records, vals, strict=True):
-                        Z[ys.index(r["params"][names[1]]), xs.index(r["params"][names[0]])] = v
-                    im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis",
-                                   extent=_extent(xs, ys))
-                    fig.colorbar(im, ax=ax, label=key)
-                ax.set_xlabel(f"{names[0]} [m]")
-                ax.set_ylabel(f"{names[1]} [m]")
-                ax.set_title(f"{key} over {names[0]} × {names[1]}"
-                             + (" (ranking metric)" if key == metric else ""))
-                fig.tight_layout()
-                path = out / f"heatmap_{key}.png"
-                fig.savefig(path, dpi=100)
-                files.append(path)
+                files.append(_heatmap(records, out, key, metric, names, xs, ys, cats))
     if len(names) >= 2:
-        vals = _numeric(records, metric)
-        P = np.array([[r["params"][n] for n in names] for r in records], dtype=float)
-        span = np.ptp(P, axis=0)
-        Pn = (P - P.min(axis=0)) / np.where(span > 0, span, 1)
-        fig = agg_figure(max(6, 1.6 * len(names)), 4.5)
-        ax = fig.add_subplot()
-        ok = np.isfinite(vals)
-        cmap = colormaps["viridis"]
-        vmin, vmax = (np.nanmin(vals), np.nanmax(vals)) if ok.any() else (0, 1)
-        for row, v in zip(Pn, vals, strict=True):
-            c = "0.8" if not np.isfinite(v) else cmap((v - vmin) / (vmax - vmin or 1))
-            ax.plot(range(len(names)), row, color=c, alpha=0.7, lw=1)
-        ax.set_xticks(range(len(names)), names)
-        ax.set_ylabel("parameter (scaled to its range)")
-        sm = ScalarMappable(cmap=cmap, norm=Normalize(vmin, vmax))
-        fig.colorbar(sm, ax=ax, label=metric)
-        ax.set_title(f"designs, coloured by {metric} (grey: failed or undefined)")
-        fig.tight_layout()
-        path = out / "parallel_coordinates.png"
-        fig.savefig(path, dpi=100)
-        files.append(path)
+        files.append(_parallel(records, out, metric, names))
     return files
+
+
+def _heatmap(records: list[dict[str, Any]], out: Path, key: str, metric: str,
+             names: list[str], xs: list[float], ys: list[float], cats: list[str]) -> Path:
+    """``heatmap_<key>.svg``: ``key`` over the grid of the two parameters (a category per
+    colour for ``grashof``, else viridis with a colour bar)."""
+    fig = Figure(650, 500)
+    ax = fig.add_axes((0.13, 0.12, 0.97, 0.9))
+    Z = np.full((len(ys), len(xs)), np.nan)
+    vals = None if key == "grashof" else _numeric(records, key)
+    for n, r in enumerate(records):
+        i, j = ys.index(r["params"][names[1]]), xs.index(r["params"][names[0]])
+        Z[i, j] = cats.index(str(r["metrics"].get("grashof"))) if vals is None else vals[n]
+    if vals is None:
+        colors = [[None if not np.isfinite(v) else categorical(int(v)) for v in row]
+                  for row in Z]
+        ax.cells(Z, _extent(xs, ys), colors)
+        for k, c in enumerate(cats):  # one legend entry a category
+            ax.key(c, categorical(k))
+        ax.legend("upper right")
+    else:
+        ok = np.isfinite(Z)
+        lo, hi = (float(Z[ok].min()), float(Z[ok].max())) if ok.any() else (0.0, 1.0)
+        t = (Z - lo) / ((hi - lo) or 1.0)
+        colors = [[None if not np.isfinite(v) else hex_of(viridis(v)) for v in row]
+                  for row in t]
+        ax.cells(Z, _extent(xs, ys), colors)
+        ax.colorbar(lo, hi, label=key)
+    ax.xlabel, ax.ylabel = f"{names[0]} [m]", f"{names[1]} [m]"
+    ax.title = f"{key} over {names[0]} × {names[1]}" + (
+        " (ranking metric)" if key == metric else "")
+    return fig.save(out / f"heatmap_{key}.svg")
+
+
+def _parallel(records: list[dict[str, Any]], out: Path, metric: str, names: list[str]
+              ) -> Path:
+    """``parallel_coordinates.svg``: each design a line across its parameters (each scaled
+    to its range), coloured by ``metric``."""
+    vals = _numeric(records, metric)
+    P = np.array([[r["params"][n] for n in names] for r in records], dtype=float)
+    span = np.ptp(P, axis=0)
+    Pn = (P - P.min(axis=0)) / np.where(span > 0, span, 1)
+    fig = Figure(max(600, 160 * len(names)), 450)
+    ax = fig.add_axes((0.1, 0.12, 0.97, 0.9))
+    ok = np.isfinite(vals)
+    vmin, vmax = (float(np.nanmin(vals)), float(np.nanmax(vals))) if ok.any() else (0.0, 1.0)
+    x = np.arange(len(names), dtype=float)
+    for row, v in zip(Pn, vals, strict=True):
+        c = grey(0.8) if not np.isfinite(v) else hex_of(viridis((v - vmin) / (vmax - vmin
+                                                                              or 1)))
+        ax.plot(x, row, color=c, alpha=0.7, lw=1.5)
+    ax.xticks = (x.tolist(), list(names))
+    ax.ylabel = "parameter (scaled to its range)"
+    ax.colorbar(vmin, vmax, label=metric)
+    ax.title = f"designs, coloured by {metric} (grey: failed or undefined)"
+    return fig.save(out / "parallel_coordinates.svg")
 
 
 def _extent(xs: list[float], ys: list[float]) -> tuple[float, float, float, float]:
