@@ -27,8 +27,8 @@ A bare 2-D picture (one line, a title, two axis labels, a one-entry legend) cost
 so four already took 0.35 s: the target was out of matplotlib's reach. Session 20 writes
 the pictures as SVG text (:mod:`closedchain.viz.svg`): the viewer draws the glyphs.
 
-Session 20 (2026-12-24, SVG, this script, 5 runs): ``plot_all`` of the five-bar 0.06–0.09 s
-CPU (first call 0.07–0.10 s), 575 kB in four files; the split is string formatting of the
+Session 20 (2026-12-24, SVG, this script, 5 runs, two calls): ``plot_all`` of the five-bar
+0.07–0.12 s CPU (first call 0.07–0.15 s), 576 kB in four files; the split is string formatting of the
 marks' vertices (the cover's 6,000 samples, the manipulability's coloured dots) and
 ``ee_poses`` of the cover.
 """
