@@ -319,47 +319,47 @@ class Axes:
                                    2 * self.tick_size + 26))
         return "\n".join(out)
 
+    def _tick_values(self, axis: int, lo: float, hi: float, pixels: float
+                     ) -> tuple[list[float], list[str]]:
+        """An axis's tick values and labels (``axis`` 0: x, 1: y): the ones set, else round
+        numbers in [lo, hi], one per 90 px across or 70 px up (at least three)."""
+        fixed = self.xticks if axis == 0 else self.yticks
+        if fixed is not None:
+            return fixed
+        tv, st = nice_ticks(lo, hi, max(3, int(pixels / (90 if axis == 0 else 70))))
+        return tv.tolist(), [tick_label(a, st) for a in tv.tolist()]
+
     def _ytick_width(self, Y0: float, Y1: float) -> float:
         _, _, y0, y1 = self.limits()
-        if self.yticks is not None:
-            labels = self.yticks[1]
-        else:
-            v, st = nice_ticks(y0, y1, max(3, int((Y1 - Y0) / 70)))
-            labels = [tick_label(float(a), st) for a in v]
+        labels = self._tick_values(1, y0, y1, Y1 - Y0)[1]
         return max((text_width(s, self.tick_size) for s in labels), default=0.0)
 
     def _ticks(self, X0: float, X1: float, Y0: float, Y1: float,
                lims: tuple[float, float, float, float], px: Any) -> str:
-        x0, x1, y0, y1 = lims
+        """Tick marks and labels: x under the axes, y at their left."""
         out = []
         fs = self.tick_size
-        if self.xticks is not None:
-            xv, xl = self.xticks
-        else:
-            tv, st = nice_ticks(x0, x1, max(3, int((X1 - X0) / 90)))
-            xv, xl = tv.tolist(), [tick_label(a, st) for a in tv.tolist()]
-        for v, s in zip(xv, xl, strict=True):
-            if x0 - 1e-9 * (x1 - x0) <= v <= x1 + 1e-9 * (x1 - x0):
-                X = float(px(np.array([v]), np.array([y0]))[0, 0])
-                out.append(f'<path d="M{X:.1f} {Y1:.1f}l0 4" stroke="black" '
-                           f'stroke-width="0.8"/>')
-                out.append(text(X, Y1 + 6 + fs / 2, s, size=fs))
-        if self.yticks is not None:
-            yv, yl = self.yticks
-        else:
-            tv, st = nice_ticks(y0, y1, max(3, int((Y1 - Y0) / 70)))
-            yv, yl = tv.tolist(), [tick_label(a, st) for a in tv.tolist()]
-        for v, s in zip(yv, yl, strict=True):
-            if y0 - 1e-9 * (y1 - y0) <= v <= y1 + 1e-9 * (y1 - y0):
-                Y = float(px(np.array([x0]), np.array([v]))[0, 1])
-                out.append(f'<path d="M{X0:.1f} {Y:.1f}l-4 0" stroke="black" '
-                           f'stroke-width="0.8"/>')
-                out.append(text(X0 - 7, Y, s, size=fs, anchor="end"))
+        for axis, (lo, hi), pixels in ((0, lims[:2], X1 - X0), (1, lims[2:], Y1 - Y0)):
+            for v, s in zip(*self._tick_values(axis, lo, hi, pixels), strict=True):
+                if not lo - 1e-9 * (hi - lo) <= v <= hi + 1e-9 * (hi - lo):
+                    continue
+                xy = (np.array([v]), np.array([lims[2]])) if axis == 0 else \
+                    (np.array([lims[0]]), np.array([v]))
+                P = float(px(*xy)[0, axis])
+                if axis == 0:
+                    out.append(f'<path d="M{P:.1f} {Y1:.1f}l0 4" stroke="black" '
+                               'stroke-width="0.8"/>')
+                    out.append(text(P, Y1 + 6 + fs / 2, s, size=fs))
+                else:
+                    out.append(f'<path d="M{X0:.1f} {P:.1f}l-4 0" stroke="black" '
+                               'stroke-width="0.8"/>')
+                    out.append(text(X0 - 7, P, s, size=fs, anchor="end"))
         return "\n".join(out)
 
     def entries(self) -> list[_Mark]:
         """The labelled marks, in the order drawn (each label once)."""
         return _entries(self.marks)
+
 
 def _entries(marks: list[_Mark]) -> list[_Mark]:
     """The labelled ``marks``, in order, each label once."""
