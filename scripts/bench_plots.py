@@ -28,9 +28,9 @@ so four already took 0.35 s: the target was out of matplotlib's reach. Session 2
 the pictures as SVG text (:mod:`closedchain.viz.svg`): the viewer draws the glyphs.
 
 Session 20 (2026-12-24, SVG, this script, 5 runs, two calls): ``plot_all`` of the five-bar
-0.07–0.12 s CPU (first call 0.07–0.15 s), 576 kB in four files; the split is string formatting of the
-marks' vertices (the cover's 6,000 samples, the manipulability's coloured dots) and
-``ee_poses`` of the cover.
+0.07–0.12 s CPU (first call 0.07–0.15 s), 576 kB in four files; the split is string
+formatting of the marks' vertices (the cover's 6,000 samples, the manipulability's
+coloured dots) and ``ee_poses`` of the cover.
 """
 
 from __future__ import annotations
