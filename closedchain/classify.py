@@ -37,7 +37,6 @@ degenerate test and the Gosselin–Angeles type are not reported, and a note say
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
@@ -619,12 +618,9 @@ q_to_values` of each row, computed a joint (a column) at a time."""
     several = []
     for c, j in enumerate(mech.joints):  # q_to_values's cases, in its order
         if j.kind == "continuous":
-            # math.atan2 as q_to_values (numpy's may differ in the last bit); the array
-            # wrap_angle gives its scalar version's numbers
-            cols[:, c] = wrap_angle(np.array(
-                [math.atan2(y, x) for x, y in zip(Q[:, j.idx_q].tolist(),
-                                                  Q[:, j.idx_q + 1].tolist(), strict=True)],
-                dtype=float))
+            # numpy's arctan2 as q_to_values; the array wrap_angle gives its scalar
+            # version's numbers
+            cols[:, c] = wrap_angle(np.arctan2(Q[:, j.idx_q + 1], Q[:, j.idx_q]))
         elif j.kind == "revolute":
             cols[:, c] = wrap_angle(Q[:, j.idx_q], j.lower, j.upper)
         elif j.nq == 1:

@@ -36,7 +36,6 @@ S_a T and J_e T, every singularity type and the manipulability are unchanged. ``
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -228,8 +227,7 @@ def lock_value(mech: Mechanism, name: str) -> float:
     """The value a joint is locked at: its nominal value (a continuous joint's as its angle
     in (−π, π])."""
     j, q = mech.joint(name), mech.nominal()
-    return float(q[j.idx_q]) if j.nq == 1 else math.atan2(float(q[j.idx_q + 1]),
-                                                          float(q[j.idx_q]))
+    return float(q[j.idx_q]) if j.nq == 1 else float(np.arctan2(q[j.idx_q + 1], q[j.idx_q]))
 
 
 def _open_tree_candidates(mech: Mechanism, rng: np.random.Generator) -> bool:

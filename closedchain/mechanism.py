@@ -669,7 +669,9 @@ class Mechanism:
         for j in self.joints:
             seg = q[j.idx_q:j.idx_q + j.nq]
             if j.kind == "continuous":
-                out[j.name] = wrap_angle(math.atan2(seg[1], seg[0]))
+                # numpy's arctan2, as the batch conversions (coordinates): with AVX-512,
+                # numpy's SIMD arctan2 and libm's math.atan2 differ in the last bit
+                out[j.name] = wrap_angle(float(np.arctan2(seg[1], seg[0])))
             elif j.kind == "revolute":
                 out[j.name] = wrap_angle(float(seg[0]), j.lower, j.upper)
             elif j.nq == 1:
@@ -884,7 +886,7 @@ class Mechanism:
         for mj, leader, mult, off in self._mimic_limits:
             seg = q[leader.idx_q:leader.idx_q + leader.nq]
             if leader.kind == "continuous":
-                x = math.atan2(seg[1], seg[0])
+                x = float(np.arctan2(seg[1], seg[0]))  # as q_to_values
             elif leader.kind == "revolute":
                 x = wrap_angle(float(seg[0]), leader.lower, leader.upper)
             else:
