@@ -136,9 +136,10 @@ def assemble(mech: Mechanism, q0: np.ndarray, *, hold: Iterable[str] = (),
 
 
 def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
-                   tol: float = 1e-13, max_iter: int = 200, extra: Equations | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`assemble` for many starts at once (the same joints held in each).
+                   tol: float = 1e-13, max_iter: int = 200, extra: Equations | None = None,
+                   held_rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`assemble` for many starts at once (the joints ``hold`` held in each, and
+    ``held_rows``'s in its row).
 
     Levenberg–Marquardt per row, every row advanced together: a rejected trial raises that
     row's damping tenfold and is retried in the next pass; a row stops when it closes to
@@ -152,6 +153,9 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
         tol: Stop when the nondimensional residual norm is below this.
         max_iter: Accepted steps per row at most.
         extra: Further equations solved with the loops (the holds of a slice).
+        held_rows: Per row, the tangent coordinates also kept ``(N, nv)`` bool (starts
+            holding different joints, solved as one batch: their columns of the Jacobian
+            are zero in their rows, so the damped step leaves them where they are).
 
     Returns:
         (configurations ``(N, nq)``, nondimensional residual norms ``(N,)`` of the loops and
@@ -166,34 +170,44 @@ def assemble_batch(mech: Mechanism, Q0: np.ndarray, *, hold: Iterable[str] = (),
     if not len(Q) or not sysm.n:
         r = sysm.residual_batch(Q) if len(Q) else np.zeros((0, 1))
         return Q, np.sqrt(np.einsum("ij,ij->i", r, r))
+    keep = None if held_rows is None else \
+        (~np.asarray(held_rows, dtype=bool)[:, sysm.free]).astype(float)
     key = sysm.merge_key() if lockstep.current() is not None else None
     if key is not None:  # inside a lock-step run: with the other jobs' rows
         out: tuple[np.ndarray, np.ndarray] = lockstep.submit(
             _merged_levenberg_marquardt, ("assemble", key, tol, max_iter),
-            (sysm, Q, tol, max_iter))
+            (sysm, Q, tol, max_iter, keep))
         return out
-    return _levenberg_marquardt(sysm, Q, tol, max_iter)
+    return _levenberg_marquardt(sysm, Q, tol, max_iter, keep)
 
 
-def _merged_levenberg_marquardt(calls: list[tuple[Any, np.ndarray, float, int]]
-                                ) -> list[tuple[np.ndarray, np.ndarray]]:
+def _merged_levenberg_marquardt(
+        calls: list[tuple[Any, np.ndarray, float, int, np.ndarray | None]]
+        ) -> list[tuple[np.ndarray, np.ndarray]]:
     """:func:`_levenberg_marquardt` of several lock-step calls as one (rows tagged:
     :class:`closedchain.continuation.TaggedSystem`)."""
     from .continuation import TaggedSystem
 
-    _, _, tol, max_iter = calls[0]
+    _, _, tol, max_iter, _ = calls[0]
+    n = calls[0][0].n
+    keep = None if all(c[4] is None for c in calls) else np.concatenate(
+        [np.ones((len(c[1]), n)) if c[4] is None else c[4] for c in calls])
     Q, res = _levenberg_marquardt(TaggedSystem([c[0] for c in calls]),
-                                  TaggedSystem.tagged([c[1] for c in calls]), tol, max_iter)
+                                  TaggedSystem.tagged([c[1] for c in calls]), tol, max_iter,
+                                  keep)
     starts = np.cumsum([0, *(len(c[1]) for c in calls)])
     return [(Q[a:b, :-1], res[a:b]) for a, b in itertools.pairwise(starts.tolist())]
 
 
-def _levenberg_marquardt(sysm: Any, Q: np.ndarray, tol: float, max_iter: int
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def _levenberg_marquardt(sysm: Any, Q: np.ndarray, tol: float, max_iter: int,
+                         keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The rows of :func:`assemble_batch`, on ``sysm`` (a
-    :class:`closedchain.continuation.LoopSystem` or a tagged stack of them)."""
+    :class:`closedchain.continuation.LoopSystem` or a tagged stack of them); ``keep``: per
+    row, 1 for the columns that move and 0 for those held ``(N, sysm.n)``."""
     Q = Q.copy()
     r, J = sysm.evaluate_batch(Q)
+    if keep is not None:
+        J = J * keep[:, None, :]
     cost = np.einsum("ij,ij->i", r, r)
     lam = np.full(len(Q), 1e-3)
     steps = np.zeros(len(Q), dtype=int)
@@ -212,6 +226,8 @@ def _levenberg_marquardt(sysm: Any, Q: np.ndarray, tol: float, max_iter: int
         dz = -np.linalg.solve(D, g[:, :, None])[:, :, 0]
         Qn = sysm.retract_batch(Q[A], dz)
         rn, Jn = sysm.evaluate_batch(Qn)
+        if keep is not None:
+            Jn = Jn * keep[A, None, :]
         cn = np.einsum("ij,ij->i", rn, rn)
         better = cn < cost[A]
         b, w = A[better], A[~better]

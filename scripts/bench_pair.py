@@ -55,6 +55,7 @@ import closedchain  # noqa: E402
 
 #: ``scans``: (model spec under models/, holds).
 SCANS = [("four_bar/crank_rocker.toml", []), ("four_bar/parallelogram.toml", []),
+         ("four_bar/kite.toml", []), ("four_bar/rhombus.toml", []),
          ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar.toml", []),
          ("three_rpr/three_rpr.toml", ["yaw=0.5"])]
 JOBS = ("scans", "stack", "classify")

@@ -112,3 +112,8 @@ def three_rpr_stack(tmp_path_factory) -> Path:
                  f"yaw={y[0]}:{y[-1]}:{len(y)}", "--resolution", "16", "--workers", "1",
                  "--out", str(out), "--quiet"]) == 0
     return out / "scan.json"
+
+
+def no_held_guesses(mech, rng, n=0):
+    """A stand-in for :func:`closedchain.scan.cover.held_joint_guesses` that gives none."""
+    return np.zeros((0, mech.nq)), np.zeros((0, mech.nv), dtype=bool)

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import urdf_edit
-from conftest import MODELS
+from conftest import MODELS, no_held_guesses
 from test_sweep import grashof_by_inequality
 
 import closedchain as cc
@@ -187,7 +187,7 @@ def test_branch_switching_from_the_nominal_pose_alone(monkeypatch):
 
     monkeypatch.setattr(run, "cover_curves", lambda *a, n_seeds, **k: cover.cover_curves(
         *a, n_seeds=0, **k))
-    monkeypatch.setattr(cover, "held_joint_seeds", lambda *a, **k: [])
+    monkeypatch.setattr(cover, "held_joint_guesses", no_held_guesses)
     mech = cc.load(FOUR_BAR / "parallelogram.toml")
 
     def branches() -> tuple[int, int]:

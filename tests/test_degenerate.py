@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import MODELS
+from conftest import MODELS, no_held_guesses
 
 import closedchain as cc
 from closedchain.scan import scan
@@ -95,7 +95,7 @@ def _rhombus_scan_with(monkeypatch, *, random_seeds: bool, held: bool, switching
         monkeypatch.setattr(run, "cover_curves", lambda *a, n_seeds, **k: cover.cover_curves(
             *a, n_seeds=0, **k))
     if not held:
-        monkeypatch.setattr(cover, "held_joint_seeds", lambda *a, **k: [])
+        monkeypatch.setattr(cover, "held_joint_guesses", no_held_guesses)
     if not switching:
         monkeypatch.setattr(run, "add_bifurcation_branches", lambda *a, **k: 0)
     mech = cc.load(FOUR_BAR / "rhombus.toml")

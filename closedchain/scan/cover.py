@@ -319,16 +319,18 @@ def seeds(mech: Mechanism, rng: np.random.Generator, n: int,
 
 def assemble_seeds(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str, float],
                    limits: Limits | None, equations: Equations | None = None,
-                   held: Sequence[str] = ()) -> list[np.ndarray]:
-    """The guesses (with ``hold``'s joints set, and they and ``held`` kept) assembled
-    together, those that close (inside the limits when given)."""
-    Q, ok = _assemble(mech, guesses, hold, held, limits, equations)
+                   held: Sequence[str] = (), held_rows: np.ndarray | None = None
+                   ) -> list[np.ndarray]:
+    """The guesses (with ``hold``'s joints set, and they and ``held`` kept, and in each row
+    the tangent coordinates ``held_rows`` marks) assembled together, those that close
+    (inside the limits when given)."""
+    Q, ok = _assemble(mech, guesses, hold, held, limits, equations, held_rows)
     return list(Q[ok])
 
 
 def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str, float],
-              held: Sequence[str], limits: Limits | None, equations: Equations | None
-              ) -> tuple[np.ndarray, np.ndarray]:
+              held: Sequence[str], limits: Limits | None, equations: Equations | None,
+              held_rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The assembled guesses ``(N, nq)`` and which of them close inside the limits."""
     if not len(guesses):
         return np.zeros((0, mech.nq)), np.zeros(0, dtype=bool)
@@ -337,7 +339,8 @@ def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str,
         G = mech.set_values_batch(G, list(hold), np.tile(list(hold.values()), (len(G), 1)),
                                   where="scan")
     Q, res = assemble_batch(mech, G, hold=[*hold, *held],
-                            max_iter=60 if equations is None else 100, extra=equations)
+                            max_iter=60 if equations is None else 100, extra=equations,
+                            held_rows=held_rows)
     Q = mech.wrap(Q)  # an angle some turns out lands in the turn its limits allow
     ok = res <= CLOSURE_TOL
     lim = on_rows(limits)
@@ -372,10 +375,12 @@ def seed_joints(mech: Mechanism) -> list[str]:
     return names
 
 
-def held_joint_seeds(mech: Mechanism, rng: np.random.Generator, limits: Limits | None,
-                     n: int = HELD_GRID) -> list[np.ndarray]:
-    """Assembled seeds with each of :func:`seed_joints` held at ``n`` grid values."""
-    out: list[np.ndarray] = []
+def held_joint_guesses(mech: Mechanism, rng: np.random.Generator, n: int = HELD_GRID
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Guesses with each of :func:`seed_joints` set to ``n`` grid values, and per guess the
+    tangent coordinates to keep while it is assembled (its joint's): shapes ``(N, nq)``,
+    ``(N, nv)`` bool."""
+    G, held = [np.zeros((0, mech.nq))], [np.zeros((0, mech.nv), dtype=bool)]
     for name in seed_joints(mech):
         j = mech.joint(name)
         if j.limited:
@@ -384,9 +389,11 @@ def held_joint_seeds(mech: Mechanism, rng: np.random.Generator, limits: Limits |
             grid = np.linspace(-math.pi, math.pi, n, endpoint=False)
         else:
             grid = np.linspace(-2 * mech.length_scale, 2 * mech.length_scale, n)
-        guesses = set_joint(mech, mech.random_configurations(rng, n), name, grid)
-        out += assemble_seeds(mech, list(guesses), {}, limits, held=[name])
-    return out
+        G.append(set_joint(mech, mech.random_configurations(rng, n), name, grid))
+        keep = np.zeros((n, mech.nv), dtype=bool)
+        keep[:, j.idx_v:j.idx_v + j.nv] = True
+        held.append(keep)
+    return np.concatenate(G), np.concatenate(held)
 
 
 def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generator, h: float,
@@ -394,15 +401,19 @@ def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
                  equations: Equations | None = None) -> CoverBuilder:
     """Mobility 1 (or a slice of mobility 1: ``fixed`` joint values and ``equations``
     held): trace every branch of the curve, from random seeds and then, without holds, from
-    :func:`held_joint_seeds` (drawn from their own stream, so that a branch they add is the
-    only change they make)."""
+    :func:`held_joint_guesses` (drawn from their own stream, so that a branch they add is
+    the only change they make; assembled with the random ones, as one batch)."""
     cov = CoverBuilder(mech)
     sysm = LoopSystem(mech, extra=equations)
-    start = [assemble_nominal(mech).q]
-    pending = seeds(mech, rng, n_seeds, fixed, start, limits, equations)
+    guesses = [assemble_nominal(mech).q, *mech.random_configurations(rng, n_seeds)]
     hold_rng = np.random.default_rng(rng.integers(2**63))
+    held_rows = None
     if equations is None:
-        pending += held_joint_seeds(mech, hold_rng, limits)
+        Gh, Fh = held_joint_guesses(mech, hold_rng)
+        held_rows = np.concatenate([np.zeros((len(guesses), mech.nv), dtype=bool), Fh])
+        guesses += list(Gh)
+    pending = assemble_seeds(mech, guesses, dict(fixed or {}), limits, equations,
+                             held_rows=held_rows)
     cover_rounds(cov, mech, sysm, generic, [(0, q) for q in pending], h, limits, None)
     return cov
 
