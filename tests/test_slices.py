@@ -512,7 +512,12 @@ def test_a_held_angle_is_the_same_one_turn_away():
     a = cc.scan(mech, generic, hold={"yaw": 3.1, "x": 0.6}, resolution=64)
     b = cc.scan(mech, generic, hold={"yaw": 3.1 - 2 * math.pi, "x": 0.6}, resolution=64)
     assert len(a.cover.q) == len(b.cover.q) > 20
-    assert np.abs(mech.coordinates(a.cover.q) - mech.coordinates(b.cover.q)).max() < 1e-9
+    # the same curve (sampled from other starts: round-off in the wrapped residual can
+    # make the seeds' assemblies differ): every sample of each within half a step (and the
+    # sag) of a sample of the other
+    for p, q in ((a.cover.q, b.cover.q), (b.cover.q, a.cover.q)):
+        gap = max(mech.distances(x, np.asarray(q)).min() for x in np.asarray(p))
+        assert gap < 0.6 * a.cover.step
     _, yaw = platform(mech, np.asarray(b.cover.q))
     assert np.abs(np.angle(np.exp(1j * (yaw - 3.1)))).max() < 1e-9
     assert len(a.singular_points) == len(b.singular_points) >= 1
