@@ -45,26 +45,30 @@ def polarize(N: np.ndarray, f: Callable[[np.ndarray], np.ndarray]) -> np.ndarray
 def quadratic_zeros(Q: np.ndarray, rng: np.random.Generator, thresh: float
                           ) -> list[np.ndarray]:
     """Unit α with ‖Σ α_i α_j Q_ij‖ ≈ 0 (Q: k×k×p symmetric), by sampling + refinement
-    (Gauss–Newton on the sphere: minimise ‖q(α)‖² with α ← α/‖α‖ after each step)."""
+    (Gauss–Newton on the sphere: minimise ‖q(α)‖² with α ← α/‖α‖ after each step; the
+    4k best of 65k starts refined together, each until its step is below 1e-14)."""
     k = Q.shape[0]
-
-    def q(a: np.ndarray) -> np.ndarray:
-        return np.einsum("i,j,ijp->p", a, a, Q)
-
-    starts = [np.eye(k)[i] for i in range(k)] + list(rng.normal(size=(64 * k, k)))
-    starts = [a / np.linalg.norm(a) for a in starts]
-    vals = [np.linalg.norm(q(a)) for a in starts]
+    A = np.concatenate([np.eye(k), rng.normal(size=(64 * k, k))])
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    vals = np.linalg.norm(np.einsum("si,sj,ijp->sp", A, A, Q), axis=1)
+    order = np.argsort(vals, kind="stable")[: 4 * k]
+    a = A[order]
+    run = np.ones(len(a), dtype=bool)
+    for _ in range(50):
+        i = np.flatnonzero(run)
+        if not len(i):
+            break
+        ai = a[i]
+        J = 2 * np.einsum("sj,ijp->spi", ai, Q)  # ∂q/∂α
+        J = J - np.einsum("sp,si->spi", np.einsum("spi,si->sp", J, ai), ai)  # on the sphere
+        qa = np.einsum("si,sj,ijp->sp", ai, ai, Q)
+        step = -np.einsum("sip,sp->si", np.linalg.pinv(J), qa)  # least squares, min norm
+        ai = ai + step
+        a[i] = ai / np.linalg.norm(ai, axis=1, keepdims=True)
+        run[i] = np.linalg.norm(step, axis=1) >= 1e-14
+    res = np.linalg.norm(np.einsum("si,sj,ijp->sp", a, a, Q), axis=1)
     out: list[np.ndarray] = []
-    for i in np.argsort(vals)[: 4 * k]:
-        a = starts[i]
-        for _ in range(50):
-            J = 2 * np.einsum("j,ijp->pi", a, Q)  # ∂q/∂α
-            J = J - np.outer(J @ a, a)  # tangent to the sphere
-            step = np.linalg.lstsq(J, -q(a), rcond=None)[0]
-            a = a + step
-            a /= np.linalg.norm(a)
-            if np.linalg.norm(step) < 1e-14:
-                break
-        if np.linalg.norm(q(a)) <= thresh and not any(abs(abs(a @ o) - 1) < 1e-6 for o in out):
-            out.append(a)
+    for x, r in zip(a, res.tolist(), strict=True):
+        if r <= thresh and not any(abs(abs(x @ o) - 1) < 1e-6 for o in out):
+            out.append(x)
     return out
