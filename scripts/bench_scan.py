@@ -334,6 +334,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         specs = [ROOT / "models/four_bar/crank_rocker.toml",
                  ROOT / "models/four_bar/parallelogram.toml",
+                 ROOT / "models/four_bar/kite.toml",
+                 ROOT / "models/four_bar/rhombus.toml",
                  ROOT / "models/slider_crank/slider_crank.toml",
                  ROOT / "models/five_bar/five_bar.toml",
                  equal_links_five_bar(Path(tmp))]

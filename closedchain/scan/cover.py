@@ -358,8 +358,10 @@ def set_joint(mech: Mechanism, Q: np.ndarray, name: str, values: np.ndarray | fl
         np.asarray(values, dtype=float).reshape(-1, 1), (len(Q), 1)), where="scan")
 
 
-#: Values per joint of the held-joint seeds (multiples of π/6: collinear links included).
-HELD_GRID = 12
+#: Values per joint of the held-joint seeds (multiples of π/12: the collinear links at multiples
+#: of π/6 included; twice as many as collinearity needs, so that the seeds of one branch lie
+#: closer together and its tracers meet in fewer lock-steps).
+HELD_GRID = 24
 
 
 def seed_joints(mech: Mechanism) -> list[str]:

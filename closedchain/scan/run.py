@@ -94,7 +94,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     method = "continuation"
     fixed = joint_holds(hold)
     if dim == 1:
-        cov = cover_curves(mech, generic, rng, h, lim, n_seeds=24, fixed=fixed, equations=eqs)
+        # (48 random guesses: seeds closer together on every branch, their tracers meet in
+        # fewer lock-steps -- fewer than the extra rows cost)
+        cov = cover_curves(mech, generic, rng, h, lim, n_seeds=48, fixed=fixed, equations=eqs)
     elif dim == 2:
         cov, slice_joint = cover_slices(mech, generic, rng, h, lim, R, n_seeds=4, quiet=quiet,
                                         fixed=fixed, equations=eqs)
