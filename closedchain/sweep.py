@@ -312,10 +312,12 @@ def _clean(m: dict[str, Any]) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- runners
 def batches(todo: Sequence[tuple[int, dict[str, float]]], workers: int,
             size: int = BATCH) -> list[list[tuple[int, dict[str, float]]]]:
-    """The designs to run, in batches of at most ``size``, and at least four batches a
-    worker where there are fewer designs (progress, and what an interruption loses, stay
-    fine-grained: a batch's records are stored when it finishes)."""
-    n = max(1, min(size, math.ceil(len(todo) / (4 * max(1, workers)))))
+    """The designs to run, in batches of at most ``size``, and, where there are fewer
+    designs, at least four batches and two a worker (progress, and what an interruption
+    loses, stay fine-grained: a batch's records are stored when it finishes; a batch's
+    designs advance in lock-step, so one or two workers get batches of the same size and
+    two workers do the work of one in half the time)."""
+    n = max(1, min(size, math.ceil(len(todo) / max(4, 2 * max(1, workers)))))
     return [list(todo[k:k + n]) for k in range(0, len(todo), n)]
 
 
