@@ -42,7 +42,6 @@ from . import linalg
 from .classify import GenericRanks
 from .constraints import kinematics_batch, scaled_single
 from .continuation import Equations, extra_evaluate, extra_residual, joint_bound, system_key
-from .linalg import row_space
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
 from .second_order import polarize, quadratic_zeros, second_derivative
@@ -389,13 +388,26 @@ def _first_rows(ee: FrameBatch | None, K: int) -> FrameBatch | None:
                       None if ee.J is None else ee.J[:K])
 
 
-def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: float = 1e-6,
-                 seed: int = 0) -> list[np.ndarray]:
+def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, P: np.ndarray, *,
+                 tol: float = 1e-6, seed: int = 0) -> list[np.ndarray]:
     """Directions (nondimensional, unit) of the C-space branches through a singular point.
 
     A curve q(t) = q ⊕ (t v + ½t² w) stays on the loops to second order only if
     H v = 0 and r''[v, v] ∈ range(H); on null(H) this is a quadratic condition, solved on
     the unit sphere (for a simple bifurcation of a mobility-1 chain: two lines, four rays).
+
+    Args:
+        mech: The mechanism.
+        q: The singular point.
+        generic: Generic ranks.
+        P: The generic row space of H (columns: :func:`closedchain.linalg.row_space` at a
+            regular configuration). The left null space of H(q) holds the rows that vanish
+            identically (no condition: their second derivatives vanish too) and, inside P,
+            the obstructions the rank drop adds; only the latter condition r''[v, v]. (At q
+            itself the top left singular vectors are no such basis: beyond H(q)'s rank
+            they are an arbitrary part of its left null space.)
+        tol: Relative singular-value tolerance.
+        seed: Seed of the sphere's random starts.
     """
     k = kinematics_batch(mech, q[None], scaled=True)
     U, s, vt = np.linalg.svd(k.H[0], full_matrices=True)
@@ -403,11 +415,9 @@ def tangent_cone(mech: Mechanism, q: np.ndarray, generic: GenericRanks, *, tol: 
     N = vt[rank:].T
     if N.shape[1] <= generic.mobility:
         return []
-    Uperp = U[:, rank:]
-    # the generic left null space (rows that vanish identically) carries no condition
-    P = row_space(k.H[0], generic.constraint)
-    Uperp = Uperp - P @ (P.T @ Uperp)
-    Uperp = Uperp[:, np.linalg.norm(Uperp, axis=0) > 0.5]
+    W = P @ (P.T @ U[:, rank:])  # the obstructions: left null vectors' parts in P
+    u, sw, _ = np.linalg.svd(W, full_matrices=False)
+    Uperp = u[:, sw > 0.5]
 
     def second(v: np.ndarray) -> np.ndarray:
         return Uperp.T @ second_derivative(mech, q, v)

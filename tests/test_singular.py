@@ -123,3 +123,36 @@ def test_batched_rows_are_the_rows_alone(monkeypatch, spec, kind, hold):
         assert np.allclose(S[i], system.start(Q[i]), rtol=0, atol=1e-12)
     Jfd = residual_fd(system, Z[3])  # a row of the second block
     assert np.abs(J[3] - Jfd).max() < 1e-6 * max(1.0, np.abs(Jfd).max())
+
+
+# The rhombus four-bar (all links 1.25 m, models/four_bar/README.md): three branches in
+# joint values (j1, j2, j3) -- the parallelogram (j1, -j1, j1), the crank locked at j1 = 0
+# with coupler and rocker turning together (0, t, t), the rocker locked at j3 = pi with the
+# coupler folded back on the crank (t, pi, pi) -- crossing two at a time at three points.
+# Each branch is a straight line in joint space, so its tangent there is its direction.
+RHOMBUS_CROSSINGS = [
+    ((0.0, 0.0, 0.0), [(1, -1, 1), (0, 1, 1)]),
+    ((np.pi, np.pi, np.pi), [(1, -1, 1), (1, 0, 0)]),
+    ((0.0, np.pi, np.pi), [(0, 1, 1), (1, 0, 0)]),
+]
+
+
+@pytest.mark.parametrize("point, lines", RHOMBUS_CROSSINGS)
+def test_tangent_cone_at_the_rhombus_crossings_is_its_two_branches(point, lines):
+    """The tangent cone at each crossing is the two branches' directions (four rays), not
+    a degenerate cone: the obstructions are the left null vectors inside the generic row
+    space (at the point itself, its top left singular vectors are not that space)."""
+    from closedchain.singular import tangent_cone
+
+    mech = cc.load(MODELS / "four_bar" / "rhombus.toml")
+    generic = generic_ranks(mech)
+    q0 = assemble_nominal(mech).q
+    P = row_space(kinematics_batch(mech, q0[None], scaled=True).H[0], generic.constraint)
+    q = mech.q_from_values(dict(zip(mech.joint_names, point, strict=True)), "test")
+    rays = tangent_cone(mech, q, generic, P)
+    assert len(rays) == 4
+    # joint velocities [rad/s] of each ray (nondimensional v / v_scale), as unit lines
+    found = [v / mech.v_scale / np.linalg.norm(v / mech.v_scale) for v in rays]
+    for d in lines:
+        u = np.array(d, dtype=float) / np.linalg.norm(d)
+        assert max(abs(float(u @ f)) for f in found) > 1 - 1e-6, (d, found)

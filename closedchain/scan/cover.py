@@ -501,14 +501,17 @@ def cover_samples(mech: Mechanism, rng: np.random.Generator, n: int, limits: Lim
 
 def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
                              points: Sequence[np.ndarray], h: float, limits: Limits | None,
-                             tol: float) -> int:
+                             tol: float, P: np.ndarray) -> int:
     """Mobility 1: trace the other branches through refined C-space singular points.
 
     Each branch leaves along a ray of the tangent cone (the second-order condition,
-    :func:`closedchain.singular.tangent_cone`). Where that cone is degenerate (a
-    higher-order point) or misses a branch, seeds on a small sphere around the point in
-    null(H), projected onto the loops, find it. A seed whose point is already covered is on
-    a branch known already.
+    :func:`closedchain.singular.tangent_cone`). Where null(H) is a plane and the cone two
+    distinct lines, two branches cross there and those four rays are all of them (a third
+    branch would be a third zero line of the binary quadratic form, which then vanishes:
+    a degenerate cone). Elsewhere -- a degenerate cone (a higher-order point), a larger
+    null space, a cone that misses a branch -- seeds on a small sphere around the point in
+    null(H), projected onto the loops, find them. A seed whose point is already covered is
+    on a branch known already.
 
     Returns:
         How many curves were added.
@@ -517,10 +520,11 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
     before = cov.n_curves
     starts, origin = [], []
     for qs in points:
-        s0 = [mech.integrate(qs, 2 * h * v / mech.v_scale)
-              for v in tangent_cone(mech, qs, generic, tol=tol)]
-        s0 += [mech.integrate(qs, 3 * h * v / mech.v_scale)
-               for v in sphere_directions(mech, qs, generic, tol)]
+        cone = tangent_cone(mech, qs, generic, P, tol=tol)
+        sphere = sphere_directions(mech, qs, generic, tol)
+        s0 = [mech.integrate(qs, 2 * h * v / mech.v_scale) for v in cone]
+        if not (len(sphere) == 2 * SPHERE_PER_DIMENSION and len(cone) == 4):
+            s0 += [mech.integrate(qs, 3 * h * v / mech.v_scale) for v in sphere]
         starts += s0
         origin += [qs] * len(s0)
     if not starts:
@@ -535,8 +539,12 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
     return cov.n_curves - before
 
 
+#: Seeds a dimension of null(H) on the small sphere around a singular point.
+SPHERE_PER_DIMENSION = 8
+
+
 def sphere_directions(mech: Mechanism, q: np.ndarray, generic: GenericRanks, tol: float,
-                      per_dimension: int = 8) -> list[np.ndarray]:
+                      per_dimension: int = SPHERE_PER_DIMENSION) -> list[np.ndarray]:
     """Unit directions (nondimensional) spread over the unit sphere of null(H(q)) at a
     singular point: ``per_dimension`` per dimension of null(H), deterministic."""
     H = kinematics_batch(mech, q[None], scaled=True).H[0]

@@ -132,7 +132,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         new = [q for kind, q in refined if kind == "configuration_space"
                and (not switched or min_distance(mech, q, np.array(switched)) > 0.5 * h)]
         switched += new
-        if not new or not add_bifurcation_branches(cov, mech, generic, new, h, lim, tol):
+        if not new or not add_bifurcation_branches(cov, mech, generic, new, h, lim, tol, P):
             break
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
         Q = np.array(cov.q)
