@@ -11,7 +11,8 @@ base (A) and on this tree (B), ``--pairs`` times, and the script prints the medi
 range of the CPU-time ratio B/A (``time.process_time``: every thread of this process),
 and whether the two give the same results:
 
-* ``scans``: ``scan`` of the four-bars, the slider-crank, the five-bar and a 3-RPR slice
+* ``scans``: ``scan`` of the four-bars, the slider-crank, the five-bars, the parallelogram
+  arm and a 3-RPR slice
   (``--hold yaw=0.5``): identical cover samples, branch samples and point counts;
 * ``stack``: the 21-slice 3-RPR yaw stack on one worker: identical per-slice summaries
   (cover samples, branches, points, free radius, and the free radius in the nominal's mode
@@ -56,7 +57,8 @@ import closedchain  # noqa: E402
 #: ``scans``: (model spec under models/, holds).
 SCANS = [("four_bar/crank_rocker.toml", []), ("four_bar/parallelogram.toml", []),
          ("four_bar/kite.toml", []), ("four_bar/rhombus.toml", []),
-         ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar.toml", []),
+         ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar_weld.toml", []),
+         ("parallelogram_arm/parallelogram_arm.toml", []), ("five_bar/five_bar.toml", []),
          ("three_rpr/three_rpr.toml", ["yaw=0.5"])]
 JOBS = ("scans", "stack", "classify")
 

@@ -64,16 +64,18 @@ class JointLimits:
         return ("joint limits", self.mech.limits_key())
 
 
-def tangent_frames(mech: Mechanism, sysm: LoopSystem, curve: Curve, held_v: np.ndarray | None,
-                   H: np.ndarray, rank_h: int, *, vt: np.ndarray | None = None) -> np.ndarray:
-    """Continuously oriented tangent frames T (nv × m) of the C-space along a curve.
+def tangent_frames(mech: Mechanism, sysm: LoopSystem, tangents: np.ndarray,
+                   held_v: np.ndarray | None, H: np.ndarray, rank_h: int, *,
+                   vt: np.ndarray | None = None) -> np.ndarray:
+    """Continuously oriented tangent frames T (nv × m) of the C-space at curve samples.
 
-    The curve's tangent at each sample is the tracer's projected onto the null space of
-    H there (and of the held coordinates): exact at the sample, oriented as the tracer
-    went (whose own tangent came from a nearby corrector iterate). ``vt``: the right
-    singular vectors of ``H`` if computed already."""
-    n = len(curve.points)
-    t = sysm.full_tangent(np.array(curve.tangents))
+    A sample's tangent is the tracer's there (``tangents``, one row a sample, of any
+    number of curves one after the other) projected onto the null space of H there (and
+    of the held coordinates): exact at the sample, oriented as the tracer went (whose own
+    tangent came from a nearby corrector iterate). ``vt``: the right singular vectors of
+    ``H`` if computed already."""
+    n = len(tangents)
+    t = sysm.full_tangent(np.asarray(tangents))
     held = np.zeros(0, dtype=int) if held_v is None else np.asarray(held_v, dtype=int)
     if vt is None:
         vt = np.linalg.svd(H, full_matrices=True)[2]
@@ -227,14 +229,15 @@ def add_curves(cov: CoverBuilder, mech: Mechanism, sysm: LoopSystem,
     k = kinematics_batch(mech, np.concatenate(parts), scaled=True)
     # one decomposition: frames and σ(H)
     sH, vt = linalg.right_singular(k.H, generic.constraint, DEFAULT_TOL)
-    aligned = aligned_null_spaces(k.H, generic.constraint, bounds[:-1], vt=vt) \
-        if sysm.extra is not None else None
+    if sysm.extra is not None:
+        frames = aligned_null_spaces(k.H, generic.constraint, bounds[:-1], vt=vt)
+    else:  # every curve's samples at once
+        frames = tangent_frames(mech, sysm, np.concatenate([c.tangents for _, c in curves]),
+                                held_v, k.H, generic.constraint, vt=vt)
     for n, ((group, curve), Q) in enumerate(zip(curves, parts, strict=True)):
         a, b = int(bounds[n]), int(bounds[n + 1])
         kin = Kinematics(k.residual[a:b], k.H[a:b], k.J_e[a:b])
-        T = aligned[a:b] if aligned is not None else \
-            tangent_frames(mech, sysm, curve, held_v, kin.H, generic.constraint, vt=vt[a:b])
-        cov.add(Q, T, curve.closed, curve.end, group, kin=kin, sigma_h=sH[a:b],
+        cov.add(Q, frames[a:b], curve.closed, curve.end, group, kin=kin, sigma_h=sH[a:b],
                 ee_origins=None if k.end_effector is None else k.end_effector.p[a:b])
 
 
