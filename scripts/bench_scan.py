@@ -141,6 +141,23 @@ over tracing, frames, detection and aspects: numpy's per-matrix cost on 6 x 7 st
 merging further does not shrink it. Tried and not kept: the feet of perpendiculars of a
 slice batched (one secant-Newton over all its candidates): the same 0.5-0.6 s, results
 equal to 1e-16, no faster in pairs.
+
+Session 21 (2026-12-24, a faster VM from 05:50 UTC: AMD EPYC, AVX-512; the same code's
+crank-rocker analysis 0.044 s against 0.10-0.16 s the day before). The special four-bars
+missed the 0.05 s target (parallelogram, kite, rhombus 0.061-0.068 s with ``cc.load``).
+Real-time split of the rhombus then (wrapped stage functions, 10 runs): cover tracing
+35 ms (48 lock-steps, a width-2 tail of 15 from one seedless gap on the parallelogram
+branch: the held grid's values there had assembled on other branches), branch switching
+at the bifurcations 11 ms (tangent cones 3, Newton of 78 starts 3, their nearness to the
+cover 5: float modulo in the angle wrap), aspects 6, the held-joint seeds' assemblies 6
+(two Levenberg-Marquardt runs, one 46 passes long), branch typing 5. Changed: the seeds'
+assemblies as one masked batch, 48 random seeds and the held grid at pi/12 (the main
+trace 48 -> 20 lock-steps), a floor for the wrap, the tangent cone's zeros refined as one
+batch, and the cone conditioned on the right obstructions (it had been degenerate at the
+four-bars' crossings, so the 16 sphere seeds a crossing had done the work; now two lines,
+and no sphere seeds where null(H) is a plane). ``bench_pair.py f3d01e1 --jobs scans``:
+crank-rocker 0.84x, parallelogram 0.68x, kite 0.72x, rhombus 0.70x, slider-crank 0.65x;
+the four-bars and slider-crank 0.029-0.049 s in this script's calls (06:37-06:50 UTC).
 """
 
 from __future__ import annotations
