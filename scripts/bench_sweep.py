@@ -35,6 +35,12 @@ full batches of 16 on both sides) 1.72x. Two independent processes on this VM ea
 about 0.9 of a core (``bench_scan.py --only concurrency``: two 11-slice stacks at once
 take 1.09-1.16x their wall time alone, the same CPU time), which caps any 2-worker run
 near 1.8x. ``--four-bar-1000``: 37.0 s.
+
+Session 21 (2026-12-24, a faster VM): ``sweep.batches`` now gives one and two workers
+batches of one size (at least four batches and two a worker; before, four a worker, so
+two workers ran batches of 2 designs against one worker's 4): 1.90x (1.80-1.96x, 4 pairs)
+and 1.81x (1.56-1.82x, 3 pairs) against 1.66x (1.60-1.75x) with the old rule in the same
+hour. ``--four-bar-1000``: 19.4 s, peak 92 MiB, largest worker 173 MiB.
 """
 
 from __future__ import annotations
