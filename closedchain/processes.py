@@ -65,6 +65,35 @@ def _watch_parent(sweep_pid: int, ppid: int, period: float) -> None:
     os.kill(os.getpid(), signal.SIGKILL)
 
 
+#: The BLAS thread-count variables: where the user has set none, closedchain's processes run
+#: one BLAS thread (:func:`one_blas_thread`).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def blas_threads_chosen() -> bool:
+    """Whether the user chose a BLAS thread count (one of :data:`BLAS_THREADS` is set)."""
+    return any(v in os.environ for v in BLAS_THREADS)
+
+
+def one_blas_thread() -> None:
+    """One BLAS thread for this process and the libraries and processes it starts, unless
+    the user chose a count. For the command and the local pools' workers.
+
+    closedchain's linear algebra is stacks of small matrices, which a multithreaded BLAS
+    does not speed up, and two workers each running numpy's default of a thread a core
+    oversubscribe the machine: the 21-slice 3-RPR stack with 2 workers took 3.2-3.4 s
+    against 2.3-2.6 s with one BLAS thread (2-core VM, 2026-12-24). numpy is loaded by
+    now, so its BLAS is limited at run time (threadpoolctl); the variables reach the
+    libraries loaded later and the processes started (a sweep's Dask cluster)."""
+    if blas_threads_chosen():
+        return
+    for v in BLAS_THREADS:
+        os.environ[v] = "1"
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1, user_api="blas")
+
+
 def worker_init(parent: int) -> None:
     """Initializer of a local pool worker: die with the sweep process ``parent``.
 
@@ -72,8 +101,9 @@ def worker_init(parent: int) -> None:
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
     parent-death signal (SIGKILL, Linux), and a daemon thread that kills the process when it
     is reparented (nothing in a worker needs a clean-up). The check after ``prctl`` covers a
-    parent that died before it.
+    parent that died before it. The worker runs one BLAS thread (:func:`one_blas_thread`).
     """
+    one_blas_thread()
     ppid = os.getppid()
     _parent_death_signal(signal.SIGKILL)
     if _orphaned(parent, ppid) or (ppid != parent and not _alive(ppid)):

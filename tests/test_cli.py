@@ -204,3 +204,41 @@ def test_console_script_never_prints_a_traceback(tmp_path):
     p = subprocess.run([*cmd, "analyze", str(FIVE_BAR), "--q", "not json"],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "Traceback" not in p.stderr and "--q" in p.stderr
+
+
+BLAS_PROBE = """
+import json
+from closedchain.cli import main
+from closedchain.processes import LocalPool
+from threadpoolctl import threadpool_info
+
+def blas():
+    return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+before = blas()
+main(["info", SPEC])
+with LocalPool(1) as pool:
+    worker = pool.submit(blas).result()
+print(json.dumps({"before": before, "after": blas(), "worker": worker}))
+"""
+
+
+@pytest.mark.parametrize("chosen", [None, "2"])
+def test_the_command_runs_one_blas_thread_unless_the_user_chose(tmp_path, chosen):
+    """numpy starts a BLAS thread a core; the command (and its pool's workers) run one,
+    where the user set no thread count -- and the user's count where they did."""
+    import os
+
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    if chosen:
+        env["OPENBLAS_NUM_THREADS"] = chosen
+    probe = BLAS_PROBE.replace("SPEC", repr(str(MODELS / "four_bar" / "crank_rocker.toml")))
+    out = subprocess.run([sys.executable, "-c", probe], env=env, cwd=tmp_path,
+        capture_output=True, text=True, check=True).stdout
+    got = json.loads(out.splitlines()[-1])
+    cores = os.cpu_count() or 1
+    if chosen:
+        assert got == {"before": [2], "after": [2], "worker": [2]}
+    else:
+        assert got["before"] == [min(cores, 64)] and got["after"] == [1] == got["worker"]
