@@ -79,17 +79,24 @@ def tangent_frames(mech: Mechanism, sysm: LoopSystem, tangents: np.ndarray,
     held = np.zeros(0, dtype=int) if held_v is None else np.asarray(held_v, dtype=int)
     if vt is None:
         vt = np.linalg.svd(H, full_matrices=True)[2]
-    vt_e = vt
-    if len(held):  # the span of H's rows and the held coordinates
-        E = np.zeros((n, len(held), H.shape[2]))
-        E[:, np.arange(len(held)), held] = 1.0
-        vt_e = np.linalg.svd(np.concatenate([H, E], axis=1), full_matrices=True)[2]
-    R = vt_e[:, :rank_h + len(held)]  # the rows' (generic) span
-    t = t - np.einsum("nkv,nk->nv", R, np.einsum("nkv,nv->nk", R, t))
-    t /= np.linalg.norm(t, axis=1, keepdims=True)
     if not len(held):
+        R = vt[:, :rank_h]  # the rows' (generic) span
+        t = t - np.einsum("nkv,nk->nv", R, np.einsum("nkv,nv->nk", R, t))
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
         return t[:, :, None]
     N = linalg.null_space(vt, rank_h)  # (n, nv, m) null space bases
+    # t onto null(H) ∩ {the held coordinates fixed}: in null(H)'s coordinates c, the part
+    # A⁺A c that moves them (A: their rows of N) removed
+    c = np.einsum("nvk,nv->nk", N, t)
+    A = N[:, held, :]
+    if len(held) == 1:
+        a = A[:, 0, :]
+        c = c - a * (np.einsum("nk,nk->n", a, c) / np.maximum(
+            np.einsum("nk,nk->n", a, a), 1e-300))[:, None]
+    else:
+        c = c - np.einsum("nkh,nh->nk", np.linalg.pinv(A), np.einsum("nhk,nk->nh", A, c))
+    t = np.einsum("nvk,nk->nv", N, c)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
     # the other frame vector: the component of null(H) orthogonal to the slice tangent,
     # oriented so that the held coordinate increases along it
     c = np.einsum("nvk,nv->nk", N, t)
