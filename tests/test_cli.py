@@ -219,14 +219,23 @@ before = blas()
 main(["info", SPEC])
 with LocalPool(1) as pool:
     worker = pool.submit(blas).result()
-print(json.dumps({"before": before, "after": blas(), "worker": worker}))
+import os
+import subprocess
+import sys
+child = subprocess.run([sys.executable, "-c", "import numpy; from threadpoolctl import "
+                        "threadpool_info; print(max(i['num_threads'] for i in "
+                        "threadpool_info() if i['user_api'] == 'blas'))"],
+                       capture_output=True, text=True, check=True).stdout.strip()
+print(json.dumps({"before": before, "after": blas(), "worker": worker,
+                  "child": int(child)}))
 """
 
 
 @pytest.mark.parametrize("chosen", [None, "2"])
 def test_the_command_runs_one_blas_thread_unless_the_user_chose(tmp_path, chosen):
-    """numpy starts a BLAS thread a core; the command (and its pool's workers) run one,
-    where the user set no thread count -- and the user's count where they did."""
+    """numpy starts a BLAS thread a core; the command (its pool's workers, the processes
+    it starts) run one, where the user set no thread count -- and the user's count where
+    they did."""
     import os
 
     env = {k: v for k, v in os.environ.items()
@@ -239,6 +248,7 @@ def test_the_command_runs_one_blas_thread_unless_the_user_chose(tmp_path, chosen
     got = json.loads(out.splitlines()[-1])
     cores = os.cpu_count() or 1
     if chosen:
-        assert got == {"before": [2], "after": [2], "worker": [2]}
-    else:
-        assert got["before"] == [min(cores, 64)] and got["after"] == [1] == got["worker"]
+        assert got == {"before": [2], "after": [2], "worker": [2], "child": 2}
+    else:  # a process it starts (a Dask worker, say) gets the variables
+        assert got["before"] == [min(cores, 64)]
+        assert got["after"] == [1] == got["worker"] and got["child"] == 1

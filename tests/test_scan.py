@@ -220,3 +220,34 @@ def test_aligned_null_spaces_equal_step_by_step_procrustes():
             U, _, Vt = np.linalg.svd(T[i].T @ T[i - 1])
             T[i] = T[i] @ (U @ Vt)
     np.testing.assert_allclose(aligned_null_spaces(H, 4, starts), T, atol=1e-12)
+
+
+@pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "five_bar/five_bar_weld.toml"])
+def test_slice_tangent_frames_span_the_slice_and_the_sheet(spec):
+    """A mobility-2 cover's frame at a sample, from any tracer tangent near the slice: its
+    first vector t lies in null(H) with the slice joint fixed (the slice's tangent), of
+    unit length and on the tangent's side; the second u completes null(H), orthonormal,
+    with the slice joint increasing along it -- checked against H itself."""
+    from closedchain.constraints import kinematics_batch
+    from closedchain.continuation import LoopSystem
+    from closedchain.scan.cover import tangent_frames
+
+    mech = cc.load(MODELS / spec)
+    generic = cc.generic_ranks(mech)
+    r = scan(mech, generic, resolution=16)
+    Q = np.asarray(r.cover.q)[::7]
+    H = kinematics_batch(mech, Q, scaled=True).H
+    held = np.array([mech.joint(r.cover.slice_joint).idx_v])
+    rng = np.random.default_rng(3)
+    raw = rng.normal(size=(len(Q), mech.nv))
+    T = tangent_frames(mech, LoopSystem(mech), raw, held, H, generic.constraint)
+    t, u = T[:, :, 0], T[:, :, 1]
+    scale = np.linalg.norm(H, axis=(1, 2))[:, None]
+    assert np.abs(np.einsum("nrv,nv->nr", H, t)).max() < 1e-9 * scale.max()
+    assert np.abs(np.einsum("nrv,nv->nr", H, u)).max() < 1e-9 * scale.max()
+    assert np.abs(t[:, held[0]]).max() < 1e-12  # in the slice
+    assert u[:, held[0]].min() > 0  # across it, the slice joint increasing
+    np.testing.assert_allclose(np.einsum("nv,nv->n", t, t), 1, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("nv,nv->n", u, u), 1, atol=1e-12)
+    assert np.abs(np.einsum("nv,nv->n", t, u)).max() < 1e-12
+    assert (np.einsum("nv,nv->n", t, raw) >= 0).all()  # oriented as the tracer went
