@@ -95,11 +95,10 @@ def tangent_frames(mech: Mechanism, sysm: LoopSystem, tangents: np.ndarray,
             np.einsum("nk,nk->n", a, a), 1e-300))[:, None]
     else:
         c = c - np.einsum("nkh,nh->nk", np.linalg.pinv(A), np.einsum("nhk,nk->nh", A, c))
+    c /= np.linalg.norm(c, axis=1, keepdims=True)  # N's columns are orthonormal: |N c| = |c|
     t = np.einsum("nvk,nk->nv", N, c)
-    t /= np.linalg.norm(t, axis=1, keepdims=True)
     # the other frame vector: the component of null(H) orthogonal to the slice tangent,
     # oriented so that the held coordinate increases along it
-    c = np.einsum("nvk,nv->nk", N, t)
     rest = N - np.einsum("nv,nk->nvk", np.einsum("nvk,nk->nv", N, c), c)  # null(H) ⊥ t
     col = np.argmax(np.linalg.norm(rest, axis=1), axis=1)
     u = rest[np.arange(n), :, col]
@@ -402,9 +401,9 @@ def held_joint_guesses(mech: Mechanism, rng: np.random.Generator, n: int = HELD_
         else:
             grid = np.linspace(-2 * mech.length_scale, 2 * mech.length_scale, n)
         G.append(set_joint(mech, mech.random_configurations(rng, n), name, grid))
-        keep = np.zeros((n, mech.nv), dtype=bool)
-        keep[:, j.idx_v:j.idx_v + j.nv] = True
-        held.append(keep)
+        mask = np.zeros((n, mech.nv), dtype=bool)
+        mask[:, j.idx_v:j.idx_v + j.nv] = True
+        held.append(mask)
     return np.concatenate(G), np.concatenate(held)
 
 
@@ -533,6 +532,7 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
         cone = tangent_cone(mech, qs, generic, P, tol=tol)
         sphere = sphere_directions(mech, qs, generic, tol)
         s0 = [mech.integrate(qs, 2 * h * v / mech.v_scale) for v in cone]
+        # (2 * SPHERE_PER_DIMENSION directions: null(H) is a plane; 4 rays: two lines)
         if not (len(sphere) == 2 * SPHERE_PER_DIMENSION and len(cone) == 4):
             s0 += [mech.integrate(qs, 3 * h * v / mech.v_scale) for v in sphere]
         starts += s0
