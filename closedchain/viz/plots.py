@@ -72,9 +72,8 @@ def _cuts(X: np.ndarray, periodic: Sequence[bool]) -> np.ndarray:
 
 
 def _polyline(parts: Sequence[np.ndarray], periodic: Sequence[bool]) -> np.ndarray:
-    """Polylines as one array, for one artist: each cut where a periodic coordinate wraps,
-    the pieces separated by NaN rows (one ``plot`` per piece costs a Line2D each, and on 3-D
-    axes a rescaling of all three axes each)."""
+    """Polylines as one array, for one mark (one SVG path): each cut where a periodic
+    coordinate wraps, the pieces separated by NaN rows."""
     rows = []
     for X in parts:
         rows.append(np.insert(X.astype(float), _cuts(X, periodic), np.nan, axis=0))
@@ -126,6 +125,16 @@ def _singular_sets(mech: Mechanism, result: ScanResult, cols):
     return out
 
 
+def _styled(key: str, seen: set[str]) -> dict[str, Any]:
+    """The style of type ``key`` with its legend label the first time it is drawn (``seen``:
+    the keys labelled already; updated), ``None`` after."""
+    st = dict(STYLE[key])
+    if key in seen:
+        st["label"] = None
+    seen.add(key)
+    return st
+
+
 def _draw(ax: Axes | Axes3D, sets, periodic) -> None:
     """The singular sets in their type's colour: one mark per type for its curves (one
     NaN-separated polyline), one for its points (○) and one for its curves that project to
@@ -135,18 +144,14 @@ def _draw(ax: Axes | Axes3D, sets, periodic) -> None:
         extent = np.ptp(X, axis=0).max() if len(X) else 0.0
         kind = "point" if is_point else "spot" if extent < 1e-6 else "curve"
         groups.setdefault((key, kind), []).append(X if kind == "curve" else X[:1])
-    seen = set()
+    seen: set[str] = set()
     for (key, kind), Xs in groups.items():
-        st = dict(STYLE[key])
-        label: str | None = st.pop("label")
-        label = label if key not in seen else None
-        seen.add(key)
+        st = _styled(key, seen)
         if kind == "curve":
-            ax.plot(*_polyline(Xs, periodic).T, lw=3.2, zorder=4, label=label, **st)
+            ax.plot(*_polyline(Xs, periodic).T, lw=3.2, zorder=4, **st)
         else:
             ax.scatter(*np.concatenate(Xs).T, marker="o" if kind == "point" else "x",
-                       r=5.5 if kind == "point" else 7.5, edge="black", zorder=5,
-                       label=label, **st)
+                       r=5.5 if kind == "point" else 7.5, edge="black", zorder=5, **st)
 
 
 def _picture(three_d: bool = False, size: tuple[float, float] = SIZE
@@ -357,15 +362,12 @@ def plot_stack(mech: Mechanism, stack: SliceStack, out: Path) -> list[Path]:
     seen: set[str] = set()
     for v, s in done:
         for key, X, is_point in _singular_sets(mech, s, cols):
-            st = dict(STYLE[key])
-            label = st.pop("label")
-            label = label if key not in seen else None
-            seen.add(key)
+            st = _styled(key, seen)
             if is_point or len(X) < 2:
-                ax.scatter(X[:, 0], X[:, 1], np.full(len(X), v), r=3.0, label=label, **st)
+                ax.scatter(X[:, 0], X[:, 1], np.full(len(X), v), r=3.0, **st)
             else:
                 P = _polyline([X], periodic)
-                ax.plot(P[:, 0], P[:, 1], np.full(len(P), v), lw=2.0, label=label, **st)
+                ax.plot(P[:, 0], P[:, 1], np.full(len(P), v), lw=2.0, **st)
     ax.labels = (labels[0], labels[1], f"{name} [{unit}]")
     fr, fm = stack.free_radius, stack.mode_free_radius
     radii = ", ".join([*([f"smallest free radius {fr:.3g} m"] if fr is not None else []),
