@@ -153,6 +153,15 @@ def _pixels(rect: tuple[float, float, float, float], W: float, H: float
     return left * W, right * W, (1 - top) * H, (1 - bottom) * H
 
 
+def _span(lo: float, hi: float, pad: float) -> tuple[float, float]:
+    """The range [lo, hi] widened by ``pad`` of its length each side; a range of (nearly)
+    one value widened by 5 % of it (0.5 about 0)."""
+    if hi - lo <= 1e-12 * max(1.0, abs(lo)):
+        d = 0.05 * abs(lo) or 0.5
+        return lo - d, hi + d
+    return lo - pad * (hi - lo), hi + pad * (hi - lo)
+
+
 @dataclass
 class _Mark:
     """One mark of an axes: its kind, data and style."""
@@ -263,13 +272,7 @@ class Axes:
         pad = 0.0 if any(m.kind == "cells" for m in self.marks) else 0.05
 
         def span(v: list[float]) -> tuple[float, float]:
-            if not v:
-                return 0.0, 1.0
-            lo, hi = min(v), max(v)
-            if hi - lo <= 1e-12 * max(1.0, abs(lo)):
-                d = 0.05 * abs(lo) or 0.5
-                return lo - d, hi + d
-            return lo - pad * (hi - lo), hi + pad * (hi - lo)
+            return _span(min(v), max(v), pad) if v else (0.0, 1.0)
 
         return (*span(xs), *span(ys))
 
@@ -568,12 +571,8 @@ class Axes3D:
         for c in range(3):
             v = np.concatenate([m.data[c][np.isfinite(m.data[c])] for m in self.marks]
                                or [np.zeros(0)])
-            lo, hi = (float(v.min()), float(v.max())) if len(v) else (0.0, 1.0)
-            if hi - lo <= 1e-12 * max(1.0, abs(lo)):
-                d = 0.05 * abs(lo) or 0.5
-                lo, hi = lo - d, hi + d
-            pad = 0.02 * (hi - lo)
-            lims.append((lo - pad, hi + pad))
+            lo, hi = _span(float(v.min()), float(v.max()), 0.0) if len(v) else (0.0, 1.0)
+            lims.append(_span(lo, hi, 0.02))
         box = np.array([1.0, 1.0, 0.75])
         a, e = math.radians(self.azim), math.radians(self.elev)
         right = np.array([-math.sin(a), math.cos(a), 0.0])
@@ -604,10 +603,10 @@ class Axes3D:
         def px(*cols: np.ndarray) -> np.ndarray:
             return screen(unit(np.column_stack(cols)))
 
-        out = [self._box(corners, screen, view, lims, box)]
-        out.append(f'<g clip-path="url(#clip{uid})">')
-        out.insert(0, f'<clipPath id="clip{uid}"><rect x="{X0:.1f}" y="{Y0:.1f}" '
-                      f'width="{X1 - X0:.1f}" height="{Y1 - Y0:.1f}"/></clipPath>')
+        out = [f'<clipPath id="clip{uid}"><rect x="{X0:.1f}" y="{Y0:.1f}" '
+               f'width="{X1 - X0:.1f}" height="{Y1 - Y0:.1f}"/></clipPath>',
+               self._box(corners, screen, view, lims, box),
+               f'<g clip-path="url(#clip{uid})">']
         for m in sorted(self.marks, key=lambda m: m.zorder):
             out.append(_draw_mark(m, px, 1.0))
         out.append("</g>")
@@ -651,8 +650,8 @@ class Axes3D:
             ticks = [tick_label(v, st) for v in vals.tolist()]
             q = p.copy()
             q[c] = 0.0
-            (x, y), = screen(q[None]).tolist()
-            ux, uy = x - centre[0], y - centre[1]  # outwards from the box's centre
+            (mx, my), = screen(q[None]).tolist()  # the edge's middle
+            ux, uy = mx - centre[0], my - centre[1]  # outwards from the box's centre
             n = math.hypot(ux, uy) or 1.0
             ux, uy = ux / n, uy / n
 
@@ -664,12 +663,9 @@ class Axes3D:
                            'stroke="black" stroke-width="0.8"/>')
                 off = 10 + _reach(label, TICK, ux, uy)
                 out.append(text(x + off * ux, y + off * uy, label, size=TICK))
-            q = p.copy()
-            q[c] = 0.0
-            (x, y), = screen(q[None]).tolist()
             off = 16 + 2 * max((_reach(t, TICK, ux, uy) for t in ticks), default=0.0) + \
                 _reach(self.labels[c], LABEL, ux, uy)
-            out.append(text(x + off * ux, y + off * uy, self.labels[c], size=LABEL))
+            out.append(text(mx + off * ux, my + off * uy, self.labels[c], size=LABEL))
         out.append("</g>")
         return "\n".join(out)
 
