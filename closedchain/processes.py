@@ -81,8 +81,9 @@ def one_blas_thread() -> None:
 
     closedchain's linear algebra is stacks of small matrices, which a multithreaded BLAS
     does not speed up, and two workers each running numpy's default of a thread a core
-    oversubscribe the machine: the 21-slice 3-RPR stack with 2 workers took 3.2-3.4 s
-    against 2.3-2.6 s with one BLAS thread (2-core VM, 2026-12-24). numpy is loaded by
+    oversubscribe the machine: the 21-slice 3-RPR stack with 2 workers took 3.2-4.2 s
+    against 2.1-2.6 s with one BLAS thread (2-core VM, 2026-12-24; ``scripts/bench_scan.py
+    --only concurrency``). numpy is loaded by
     now, so its BLAS is limited at run time (threadpoolctl); the variables reach the
     libraries loaded later and the processes started (a sweep's Dask cluster)."""
     if blas_threads_chosen():

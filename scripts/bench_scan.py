@@ -4,6 +4,10 @@
     python scripts/bench_scan.py [--repeat N] [--pairs P] [--only mobility-2|slices|stack]
     python scripts/bench_scan.py --only concurrency
 
+``--only concurrency``: what two busy processes get of this machine (two 11-slice stacks at
+once; a pure-Python loop; the 21-slice stack's worker shares in its pool against alone) and
+the whole 2-worker stack command with numpy's default BLAS threads against one.
+
 For scale (issue #3): CuikSuite reports 2.5 s for a four-bar's position analysis and 325 s for
 the C-space of a five-bar with all links 1.25 (Core i7, 2.9 GHz). Targets here: four-bar
 < 0.5 s, five-bar < 5 s at the default resolution.
@@ -314,6 +318,74 @@ def bench_concurrency(rounds: int = 2) -> None:
               f"{both[1][0] / alone[0]:.2f}x the wall time alone", flush=True)
 
 
+def _loop_seconds(n: int = 20_000_000) -> tuple[float, float]:
+    """A pure-Python loop (its data in the caches): wall and CPU seconds."""
+    w, c = time.perf_counter(), time.process_time()
+    x = 0
+    for i in range(n):
+        x += i
+    return time.perf_counter() - w, time.process_time() - c
+
+
+def _share_seconds(spec: str, jobs: list[list[str]], options: dict[str, Any]
+                   ) -> tuple[float, float]:
+    """A stack's share of slices scanned here (in a pool worker: that worker's share):
+    wall and CPU seconds."""
+    from closedchain.scan.stack import _scan_many
+
+    w, c = time.perf_counter(), time.process_time()
+    _scan_many(spec, jobs, options)
+    return time.perf_counter() - w, time.process_time() - c
+
+
+def bench_concurrency_parts(rounds: int = 2) -> None:
+    """What else two busy processes lose on this machine: a pure-Python loop alone and two
+    at once; the 21-slice stack's two worker shares alone and in its 2-worker pool; and the
+    whole 2-worker stack command with numpy's default BLAS threads (2) against the one the
+    command sets (``processes.one_blas_thread``)."""
+    import subprocess
+    from concurrent.futures import ProcessPoolExecutor
+
+    from closedchain.processes import LocalPool
+
+    for _ in range(rounds):
+        alone = _loop_seconds()
+        with ProcessPoolExecutor(2) as pool:
+            both = list(pool.map(_loop_seconds, [20_000_000] * 2))
+        print(f"pure-Python loop alone: {alone[0]:.2f} s wall; two at once: "
+              + ", ".join(f"{w:.2f} s wall ({c:.2f} CPU)" for w, c in both)
+              + f": {max(w for w, _ in both) / alone[0]:.2f}x", flush=True)
+    spec = str(ROOT / "models/three_rpr/three_rpr.toml")
+    options = {"resolution": None, "seed": 0, "limits": True, "tol": 1e-6}
+    jobs = [[f"yaw={v!r}"] for v in SliceAxis("yaw", -1.0, 1.0, 21).values()]
+    shares = [jobs[0::2], jobs[1::2]]
+    _share_seconds(spec, shares[1], options)  # warm-up
+    for _ in range(rounds):
+        alone = [_share_seconds(spec, sh, options) for sh in shares]
+        with LocalPool(2) as pool:
+            pooled = list(pool.map(_share_seconds, [spec] * 2, shares, [options] * 2))
+        print("21-slice stack's shares (11, 10 slices) in its 2-worker pool: "
+              + ", ".join(f"{p[0]:.2f} s wall ({p[1]:.2f} CPU) against {a[0]:.2f} s alone: "
+                          f"{p[0] / a[0]:.2f}x" for p, a in zip(pooled, alone, strict=True)),
+              flush=True)
+    cmd = [sys.executable, "-m", "closedchain.cli", "scan", spec, "--slices",
+           "yaw=-1:1:21", "--workers", "2", "--no-plots", "--quiet"]
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(rounds):
+            times = {}
+            for label, env in (("numpy's default (2 BLAS threads)",
+                                {**base, "OPENBLAS_NUM_THREADS": "2"}),
+                               ("the command's one BLAS thread", base)):
+                t0 = time.perf_counter()
+                subprocess.run([*cmd, "--out", str(Path(tmp) / "out")], env=env, check=True,
+                               capture_output=True)
+                times[label] = time.perf_counter() - t0
+            print("whole `scan --slices yaw=-1:1:21 --workers 2 --no-plots`: "
+                  + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), flush=True)
+
+
 def equal_links_five_bar(tmp: Path) -> Path:
     """The five-bar with all links (and the base) 1.25 m, CuikSuite's benchmark case."""
     (tmp / "five_bar_125.urdf").write_text(
@@ -340,6 +412,7 @@ def main() -> int:
         return stack11()
     if args.only == "concurrency":
         bench_concurrency()
+        bench_concurrency_parts()
         return 0
     if args.only == "slices":
         bench_slices(args.repeat, args.pairs)
