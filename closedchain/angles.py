@@ -78,6 +78,6 @@ def wrap_difference(d: np.ndarray) -> np.ndarray:
     difference within an ulp of ±π may come out as either): the signed shortest turn from
     one angle to another (the one formula every comparison of angles uses).
 
-    A floor, not numpy's ``%`` (2.4x faster on the cover's pair distances: float modulo is
-    not vectorised)."""
+    A floor, not numpy's ``%``: numpy's float modulo is not vectorised, and the cover's
+    pair distances wrap hundreds of thousands of differences a scan."""
     return d - TWO_PI * np.floor((d + math.pi) * (1 / TWO_PI))
