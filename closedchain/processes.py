@@ -5,7 +5,8 @@ live on, reparented to init. Each worker therefore asks the kernel for a parent-
 signal (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid from a thread
 (every other system, and a parent that died before the worker asked). :class:`LocalPool`
 is a ``ProcessPoolExecutor`` whose workers run :func:`worker_init`, and which an interrupt
-stops at once.
+stops at once. A pool with a worker for each core this process may use binds each worker to
+a core of its own.
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 #: ``prctl`` option: deliver a signal to this process when its parent thread dies (Linux).
 PR_SET_PDEATHSIG = 1
@@ -95,8 +98,32 @@ def one_blas_thread() -> None:
     threadpool_limits(1, user_api="blas")
 
 
-def worker_init(parent: int) -> None:
-    """Initializer of a local pool worker: die with the sweep process ``parent``.
+def allowed_cores() -> list[int]:
+    """The processors this process may run on, ascending (``taskset`` narrows them; every
+    core where the system cannot tell)."""
+    if hasattr(os, "sched_getaffinity"):
+        return sorted(os.sched_getaffinity(0))
+    return list(range(os.cpu_count() or 1))
+
+
+def binds(workers: int, cores: Sequence[int]) -> bool:
+    """Whether a pool of ``workers`` binds each to a core of its own, ``cores`` allowed: when
+    it has one a core (:class:`LocalPool`)."""
+    return 1 < workers == len(cores) and hasattr(os, "sched_setaffinity")
+
+
+def _take_core(slots: Any, cores: Sequence[int]) -> None:
+    """Bind this worker to the first of ``cores`` no other worker of its pool took
+    (``slots``: the pool's shared count of workers bound so far)."""
+    with slots.get_lock():
+        k = slots.value
+        slots.value += 1
+    os.sched_setaffinity(0, {cores[k % len(cores)]})
+
+
+def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> None:
+    """Initializer of a local pool worker: die with the sweep process ``parent``; with
+    ``slots``, run on a core of ``cores`` of its own (:class:`LocalPool`).
 
     Two independent ways, so that neither a SIGKILLed parent (which runs no clean-up) nor a
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
@@ -105,6 +132,8 @@ def worker_init(parent: int) -> None:
     parent that died before it. The worker runs one BLAS thread (:func:`one_blas_thread`).
     """
     one_blas_thread()
+    if slots is not None:
+        _take_core(slots, cores)
     ppid = os.getppid()
     _parent_death_signal(signal.SIGKILL)
     if _orphaned(parent, ppid) or (ppid != parent and not _alive(ppid)):
@@ -121,15 +150,26 @@ class LocalPool(ProcessPoolExecutor):
     """A process pool whose workers die with this process (:func:`worker_init`) and which
     :meth:`stop` stops at once.
 
+    With as many workers as this process has cores (:func:`allowed_cores`, the default of
+    ``--workers``) each worker runs on a core of its own. Left free, two busy workers on a
+    2-core VM shared one core for 6-9 % of their run while the other core idled (two
+    11-slice 3-RPR stacks: 1.96-2.05 s of wall time for 1.83-1.87 s of CPU, bound 1.81-1.83
+    s for 1.80-1.82 s; 2026-12-24). With fewer workers than cores nothing is bound, so that
+    two such commands run side by side on a larger machine do not pile onto its first cores.
+
     Args:
         workers: Worker processes.
+        bind: Bind the workers to cores as above (``False``: never).
     """
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, bind: bool = True) -> None:
         #: this process's children from before the pool: never the pool's to kill
         self._before = set(multiprocessing.active_children())
+        cores = allowed_cores()
+        bind = bind and binds(workers, cores)
+        slots = multiprocessing.Value("i", 0) if bind else None
         super().__init__(max_workers=workers, initializer=worker_init,
-                         initargs=(os.getpid(),))
+                         initargs=(os.getpid(), slots, cores))
 
     def stop(self) -> None:
         """Stop at once (on Ctrl-C): cancel the queued tasks and kill the worker processes,

@@ -28,7 +28,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import sqlite3
 import sys
 import time
@@ -43,7 +42,7 @@ import numpy as np
 
 from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
 from .metrics import versions as metric_versions
-from .processes import LocalPool
+from .processes import LocalPool, allowed_cores
 from .progress import progress_bar
 from .spec import MechanismSpec, load_spec
 
@@ -567,7 +566,7 @@ def sweep(spec: str | Path, params: Sequence[Range] | None = None, *,
             if k not in done]
     options = {"seed": seed, "resolution": resolution, "hold": list(hold), "slices": stack,
                "limits": limits}
-    workers = workers or os.cpu_count() or 1
+    workers = workers or len(allowed_cores())
     bar = progress_bar(len(todo), "sweep", "design", quiet=not (progress and todo))
 
     def on_result(i: int, rec: dict[str, Any]) -> None:

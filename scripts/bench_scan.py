@@ -292,8 +292,9 @@ def stack11() -> int:
 
 def bench_concurrency(rounds: int = 2) -> None:
     """What two busy processes get of this machine: an 11-slice stack in a process alone,
-    then in two processes started together, ``rounds`` times (issue #13's 2-worker
-    target: independent jobs bound any 2-worker speed-up by the cores they really get)."""
+    then in two processes started together, left to the scheduler and bound to a core each,
+    ``rounds`` times (issue #13's 2-worker target: independent jobs bound any 2-worker
+    speed-up by the cores they really get)."""
     import subprocess
 
     cmd = [sys.executable, __file__, "--only", "stack11"]
@@ -302,20 +303,27 @@ def bench_concurrency(rounds: int = 2) -> None:
         wall, cpu = (float(x) for x in text.split())
         return wall, cpu
 
+    def bound(core: int) -> Callable[[], None]:
+        return lambda: os.sched_setaffinity(0, {core})
+
+    cores = sorted(os.sched_getaffinity(0))
     for _ in range(rounds):
         alone = parse(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-        try:
-            both = [parse(p.communicate()[0]) for p in procs]
-        finally:  # (one that failed, or an interrupt: leave no stack running)
-            for p in procs:
-                if p.poll() is None:
-                    p.kill()
-                    p.wait()
-        print(f"11-slice stack alone: {alone[0]:.2f} s wall ({alone[1]:.2f} s CPU); two at "
-              f"once: {both[0][0]:.2f} and {both[1][0]:.2f} s wall ({both[0][1]:.2f}, "
-              f"{both[1][1]:.2f} s CPU): {both[0][0] / alone[0]:.2f}x and "
-              f"{both[1][0] / alone[0]:.2f}x the wall time alone", flush=True)
+        for label, pins in (("left free", [None, None]),
+                            ("bound to a core each", [bound(c) for c in cores[:2]])):
+            procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, preexec_fn=pin)
+                     for pin in pins]
+            try:
+                both = [parse(p.communicate()[0]) for p in procs]
+            finally:  # (one that failed, or an interrupt: leave no stack running)
+                for p in procs:
+                    if p.poll() is None:
+                        p.kill()
+                        p.wait()
+            print(f"11-slice stack alone: {alone[0]:.2f} s wall ({alone[1]:.2f} s CPU); two "
+                  f"at once, {label}: {both[0][0]:.2f} and {both[1][0]:.2f} s wall "
+                  f"({both[0][1]:.2f}, {both[1][1]:.2f} s CPU): {both[0][0] / alone[0]:.2f}x "
+                  f"and {both[1][0] / alone[0]:.2f}x the wall time alone", flush=True)
 
 
 def _loop_seconds(n: int = 20_000_000) -> tuple[float, float]:
@@ -340,9 +348,10 @@ def _share_seconds(spec: str, jobs: list[list[str]], options: dict[str, Any]
 
 def bench_concurrency_parts(rounds: int = 2) -> None:
     """What else two busy processes lose on this machine: a pure-Python loop alone and two
-    at once; the 21-slice stack's two worker shares alone and in its 2-worker pool; and the
-    whole 2-worker stack command with numpy's default BLAS threads (2) against the one the
-    command sets (``processes.one_blas_thread``)."""
+    at once; the 21-slice stack's two worker shares alone and in its 2-worker pool, bound and
+    left free; and the whole 2-worker stack command with numpy's default BLAS threads (2)
+    against the one the command sets (``processes.one_blas_thread``), and with its workers
+    left free (``processes.binds``)."""
     import subprocess
     from concurrent.futures import ProcessPoolExecutor
 
@@ -362,24 +371,30 @@ def bench_concurrency_parts(rounds: int = 2) -> None:
     _share_seconds(spec, shares[1], options)  # warm-up
     for _ in range(rounds):
         alone = [_share_seconds(spec, sh, options) for sh in shares]
-        with LocalPool(2) as pool:
-            pooled = list(pool.map(_share_seconds, [spec] * 2, shares, [options] * 2))
-        print("21-slice stack's shares (11, 10 slices) in its 2-worker pool: "
-              + ", ".join(f"{p[0]:.2f} s wall ({p[1]:.2f} CPU) against {a[0]:.2f} s alone: "
-                          f"{p[0] / a[0]:.2f}x" for p, a in zip(pooled, alone, strict=True)),
-              flush=True)
+        for label, bind in (("bound", True), ("left free", False)):
+            with LocalPool(2, bind=bind) as pool:
+                pooled = list(pool.map(_share_seconds, [spec] * 2, shares, [options] * 2))
+            print(f"21-slice stack's shares (11, 10 slices) in its 2-worker pool, {label}: "
+                  + ", ".join(f"{p[0]:.2f} s wall ({p[1]:.2f} CPU) against {a[0]:.2f} s "
+                              f"alone: {p[0] / a[0]:.2f}x"
+                              for p, a in zip(pooled, alone, strict=True)), flush=True)
     cmd = [sys.executable, "-m", "closedchain.cli", "scan", spec, "--slices",
            "yaw=-1:1:21", "--workers", "2", "--no-plots", "--quiet"]
+    # the same command with the pool's workers never bound (processes.binds)
+    free = [sys.executable, "-c", "import sys, closedchain.processes as p; p.binds = lambda "
+            "*a: False; from closedchain.cli import main; sys.exit(main(sys.argv[1:]))",
+            *cmd[3:]]
     base = {k: v for k, v in os.environ.items()
             if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(rounds):
             times = {}
-            for label, env in (("numpy's default (2 BLAS threads)",
-                                {**base, "OPENBLAS_NUM_THREADS": "2"}),
-                               ("the command's one BLAS thread", base)):
+            for label, env, run in (("numpy's default (2 BLAS threads)",
+                                     {**base, "OPENBLAS_NUM_THREADS": "2"}, cmd),
+                                    ("the command's one BLAS thread", base, cmd),
+                                    ("one BLAS thread, workers left free", base, free)):
                 t0 = time.perf_counter()
-                subprocess.run([*cmd, "--out", str(Path(tmp) / "out")], env=env, check=True,
+                subprocess.run([*run, "--out", str(Path(tmp) / "out")], env=env, check=True,
                                capture_output=True)
                 times[label] = time.perf_counter() - t0
             print("whole `scan --slices yaw=-1:1:21 --workers 2 --no-plots`: "

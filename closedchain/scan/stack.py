@@ -16,7 +16,6 @@ of the largest singularity-free cylinder around the nominal pose along the stack
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ import numpy as np
 
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
-from ..processes import LocalPool
+from ..processes import LocalPool, allowed_cores
 from .results import ScanResult
 
 
@@ -167,7 +166,7 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         spec: Its spec file (each worker loads it once).
         hold: The other holds, as ``NAME=VALUE`` texts.
         axis: The stepped coordinate.
-        workers: Processes (default: the number of cores; 1 runs here).
+        workers: Processes (default: one a core this process may use; 1 runs here).
         resolution: Scan resolution per slice.
         seed: Random seed of every slice.
         limits: Respect the joint limits.
@@ -184,7 +183,7 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
     spec = str(Path(spec).resolve())
     options = {"resolution": resolution, "seed": seed, "limits": limits, "tol": tol}
     jobs = [[*hold, f"{axis.name}={v!r}"] for v in axis.values()]
-    workers = min(workers or os.cpu_count() or 1, len(jobs))
+    workers = min(workers or len(allowed_cores()), len(jobs))
     if workers <= 1:
         out = _scan_many(spec, jobs, options, on_call)
     else:  # each worker advances its share of the slices in lock-step

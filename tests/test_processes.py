@@ -1,0 +1,68 @@
+"""Local process pools: a worker a core is bound to a core of its own; fewer are left free."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from closedchain.processes import LocalPool, allowed_cores, binds
+
+needs_affinity = pytest.mark.skipif(not hasattr(os, "sched_getaffinity"),
+                                    reason="no processor affinity on this system")
+
+
+def _where(_: int) -> tuple[int, tuple[int, ...]]:
+    """A task long enough that every worker of the pool gets one: its pid and its cores."""
+    time.sleep(0.2)
+    return os.getpid(), tuple(sorted(os.sched_getaffinity(0)))
+
+
+def _seen(workers: int, bind: bool = True) -> dict[int, tuple[int, ...]]:
+    with LocalPool(workers, bind=bind) as pool:
+        return dict(pool.map(_where, range(4 * workers)))
+
+
+@needs_affinity
+def test_a_worker_a_core_runs_each_worker_on_a_core_of_its_own():
+    """The default --workers (one a core this process may use) puts each worker on one core,
+    no two on the same, all of them used."""
+    cores = allowed_cores()
+    if len(cores) < 2:
+        pytest.skip("one core: a single worker is never bound")
+    seen = _seen(len(cores))
+    assert len(seen) == len(cores)  # every worker ran a task
+    assert sorted(c for one in seen.values() for c in one) == cores
+    assert os.sched_getaffinity(0) == set(cores)  # the command itself stays free
+
+
+@needs_affinity
+def test_fewer_workers_than_cores_or_bind_false_are_left_free():
+    """A pool smaller than the machine (two commands side by side) and ``bind=False`` leave
+    the scheduler free: every worker may run on every core."""
+    cores = tuple(allowed_cores())
+    assert set(_seen(1).values()) == {cores}
+    if len(cores) >= 2:
+        assert set(_seen(len(cores), bind=False).values()) == {cores}
+    if len(cores) >= 3:
+        assert set(_seen(2).values()) == {cores}
+
+
+def test_allowed_cores_are_those_the_process_may_use():
+    """``taskset`` narrows the default number of workers: the cores are the affinity's."""
+    if hasattr(os, "sched_getaffinity"):
+        assert allowed_cores() == sorted(os.sched_getaffinity(0))
+    else:
+        assert allowed_cores() == list(range(os.cpu_count() or 1))
+
+
+@needs_affinity
+@pytest.mark.parametrize(("workers", "cores", "bound"), [
+    (2, [0, 1], True), (4, [0, 1, 2, 3], True), (3, [2, 5, 7], True),
+    (1, [0], False), (1, [0, 1], False),  # one worker: nothing to keep apart
+    (2, [0, 1, 2, 3], False),  # two commands side by side would share cores 0 and 1
+    (3, [0, 1], False),  # more workers than cores: the scheduler shares them out
+])
+def test_a_pool_binds_only_with_a_worker_a_core(workers, cores, bound):
+    assert binds(workers, cores) is bound
