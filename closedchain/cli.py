@@ -876,9 +876,10 @@ def _interrupted_note(args: argparse.Namespace) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``closedchain`` console script."""
-    from .processes import one_blas_thread
+    from .processes import one_blas_thread, one_malloc_arena
 
     one_blas_thread()
+    one_malloc_arena()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

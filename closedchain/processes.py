@@ -98,6 +98,33 @@ def one_blas_thread() -> None:
     threadpool_limits(1, user_api="blas")
 
 
+#: glibc's ``mallopt`` parameter: the most malloc arenas the process's threads may create.
+M_ARENA_MAX = -8
+
+
+def one_malloc_arena() -> bool:
+    """Let every thread of this process allocate from one malloc arena (glibc; elsewhere a
+    no-op). For the command and the local pools' workers, before they start threads.
+
+    A lock-step run (:mod:`closedchain.lockstep`) runs each slice or design in a thread of
+    its own, one thread at a time. glibc gives each new thread an arena of its own (up to 8
+    a core), so what one slice's thread frees is never reused by the next one's: an 11-slice
+    3-RPR share peaked at 261 MB of RSS, 185 MB with one arena (2026-12-24). The threads
+    never allocate at the same time, so sharing the arena costs no lock contention.
+
+    Returns:
+        Whether the C library took the setting.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        return bool(ctypes.CDLL(None).mallopt(M_ARENA_MAX, 1))
+    except (OSError, AttributeError):
+        return False
+
+
 def allowed_cores() -> list[int]:
     """The processors this process may run on, ascending (``taskset`` narrows them; every
     core where the system cannot tell)."""
@@ -129,9 +156,11 @@ def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> No
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
     parent-death signal (SIGKILL, Linux), and a daemon thread that kills the process when it
     is reparented (nothing in a worker needs a clean-up). The check after ``prctl`` covers a
-    parent that died before it. The worker runs one BLAS thread (:func:`one_blas_thread`).
+    parent that died before it. The worker runs one BLAS thread (:func:`one_blas_thread`)
+    and one malloc arena (:func:`one_malloc_arena`).
     """
     one_blas_thread()
+    one_malloc_arena()
     if slots is not None:
         _take_core(slots, cores)
     ppid = os.getppid()

@@ -1,8 +1,12 @@
-"""Local process pools: a worker a core is bound to a core of its own; fewer are left free."""
+"""Process set-up: a local pool with a worker a core binds each to a core of its own (fewer
+are left free); the command and the workers allocate from one malloc arena."""
 
 from __future__ import annotations
 
 import os
+import platform
+import subprocess
+import sys
 import time
 
 import pytest
@@ -66,3 +70,65 @@ def test_allowed_cores_are_those_the_process_may_use():
 ])
 def test_a_pool_binds_only_with_a_worker_a_core(workers, cores, bound):
     assert binds(workers, cores) is bound
+
+
+ARENAS_PROBE = """
+import ctypes, os, sys, tempfile, threading
+
+def arenas():
+    held, go = [], threading.Event()
+    def work():  # each thread allocates while the others are alive
+        held.append([bytearray(100_000) for _ in range(10)])
+        go.wait()
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    libc = ctypes.CDLL(None)
+    libc.fopen.restype = ctypes.c_void_p
+    path = tempfile.mktemp()
+    fp = libc.fopen(path.encode(), b"w")
+    libc.malloc_info(0, ctypes.c_void_p(fp))
+    libc.fclose(ctypes.c_void_p(fp))
+    go.set()
+    for t in threads:
+        t.join()
+    with open(path) as f:
+        n = f.read().count("<heap nr=")
+    os.remove(path)
+    return n
+
+if __name__ == "__main__":
+    if sys.argv[1] == "call":
+        from closedchain.processes import one_malloc_arena
+        assert one_malloc_arena()
+    elif sys.argv[1] == "command":
+        from closedchain.cli import main
+        main(["info", sys.argv[2]])
+    if sys.argv[1] == "worker":
+        from closedchain.processes import LocalPool
+        with LocalPool(1) as pool:
+            print(pool.submit(arenas).result())
+    else:
+        print(arenas())
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or platform.libc_ver()[0] != "glibc",
+                    reason="malloc arenas are glibc's")
+def test_the_command_and_its_workers_allocate_from_one_malloc_arena():
+    """glibc gives each new thread a malloc arena of its own (a lock-step run's slices are
+    threads); after one_malloc_arena -- called by the command, as by every pool worker --
+    they all share the first (a pool worker too, which may be started by a process that
+    never called it)."""
+    from conftest import MODELS
+
+    def arenas(how: str) -> int:
+        return int(subprocess.run([sys.executable, "-c", ARENAS_PROBE, how,
+                                   str(MODELS / "four_bar" / "crank_rocker.toml")],
+                                  capture_output=True, text=True,
+                                  check=True).stdout.split()[-1])
+
+    assert arenas("none") > 1  # the probe sees the threads' arenas
+    assert arenas("call") == 1
+    assert arenas("command") == 1
+    assert arenas("worker") == 1  # a pool's worker, whoever started the pool
