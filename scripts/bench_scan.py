@@ -162,6 +162,19 @@ four-bars' crossings, so the 16 sphere seeds a crossing had done the work; now t
 and no sphere seeds where null(H) is a plane). ``bench_pair.py f3d01e1 --jobs scans``:
 crank-rocker 0.84x, parallelogram 0.68x, kite 0.72x, rhombus 0.70x, slider-crank 0.65x;
 the four-bars and slider-crank 0.029-0.049 s in this script's calls (06:37-06:50 UTC).
+
+Session 22 (2026-12-24, same VM): ``--only concurrency`` showed that two busy processes left
+to the scheduler shared one core for part of their run (two 11-slice stacks 1.23-1.25x
+their wall time alone at the same CPU time; 1.01-1.03x bound to a core each). Local pools
+with a worker a core now bind them (``processes.binds``), and the command and its workers
+share one malloc arena (``processes.one_malloc_arena``: the lock-step threads' arenas had
+kept what each freed; the stack's peak 405 -> 286 MiB). ``--only stack``: 1.73x (1.66-1.80)
+after the binding, 1.79x (1.71-1.81) and 1.74x (1.68-1.78) after the arena, against 1.67x
+(1.40-1.75) before (5 pairs each). Profile of what is left: the 11-slice share alone
+1.76-1.83 s where the 21-slice stack takes 3.16-3.36 s (the merged calls' fixed costs paid
+once a process: a cap of about 1.84x), a share 1-5 % slower beside the other worker, the
+pool's start and end 0.02-0.04 s. Tried and not kept: the command's own process as one of
+the two workers (1.69-1.80x against 1.65-1.77x).
 """
 
 from __future__ import annotations
@@ -401,16 +414,23 @@ def bench_concurrency_parts(rounds: int = 2) -> None:
                   + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()), flush=True)
 
 
+def five_bar_variant(tmp: Path, name: str, l1: float, l2: float, l3: float, l4: float,
+                     base: float) -> Path:
+    """The shipped five-bar's spec on a five-bar of other lengths [m] (``make_models``'s
+    argument order: left proximal, left distal, right distal, right proximal, base), written
+    in ``tmp`` without the nominal pose; its spec's path."""
+    (tmp / f"{name}.urdf").write_text(five_bar_point(name, l1, l2, l3, l4, base).text())
+    spec = (ROOT / "models/five_bar/five_bar.toml").read_text()
+    spec = spec.replace('name = "five_bar"', f'name = "{name}"').replace(
+        'urdf = "five_bar.urdf"', f'urdf = "{name}.urdf"')
+    spec = spec[: spec.index("[nominal]")]
+    (tmp / f"{name}.toml").write_text(spec)
+    return tmp / f"{name}.toml"
+
+
 def equal_links_five_bar(tmp: Path) -> Path:
     """The five-bar with all links (and the base) 1.25 m, CuikSuite's benchmark case."""
-    (tmp / "five_bar_125.urdf").write_text(
-        five_bar_point("five_bar_125", 1.25, 1.25, 1.25, 1.25, 1.25).text())
-    spec = (ROOT / "models/five_bar/five_bar.toml").read_text()
-    spec = spec.replace('name = "five_bar"', 'name = "five_bar_125"').replace(
-        'urdf = "five_bar.urdf"', 'urdf = "five_bar_125.urdf"')
-    spec = spec[: spec.index("[nominal]")]
-    (tmp / "five_bar_125.toml").write_text(spec)
-    return tmp / "five_bar_125.toml"
+    return five_bar_variant(tmp, "five_bar_125", 1.25, 1.25, 1.25, 1.25, 1.25)
 
 
 def main() -> int:
