@@ -108,9 +108,10 @@ def one_malloc_arena() -> bool:
 
     A lock-step run (:mod:`closedchain.lockstep`) runs each slice or design in a thread of
     its own, one thread at a time. glibc gives each new thread an arena of its own (up to 8
-    a core), so what one slice's thread frees is never reused by the next one's: an 11-slice
-    3-RPR share peaked at 261 MB of RSS, 185 MB with one arena (2026-12-24). The threads
-    never allocate at the same time, so sharing the arena costs no lock contention.
+    a core), so what one slice's thread frees is never reused by the next one's: the
+    21-slice 3-RPR stack's whole command peaked at 405 MiB, 286 MiB with one arena
+    (2026-12-24, ``scripts/bench_scan.py --only stack``). The threads never allocate at the
+    same time, so sharing the arena costs no lock contention.
 
     Returns:
         Whether the C library took the setting.
@@ -180,11 +181,12 @@ class LocalPool(ProcessPoolExecutor):
     :meth:`stop` stops at once.
 
     With as many workers as this process has cores (:func:`allowed_cores`, the default of
-    ``--workers``) each worker runs on a core of its own. Left free, two busy workers on a
-    2-core VM shared one core for 6-9 % of their run while the other core idled (two
-    11-slice 3-RPR stacks: 1.96-2.05 s of wall time for 1.83-1.87 s of CPU, bound 1.81-1.83
-    s for 1.80-1.82 s; 2026-12-24). With fewer workers than cores nothing is bound, so that
-    two such commands run side by side on a larger machine do not pile onto its first cores.
+    ``--workers``) each worker runs on a core of its own. Left free, two busy processes on a
+    2-core VM shared one core for part of their run while the other idled: two 11-slice
+    3-RPR stacks started together took 1.23-1.25x their wall time alone at the same CPU
+    time, 1.01-1.03x bound (2026-12-24, ``scripts/bench_scan.py --only concurrency``). With
+    fewer workers than cores nothing is bound, so that two such commands run side by side
+    on a larger machine do not pile onto its first cores.
 
     Args:
         workers: Worker processes.

@@ -288,6 +288,34 @@ def bench_stack(mech: cc.Mechanism, spec: Path, pairs: int = 3) -> None:
     print(f"  1 worker {min(ones):.1f}-{max(ones):.1f} s, 2 workers {min(twos):.1f}-"
           f"{max(twos):.1f} s: 2 workers {ratios[len(ratios) // 2]:.2f}x the speed of 1 "
           f"(median of {pairs} alternating pairs; {ratios[0]:.2f}-{ratios[-1]:.2f}x)")
+    whole_stack_memory(spec)
+
+
+#: Runs a command and prints the peak RSS of its largest process [kB] (a fresh parent, so
+#: that no earlier child's peak counts).
+PEAK = """
+import resource, subprocess, sys
+subprocess.run(sys.argv[1:], check=True, capture_output=True)
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def whole_stack_memory(spec: Path) -> None:
+    """The whole ``scan --slices yaw=-1:1:21 --no-plots`` with 1 and 2 workers: wall time
+    and the peak RSS of its largest process."""
+    import subprocess
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (1, 2):
+            cmd = [sys.executable, "-m", "closedchain.cli", "scan", str(spec), "--slices",
+                   "yaw=-1:1:21", "--workers", str(workers), "--no-plots", "--quiet",
+                   "--out", str(Path(tmp) / "out")]
+            t0 = time.perf_counter()
+            kb = int(subprocess.run([sys.executable, "-c", PEAK, *cmd], check=True,
+                                    capture_output=True, text=True).stdout)
+            print(f"  whole `scan --slices yaw=-1:1:21 --workers {workers} --no-plots`: "
+                  f"{time.perf_counter() - t0:.2f} s, peak RSS of its largest process "
+                  f"{kb / 1024:.0f} MiB", flush=True)
 
 
 def stack11() -> int:
