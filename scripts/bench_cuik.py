@@ -12,8 +12,10 @@ mechanism at once: its C-space (traced), its singular sets of every type and its
 CuikSuite's side (``--cuik-bin``: CuikSuite 3.1's ``bin`` folder; ``--cuik-jobs``: a folder
 with one subfolder of input files a job, named as in :data:`CUIK_JOBS`) runs each job's
 command chain in a fresh copy of its folder, alternating with closedchain's runs, with
-glibc's malloc tuned (:data:`CUIK_MALLOC`: it halves CuikSuite's times, which otherwise go
-as much to the kernel as to the solver) and one OpenMP thread. The inputs are CuikSuite's
+glibc's malloc tuned (:data:`CUIK_MALLOC`; ``--cuik-malloc plain``: glibc's defaults, under
+which its four-bar and five-bar runs spend about as long in the kernel as in the solver:
+0.98 s of user and 1.18 s of system CPU for the four-bar) and one OpenMP
+thread, and prints its user and system CPU seconds too. The inputs are CuikSuite's
 own examples (GPLv3; not shipped here):
 
 * ``four_bar``: ``examples/FourBars`` (``FourBars.world``, ``FourBars.param``; all links
@@ -28,6 +30,8 @@ own examples (GPLv3; not shipped here):
   sticky-bot five-bar's Type II set (base 6.3, legs 4.3 / 10 and 10 / 10.6).
 * ``three_rpr``: ``examples/SingFree/3RPR_sing.cuik`` and ``.param``: the 3-RPR of
   Innocenti and Parenti-Castelli with leg 1 held at 14.98, its Type II locus.
+* ``five_bar_cspace``: ``examples/FiveBars`` as above (SIGMA 0.05): the five-bar's whole
+  C-space (about 100,000 boxes; 1.5-3.5 min a run).
 
 closedchain's mechanisms are the same, in metres (CuikSuite's lengths ÷ 10 for the
 sticky-bot and the 3-RPR): the shipped rhombus four-bar and 3-RPR (``--hold p1=1.498``),
@@ -35,8 +39,8 @@ and the five-bars written here from the shipped five-bar's spec.
 
 The two answers differ in kind: CuikSuite's is a cover by boxes no wider than its SIGMA,
 which an interval method proves contains every solution; closedchain's is a traced and
-refined set, not a proof (README, "What a scan guarantees"), with its C-space and every
-type of singularity in one run.
+refined set, not proved complete (a branch no seed reached would be missed), with its
+C-space and every type of singularity in one run.
 
 2026-12-24, 2-core AMD EPYC VM, one core each; CuikSuite built Release (-O3) from
 Logan-Shi/CuikSuite 0cef44b (3.1.0), its malloc tuned (plain glibc malloc in brackets), 5
@@ -51,8 +55,9 @@ pictures (``--no-plots`` in brackets), 4 runs; the ratio paired, 2 alternating p
   0.50-0.51 s (0.46-0.47 s): 52x.
 * 3-RPR with leg 1 held, its Type II locus: CuikSuite 8.5-10.6 s (8.5-10.2 s); closedchain
   0.63-0.64 s (0.58-0.59 s): 17x.
-* five-bar, all links 1.25, its C-space at SIGMA 0.05: CuikSuite 235.6 s (one plain run,
-  the other core busy); closedchain's scan above traces it.
+* five-bar, all links 1.25, its C-space at SIGMA 0.05: CuikSuite 95.7 s (210.3 s), one run
+  each (08:27-08:33 UTC, the same commands through the build's own timing script);
+  closedchain's five-bar scan above traces it.
 """
 
 from __future__ import annotations
@@ -60,19 +65,17 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
 from bench_scan import equal_links_five_bar, five_bar_variant  # noqa: E402
+from bench_startup import spread, timed  # noqa: E402
 
 #: CuikSuite's malloc tuning (glibc): no trimming of the heap, no mmap for its boxes.
 CUIK_MALLOC = ("glibc.malloc.trim_threshold=134217728:glibc.malloc.top_pad=16777216:"
@@ -87,6 +90,7 @@ CUIK_JOBS = [
     ("five_bar_type1_right", "cuik FiveBars_typeI_leg2", "five_bar_125"),
     ("sticky_bot", "cuik FiveBars_sing", "sticky_bot"),
     ("three_rpr", "cuik 3RPR_sing", "three_rpr"),
+    ("five_bar_cspace", "cuikequations FiveBars && cuik FiveBars", "five_bar_125"),
 ]
 
 
@@ -101,20 +105,6 @@ def mechanisms(tmp: Path) -> dict[str, list[str]]:
     }
 
 
-def timed(cmd: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float]:
-    """Run ``cmd`` to completion: its wall and CPU seconds (its own and its children's)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t = time.perf_counter()
-    subprocess.run(cmd, cwd=cwd, env=env, check=True, capture_output=True)
-    wall = time.perf_counter() - t
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
-
-
-def _range(xs: list[float]) -> str:
-    return f"{min(xs):.2f} / {statistics.median(xs):.2f} / {max(xs):.2f}"
-
-
 def found(out: Path) -> str:
     """What a scan found, from its scan.json: C-space samples, singular points and branches
     per type."""
@@ -124,17 +114,20 @@ def found(out: Path) -> str:
     return f"{data['cover']['configurations']} C-space samples; {counts}"
 
 
-def cuik_run(bin_dir: Path, jobs_dir: Path, job: str, chain: str, tmp: Path
-             ) -> tuple[float, float]:
+def cuik_run(bin_dir: Path, jobs_dir: Path, job: str, chain: str, tmp: Path, tuned: bool
+             ) -> tuple[float, float, float]:
     """One run of CuikSuite's job ``job`` in a fresh copy of its folder (cuik resumes from
-    a leftover ``.state`` file and keeps its ``.sol``: neither may be there)."""
+    a leftover ``.state`` file and keeps its ``.sol``: neither may be there): wall, user and
+    system seconds."""
     run = tmp / "cuik_run"
     shutil.rmtree(run, ignore_errors=True)
     shutil.copytree(jobs_dir / job, run,
                     ignore=shutil.ignore_patterns("*.sol", "*.state", "*.log"))
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "GLIBC_TUNABLES": CUIK_MALLOC}
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    if tuned:
+        env["GLIBC_TUNABLES"] = CUIK_MALLOC
     steps = " && ".join(f"{bin_dir}/{s.strip()}" for s in chain.split("&&"))
-    return timed(["bash", "-c", steps], run, env)
+    return timed(["bash", "-c", steps], env, run)
 
 
 def main() -> int:
@@ -142,6 +135,8 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--cuik-bin", type=Path, help="CuikSuite's bin folder")
     ap.add_argument("--cuik-jobs", type=Path, help="a folder of CuikSuite job folders")
+    ap.add_argument("--cuik-malloc", choices=["tuned", "plain"], default="tuned",
+                    help="CuikSuite's malloc: tuned (CUIK_MALLOC) or glibc's defaults")
     args = ap.parse_args()
     if (args.cuik_bin is None) != (args.cuik_jobs is None):
         ap.error("--cuik-bin and --cuik-jobs go together")
@@ -154,12 +149,12 @@ def main() -> int:
             out = tmp / f"scan-{name}"
             for flags in ([], ["--no-plots"]):
                 cmd = [*cc, *argv, "--quiet", "--out", str(out), *flags]
-                timed(cmd, tmp, env)  # the bytecode caches, as installed
-                runs = [timed(cmd, tmp, env) for _ in range(args.runs)]
+                timed(cmd, env, tmp)  # the bytecode caches, as installed
+                runs = [timed(cmd, env, tmp) for _ in range(args.runs)]
                 what = " ".join(flags) or "with pictures"
-                print(f"closedchain scan {name} ({what}): wall {_range([w for w, _ in runs])}"
-                      f" s, CPU {_range([c for _, c in runs])} s (min / median / max, "
-                      f"{args.runs} runs)", flush=True)
+                print(f"closedchain scan {name} ({what}): wall {spread([r[0] for r in runs])}"
+                      f" s, CPU {spread([r[1] + r[2] for r in runs])} s (min / median / max,"
+                      f" {args.runs} runs)", flush=True)
             print(f"  found: {found(out)}", flush=True)
         if args.cuik_bin is None:
             return 0
@@ -170,11 +165,14 @@ def main() -> int:
             cuik, ours = [], []
             cmd = [*cc, *mechs[mech], "--quiet", "--out", str(tmp / "pair")]
             for _ in range(max(1, args.runs // 2)):
-                cuik.append(cuik_run(args.cuik_bin, args.cuik_jobs, job, chain, tmp))
-                ours.append(timed(cmd, tmp, env))
+                cuik.append(cuik_run(args.cuik_bin, args.cuik_jobs, job, chain, tmp,
+                                     args.cuik_malloc == "tuned"))
+                ours.append(timed(cmd, env, tmp))
             ratios = sorted(c[0] / o[0] for c, o in zip(cuik, ours, strict=True))
-            print(f"CuikSuite {job}: wall {_range([w for w, _ in cuik])} s; closedchain "
-                  f"scan {mech}: {_range([w for w, _ in ours])} s; CuikSuite / closedchain "
+            print(f"CuikSuite {job} ({args.cuik_malloc} malloc): wall "
+                  f"{spread([r[0] for r in cuik])} s (user {spread([r[1] for r in cuik])}, "
+                  f"system {spread([r[2] for r in cuik])} s); closedchain scan {mech}: "
+                  f"{spread([r[0] for r in ours])} s; CuikSuite / closedchain "
                   f"{statistics.median(ratios):.1f}x ({ratios[0]:.1f}-{ratios[-1]:.1f}x)",
                   flush=True)
     return 0

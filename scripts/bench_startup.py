@@ -63,8 +63,21 @@ print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, heavy)
 """
 
 
-def _range(xs: list[float]) -> str:
+def spread(xs: list[float]) -> str:
+    """min / median / max, to 0.01."""
     return f"{min(xs):.2f} / {statistics.median(xs):.2f} / {max(xs):.2f}"
+
+
+def timed(cmd: list[str], env: dict[str, str], cwd: str | Path = "/"
+          ) -> tuple[float, float, float]:
+    """Run ``cmd`` to completion (its output kept from the terminal): its wall, user CPU and
+    system CPU seconds, its children's included [s]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, cwd=cwd, env=env)
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime - before.ru_utime, after.ru_stime - before.ru_stime
 
 
 def _scan_specs(models: str) -> list[str]:
@@ -92,10 +105,8 @@ def main() -> int:
         subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", args.spec, "--quiet",
                         "--out", tmp], check=True, capture_output=True, cwd="/", env=env)
     for _ in range(args.runs):
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "closedchain.cli", "info", args.spec],
-                       check=True, capture_output=True, cwd="/", env=env)
-        walls.append(time.perf_counter() - t)
+        walls.append(timed([sys.executable, "-m", "closedchain.cli", "info", args.spec],
+                           env)[0])
         out = subprocess.run([sys.executable, "-c", STAGES, args.spec], check=True,
                              capture_output=True, text=True, cwd="/", env=env).stdout.split()
         splits.append([float(x) for x in out[:5]])
@@ -114,18 +125,13 @@ def main() -> int:
             cpu, wall = [], []
             with tempfile.TemporaryDirectory() as tmp:
                 for _ in range(args.runs):
-                    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-                    t = time.perf_counter()
-                    subprocess.run([sys.executable, "-m", "closedchain.cli", "scan", spec,
-                                    "--quiet", "--out", tmp, *flags],
-                                   check=True, capture_output=True, cwd="/", env=env)
-                    wall.append(time.perf_counter() - t)
-                    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-                    cpu.append(after.ru_utime + after.ru_stime - before.ru_utime
-                               - before.ru_stime)
+                    w, user, system = timed([sys.executable, "-m", "closedchain.cli", "scan",
+                                             spec, "--quiet", "--out", tmp, *flags], env)
+                    wall.append(w)
+                    cpu.append(user + system)
             what = " ".join(flags) or "(with pictures)"
-            print(f"closedchain scan {Path(spec).name} {what}: {_range(cpu)} s CPU, "
-                  f"{_range(wall)} s wall")
+            print(f"closedchain scan {Path(spec).name} {what}: {spread(cpu)} s CPU, "
+                  f"{spread(wall)} s wall")
     return 0
 
 
