@@ -170,11 +170,12 @@ with a worker a core now bind them (``processes.binds``), and the command and it
 share one malloc arena (``processes.one_malloc_arena``: the lock-step threads' arenas had
 kept what each freed; the stack's peak 405 -> 286 MiB). ``--only stack``: 1.73x (1.66-1.80)
 after the binding, 1.79x (1.71-1.81) and 1.74x (1.68-1.78) after the arena, against 1.67x
-(1.40-1.75) before (5 pairs each). Profile of what is left: the 11-slice share alone
-1.76-1.83 s where the 21-slice stack takes 3.16-3.36 s (the merged calls' fixed costs paid
-once a process: a cap of about 1.84x), a share 1-5 % slower beside the other worker, the
-pool's start and end 0.02-0.04 s. Tried and not kept: the command's own process as one of
-the two workers (1.69-1.80x against 1.65-1.77x).
+(1.40-1.75) before (5 pairs each). What is left (``--only concurrency`` now prints the
+first two): the stack in one process over its 11-slice share alone, the most 2 workers can
+gain, 1.75x and 1.94x in two rounds (09:20 UTC, the machine drifting); each share in the
+bound pool 1.04-1.14x its time alone; the pool's start and end 0.02-0.04 s (a timeline of
+one run). Tried and not kept: the command's own process as one of the two workers
+(1.69-1.80x against 1.65-1.77x, 4 alternating runs of a one-off script).
 """
 
 from __future__ import annotations
@@ -348,10 +349,12 @@ def bench_concurrency(rounds: int = 2) -> None:
         return lambda: os.sched_setaffinity(0, {core})
 
     cores = sorted(os.sched_getaffinity(0))
+    ways = [("left free", [None, None])]
+    if len(cores) >= 2:
+        ways.append(("bound to a core each", [bound(c) for c in cores[:2]]))
     for _ in range(rounds):
         alone = parse(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        for label, pins in (("left free", [None, None]),
-                            ("bound to a core each", [bound(c) for c in cores[:2]])):
+        for label, pins in ways:
             procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, preexec_fn=pin)
                      for pin in pins]
             try:
@@ -389,8 +392,9 @@ def _share_seconds(spec: str, jobs: list[list[str]], options: dict[str, Any]
 
 def bench_concurrency_parts(rounds: int = 2) -> None:
     """What else two busy processes lose on this machine: a pure-Python loop alone and two
-    at once; the 21-slice stack's two worker shares alone and in its 2-worker pool, bound and
-    left free; and the whole 2-worker stack command with numpy's default BLAS threads (2)
+    at once; the 21-slice stack in one process against its larger share alone (the most two
+    workers can gain); its two worker shares alone and in its 2-worker pool, bound and left
+    free; and the whole 2-worker stack command with numpy's default BLAS threads (2)
     against the one the command sets (``processes.one_blas_thread``), and with its workers
     left free (``processes.binds``)."""
     import subprocess
@@ -412,6 +416,10 @@ def bench_concurrency_parts(rounds: int = 2) -> None:
     _share_seconds(spec, shares[1], options)  # warm-up
     for _ in range(rounds):
         alone = [_share_seconds(spec, sh, options) for sh in shares]
+        whole = _share_seconds(spec, jobs, options)
+        print(f"21-slice stack in one process: {whole[1]:.2f} s CPU; its 11-slice share "
+              f"alone {alone[0][1]:.2f} s: at most {whole[1] / alone[0][1]:.2f}x from 2 "
+              "workers", flush=True)
         for label, bind in (("bound", True), ("left free", False)):
             with LocalPool(2, bind=bind) as pool:
                 pooled = list(pool.map(_share_seconds, [spec] * 2, shares, [options] * 2))
