@@ -53,12 +53,17 @@ def test_fewer_workers_than_cores_or_bind_false_are_left_free():
         assert set(_seen(2).values()) == {cores}
 
 
+@needs_affinity
 def test_allowed_cores_are_those_the_process_may_use():
-    """``taskset`` narrows the default number of workers: the cores are the affinity's."""
-    if hasattr(os, "sched_getaffinity"):
-        assert allowed_cores() == sorted(os.sched_getaffinity(0))
-    else:
-        assert allowed_cores() == list(range(os.cpu_count() or 1))
+    """``taskset`` narrows the cores, and with them the default number of workers: a
+    process allowed only the last core sees that core alone, however many the machine
+    has."""
+    last = allowed_cores()[-1]
+    probe = (f"import os; os.sched_setaffinity(0, {{{last}}}); "
+             "from closedchain.processes import allowed_cores; print(allowed_cores())")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == f"[{last}]"
 
 
 @needs_affinity
