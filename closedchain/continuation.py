@@ -1288,8 +1288,9 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
 
     A curve that reaches a cycle not through its start (after crossing, within the jump
     guard, onto another branch near a singular point) would otherwise go round it until
-    the sample limit: at the Delta's held slices, 20000 samples a curve. Checked against
-    the samples more than :data:`_RECENT` steps back, within h/2 and with tangents
+    the sample limit: at the Delta's held slices, 20000 samples a cover curve and 5000 a
+    singular curve (the extended systems need the metric or ``distances`` too). Checked
+    against the samples more than :data:`_RECENT` steps back, within h/2 and with tangents
     within 25° (so a crossing branch is not taken for the same one).
     """
     out = np.full(len(idx), -1)

@@ -117,6 +117,12 @@ class ExtendedSystem:
         #: the q part's distances are the mechanism's scaled joint differences: bounded
         #: below joint by joint (:func:`closedchain.continuation.joint_bound`)
         self.bound = joint_bound(mech)
+        #: For :func:`closedchain.continuation._rejoined` (a singular curve that reaches a
+        #: cycle not through its seed goes round it until the sample limit otherwise): the
+        #: q part's joint values and their distance, as the loop systems' (``LoopSystem.
+        #: metric``), where every joint has one degree of freedom.
+        self.metric = (mech.coordinates, mech.coordinate_distances) \
+            if mech.scalar_joints else None
 
     def merge_key(self) -> Hashable | None:
         """See :meth:`closedchain.continuation.LoopSystem.merge_key` (the right forms only:
@@ -358,6 +364,12 @@ class ExtendedSystem:
 
     def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
         return dZ[:, : self.nv]
+
+    def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:
+        """Nondimensional joint-space distances from configuration ``q`` to the rows of
+        ``Q`` (the q part's metric; :func:`closedchain.continuation._rejoined` without
+        :attr:`metric`)."""
+        return self.mech.distances(q, Q)
 
     def config_batch(self, Z: np.ndarray) -> np.ndarray:
         return Z[:, : self._nq]

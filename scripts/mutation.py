@@ -278,6 +278,17 @@ MUTANTS: list[Mutant] = [
       '                - np.einsum("...ji,...j->...i", H, mu @ self.P.T)',
       '                + np.einsum("...ji,...j->...i", H, mu @ self.P.T)',
       "the left form's residual inconsistent with its Jacobian"),
+    M("singular-no-metric", "closedchain/singular.py",
+      "        self.metric = (mech.coordinates, mech.coordinate_distances) \\\n"
+      "            if mech.scalar_joints else None",
+      "        self.metric = None",
+      "singular curves' rejoin check without the joint-value metric (the per-row fallback)"),
+    M("singular-no-rejoin", "closedchain/singular.py",
+      "    def distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:\n"
+      "        \"\"\"Nondimensional joint-space distances from configuration",
+      "    def _distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:\n"
+      "        \"\"\"Nondimensional joint-space distances from configuration",
+      "no per-row distances for singular curves: their rejoin check off without the metric"),
     # --- assembly, lock-step merging
     M("assembly-held-rows-free", "closedchain/assembly.py",
       "(~np.asarray(held_rows, dtype=bool)[:, sysm.free]).astype(float)",

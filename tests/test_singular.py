@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import closedchain as cc
 from closedchain.assembly import assemble_nominal
 from closedchain.classify import generic_ranks
 from closedchain.constraints import kinematics_batch
+from closedchain.continuation import newton_batch, trace_many
 from closedchain.linalg import row_space
 from closedchain.singular import ExtendedSystem
 
@@ -156,3 +158,44 @@ def test_tangent_cone_at_the_rhombus_crossings_is_its_two_branches(point, lines)
     for d in lines:
         u = np.array(d, dtype=float) / np.linalg.norm(d)
         assert max(abs(float(u @ f)) for f in found) > 1 - 1e-6, (d, found)
+
+
+@pytest.mark.parametrize("metric", [True, False])
+def test_a_singular_curve_stops_after_one_lap_of_a_cycle_not_through_its_start(metric):
+    """A singular-curve head that reaches a cycle its start is not on stops after going
+    round it once (the rejoin check, by the system's joint-value metric), not at the sample
+    limit: at the Delta's held slice z=-0.3905 two heads went round 5,000 samples and took
+    40 of the slice's 57 s. The five-bar's largest closed actuator singular curve, traced
+    from one step h off it, across the curve (so that the closure test -- back within
+    0.75 h of the start -- never fires); the metric measures what the tracer's own steps
+    measure. Without the metric (a mechanism with a joint of several coordinates) the check
+    measures each head's samples by :meth:`ExtendedSystem.distances`."""
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    generic = generic_ranks(mech)
+    result = cc.scan(mech, generic)
+    branch = max((b for b in result.singular_branches if b.traced == "actuator" and b.closed),
+                 key=lambda b: len(b.q))
+    P = row_space(kinematics_batch(mech, branch.q[:1], scaled=True).H[0], generic.constraint)
+    system = ExtendedSystem(mech, "actuator", generic, P)
+    if not metric:
+        system.metric = None
+    Z, _, ok = newton_batch(system, system.start_batch(branch.q), tol=1e-13, max_iter=40)
+    assert ok.all()
+    h = 2 * math.pi / 48  # the scan's step
+    t = np.linalg.svd(system.evaluate_batch(Z[:1])[1][0])[2][-1]
+    off = np.zeros(system.n)
+    off[:system.nv] = np.random.default_rng(0).normal(size=system.nv)
+    off -= t * (off @ t) / (t @ t)
+    off *= h / np.linalg.norm(system.q_part_batch(off[None])[0])
+    curve = trace_many(system, system.retract_batch(Z[:1], off[None]), t[None], h=h,
+                       max_points=2000)[0]
+    assert curve.end in ("closed", "joined")
+    assert len(curve.points) < 1.5 * len(branch.q)  # one lap (the scan's is its length)
+    steps = np.linalg.norm(system.q_part_batch(system.diff_batch(Z[:-1], Z[1:])), axis=1)
+    Q = system.config_batch(Z)
+    np.testing.assert_allclose([system.distances(Q[i], Q[i + 1:i + 2])[0]
+                                for i in range(len(Q) - 1)], steps, rtol=1e-12)
+    if metric:
+        C = mech.coordinates(Q)
+        assert system.metric is not None
+        np.testing.assert_allclose(system.metric[1](C[:-1], C[1:]), steps, rtol=1e-12)
