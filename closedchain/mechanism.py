@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import liegroups
 from .angles import wrap_angle, wrap_difference
 from .exceptions import (
     ConfigurationError,
@@ -282,6 +283,16 @@ class Mechanism:
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
         self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
         self._cont_v = np.array([j.idx_v for j in joints if j.kind == "continuous"], dtype=int)
+        # free-flyer joints (SE(3): position, then a unit quaternion)
+        self._free_q = np.array([j.idx_q for j in joints if j.kind == "free"], dtype=int)
+        self._free_v = np.array([j.idx_v for j in joints if j.kind == "free"], dtype=int)
+        #: The Lie-group operations (``integrate``, ``difference``, distances) are vectorised
+        #: over rows: every joint one coordinate, a unit complex number or a free flyer
+        #: (:mod:`closedchain.liegroups`), and no mimic joints; otherwise Pinocchio row by
+        #: row. A free-floating robot's scan computed its distances pair by pair: 6.4 of the
+        #: 9.9 s of a Solo-12 slice at resolution 8.
+        self.vector_groups = not self.mimics and all(
+            j.nq == 1 or j.kind in ("continuous", "free") for j in joints)
         # for coordinates(): the columns of one-coordinate joints, of continuous ones, and
         # of revolute ones with their limits
         self._plain_cols = np.array([c for c, j in enumerate(joints) if j.nq == 1], dtype=int)
@@ -690,12 +701,16 @@ class Mechanism:
         has one degree of freedom: the continuous joints' (cos, sin) scaled to unit
         length, as Pinocchio's SO(2) ``normalize``)."""
         Q = np.array(np.atleast_2d(Q), dtype=float)
-        if not self.flat_groups or len(Q) == 1:
+        if not self.vector_groups or len(Q) == 1:
             return np.array([self.normalize(q) for q in Q]).reshape(Q.shape)
         if len(self._cont_q):
             c, s = Q.take(self._cont_q, axis=1), Q.take(self._cont_q + 1, axis=1)
             n = np.sqrt(c * c + s * s)
             Q[:, self._cont_q], Q[:, self._cont_q + 1] = c / n, s / n
+        if len(self._free_q):  # the quaternions, as Pinocchio's
+            cols = self._free_q[:, None] + 3 + np.arange(4)
+            u = Q[:, cols]
+            Q[:, cols] = u / np.linalg.norm(u, axis=-1, keepdims=True)
         return Q
 
     def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -709,9 +724,14 @@ class Mechanism:
     def integrate_batch(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
         """:meth:`integrate` row by row: ``Q`` ``(N, nq)``, ``V`` ``(N, nv)`` physical."""
         Q, V = np.atleast_2d(Q), np.atleast_2d(V)
-        if not self.flat_groups or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
+        if not self.vector_groups or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
             return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)])
         out = Q.copy()
+        if len(self._free_q):
+            pos, quat = self._free_q[:, None] + np.arange(3), self._free_q[:, None] + 3 + \
+                np.arange(4)
+            out[:, pos], out[:, quat] = liegroups.se3_integrate(
+                Q[:, pos], Q[:, quat], V[:, self._free_v[:, None] + np.arange(6)])
         if len(self._lin_q):
             out[:, self._lin_q] += V.take(self._lin_v, axis=1)
         if len(self._cont_q):  # unit complex numbers, as Pinocchio's SO(2) integrate
@@ -726,11 +746,16 @@ class Mechanism:
     def difference_batch(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
         """:meth:`difference` row by row (``Q0`` may be one row), shape ``(N, nv)``."""
         Q0, Q1 = np.atleast_2d(Q0), np.atleast_2d(Q1)
-        if not self.flat_groups or len(Q1) == 1:
+        if not self.vector_groups or len(Q1) == 1:
             Q0 = np.broadcast_to(Q0, Q1.shape)
             return np.array([pin.difference(self.model, a, b)
                              for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), -1)
         out = np.empty((max(len(Q0), len(Q1)), len(self.v_scale)))
+        if len(self._free_q):
+            pos, quat = self._free_q[:, None] + np.arange(3), self._free_q[:, None] + 3 + \
+                np.arange(4)
+            out[:, self._free_v[:, None] + np.arange(6)] = liegroups.se3_difference(
+                Q0[:, pos], Q0[:, quat], Q1[:, pos], Q1[:, quat])
         if len(self._lin_q):
             out[:, self._lin_v] = Q1.take(self._lin_q, axis=1) - Q0.take(self._lin_q, axis=1)
         if len(self._cont_q):
@@ -766,10 +791,13 @@ class Mechanism:
         A, B = np.atleast_2d(A), np.atleast_2d(B)
         if len(B) == 0:
             return np.zeros(0)
-        if not self.scalar_joints:
-            A = np.broadcast_to(A, B.shape)
-            return np.array([self.distance(a, b) for a, b in zip(A, B, strict=True)])
-        return self.coordinate_distances(self.coordinates(A), self.coordinates(B))
+        if self.scalar_joints:
+            return self.coordinate_distances(self.coordinates(A), self.coordinates(B))
+        if self.vector_groups and len(B) > 1:
+            d = self.wrapped_difference_batch(A, B) * self.v_scale
+            return np.sqrt(np.einsum("ij,ij->i", d, d))
+        A = np.broadcast_to(A, B.shape)
+        return np.array([self.distance(a, b) for a, b in zip(A, B, strict=True)])
 
     def coordinate_distances(self, Ca: np.ndarray, Cb: np.ndarray) -> np.ndarray:
         """:meth:`distance` between joint values ``Ca`` and ``Cb`` (rows of

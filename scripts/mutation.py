@@ -289,6 +289,17 @@ MUTANTS: list[Mutant] = [
       "    def _distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:\n"
       "        \"\"\"Nondimensional joint-space distances from configuration",
       "no per-row distances for singular curves: their rejoin check off without the metric"),
+    # --- free-flyer groups
+    M("se3-log-bracket-sign", "closedchain/liegroups.py",
+      "v = p - 0.5 * wxp", "v = p + 0.5 * wxp",
+      "log6's V⁻¹ with the wrong sign of its ½ [ω]× term"),
+    M("se3-exp-other-hemisphere", "closedchain/liegroups.py",
+      'q = np.where(np.einsum("...i,...i->...", q, q0)[..., None] < 0, -q, q)', "q = q",
+      "⊕ past a half turn leaves the quaternion on the far side of the sphere"),
+    M("free-flyer-pair-by-pair", "closedchain/mechanism.py",
+      'j.nq == 1 or j.kind in ("continuous", "free") for j in joints)',
+      'j.nq == 1 or j.kind in ("continuous",) for j in joints)',
+      "a free-floating robot's group operations row by row through Pinocchio again"),
     # --- assembly, lock-step merging
     M("assembly-held-rows-free", "closedchain/assembly.py",
       "(~np.asarray(held_rows, dtype=bool)[:, sysm.free]).astype(float)",
@@ -459,6 +470,7 @@ TESTS: dict[str, list[str]] = {
     "closedchain/constraints.py": ["tests/test_constraints.py", "tests/test_contracts.py",
                                    "tests/test_classify.py", "tests/test_scan.py"],
     "closedchain/mechanism.py": ["tests/test_contracts.py", "tests/test_constraints.py",
+                                 "tests/test_liegroups.py",
                                  "tests/test_invariance.py", "tests/test_models.py",
                                  "tests/test_classify.py"],
     "closedchain/linalg.py": ["tests/test_linalg.py", "tests/test_classify.py",
@@ -482,6 +494,7 @@ TESTS: dict[str, list[str]] = {
     "closedchain/stewart_fk.py": ["tests/test_dietmaier.py"],
     "closedchain/holds.py": ["tests/test_slices.py", "tests/test_stewart_slice.py",
                              "tests/test_zones.py", "tests/test_delta_slice.py"],
+    "closedchain/liegroups.py": ["tests/test_liegroups.py"],
     "closedchain/singular.py": ["tests/test_singular.py", "tests/test_detect.py",
                                 "tests/test_slices.py", "tests/test_delta_slice.py"],
     "closedchain/assembly.py": ["tests/test_assembly.py", "tests/test_contracts.py",

@@ -1,0 +1,122 @@
+"""Rigid motions of many rows at once, as Pinocchio's free-flyer joint has them.
+
+Quaternions are rows ``(x, y, z, w)`` (Pinocchio's and Eigen's storage order); tangent
+vectors of SE(3) are ``(linear, angular)`` in the moving frame. :func:`se3_difference` is
+Pinocchio's ``difference`` of a free-flyer joint (log6 of M0⁻¹ M1) and :func:`se3_integrate`
+its ``integrate`` (M0 exp6(v)), each equal to it up to round-off (``tests/test_liegroups.py``
+against Pinocchio row by row). The leading axes are any batch shape; the formulas are those
+of Murray, Li and Sastry (1994), ch. 2, with Taylor series below :data:`SMALL`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Rotation angles [rad] below which the closed forms give way to their Taylor series.
+SMALL = 1e-4
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a b`` of quaternion rows ``(..., 4)``."""
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vector rows ``(..., 3)`` (``np.cross`` costs ~40 µs a call in
+    argument handling)."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    """Conjugates (inverses, for unit quaternions) of quaternion rows ``(..., 4)``."""
+    return np.concatenate([-q[..., :3], q[..., 3:]], axis=-1)
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors ``v`` ``(..., 3)`` rotated by unit quaternions ``q`` ``(..., 4)``:
+    v + 2 w (u × v) + 2 u × (u × v), u the vector part."""
+    u, w = q[..., :3], q[..., 3:]
+    t = 2.0 * cross(u, v)
+    return v + w * t + cross(u, t)
+
+
+def so3_exp(omega: np.ndarray) -> np.ndarray:
+    """Unit quaternions exp3(ω) of rotation vectors ``omega`` ``(..., 3)`` [rad]:
+    (sin(θ/2) ω/θ, cos(θ/2)), θ = |ω|."""
+    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
+    small = theta < SMALL
+    t2 = theta * theta
+    half_sinc = np.where(small, 0.5 - t2 / 48.0,
+                         np.sin(0.5 * theta) / np.where(small, 1.0, theta))
+    return np.concatenate([half_sinc * omega, np.cos(0.5 * theta)], axis=-1)
+
+
+def so3_log(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors log3(q) ``(..., 3)`` of unit quaternions ``q`` ``(..., 4)``: the
+    shortest rotation (angle in [0, π]; q and -q give the same)."""
+    sign = np.where(q[..., 3:] < 0, -1.0, 1.0)
+    u, w = sign * q[..., :3], sign * q[..., 3:]
+    n = np.linalg.norm(u, axis=-1, keepdims=True)
+    theta = 2.0 * np.arctan2(n, w)
+    # θ/|u| = 2 atan(|u|/w)/|u| ≈ (2/w)(1 - (|u|/w)²/3) for small |u|
+    small = theta < SMALL
+    r = n / np.where(small, w, 1.0)
+    factor = np.where(small, 2.0 / np.where(small, w, 1.0) * (1.0 - r * r / 3.0),
+                      theta / np.where(small, 1.0, n))
+    return factor * u
+
+
+def _v_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(1 - cos θ)/θ² and (θ - sin θ)/θ³: the coefficients of [ω]× and [ω]×² in SE(3)'s
+    left Jacobian V(ω)."""
+    small = theta < SMALL
+    t = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    a = np.where(small, 0.5 - t2 / 24.0, 2.0 * np.sin(0.5 * t) ** 2 / (t * t))
+    b = np.where(small, 1.0 / 6.0 - t2 / 120.0, (t - np.sin(t)) / (t * t * t))
+    return a, b
+
+
+def _v_inverse_coefficient(theta: np.ndarray) -> np.ndarray:
+    """(1 - (θ/2) cot(θ/2))/θ²: the coefficient of [ω]×² in V(ω)⁻¹."""
+    small = theta < SMALL
+    t = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    return np.where(small, 1.0 / 12.0 + t2 / 720.0,
+                    (1.0 - 0.25 * t * np.sin(t) / np.sin(0.5 * t) ** 2) / (t * t))
+
+
+def se3_difference(p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarray
+                   ) -> np.ndarray:
+    """Pinocchio's ``difference`` of a free-flyer joint: log6(M0⁻¹ M1) as rows
+    ``(..., 6)`` (linear [m], angular [rad]), M = (p [m], q) placements."""
+    qc = quat_conjugate(q0)
+    omega = so3_log(quat_multiply(qc, q1))
+    p = quat_rotate(qc, p1 - p0)  # M0⁻¹ M1's translation
+    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
+    wxp = cross(omega, p)
+    v = p - 0.5 * wxp + _v_inverse_coefficient(theta) * cross(omega, wxp)
+    return np.concatenate([v, omega], axis=-1)
+
+
+def se3_integrate(p0: np.ndarray, q0: np.ndarray, v: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio's ``integrate`` of a free-flyer joint: M0 exp6(v), ``v`` rows ``(..., 6)``
+    (linear, angular); the quaternion on q0's side of the sphere and normalised to first
+    order, as Pinocchio's."""
+    lin, omega = v[..., :3], v[..., 3:]
+    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
+    a, b = _v_coefficients(theta)
+    wxl = cross(omega, lin)
+    t = lin + a * wxl + b * cross(omega, wxl)  # exp6(v)'s translation: V(ω) v_lin
+    q = quat_multiply(q0, so3_exp(omega))
+    q = np.where(np.einsum("...i,...i->...", q, q0)[..., None] < 0, -q, q)
+    q = q * (0.5 * (3.0 - np.einsum("...i,...i->...", q, q)))[..., None]
+    return p0 + quat_rotate(q0, t), q
