@@ -217,14 +217,28 @@ class ExtendedSystem:
         any joints (what :meth:`evaluate`'s directional derivative must agree with)."""
         return self._fd_batch(np.asarray(z, dtype=float)[None])[1][0]
 
-    def _fd_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _held_rows(self, holds: Equations | None, a: int, b: int, K: int
+                   ) -> Equations | None:
+        """``holds`` for rows ``a:b`` of a batch of ``K``: their values of those rows where
+        they hold a value a row (a stack's slices advanced together,
+        :class:`closedchain.continuation.TaggedSystem`)."""
+        targets = getattr(holds, "targets", None)
+        if targets is None or np.ndim(targets) != 2 or len(targets) != K:
+            return holds
+        return holds.with_values(targets[a:b])  # type: ignore[union-attr]
+
+    def _fd_batch(self, Z: np.ndarray, holds: Equations | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
         """F and J at the rows of ``Z`` with ∂c/∂q by one central difference per tangent
         coordinate (any joints): each row and its 2·nv neighbours q ⊕ ±ε e_i in one
-        kinematics pass, in blocks of rows that bound its arrays."""
+        kinematics pass, in blocks of rows that bound its arrays (``holds``: the hold
+        equations of these rows, default the system's)."""
+        holds = self.holds if holds is None else holds
         K, nq, nv = len(Z), self._nq, self.nv
         block = max(1, FD_BLOCK // ((2 * nv + 1) * (self.mech.nr + self.nm + 1) * nv))
         if K > block:
-            parts = [self._fd_batch(Z[a:a + block]) for a in range(0, K, block)]
+            parts = [self._fd_batch(Z[a:a + block], self._held_rows(holds, a, a + block, K))
+                     for a in range(0, K, block)]
             return np.concatenate([f for f, _ in parts]), np.concatenate([j for _, j in parts])
         Q, Y = Z[:, :nq], Z[:, nq:]
         E = np.tile(np.diag(FD_EPS / self._vs), (K, 1))  # row k·nv + i: coordinate i
@@ -251,9 +265,9 @@ class ExtendedSystem:
         J[:, nr:nr + nc, :nv] = dc_dq
         J[:, nr:nr + nc, nv:] = dc_dy
         J[:, nr + nc, nv:] = norm_y
-        if self.holds is not None:
+        if holds is not None:
             F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(
-                self.holds, Q, _first_rows(ee, K))
+                holds, Q, _first_rows(ee, K))
         return F, J
 
     def residual(self, z: np.ndarray) -> np.ndarray:

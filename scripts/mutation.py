@@ -289,6 +289,10 @@ MUTANTS: list[Mutant] = [
       "    def _distances(self, q: np.ndarray, Q: np.ndarray) -> np.ndarray:\n"
       "        \"\"\"Nondimensional joint-space distances from configuration",
       "no per-row distances for singular curves: their rejoin check off without the metric"),
+    M("singular-fd-blocks-all-holds", "closedchain/singular.py",
+      "parts = [self._fd_batch(Z[a:a + block], self._held_rows(holds, a, a + block, K))",
+      "parts = [self._fd_batch(Z[a:a + block], holds)",
+      "the finite-difference blocks of a merged stack each given every row's held values"),
     # --- free-flyer groups
     M("se3-log-bracket-sign", "closedchain/liegroups.py",
       "v = p - 0.5 * wxp", "v = p + 0.5 * wxp",

@@ -125,6 +125,15 @@ def test_batched_rows_are_the_rows_alone(monkeypatch, spec, kind, hold):
         assert np.allclose(S[i], system.start(Q[i]), rtol=0, atol=1e-12)
     Jfd = residual_fd(system, Z[3])  # a row of the second block
     assert np.abs(J[3] - Jfd).max() < 1e-6 * max(1.0, np.abs(Jfd).max())
+    if holds is None:
+        return
+    # the held values a row each, as a stack's slices advanced together: each block its own
+    # rows' values (Solo-12's merged refinement had 316 rows a block against 2,841 values)
+    values = holds.targets + 0.01 * np.arange(len(Z))[:, None]
+    F, J = system.with_held(holds.with_values(values)).evaluate_batch(Z)
+    for i, z in enumerate(Z):
+        Fi, Ji = system.with_held(holds.with_values(values[i])).evaluate(z)
+        assert np.allclose(F[i], Fi, rtol=0, atol=1e-12) and np.allclose(J[i], Ji, atol=1e-9)
 
 
 # The rhombus four-bar (all links 1.25 m, models/four_bar/README.md): three branches in
