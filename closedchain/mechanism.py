@@ -274,10 +274,9 @@ class Mechanism:
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
         self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
-        #: The Lie-group operations are vectorised over rows (every joint one coordinate or
-        #: a unit complex number, no mimic joints); otherwise Pinocchio row by row. On these
-        #: abelian groups ⊖ undoes ⊕ exactly, so a sum of steps is the difference
-        #: (the tracer's ``additive`` systems).
+        #: Every joint one coordinate or a unit complex number, no mimic joints: abelian
+        #: groups, on which ⊖ undoes ⊕ exactly, so a sum of steps is the difference (the
+        #: tracer's ``additive`` systems).
         self.flat_groups = bool(self.scalar_joints and not self.mimics)
         self._lin_q = np.array([j.idx_q for j in joints if j.nq == 1], dtype=int)
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
@@ -697,9 +696,9 @@ class Mechanism:
         return pin.normalize(self.model, np.asarray(q, dtype=float))
 
     def normalize_batch(self, Q: np.ndarray) -> np.ndarray:
-        """:meth:`normalize` of each row of ``Q`` ``(N, nq)`` (vectorised where every joint
-        has one degree of freedom: the continuous joints' (cos, sin) scaled to unit
-        length, as Pinocchio's SO(2) ``normalize``)."""
+        """:meth:`normalize` of each row of ``Q`` ``(N, nq)`` (vectorised with
+        :attr:`vector_groups`: the continuous joints' (cos, sin) and the free flyers'
+        quaternions scaled to unit length, as Pinocchio's ``normalize``)."""
         Q = np.array(np.atleast_2d(Q), dtype=float)
         if not self.vector_groups or len(Q) == 1:
             return np.array([self.normalize(q) for q in Q]).reshape(Q.shape)
