@@ -497,6 +497,11 @@ def load_spec(path: str | Path) -> MechanismSpec:
     if p.suffix.lower() in DESCRIPTION_SUFFIXES:
         return spec_from_dict({"name": default_name(p), "urdf": p.name}, source=str(p),
                               base_dir=p.resolve().parent)
+    if p.suffix.lower() in (".yaml", ".yml"):  # a Gepetto robot.yaml is read beside its URDF
+        urdfs = sorted(q.name for q in p.parent.glob("*.urdf"))
+        beside = f" (here: {', '.join(urdfs)})" if urdfs else ""
+        raise SpecError(str(p), None, "a robot.yaml is read beside its URDF: give the URDF "
+                        f"file{beside}, or a TOML spec")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

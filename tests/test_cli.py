@@ -163,6 +163,15 @@ def test_missing_spec_and_bad_urdf(tmp_path, capsys):
         assert code == 2 and needle in err and "five_bar.urdf" in err, err
 
 
+def test_a_robot_yaml_given_as_the_spec_names_its_urdf(capsys):
+    """A Gepetto robot.yaml is read beside its URDF: given in the spec's place, the error says
+    which file to give instead (it said "not valid TOML")."""
+    code, out, err = run(capsys, "info", MODELS / "gepetto_5bar_linkage" / "robot.yaml")
+    assert code == 2 and not out
+    assert "robot.yaml: a robot.yaml is read beside its URDF: give the URDF file (here: " \
+        "robot.urdf)" in err, err
+
+
 @pytest.mark.parametrize("q,needle", [
     ('{"j1": 1.0', "--q: not valid JSON"),
     ("[1, 2]", "--q: must be a JSON object"),
