@@ -5,7 +5,9 @@ vectors of SE(3) are ``(linear, angular)`` in the moving frame. :func:`se3_diffe
 Pinocchio's ``difference`` of a free-flyer joint (log6 of M0⁻¹ M1) and :func:`se3_integrate`
 its ``integrate`` (M0 exp6(v)), each equal to it up to round-off (``tests/test_liegroups.py``
 against Pinocchio row by row). The leading axes are any batch shape; the formulas are those
-of Murray, Li and Sastry (1994), ch. 2, with Taylor series below :data:`SMALL`.
+of Murray, Li and Sastry (1994), ch. 2, with Taylor series below :data:`SMALL`, and log6's as
+Pinocchio writes it (:func:`log6_coefficients`, which the ``weld`` loop's residual and
+Jacobian use too).
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import numpy as np
 
 #: Rotation angles [rad] below which the closed forms give way to their Taylor series.
 SMALL = 1e-4
+#: Below this angle [rad] log6's α, β, γ are their Taylor series (to θ⁸: round-off there).
+LOG6_SERIES = 0.1
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -84,13 +88,38 @@ def _v_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def _v_inverse_coefficient(theta: np.ndarray) -> np.ndarray:
-    """(1 - (θ/2) cot(θ/2))/θ²: the coefficient of [ω]×² in V(ω)⁻¹."""
-    small = theta < SMALL
-    t = np.where(small, 1.0, theta)
-    t2 = theta * theta
-    return np.where(small, 1.0 / 12.0 + t2 / 720.0,
-                    (1.0 - 0.25 * t * np.sin(t) / np.sin(0.5 * t) ** 2) / (t * t))
+def _log6_series(t2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """α, β, γ by their Taylor series in θ² (α = (θ/2) cot(θ/2), β = (1 − α)/θ²,
+    γ = β′/θ)."""
+    alpha = 1.0 - t2 * (1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 / 1209600)))
+    beta = 1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 * (1 / 1209600 + t2 / 47900160)))
+    gamma = 1 / 360 + t2 * (1 / 7560 + t2 * (1 / 201600 + t2 / 5987520))
+    return alpha, beta, gamma
+
+
+def _log6_closed(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """α, β, γ by their closed forms (angles away from 0)."""
+    s, c = np.sin(t), np.cos(t)
+    h = 1.0 / (2.0 * (1.0 - c))
+    t2 = t * t
+    return t * s * h, 1.0 / t2 - s * h / t, -2.0 / (t2 * t2) + (1.0 + s / t) * h / t2
+
+
+def log6_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The coefficients of Pinocchio's log6 and Jlog6 (``pinocchio/spatial/log.hxx``) at
+    rotation angles θ (any shape) [rad]: α = θ sin θ / (2 (1 − cos θ)),
+    β = 1/θ² − sin θ / (2 θ (1 − cos θ)) and γ = −2/θ⁴ + (1 + sin θ / θ) / (2 θ² (1 − cos θ)),
+    so that log6(R, p) = (α p − ½ ω × p + β (ω·p) ω, ω). Below :data:`LOG6_SERIES` by their
+    Taylor series, which the closed forms lose to cancellation there (γ's −2/θ⁴ and
+    1 − cos θ: Pinocchio's Jlog6 is off by 2·10⁻⁷ at θ = 10⁻³)."""
+    series = theta < LOG6_SERIES
+    if series.all():  # a closed loop: A⁻¹B near the identity
+        return _log6_series(theta * theta)
+    if not series.any():
+        return _log6_closed(theta)
+    a, b, g = _log6_series(theta * theta)
+    ca, cb, cg = _log6_closed(np.where(series, 1.0, theta))
+    return np.where(series, a, ca), np.where(series, b, cb), np.where(series, g, cg)
 
 
 def se3_difference(p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarray
@@ -100,9 +129,9 @@ def se3_difference(p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarra
     qc = quat_conjugate(q0)
     omega = so3_log(quat_multiply(qc, q1))
     p = quat_rotate(qc, p1 - p0)  # M0⁻¹ M1's translation
-    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
-    wxp = cross(omega, p)
-    v = p - 0.5 * wxp + _v_inverse_coefficient(theta) * cross(omega, wxp)
+    alpha, beta, _ = log6_coefficients(np.linalg.norm(omega, axis=-1, keepdims=True))
+    v = alpha * p - 0.5 * cross(omega, p) \
+        + beta * np.einsum("...i,...i->...", omega, p)[..., None] * omega
     return np.concatenate([v, omega], axis=-1)
 
 

@@ -295,7 +295,7 @@ MUTANTS: list[Mutant] = [
       "the finite-difference blocks of a merged stack each given every row's held values"),
     # --- free-flyer groups
     M("se3-log-bracket-sign", "closedchain/liegroups.py",
-      "v = p - 0.5 * wxp", "v = p + 0.5 * wxp",
+      "alpha * p - 0.5 * cross(omega, p)", "alpha * p + 0.5 * cross(omega, p)",
       "log6's V⁻¹ with the wrong sign of its ½ [ω]× term"),
     M("se3-exp-other-hemisphere", "closedchain/liegroups.py",
       'q = np.where(np.einsum("...i,...i->...", q, q0)[..., None] < 0, -q, q)', "q = q",
@@ -498,7 +498,8 @@ TESTS: dict[str, list[str]] = {
     "closedchain/stewart_fk.py": ["tests/test_dietmaier.py"],
     "closedchain/holds.py": ["tests/test_slices.py", "tests/test_stewart_slice.py",
                              "tests/test_zones.py", "tests/test_delta_slice.py"],
-    "closedchain/liegroups.py": ["tests/test_liegroups.py"],
+    "closedchain/liegroups.py": ["tests/test_liegroups.py", "tests/test_loops.py",
+                                 "tests/test_constraints.py"],
     "closedchain/singular.py": ["tests/test_singular.py", "tests/test_detect.py",
                                 "tests/test_slices.py", "tests/test_delta_slice.py"],
     "closedchain/assembly.py": ["tests/test_assembly.py", "tests/test_contracts.py",

@@ -12,7 +12,8 @@ M = A⁻¹B = (R, p), θ the rotation angle and ω = log3(R),
   C = u ωᵀ + β ω pᵀ + β (ω·p) I + ½ [p], u = γ (ω·p) ω − (θ² γ + 2 β) p,
   γ = −2/θ⁴ + (1 + sin θ / θ) / (2 θ² (1 − cos θ));
 
-α, β, γ by their Taylor series below θ = 0.1. Rows within 0.05 rad of a half turn (where the
+α, β, γ by their Taylor series below θ = 0.1 (:func:`closedchain.liegroups.
+log6_coefficients`). Rows within 0.05 rad of a half turn (where the
 axis from R − Rᵀ loses its digits) are Pinocchio's own ``log6`` / ``Jlog6``, row by row.
 ``tests/test_loops.py`` checks both against Pinocchio at random placements and small and
 near-half-turn angles; ``tests/test_constraints.py`` checks H against finite differences.
@@ -25,12 +26,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..liegroups import log6_coefficients
 from .base import FrameBatch, LoopType, register
 
 #: Below this angle [rad] θ / (2 sin θ) is its Taylor series.
 SMALL = 1e-3
-#: Below this angle [rad] α, β, γ are their Taylor series (to θ⁸: round-off there).
-SERIES = 0.1
 #: Within this of π [rad] a row is Pinocchio's (the axis from R − Rᵀ loses digits there).
 HALF_TURN = 0.05
 
@@ -68,37 +68,6 @@ def _log3(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return theta, f[:, None] * vee
 
 
-def _series(t2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ by their Taylor series in θ² (α = (θ/2) cot(θ/2), β = (1 − α)/θ²,
-    γ = β′/θ)."""
-    alpha = 1.0 - t2 * (1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 / 1209600)))
-    beta = 1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 * (1 / 1209600 + t2 / 47900160)))
-    gamma = 1 / 360 + t2 * (1 / 7560 + t2 * (1 / 201600 + t2 / 5987520))
-    return alpha, beta, gamma
-
-
-def _closed(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ by their closed forms (angles away from 0)."""
-    s, c = np.sin(t), np.cos(t)
-    h = 1.0 / (2.0 * (1.0 - c))
-    t2 = t * t
-    return t * s * h, 1.0 / t2 - s * h / t, -2.0 / (t2 * t2) + (1.0 + s / t) * h / t2
-
-
-def _coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ of the module docstring at angles θ ``(K,)``: below :data:`SERIES` by their
-    Taylor series, which the closed forms lose to cancellation there (γ's −2/θ⁴ and
-    1 − cos θ: Pinocchio's Jlog6 is off by 2·10⁻⁷ at θ = 10⁻³)."""
-    series = theta < SERIES
-    if series.all():  # a closed loop: A⁻¹B near the identity
-        return _series(theta * theta)
-    if not series.any():
-        return _closed(theta)
-    a, b, g = _series(theta * theta)
-    ca, cb, cg = _closed(np.where(series, 1.0, theta))
-    return np.where(series, a, ca), np.where(series, b, cb), np.where(series, g, cg)
-
-
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b along axis 1 (rows ``(K, 3)``, or ``(K, 3, n)`` columns; broadcast)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
@@ -113,7 +82,7 @@ def _log6(R: np.ndarray, p: np.ndarray
     """log6 rows ``(K, 6)``, and what :func:`_jlog6` needs (θ, ω, ω·p, α, β, γ); rows within
     :data:`HALF_TURN` of a half turn are left to :func:`_pinocchio_rows`."""
     theta, w = _log3(R)
-    alpha, beta, gamma = _coefficients(theta)
+    alpha, beta, gamma = log6_coefficients(theta)
     wp = np.einsum("ki,ki->k", w, p)
     out = np.empty((len(R), 6))
     out[:, :3] = alpha[:, None] * p - 0.5 * _cross(w, p) + (beta * wp)[:, None] * w
