@@ -282,9 +282,13 @@ class Mechanism:
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
         self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
         self._cont_v = np.array([j.idx_v for j in joints if j.kind == "continuous"], dtype=int)
-        # free-flyer joints (SE(3): position, then a unit quaternion)
-        self._free_q = np.array([j.idx_q for j in joints if j.kind == "free"], dtype=int)
-        self._free_v = np.array([j.idx_v for j in joints if j.kind == "free"], dtype=int)
+        # free-flyer joints (SE(3): position, then a unit quaternion): the columns of their
+        # positions (J, 3), quaternions (J, 4) and tangents (J, 6: linear, angular)
+        free_q = np.array([j.idx_q for j in joints if j.kind == "free"], dtype=int)
+        free_v = np.array([j.idx_v for j in joints if j.kind == "free"], dtype=int)
+        self._free_pos = free_q[:, None] + np.arange(3)
+        self._free_quat = free_q[:, None] + 3 + np.arange(4)
+        self._free_tan = free_v[:, None] + np.arange(6)
         #: The Lie-group operations (``integrate``, ``difference``, distances) are vectorised
         #: over rows: every joint one coordinate, a unit complex number or a free flyer
         #: (:mod:`closedchain.liegroups`), and no mimic joints; otherwise Pinocchio row by
@@ -706,10 +710,9 @@ class Mechanism:
             c, s = Q.take(self._cont_q, axis=1), Q.take(self._cont_q + 1, axis=1)
             n = np.sqrt(c * c + s * s)
             Q[:, self._cont_q], Q[:, self._cont_q + 1] = c / n, s / n
-        if len(self._free_q):  # the quaternions, as Pinocchio's
-            cols = self._free_q[:, None] + 3 + np.arange(4)
-            u = Q[:, cols]
-            Q[:, cols] = u / np.linalg.norm(u, axis=-1, keepdims=True)
+        if len(self._free_quat):  # the quaternions, as Pinocchio's
+            u = Q[:, self._free_quat]
+            Q[:, self._free_quat] = u / np.linalg.norm(u, axis=-1, keepdims=True)
         return Q
 
     def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -726,11 +729,10 @@ class Mechanism:
         if not self.vector_groups or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
             return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)])
         out = Q.copy()
-        if len(self._free_q):
-            pos, quat = self._free_q[:, None] + np.arange(3), self._free_q[:, None] + 3 + \
-                np.arange(4)
-            out[:, pos], out[:, quat] = liegroups.se3_integrate(
-                Q[:, pos], Q[:, quat], V[:, self._free_v[:, None] + np.arange(6)])
+        if len(self._free_pos):
+            pos, quat = self._free_pos, self._free_quat
+            out[:, pos], out[:, quat] = liegroups.se3_integrate(Q[:, pos], Q[:, quat],
+                                                                V[:, self._free_tan])
         if len(self._lin_q):
             out[:, self._lin_q] += V.take(self._lin_v, axis=1)
         if len(self._cont_q):  # unit complex numbers, as Pinocchio's SO(2) integrate
@@ -750,11 +752,10 @@ class Mechanism:
             return np.array([pin.difference(self.model, a, b)
                              for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), -1)
         out = np.empty((max(len(Q0), len(Q1)), len(self.v_scale)))
-        if len(self._free_q):
-            pos, quat = self._free_q[:, None] + np.arange(3), self._free_q[:, None] + 3 + \
-                np.arange(4)
-            out[:, self._free_v[:, None] + np.arange(6)] = liegroups.se3_difference(
-                Q0[:, pos], Q0[:, quat], Q1[:, pos], Q1[:, quat])
+        if len(self._free_pos):
+            pos, quat = self._free_pos, self._free_quat
+            out[:, self._free_tan] = liegroups.se3_difference(Q0[:, pos], Q0[:, quat],
+                                                              Q1[:, pos], Q1[:, quat])
         if len(self._lin_q):
             out[:, self._lin_v] = Q1.take(self._lin_q, axis=1) - Q0.take(self._lin_q, axis=1)
         if len(self._cont_q):
@@ -792,7 +793,7 @@ class Mechanism:
             return np.zeros(0)
         if self.scalar_joints:
             return self.coordinate_distances(self.coordinates(A), self.coordinates(B))
-        if self.vector_groups and len(B) > 1:
+        if self.vector_groups:
             d = self.wrapped_difference_batch(A, B) * self.v_scale
             return np.sqrt(np.einsum("ij,ij->i", d, d))
         A = np.broadcast_to(A, B.shape)
