@@ -99,10 +99,16 @@ def actuator_values_of(mech: Mechanism, generic: GenericRanks, P: np.ndarray, H:
 def actuator_det_of(mech: Mechanism, P: np.ndarray, H: np.ndarray) -> np.ndarray:
     """det [PᵀH; S_a] at each of the Jacobians ``H`` ``(N, nr, nv)`` (NaN unless square):
     its sign is the same whatever the tangent basis, so it tells the aspects apart."""
-    PH = np.einsum("ri,nij->nrj", P.T, H)
     S = np.zeros((len(mech.actuated_v), mech.nv))
     S[np.arange(len(mech.actuated_v)), mech.actuated_v] = 1.0
-    M = np.concatenate([PH, np.broadcast_to(S, (len(H), *S.shape))], axis=1)
+    return bordered_det(P, H, np.broadcast_to(S, (len(H), *S.shape)))
+
+
+def bordered_det(P: np.ndarray, H: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """det [PᵀH; B] at each row (NaN unless square): zero exactly where the rows ``B``
+    ``(N, k, nv)`` lose rank on null(H) (k = the mobility), its sign unchanged between
+    such points. ``P`` ``(nr, r_H)``: H's generic row-space basis; ``H`` ``(N, nr, nv)``."""
+    M = np.concatenate([np.einsum("ri,nij->nrj", P.T, H), B], axis=1)
     return np.linalg.det(M) if M.shape[1] == M.shape[2] else np.full(len(H), np.nan)
 
 

@@ -233,6 +233,12 @@ MUTANTS: list[Mutant] = [
       'why = np.where(ok, "", "end_effector")', "a ray step's joint motion unchecked"),
     M("zones-range-swapped", "closedchain/scan/zones.py", "return v0 - down, v0 + up",
       "return v0 - up, v0 + down", "the mode's range mirrored about the nominal"),
+    M("zones-touch-ignored", "closedchain/scan/zones.py", "hit = best < self.tol",
+      "hit = best < 0.0", "an end-effector determinant that touches zero passed as regular"),
+    M("zones-redundant-none", "closedchain/scan/zones.py",
+      "if mech.n_actuated < generic.mobility or not nominal.is_closed():",
+      "if mech.n_actuated != generic.mobility or not nominal.is_closed():",
+      "no mode range for a redundantly actuated robot (its stack sampled instead)"),
     M("stack-order", "closedchain/scan/stack.py",
       "out = [parts[i % workers][i // workers] for i in range(len(jobs))]",
       "out = [parts[i // workers % workers][i % workers % len(parts[i // workers % workers])]"

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from conftest import MODELS
 from geometry import (
@@ -206,7 +207,7 @@ def test_a_ray_step_onto_another_working_mode_is_not_taken(delta, monkeypatch):
         done = []
 
         def gauss_newton(self, Q, targets):
-            R, H, ok = solve(self, Q, targets)
+            R, J, ok = solve(self, Q, targets)  # J: H's rows, then the holds
             hit = np.flatnonzero(np.abs(targets[:, -2:] - target).max(axis=1) < 1e-12)
             if fault and not done and len(hit):
                 done.append(True)
@@ -216,10 +217,10 @@ def test_a_ray_step_onto_another_working_mode_is_not_taken(delta, monkeypatch):
                 flipped = assemble(mech, mech.q_from_values(
                     delta_q([*target, -0.35], (1, 0, 0))), extra=here)
                 assert flipped.is_closed() and mech.distance(flipped.q, R[k]) > 3.0
-                R, H = R.copy(), H.copy()
+                R, J = R.copy(), J.copy()
                 R[k] = flipped.q
-                H[k] = kinematics_batch(mech, flipped.q[None], scaled=True).H[0]
-            return R, H, ok
+                J[k, :mech.nr] = kinematics_batch(mech, flipped.q[None], scaled=True).H[0]
+            return R, J, ok
 
         monkeypatch.setattr(zones._Rays, "gauss_newton", gauss_newton)
         eqs = HoldEquations(mech, zones.centre_holds(at.hold, at.axes, at.c))
@@ -285,6 +286,48 @@ def test_mode_range_of_the_delta_ends_at_its_level_platforms_singularities(delta
     assert hi == pytest.approx(first_change(f, z0, 1.0), abs=1e-6)
     assert lo == pytest.approx(first_change(f, z0, -1.0), abs=1e-6)
     assert lo < z0 < hi
+
+
+def test_mode_range_of_solo12_on_its_feet_ends_where_its_legs_stretch_and_fold_flat(
+        monkeypatch):
+    """Redundantly actuated (12 motors, mobility 6): no actuator determinant, so the range
+    ends at the body's end-effector singularities. Its feet stand straight below its hips
+    (the nominal stance), so the level body going straight up has every leg straight at
+    z = foot height + l1 + l2, and going down every knee folded flat at foot height +
+    |l1 - l2| -- four legs at once, where det [PᵀH; J_e] only touches zero: the march finds
+    the touch, not the body passing below its feet. Link lengths from the URDF's joint
+    and frame placements; the foot's height from Pinocchio at the nominal."""
+    from closedchain.scan.stack import default_stack
+
+    mech = cc.load(MODELS / "solo12_stance" / "solo12_stance.toml")
+    generic = cc.generic_ranks(mech)
+    assert mech.n_actuated > generic.mobility
+    model = mech.model
+    thigh = model.jointPlacements[model.getJointId("FL_KFE")].translation
+    foot = model.frames[model.getFrameId("FL_FOOT")]
+    shank = foot.placement.translation
+    hfe = model.jointPlacements[model.getJointId("FL_HAA")].translation \
+        + model.jointPlacements[model.getJointId("FL_HFE")].translation
+    l1, l2 = -thigh[2], -shank[2]
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, assemble_nominal(mech).q)
+    z_foot = data.oMf[model.getFrameId("FL_FOOT")].translation[2] - hfe[2]
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0"], mech)
+    lo, hi = zones.mode_range(mech, generic, hold, "z", JointLimits(mech))
+    assert hi == pytest.approx(z_foot + l1 + l2, abs=1e-6)
+    assert lo == pytest.approx(z_foot + abs(l1 - l2), abs=1e-6)
+    # the march's points just past the fold and just short of it: either way the touch
+    # is found between the points around the smallest σ
+    down = float(ee_position(mech)[2]) - lo
+    for k in (19.8, 20.2):
+        monkeypatch.setattr(zones, "RANGE_STEP", down / k / mech.length_scale)
+        assert zones.mode_range(mech, generic, hold, "z", JointLimits(mech))[0] == \
+            pytest.approx(lo, abs=1e-6)
+    monkeypatch.undo()
+    plan = default_stack(mech, generic.mobility)
+    assert plan.axis is not None and (plan.axis.lo, plan.axis.hi) == pytest.approx(
+        (lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)), abs=1e-4)
+    assert "the range the nominal's mode reaches" in plan.reason
 
 
 def test_mode_range_of_the_gough_stewart_ends_at_the_base_plane_and_the_strokes():

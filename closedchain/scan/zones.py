@@ -38,13 +38,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import lockstep
-from ..aspects import actuator_values_of
+from ..aspects import actuator_values_of, bordered_det
 from ..assembly import CLOSURE_TOL, assemble, closure_residual
 from ..classify import DEFAULT_TOL, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, LoopSystem, System, newton, tangent
 from ..holds import OUTPUT_POSE, POSE_COORDINATES, Hold, HoldEquations, ee_poses
-from ..linalg import lsq_operator
+from ..linalg import lsq_operator, null_space, relative_sigma, right_singular, singular_values
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
 from .cover import JointLimits, Limits
@@ -261,6 +261,9 @@ NEWTON_ITER = 12
 NEWTON_TOL = 1e-12
 #: Times a ray goes on past a failure that its own sheet passes (a jump, not an event).
 RESUMES = 4
+#: Golden-section rounds locating a touch (:meth:`_Rays._touches`): 0.618^40 ≈ 4e-9 of
+#: two steps.
+TOUCH_SECTIONS = 40
 #: Steps a ray may take without an ``extent`` (a slice with unlimited prismatic joints and
 #: no singularity in some direction has none to end it).
 MAX_STEPS = 4000
@@ -403,14 +406,20 @@ class _Rays:
 
     def __init__(self, mech: Mechanism, generic: GenericRanks, P: np.ndarray,
                  eqs: HoldEquations, c: np.ndarray, tol: float, limits: JointLimits | None,
-                 sign: float) -> None:
+                 sign: float, *, outputs: bool = False) -> None:
         self.mech, self.generic, self.P, self.c = mech, generic, P, np.asarray(c, float)
         self.eqs, self.tol, self.limits, self.sign = eqs, tol, limits, sign
+        #: the determinant whose ``sign`` must hold: det [PᵀH; S_a], or with ``outputs``
+        #: det [PᵀH; the rows of ``eqs``] (they hold every output: :func:`mode_range` of a
+        #: redundantly actuated robot, where an end-effector singularity ends its range)
+        self.outputs = outputs
+        #: the singularity that a sign change of the determinant, or a touch, is
+        self.kind = "end_effector" if outputs else "actuator"
         self.system = LoopSystem(mech, extra=eqs)
         self.fixed = np.asarray(eqs.targets, dtype=float)[:-len(self.c)]
 
     def solve(self, Q: np.ndarray, X: np.ndarray, reach: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """From the rows of ``Q``, the configurations at free coordinates ``X`` ``(K, len(c))``
         [m, rad] (Gauss-Newton on the loops, the holds and the free ones, every row at once):
         each converged, within ``reach`` (nondimensional joint distance) of its start,
@@ -418,9 +427,10 @@ class _Rays:
 
         Returns:
             (configurations ``(K, nq)``; per row ``""`` where it holds, else what ended it:
-            ``"actuator"`` (the determinant's sign changed), ``"end_effector"`` or
-            ``"limit"``; and per row whether it holds but its actuator σ_min is below the
-            tolerance: a singularity touched without a sign change)
+            :attr:`kind` (the determinant's sign changed), ``"end_effector"`` or
+            ``"limit"``; per row whether it holds but its σ_min (the determinant's matrix
+            on null(H)) is below the tolerance: a singularity touched without a sign
+            change; and that σ_min)
         """
         K = len(Q)
         targets = np.column_stack([np.broadcast_to(self.fixed, (K, len(self.fixed))), X])
@@ -429,15 +439,22 @@ class _Rays:
             # own values; the merge key makes the systems one but for them)
             key = ("zones.gauss_newton", id(self.mech), self.mech.revision,
                    self.eqs.signature)
-            R, H, ok = lockstep.submit(_merged_gauss_newton, key, (self, Q, targets))
+            R, J, ok = lockstep.submit(_merged_gauss_newton, key, (self, Q, targets))
         else:
-            R, H, ok = self.gauss_newton(Q, targets)
+            R, J, ok = self.gauss_newton(Q, targets)
         why = np.where(ok & (self.mech.row_distances(Q, R) <= reach), "", "end_effector")
         if self.limits is not None:
             why = np.where((why == "") & ~self.limits.batch(R), "limit", why)
-        det, sig = actuator_values_of(self.mech, self.generic, self.P, H)
-        why = np.where((why == "") & (np.sign(det) != self.sign), "actuator", why)
-        return R, why, (why == "") & (sig < self.tol)
+        nr = self.mech.nr
+        if self.outputs:
+            det = bordered_det(self.P, J[:, :nr], J[:, nr:])
+            _, vt = right_singular(J[:, :nr], self.generic.constraint, DEFAULT_TOL)
+            T = null_space(vt, self.generic.constraint)
+            sig = relative_sigma(singular_values(J[:, nr:] @ T), T.shape[2])
+        else:
+            det, sig = actuator_values_of(self.mech, self.generic, self.P, J[:, :nr])
+        why = np.where((why == "") & (np.sign(det) != self.sign), self.kind, why)
+        return R, why, (why == "") & (sig < self.tol), sig
 
     def gauss_newton(self, Q: np.ndarray, targets: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -445,18 +462,18 @@ class _Rays:
         ``targets`` ``(K, size)``.
 
         Returns:
-            (configurations ``(K, nq)``, nondimensional H there ``(K, nr, nv)``, converged
-            ``(K,)``)
+            (configurations ``(K, nq)``, the nondimensional Jacobian there, H's rows then the
+            holds' ``(K, nr + size, nv)``, converged ``(K,)``)
         """
-        K, nr = len(Q), self.mech.nr
+        K = len(Q)
         R = np.array(Q, dtype=float)
-        H = np.zeros((K, nr, self.mech.nv))
+        Jq = np.zeros((K, self.mech.nr + self.eqs.size, self.mech.nv))
         ok = np.zeros(K, dtype=bool)
         act = np.arange(K)
         for _ in range(NEWTON_ITER + 1):
             sysm = self.system.with_held(self.eqs.with_values(targets[act]))
             F, J = sysm.evaluate_batch(R[act])
-            H[act] = J[:, :nr]
+            Jq[act] = J
             done = np.linalg.norm(F, axis=1) <= NEWTON_TOL
             ok[act[done]] = True
             act, F, J = act[~done], F[~done], J[~done]
@@ -464,7 +481,7 @@ class _Rays:
                 break
             dz = -np.einsum("kij,kj->ki", lsq_operator(J), F)
             R[act] = sysm.retract_batch(R[act], dz)
-        return R, H, ok
+        return R, Jq, ok
 
     @staticmethod
     def _reach(moved: np.ndarray) -> np.ndarray:
@@ -513,8 +530,8 @@ class _Rays:
             # poses whose determinant has the other sign, as the other Euler angles of
             # three revolutes -- is followed there on the ray's own sheet, and the ray
             # goes on
-            R, why, low = self.solve(Q[bad], self.c + top[:, None] * U[bad],
-                                     self._reach(moved[bad]))
+            R, why, low, _ = self.solve(Q[bad], self.c + top[:, None] * U[bad],
+                                        self._reach(moved[bad]))
             false = (why == "") & ~low
             if not false.any() or resumes == RESUMES:  # (the last: its events stand)
                 break
@@ -529,6 +546,9 @@ class _Rays:
                  step: float, nearest: bool) -> None:
         """:meth:`march_along`'s steps: the ``alive`` rays advanced by ``step`` until each
         fails (``hi``: where; ``kind``: why) or reaches ``end`` (in place)."""
+        # (for :meth:`_touches`: σ at each ray's last point, the point before it and its σ)
+        back: tuple[np.ndarray, ...] = (np.full(len(U), math.inf), s.copy(),
+                                        np.full(len(U), math.inf))
         for _ in range(MAX_STEPS):
             # a ray already past the nearest failure found cannot bring the disk's edge nearer
             alive &= (s < (hi.min() if nearest else math.inf)) & (s < end)
@@ -536,14 +556,65 @@ class _Rays:
             if not len(idx):
                 break
             s1 = np.minimum(s[idx] + step, end[idx])
-            R, why, low = self.solve(Q[idx], self.c + s1[:, None] * U[idx],
-                                     self._reach(moved[idx]))
-            why = np.where(low, "actuator", why)
+            R, why, low, sig = self.solve(Q[idx], self.c + s1[:, None] * U[idx],
+                                          self._reach(moved[idx]))
+            why = np.where(low, self.kind, why)
             good = why == ""
+            if self.outputs:  # the end-effector singularities crossed in pairs
+                at, back = self._touches(Q, s, back, idx, good, s1, sig, U, moved)
+                t = ~np.isnan(at)  # (their last point stays theirs: Q and s not advanced)
+                s1, why, good = np.where(t, at, s1), np.where(t, "end_effector", why), good & ~t
             moved[idx[good]] = self.mech.row_distances(Q[idx[good]], R[good])
             Q[idx[good]], s[idx[good]] = R[good], s1[good]
             hi[idx[~good]], kind[idx[~good]] = s1[~good], why[~good]
             alive[idx[~good]] = False
+
+    def _touches(self, Q: np.ndarray, s: np.ndarray, back: tuple[np.ndarray, ...],
+                 idx: np.ndarray, good: np.ndarray, s1: np.ndarray, sig: np.ndarray,
+                 U: np.ndarray, moved: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """The end-effector singularities that :meth:`_advance`'s step of the rays ``idx``
+        (from ``Q`` at ``s`` to ``s1``, σ_min ``sig`` there; ``good``: it held) passed with
+        no sign change: several crossed at once (the four legs of a symmetric stance
+        folding flat together), the determinant only touches zero. Where a ray's σ_min had
+        a minimum at its last point, a golden-section search of [the point before it, the
+        step] locates it; one below the tolerance is a touch. (A touch before the last
+        point leaves that the ray's last point all the same: :meth:`_section` locates an
+        event from either side.)
+
+        Args:
+            back: Per ray (all rays): σ_min at its last point, and the distance and σ_min
+                of the point before it (``inf``: none).
+
+        Returns:
+            (per ray of ``idx``: where it touched, NaN where not; ``back`` after the step)
+        """
+        g1, d2, g2 = back
+        at = np.full(len(idx), math.nan)
+        k = np.flatnonzero(good)
+        k = k[(g1[idx[k]] < g2[idx[k]]) & (g1[idx[k]] < sig[k])]
+        if len(k):
+            r = idx[k]
+            a, b = d2[r].copy(), s1[k].copy()
+            start, UU = np.concatenate([Q[r], Q[r]]), np.concatenate([U[r], U[r]])
+            reach = np.tile(self._reach(moved[r]), 2)
+            best, where = g1[r].copy(), s[r].copy()
+            phi = (math.sqrt(5.0) - 1.0) / 2.0
+            for _ in range(TOUCH_SECTIONS):
+                x = np.concatenate([b - phi * (b - a), a + phi * (b - a)])
+                _, w, _, v = self.solve(start, self.c + x[:, None] * UU, reach)
+                v = np.where(w == "", v, math.inf)
+                v1, v2 = v[: len(k)], v[len(k):]
+                left = v1 < v2  # the minimum lies in [a, x2]
+                a, b = np.where(left, a, x[: len(k)]), np.where(left, x[len(k):], b)
+                xv = np.where(left, x[: len(k)], x[len(k):])
+                where, best = np.where(np.minimum(v1, v2) < best, xv, where), \
+                    np.minimum(np.minimum(v1, v2), best)
+            hit = best < self.tol
+            at[k[hit]] = where[hit]
+        on = good & np.isnan(at)  # the rays that step on
+        g1n, d2n, g2n = np.full(len(g1), math.inf), d2.copy(), np.full(len(g1), math.inf)
+        g1n[idx[on]], d2n[idx[on]], g2n[idx[on]] = sig[on], s[idx[on]], g1[idx[on]]
+        return at, (g1n, d2n, g2n)
 
     def _section(self, Q: np.ndarray, U: np.ndarray, moved: np.ndarray, kind: np.ndarray,
                  bad: np.ndarray, lo: np.ndarray, top: np.ndarray
@@ -563,8 +634,8 @@ class _Rays:
             rows = np.repeat(bad, m)
             # (located by the sign: a σ below the tolerance alone, a touch, stays where
             # the step found it)
-            Rm, wm, _ = self.solve(Q[rows], self.c + S.reshape(-1)[:, None] * U[rows],
-                                   self._reach(moved[rows]))
+            Rm, wm, _, _ = self.solve(Q[rows], self.c + S.reshape(-1)[:, None] * U[rows],
+                                      self._reach(moved[rows]))
             good = (wm == "").reshape(-1, m)
             # the points before the first failure hold: the last of them is the new lo
             first_bad = np.where(good.all(axis=1), m, np.argmin(good, axis=1))
@@ -596,18 +667,25 @@ def mode_range(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold], axi
     (an actuator singularity, the rim of the mode's workspace, a joint limit), at most
     :data:`RANGE_STEPS` steps (an angle: half a turn) each way.
 
+    With redundant actuation (more actuated degrees of freedom than the mobility: a legged
+    robot on its feet) no actuator determinant separates the C-space; the end-effector
+    singularities do (a leg stretched straight or folded flat): the march ends where
+    det [PᵀH; J_e] changes sign instead (J_e: the rows of the held pose coordinates, as many
+    as the mobility), at the rim of the workspace, a joint limit or an actuator rank loss.
+
     Args:
         hold: Pose coordinates held at other values than the nominal's (a stack's holds).
 
     Returns:
         ``(lo, hi)``; ``None`` where the nominal configuration does not close the loops or
-        lies outside ``limits``, is actuator-singular, or the actuation is not exact.
+        lies outside ``limits``, is actuator-singular (redundant: end-effector-singular), or
+        the robot is under-actuated.
     """
     from ..assembly import assemble_nominal
     from ..linalg import row_space
 
     nominal = assemble_nominal(mech)
-    if mech.n_actuated != generic.mobility or not nominal.is_closed():
+    if mech.n_actuated < generic.mobility or not nominal.is_closed():
         return None
     coords = POSE_COORDINATES
     pose = ee_poses(mech, nominal.q)[0]
@@ -620,15 +698,20 @@ def mode_range(mech: Mechanism, generic: GenericRanks, hold: Sequence[Hold], axi
     q0 = res.q
     if not res.is_closed() or (limits is not None and not limits(q0)):
         return None
-    H = kinematics_batch(mech, q0[None], scaled=True).H
+    _, J = LoopSystem(mech, extra=eqs).evaluate_batch(q0[None])
+    H = J[:, :mech.nr]
     P = row_space(H[0], generic.constraint)
     det, sig = actuator_values_of(mech, generic, P, H)
-    if sig[0] < tol:
+    redundant = mech.n_actuated > generic.mobility
+    if redundant:
+        det = bordered_det(P, H, J[:, mech.nr:])
+    if sig[0] < tol or not abs(det[0]) > 0:  # (NaN: outputs other than the mobility)
         return None
     angle = axis in ("roll", "pitch", "yaw")
     step = RANGE_STEP * (2 * math.pi if angle else mech.length_scale)
     far = math.pi if angle else RANGE_STEPS * step
-    ray = _Rays(mech, generic, P, eqs, np.array([v0]), tol, limits, float(np.sign(det[0])))
+    ray = _Rays(mech, generic, P, eqs, np.array([v0]), tol, limits, float(np.sign(det[0])),
+                outputs=redundant)
     s, _, _ = ray.march_along(q0, np.array([[1.0], [-1.0]]), step, stop=np.full(2, far),
                               nearest=False)
     up, down = (min(float(x), far) for x in s)
@@ -641,9 +724,9 @@ def _merged_gauss_newton(calls: list[tuple[_Rays, np.ndarray, np.ndarray]]
     each call's rows back."""
     Q = np.concatenate([c[1] for c in calls])
     T = np.concatenate([c[2] for c in calls])
-    R, H, ok = calls[0][0].gauss_newton(Q, T)
+    R, J, ok = calls[0][0].gauss_newton(Q, T)
     b = np.cumsum([0, *(len(c[1]) for c in calls)])
-    return [(R[i:j], H[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
+    return [(R[i:j], J[i:j], ok[i:j]) for i, j in itertools.pairwise(b.tolist())]
 
 
 def cover_spacing(mech: Mechanism, Q: np.ndarray, curve: np.ndarray, at: SliceCentre,
