@@ -201,6 +201,7 @@ from make_models import five_bar_point  # noqa: E402
 
 import closedchain as cc  # noqa: E402
 from closedchain.holds import parse_holds  # noqa: E402
+from closedchain.processes import one_blas_thread, one_malloc_arena  # noqa: E402
 from closedchain.scan import scan  # noqa: E402
 from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
 
@@ -479,6 +480,10 @@ def main() -> int:
                     help="one part of the bench (stack: the 21-slice stack alone; "
                          "concurrency: what two processes at once get of this machine)")
     args = ap.parse_args()
+    # as the command and its pool's workers run: the in-process 1-worker stack otherwise
+    # gives each lock-step thread a malloc arena of its own, unlike the 2-worker pool
+    one_blas_thread()
+    one_malloc_arena()
     if args.only == "stack11":  # one process of --only concurrency
         return stack11()
     if args.only == "concurrency":
