@@ -181,6 +181,7 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
         near = f"nearest to the nominal pose {d:.3g}" if d is not None else "none found"
         lines.append(f"  {k.replace('_', '-'):<20} {counts[k]['points']:>3} points "
                      f"{counts[k]['branches']:>3} branches   {near}")
+    lines += untraced_lines(result)
     if examples <= 0:
         return "\n".join(lines)
     shown: dict[tuple[str, str], int] = {}  # (branch / point, set) -> printed or not
@@ -213,6 +214,28 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
     return "\n".join(lines)
 
 
+def untraced_counts(result: ScanResult) -> dict[str, int]:
+    """Per type, the points that sample a singular set the tracer cannot follow
+    (:attr:`~closedchain.scan.results.SingularPoint.untraced`)."""
+    out: dict[str, int] = {}
+    for p in result.singular_points:
+        if p.untraced:
+            for k in p.classification.types:
+                out[k] = out.get(k, 0) + 1
+    return out
+
+
+def untraced_lines(result: ScanResult) -> list[str]:
+    """The scan summary's note on points that sample untraced singular curves."""
+    n = untraced_counts(result)
+    if not n:
+        return []
+    which = ", ".join(f"{c} {k.replace('_', '-')}" for k, c in n.items())
+    return [f"  note: {which} points lie on singular curves that are not traced: there the "
+            "extended system's solutions are not a curve (two singular sets, or two sheets "
+            "of the slice, meet all along it); the points sample those curves"]
+
+
 def aspects_line(result: ScanResult) -> str:
     """The scan summary's line on the aspects (:mod:`closedchain.aspects`)."""
     if result.aspects is None:
@@ -242,8 +265,10 @@ def stack_text(stack: SliceStack) -> str:
         if isinstance(s, str):
             lines.append(f"  {name}={v:<8.4g} failed: {s}")
             continue
-        counts = s.counts()
-        sets = ", ".join(f"{k.replace('_', '-')} {c['points']} points {c['branches']} branches"
+        counts, untraced = s.counts(), untraced_counts(s)
+        sets = ", ".join(f"{k.replace('_', '-')} {c['points']} points"
+                         + (f" ({untraced[k]} on untraced curves)" if k in untraced else "")
+                         + f" {c['branches']} branches"
                          for k, c in counts.items() if c["points"] or c["branches"]) or \
             "no singular set"
         lines.append(f"  {name}={v:<8.4g} {sets}{radii_text(s)}")

@@ -205,3 +205,55 @@ def test_within_blocks_equal_all_pairs(spec, monkeypatch):
         got = detect._within(mech, Q, r)
         assert np.array_equal(got, full < r)
     assert 0 < (full < 1.0).sum() < full.size
+
+
+def test_solo12_slice_singular_curves_of_two_legs_at_once_are_flagged_untraced():
+    """Solo-12's feet stand straight below its hips, so the front and hind legs of a side
+    stretch straight at the same body positions: a level slice's end-effector singular
+    set is where a side's two legs are straight at once, the circle |foot - HAA point|² -
+    d² = (l1 + l2)² of the body position (d: the leg's plane's offset from the HAA axis;
+    link numbers from the URDF's placements, the feet from Pinocchio at the nominal).
+    There the extended system's solutions are a surface, not a curve: every detection is
+    on a circle, has the two legs straight, and is a point flagged ``untraced`` -- in the
+    summary and through scan.json."""
+    import pinocchio as pin
+
+    from closedchain.holds import parse_holds
+    from closedchain.report import scan_text
+    from closedchain.scan.results import ScanResult
+
+    mech = cc.load(MODELS / "solo12_stance" / "solo12_stance.toml")
+    model = mech.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, assemble_nominal(mech).q)
+    z = 0.172
+
+    def circle(leg: str, Q: np.ndarray) -> np.ndarray:
+        place = [model.jointPlacements[model.getJointId(f"{leg}_{j}")].translation
+                 for j in ("HAA", "HFE", "KFE")]
+        foot = model.frames[model.getFrameId(f"{leg}_FOOT")]
+        d = abs(place[1][1] + place[2][1] + foot.placement.translation[1])
+        L = -place[2][2] - foot.placement.translation[2]
+        body = np.column_stack([Q[:, 0], Q[:, 1], np.full(len(Q), z)])
+        delta = data.oMf[model.getFrameId(f"{leg}_FOOT")].translation - place[0] - body
+        return np.einsum("ij,ij->i", delta, delta) - d ** 2 - L ** 2
+
+    generic = cc.generic_ranks(mech)
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", f"z={z}"], mech)
+    result = cc.scan(mech, generic, hold=hold, resolution=8)
+    assert result.counts()["end_effector"] == {"points": len(result.singular_points),
+                                              "branches": 0}
+    Q = np.array([mech.q_from_values(p.classification.q) for p in result.singular_points])
+    assert len(Q) > 50
+    knee = {leg: np.abs(np.sin(Q[:, mech.joint(f"{leg}_KFE").idx_q])) < 1e-6
+            for leg in ("FL", "FR", "HL", "HR")}
+    left, right = knee["FL"] & knee["HL"], knee["FR"] & knee["HR"]
+    assert np.all(left | right)
+    assert np.abs(circle("FL", Q[left])).max() < 1e-8
+    assert np.abs(circle("HL", Q[left])).max() < 1e-8
+    assert np.abs(circle("FR", Q[right])).max() < 1e-8
+    assert all(p.untraced for p in result.singular_points)
+    assert f"note: {len(Q)} end-effector points lie on singular curves that are not " \
+        "traced" in scan_text(result)
+    back = ScanResult.from_json(result.to_json(mech), mech)
+    assert all(p.untraced for p in back.singular_points)

@@ -419,7 +419,11 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
         holds: A slice's equations, kept by the tracing.
 
     Returns:
-        The points, and the branches (``known`` first).
+        The points, and the branches (``known`` first). A detection whose extended system
+        converges but has solutions through it that are not a curve (nullity > 1: two
+        singular sets, or two sheets of the slice, meeting all along a curve, as Solo-12's
+        legs of a side stretching together) stays a point, flagged
+        :attr:`~closedchain.scan.results.SingularPoint.untraced`.
     """
     branches: list[SingularBranch] = list(known or [])
     # a curve's seeds need only their types; the locked-motion test (the actuator sub-type)
@@ -461,12 +465,13 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
 
 
 def _add_point(mech: Mechanism, points: list[SingularPoint], seen: list[np.ndarray],
-               q: np.ndarray, c: Classification) -> None:
-    """``c`` (at ``q``) as a singular point, unless one lies within 1e-6 of it already."""
+               q: np.ndarray, c: Classification, untraced: bool = False) -> None:
+    """``c`` (at ``q``) as a singular point, unless one lies within 1e-6 of it already
+    (``untraced``: :attr:`SingularPoint.untraced`)."""
     if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
         return
     seen.append(q)
-    points.append(SingularPoint(c))
+    points.append(SingularPoint(c, untraced=untraced))
 
 
 def _traced_sets(mech: Mechanism, generic: GenericRanks,
@@ -488,7 +493,9 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         system = ExtendedSystem(mech, kind, generic, P, holds)
         Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
         s = np.linalg.svd(system.evaluate_batch(Z0)[1], compute_uv=False)
-        ok &= system.n - np.sum(s > 1e-7 * s[:, :1], axis=1) == 1
+        nullity = system.n - np.sum(s > 1e-7 * s[:, :1], axis=1)
+        untraced = ok & (nullity > 1)  # on the set, but not on a curve of its solutions
+        ok &= nullity == 1
         curves = trace_linked(system, Z0[ok], h=h, in_limits=on_rows(limits), tol=1e-12,
                               max_points=5000) if ok.any() else []
         idx = np.flatnonzero(ok)
@@ -510,7 +517,7 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         if alone:  # classified again, with the locked-motion test
             cls = classify_batch(mech, Qs[alone], generic, tol=tol, closure_tol=1e-9)
             for i, c in zip(alone, cls, strict=True):
-                _add_point(mech, points, seen, Qs[i], c)
+                _add_point(mech, points, seen, Qs[i], c, bool(untraced[i]))
     return points, branches
 
 

@@ -19,23 +19,31 @@ def _empty(shape: tuple[int, ...] = (0, 0)) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SingularPoint:
-    """An isolated singular configuration, with the full ``analyze`` record.
+    """A singular configuration not on a traced branch, with the full ``analyze`` record:
+    an isolated one, or a sample of a singular set the tracer cannot follow.
 
     Attributes:
         classification: What ``analyze`` reports there.
         branches: At a bifurcation of a mobility-1 C-space: how many traced branches meet
             there (``None`` elsewhere).
+        untraced: On a slice's singular set that is more than a point but that its
+            extended system does not trace (its solutions through here are not a curve:
+            nullity > 1, as where two singular sets, or two sheets of the slice, meet all
+            along a curve; :func:`closedchain.scan.detect.singular_sets`).
     """
 
     classification: Classification
     branches: int | None = None
+    untraced: bool = False
 
     def to_json(self) -> dict[str, Any]:
         """The ``analyze --json`` record of the point (plus ``branches_meeting`` at a
-        bifurcation)."""
+        bifurcation, ``untraced`` on an untraced singular set)."""
         d = self.classification.to_json()
         if self.branches is not None:
             d["branches_meeting"] = self.branches
+        if self.untraced:
+            d["untraced"] = True
         return d
 
 
@@ -262,7 +270,7 @@ class ScanResult:
                       int(c["branches"]), float(c["step"]), c.get("slice_joint"))
         n_act = mech.n_actuated
         points = tuple(SingularPoint(Classification.from_json(p, n_act),
-                                     p.get("branches_meeting"))
+                                     p.get("branches_meeting"), bool(p.get("untraced")))
                        for p in d["singular_points"])
         branches = tuple(SingularBranch.from_json(b, mech) for b in d["singular_branches"])
         nominal = mech.q_from_values(d["nominal"], "scan.json nominal")
