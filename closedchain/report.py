@@ -215,7 +215,7 @@ def scan_text(result: ScanResult, examples: int = EXAMPLES) -> str:
 
 
 def untraced_counts(result: ScanResult) -> dict[str, int]:
-    """Per type, the points that sample a singular set the tracer cannot follow
+    """Per type, the points where the tracing's extended system is degenerate
     (:attr:`~closedchain.scan.results.SingularPoint.untraced`)."""
     out: dict[str, int] = {}
     for p in result.singular_points:
@@ -226,14 +226,14 @@ def untraced_counts(result: ScanResult) -> dict[str, int]:
 
 
 def untraced_lines(result: ScanResult) -> list[str]:
-    """The scan summary's note on points that sample untraced singular curves."""
+    """The scan summary's note on the points that were not traced (:func:`untraced_counts`)."""
     n = untraced_counts(result)
     if not n:
         return []
     which = ", ".join(f"{c} {k.replace('_', '-')}" for k, c in n.items())
-    return [f"  note: {which} points lie on singular curves that are not traced: there the "
-            "extended system's solutions are not a curve (two singular sets, or two sheets "
-            "of the slice, meet all along it); the points sample those curves"]
+    return [f"  note: {which} points were not traced: the extended system is degenerate "
+            "through them (nullity > 1: two singular sets, or two sheets of the slice, meet "
+            "there -- often all along a curve, which such points then sample)"]
 
 
 def aspects_line(result: ScanResult) -> str:
@@ -267,7 +267,7 @@ def stack_text(stack: SliceStack) -> str:
             continue
         counts, untraced = s.counts(), untraced_counts(s)
         sets = ", ".join(f"{k.replace('_', '-')} {c['points']} points"
-                         + (f" ({untraced[k]} on untraced curves)" if k in untraced else "")
+                         + (f" ({untraced[k]} untraced)" if k in untraced else "")
                          + f" {c['branches']} branches"
                          for k, c in counts.items() if c["points"] or c["branches"]) or \
             "no singular set"

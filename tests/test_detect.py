@@ -253,7 +253,7 @@ def test_solo12_slice_singular_curves_of_two_legs_at_once_are_flagged_untraced()
     assert np.abs(circle("HL", Q[left])).max() < 1e-8
     assert np.abs(circle("FR", Q[right])).max() < 1e-8
     assert all(p.untraced for p in result.singular_points)
-    assert f"note: {len(Q)} end-effector points lie on singular curves that are not " \
-        "traced" in scan_text(result)
+    assert f"note: {len(Q)} end-effector points were not traced: the extended system is " \
+        "degenerate through them" in scan_text(result)
     back = ScanResult.from_json(result.to_json(mech), mech)
     assert all(p.untraced for p in back.singular_points)

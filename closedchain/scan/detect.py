@@ -419,10 +419,10 @@ def singular_sets(mech: Mechanism, generic: GenericRanks,
         holds: A slice's equations, kept by the tracing.
 
     Returns:
-        The points, and the branches (``known`` first). A detection whose extended system
-        converges but has solutions through it that are not a curve (nullity > 1: two
-        singular sets, or two sheets of the slice, meeting all along a curve, as Solo-12's
-        legs of a side stretching together) stays a point, flagged
+        The points, and the branches (``known`` first). A detection where the extended
+        system converges but is degenerate (nullity > 1: two singular sets, or two sheets
+        of the slice, meet there -- all along a curve where Solo-12's front and hind legs
+        of a side stretch together) is not traced: it stays a point, flagged
         :attr:`~closedchain.scan.results.SingularPoint.untraced`.
     """
     branches: list[SingularBranch] = list(known or [])
@@ -494,7 +494,7 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
         s = np.linalg.svd(system.evaluate_batch(Z0)[1], compute_uv=False)
         nullity = system.n - np.sum(s > 1e-7 * s[:, :1], axis=1)
-        untraced = ok & (nullity > 1)  # on the set, but not on a curve of its solutions
+        untraced = ok & (nullity > 1)  # on the set, but degenerate there
         ok &= nullity == 1
         curves = trace_linked(system, Z0[ok], h=h, in_limits=on_rows(limits), tol=1e-12,
                               max_points=5000) if ok.any() else []

@@ -20,16 +20,16 @@ def _empty(shape: tuple[int, ...] = (0, 0)) -> np.ndarray:
 @dataclass(frozen=True)
 class SingularPoint:
     """A singular configuration not on a traced branch, with the full ``analyze`` record:
-    an isolated one, or a sample of a singular set the tracer cannot follow.
+    an isolated one, or one where the tracing's extended system is degenerate.
 
     Attributes:
         classification: What ``analyze`` reports there.
         branches: At a bifurcation of a mobility-1 C-space: how many traced branches meet
             there (``None`` elsewhere).
-        untraced: On a slice's singular set that is more than a point but that its
-            extended system does not trace (its solutions through here are not a curve:
-            nullity > 1, as where two singular sets, or two sheets of the slice, meet all
-            along a curve; :func:`closedchain.scan.detect.singular_sets`).
+        untraced: Where a slice's extended system is degenerate, so not traced: its
+            solution converged here with nullity > 1 (two singular sets, or two sheets of
+            the slice, meet here -- often all along a curve, which such points then sample;
+            :func:`closedchain.scan.detect.singular_sets`).
     """
 
     classification: Classification
