@@ -49,6 +49,9 @@ from .second_order import polarize, quadratic_zeros, second_derivative
 FD_EPS = 1e-6
 #: Elements of the largest array (the neighbours' H) a block of finite-difference rows forms.
 FD_BLOCK = 4_000_000
+#: Singular values of an extended system's Jacobian below this fraction of its largest
+#: count towards its nullity (one at a regular point of a singular curve).
+NULLITY_TOL = 1e-7
 
 
 class ExtendedSystem:
@@ -403,6 +406,54 @@ class ExtendedSystem:
     def start(self, q: np.ndarray) -> np.ndarray:
         """:meth:`start_batch` of one configuration."""
         return self.start_batch(np.asarray(q, dtype=float)[None])[0]
+
+    def nullity(self, J: np.ndarray) -> np.ndarray:
+        """The nullity of each of the Jacobians ``J`` ``(K, size, n)`` (:data:`NULLITY_TOL`)."""
+        s = np.linalg.svd(J, compute_uv=False)
+        return self.n - np.sum(s > NULLITY_TOL * s[:, :1], axis=1)
+
+    def curve_tangents(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tangents of the singular curve at solutions ``Z`` where this (right-form) system
+        is degenerate in the one way a curve of two coincident singular sets makes it.
+
+        Along such a curve [H; M] has a two-dimensional null space (Solo-12's front and
+        hind legs of a side straight at once: each foot stands below its hip), so the
+        solutions (q, y) are the curve times the circle of unit y in that null space, and
+        the Jacobian's kernel is spanned by the curve's tangent and the turn r = (0, y₂) of
+        y within it (y₂ ⟂ y). The tangent is the kernel vector ⟂ r; traced along it, the
+        bordered corrector's minimum-norm steps add no turn of y, and the curve is followed
+        as a regular one (the slice may be singular along it too -- its two sheets crossing
+        there -- which leaves the corrector's steps defined all the same).
+
+        Returns:
+            (unit tangents ``(K, n)``, zero where not such a point; per row whether it is:
+            nullity 2, y in the two-dimensional null space of [H; M], r in the kernel)
+        """
+        K, nq, nv = len(Z), self._nq, self.nv
+        T, ok = np.zeros((K, self.n)), np.zeros(K, dtype=bool)
+        if self.form != "right" or not K:
+            return T, ok
+        J = self.evaluate_batch(Z)[1]
+        _, s, vt = np.linalg.svd(J)
+        nullity = self.n - np.sum(s > NULLITY_TOL * s[:, :1], axis=1)
+        _, H, M = self._mats(Z[:, :nq])
+        A = self._cond_matrix(H, M)
+        sa, N = np.linalg.svd(A)[1:]
+        N = N[:, -2:]  # (K, 2, ny): the two smallest right singular vectors
+        Y = Z[:, nq:]
+        a = np.einsum("kij,kj->ki", N, Y)  # y in that basis
+        y2 = a[:, 1:2] * N[:, 0] - a[:, 0:1] * N[:, 1]
+        r = np.concatenate([np.zeros((K, nv)), y2], axis=1)
+        kern = vt[:, -2:]  # (K, 2, n)
+        c = np.einsum("kij,kj->ki", kern, r)
+        t = c[:, 1:2] * kern[:, 0] - c[:, 0:1] * kern[:, 1]
+        norm = np.linalg.norm(t, axis=1)
+        two = (sa[:, -2] <= NULLITY_TOL * sa[:, 0]) & (np.abs(np.linalg.norm(a, axis=1) - 1.0)
+                                                        < 1e-6)
+        turn = np.linalg.norm(np.einsum("kij,kj->ki", J, r), axis=1) <= NULLITY_TOL * s[:, 0]
+        ok = (nullity == 2) & two & turn & (norm > 0.5)
+        T[ok] = t[ok] / norm[ok, None]
+        return T, ok
 
 
 def _first_rows(ee: FrameBatch | None, K: int) -> FrameBatch | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from closedchain.scan.detect import (
     singular_runs,
     values_of_rows,
 )
+from closedchain.scan.results import ScanResult
 
 
 @pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
@@ -207,26 +209,18 @@ def test_within_blocks_equal_all_pairs(spec, monkeypatch):
     assert 0 < (full < 1.0).sum() < full.size
 
 
-def test_solo12_slice_singular_curves_of_two_legs_at_once_are_flagged_untraced():
-    """Solo-12's feet stand straight below its hips, so the front and hind legs of a side
-    stretch straight at the same body positions: a level slice's end-effector singular
-    set is where a side's two legs are straight at once, the circle |foot - HAA point|² -
-    d² = (l1 + l2)² of the body position (d: the leg's plane's offset from the HAA axis;
-    link numbers from the URDF's placements, the feet from Pinocchio at the nominal).
-    There the extended system's solutions are a surface, not a curve: every detection is
-    on a circle, has the two legs straight, and is a point flagged ``untraced`` -- in the
-    summary and through scan.json."""
+def _solo12_slice(z: float) -> tuple[cc.Mechanism, ScanResult, Callable[..., np.ndarray]]:
+    """Solo-12 level at height ``z`` [m], scanned at resolution 8, and the closed form of
+    the curves where a leg is straight: ``circle(leg, Q)``, zero where the body position
+    of ``Q``'s rows has ``leg`` straight."""
     import pinocchio as pin
 
     from closedchain.holds import parse_holds
-    from closedchain.report import scan_text
-    from closedchain.scan.results import ScanResult
 
     mech = cc.load(MODELS / "solo12_stance" / "solo12_stance.toml")
     model = mech.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, assemble_nominal(mech).q)
-    z = 0.172
 
     def circle(leg: str, Q: np.ndarray) -> np.ndarray:
         place = [model.jointPlacements[model.getJointId(f"{leg}_{j}")].translation
@@ -238,20 +232,74 @@ def test_solo12_slice_singular_curves_of_two_legs_at_once_are_flagged_untraced()
         delta = data.oMf[model.getFrameId(f"{leg}_FOOT")].translation - place[0] - body
         return np.einsum("ij,ij->i", delta, delta) - d ** 2 - L ** 2
 
-    generic = cc.generic_ranks(mech)
     hold = parse_holds(["roll=0", "pitch=0", "yaw=0", f"z={z}"], mech)
-    result = cc.scan(mech, generic, hold=hold, resolution=8)
-    assert result.counts()["end_effector"] == {"points": len(result.singular_points),
-                                              "branches": 0}
-    Q = np.array([mech.q_from_values(p.classification.q) for p in result.singular_points])
-    assert len(Q) > 50
+    return mech, cc.scan(mech, cc.generic_ranks(mech), hold=hold, resolution=8), circle
+
+
+def _foot_over_haa(mech: cc.Mechanism, leg: str) -> np.ndarray:
+    """The foot's position less its HAA joint's in the body frame, at the nominal [m]."""
+    import pinocchio as pin
+
+    model = mech.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, assemble_nominal(mech).q)
+    return data.oMf[model.getFrameId(f"{leg}_FOOT")].translation \
+        - model.jointPlacements[model.getJointId(f"{leg}_HAA")].translation
+
+
+def _two_legs_straight(mech: cc.Mechanism, Q: np.ndarray,
+                       circle: Callable[..., np.ndarray]) -> None:
+    """Every row of ``Q`` has the two knees of a side straight, and its body on that side's
+    circle (:func:`_solo12_slice`)."""
     knee = {leg: np.abs(np.sin(Q[:, mech.joint(f"{leg}_KFE").idx_q])) < 1e-6
             for leg in ("FL", "FR", "HL", "HR")}
     left, right = knee["FL"] & knee["HL"], knee["FR"] & knee["HR"]
     assert np.all(left | right)
-    assert np.abs(circle("FL", Q[left])).max() < 1e-8
-    assert np.abs(circle("HL", Q[left])).max() < 1e-8
-    assert np.abs(circle("FR", Q[right])).max() < 1e-8
+    for leg, side in (("FL", left), ("HL", left), ("FR", right), ("HR", right)):
+        assert np.all(np.abs(circle(leg, Q[side])) < 1e-8)
+
+
+def test_solo12_slice_singular_curves_of_two_legs_at_once_are_traced_whole():
+    """Solo-12's feet stand straight below its hips, so the front and hind legs of a side
+    stretch straight at the same body positions: a level slice's end-effector singular
+    set is where a side's two legs are straight at once, the circle |foot - HAA point|² -
+    d² = (l1 + l2)² of the body position (d: the leg plane's offset from the HAA axis;
+    link numbers from the URDF's placements, the feet from Pinocchio at the nominal).
+    Along it [H; J_e] has a two-dimensional null space and the extended system's
+    solutions are a surface (the curve times a circle of y); traced along the tangent
+    that leaves y still, every such curve comes out closed, each sample on its circle
+    with the two knees straight, and no detection is left a point."""
+    mech, result, circle = _solo12_slice(0.172)
+    assert result.counts()["end_effector"]["points"] == 0
+    assert len(result.singular_branches) >= 20
+    for b in result.singular_branches:
+        assert b.closed and b.types == ("end_effector",)
+        Q = np.array([mech.q_from_values(c) for c in b.configurations])
+        _two_legs_straight(mech, Q, circle)
+        # the body moves along its circle (not y turning at one configuration): an arc of
+        # more than a radian about the circle's centre (the foot's (x, y) less the HAA
+        # point's, the same for both legs of a side) -- an arc, not always the whole
+        # circle, as the other side's legs must reach their feet
+        side = "FL" if abs(np.sin(Q[0, mech.joint("FL_KFE").idx_q])) < 1e-6 else "FR"
+        centre = _foot_over_haa(mech, side)
+        angle = np.sort(np.arctan2(Q[:, 1] - centre[1], Q[:, 0] - centre[0]))
+        assert 2 * np.pi - np.diff(np.r_[angle, angle[0] + 2 * np.pi]).max() > 1.0
+
+
+def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_points(
+        monkeypatch):
+    """Where the degenerate system's curve tangent is not found (here: never), the
+    detections on those curves stay points, each flagged ``untraced`` -- in the summary and
+    through scan.json -- and still lie on the closed-form circles."""
+    from closedchain.report import scan_text
+    from closedchain.singular import ExtendedSystem
+
+    monkeypatch.setattr(ExtendedSystem, "curve_tangents", lambda self, Z: (
+        np.zeros((len(Z), self.n)), np.zeros(len(Z), dtype=bool)))
+    mech, result, circle = _solo12_slice(0.172)
+    Q = np.array([mech.q_from_values(p.classification.q) for p in result.singular_points])
+    assert len(Q) > 50 and not result.singular_branches
+    _two_legs_straight(mech, Q, circle)
     assert all(p.untraced for p in result.singular_points)
     assert f"note: {len(Q)} end-effector points were not traced: the extended system is " \
         "degenerate through them" in scan_text(result)

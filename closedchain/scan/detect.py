@@ -32,12 +32,14 @@ from ..classify import (
 )
 from ..constraints import Kinematics, kinematics_batch
 from ..continuation import (
+    Curve,
     Equations,
     newton,
     newton_batch,
     on_rows,
     tangent,
     trace_linked,
+    trace_many,
 )
 from ..curves import curve_order
 from ..holds import HoldEquations
@@ -492,25 +494,32 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         Qs = np.array([q for q, _ in of_kind])
         system = ExtendedSystem(mech, kind, generic, P, holds)
         Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
-        s = np.linalg.svd(system.evaluate_batch(Z0)[1], compute_uv=False)
-        nullity = system.n - np.sum(s > 1e-7 * s[:, :1], axis=1)
+        nullity = system.nullity(system.evaluate_batch(Z0)[1])
         untraced = ok & (nullity > 1)  # on the set, but degenerate there
         ok &= nullity == 1
-        curves = trace_linked(system, Z0[ok], h=h, in_limits=on_rows(limits), tol=1e-12,
-                              max_points=5000) if ok.any() else []
         idx = np.flatnonzero(ok)
-        lone = np.flatnonzero(~ok).tolist()
+        traced: list[tuple[Curve, list[int]]] = [
+            (lk.curve, [int(idx[i]) for i in lk.seeds])
+            for lk in (trace_linked(system, Z0[ok], h=h, in_limits=on_rows(limits),
+                                    tol=1e-12, max_points=5000) if ok.any() else [])]
+        # two singular sets along one curve: traced along the tangent that leaves y still
+        deg = np.flatnonzero(untraced)
+        T, along = system.curve_tangents(Z0[deg])
+        pieces = [(c, [int(deg[along][i]) for i in seeds]) for c, seeds in
+                  _trace_degenerate(mech, system, Z0[deg[along]], T[along], h, limits)]
+        traced += pieces
+        covered = {i for _, seeds in pieces for i in seeds}
+        lone = [i for i in np.flatnonzero(~ok).tolist() if i not in covered]
         mine: list[SingularBranch] = []
-        for lk in sorted(curves, key=lambda lk: -len(lk.curve.points)):
-            seeds = [int(idx[i]) for i in lk.seeds]
-            if len(lk.curve.points) < 3:
+        for curve, seeds in sorted(traced, key=lambda cs: -len(cs[0].points)):
+            if len(curve.points) < 3:
                 lone += seeds
                 continue
             if any(all(min_distance(mech, Qs[i], b.q) < 2 * h for i in seeds) for b in mine):
                 continue  # the same curve, traced twice
-            Bq = system.config_batch(np.array(lk.curve.points))
-            ends: tuple[str, ...] = () if lk.curve.closed else tuple(lk.curve.end.split("/"))
-            mine.append(make_branch(mech, generic, kind, Bq, lk.curve.closed, tol, ends=ends))
+            Bq = system.config_batch(np.array(curve.points))
+            ends: tuple[str, ...] = () if curve.closed else tuple(curve.end.split("/"))
+            mine.append(make_branch(mech, generic, kind, Bq, curve.closed, tol, ends=ends))
         branches += mine
         alone = [i for i in sorted(lone)
                  if not any(min_distance(mech, Qs[i], b.q) < 2 * h for b in mine)]
@@ -519,6 +528,49 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
             for i, c in zip(alone, cls, strict=True):
                 _add_point(mech, points, seen, Qs[i], c, bool(untraced[i]))
     return points, branches
+
+
+#: :func:`_trace_degenerate`: rounds, and seeds traced together a round at most.
+DEGENERATE_ROUNDS = 32
+DEGENERATE_BATCH = 16
+
+
+def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T: np.ndarray,
+                      h: float, limits: Limits | None) -> list[tuple[Curve, list[int]]]:
+    """The curves through seeds ``Z`` where ``system`` is degenerate by a turn of y
+    (:meth:`closedchain.singular.ExtendedSystem.curve_tangents`, tangents ``T``), each with
+    the seeds it passes within 2h of (indices into ``Z``).
+
+    The linked tracer (:func:`closedchain.continuation.trace_linked`) finds its seeds'
+    tangents itself, and here the Jacobian's kernel holds the turn of y as well. So: in
+    rounds, the seeds no curve has passed yet, at most :data:`DEGENERATE_BATCH` and more
+    than 4h apart, are traced both ways along their tangents (:func:`closedchain.
+    continuation.trace_many`) and joined (one way only where it closed)."""
+    out: list[tuple[Curve, list[int]]] = []
+    left = list(range(len(Z)))
+    Q = system.config_batch(Z)
+    for _ in range(DEGENERATE_ROUNDS):
+        if not left:
+            break
+        pick: list[int] = []
+        for i in left:
+            if len(pick) < DEGENERATE_BATCH and (
+                    not pick or min_distance(mech, Q[i], Q[pick]) > 4 * h):
+                pick.append(i)
+        ways = trace_many(system, np.concatenate([Z[pick], Z[pick]]),
+                          np.concatenate([T[pick], -T[pick]]), h=h, max_points=5000,
+                          in_limits=on_rows(limits), tol=1e-12)
+        for a, i in enumerate(pick):
+            there, back = ways[a], ways[a + len(pick)]
+            curve = there if there.closed else Curve(
+                points=[*back.points[::-1], *there.points[1:]], closed=False,
+                end=f"{back.end}/{there.end}")
+            C = system.config_batch(np.array(curve.points))
+            near = [j for j in left if j == i or min_distance(mech, Q[j], C) < 2 * h]
+            out.append((curve, near))
+        done = {j for _, seeds in out[-len(pick):] for j in seeds}
+        left = [j for j in left if j not in done]
+    return out
 
 
 def _confirmed_batch(mech: Mechanism, generic: GenericRanks,
