@@ -545,7 +545,7 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
     tangents itself, and here the Jacobian's kernel holds the turn of y as well. So: in
     rounds, the seeds no curve has passed yet, at most :data:`DEGENERATE_BATCH` and more
     than 4h apart, are traced both ways along their tangents (:func:`closedchain.
-    continuation.trace_many`) and joined (one way only where it closed)."""
+    continuation.trace_many`) and joined (one way only where one closed)."""
     out: list[tuple[Curve, list[int]]] = []
     left = list(range(len(Z)))
     Q = system.config_batch(Z)
@@ -562,7 +562,7 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
                           in_limits=on_rows(limits), tol=1e-12)
         for a, i in enumerate(pick):
             there, back = ways[a], ways[a + len(pick)]
-            curve = there if there.closed else Curve(
+            curve = there if there.closed else back if back.closed else Curve(
                 points=[*back.points[::-1], *there.points[1:]], closed=False,
                 end=f"{back.end}/{there.end}")
             C = system.config_batch(np.array(curve.points))
