@@ -544,8 +544,9 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
     The linked tracer (:func:`closedchain.continuation.trace_linked`) finds its seeds'
     tangents itself, and here the Jacobian's kernel holds the turn of y as well. So: in
     rounds, the seeds no curve has passed yet, at most :data:`DEGENERATE_BATCH` and more
-    than 4h apart, are traced both ways along their tangents (:func:`closedchain.
-    continuation.trace_many`) and joined (one way only where one closed)."""
+    than 4h apart, are traced along their tangents (:func:`closedchain.continuation.
+    trace_many`), and those whose curve did not close the other way too, the two pieces
+    joined."""
     out: list[tuple[Curve, list[int]]] = []
     left = list(range(len(Z)))
     Q = system.config_batch(Z)
@@ -557,14 +558,17 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
             if len(pick) < DEGENERATE_BATCH and (
                     not pick or min_distance(mech, Q[i], Q[pick]) > 4 * h):
                 pick.append(i)
-        ways = trace_many(system, np.concatenate([Z[pick], Z[pick]]),
-                          np.concatenate([T[pick], -T[pick]]), h=h, max_points=5000,
-                          in_limits=on_rows(limits), tol=1e-12)
+        def trace(rows: list[int], sign: float) -> list[Curve]:
+            return trace_many(system, Z[rows], sign * T[rows], h=h, max_points=5000,
+                              in_limits=on_rows(limits), tol=1e-12)
+
+        there = trace(pick, 1.0)
+        opened = [i for i, c in zip(pick, there, strict=True) if not c.closed]
+        back = dict(zip(opened, trace(opened, -1.0), strict=True)) if opened else {}
         for a, i in enumerate(pick):
-            there, back = ways[a], ways[a + len(pick)]
-            curve = there if there.closed else back if back.closed else Curve(
-                points=[*back.points[::-1], *there.points[1:]], closed=False,
-                end=f"{back.end}/{there.end}")
+            curve = there[a] if there[a].closed else Curve(
+                points=[*back[i].points[::-1], *there[a].points[1:]], closed=False,
+                end=f"{back[i].end}/{there[a].end}")
             C = system.config_batch(np.array(curve.points))
             near = [j for j in left if j == i or min_distance(mech, Q[j], C) < 2 * h]
             out.append((curve, near))
