@@ -305,3 +305,39 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
         "degenerate through them" in scan_text(result)
     back = ScanResult.from_json(result.to_json(mech), mech)
     assert all(p.untraced for p in back.singular_points)
+
+
+def test_a_degenerate_singular_curve_cut_by_a_limit_is_traced_both_ways_and_joined():
+    """Solo-12's straight-leg curves of its level slice (above), cut by a bound on the
+    body's x (a predicate in the joint limits' place): each seed's curve, traced one way
+    to the bound and then the other way, comes out open, its samples in order through the
+    seed -- the two pieces joined end to end -- every sample inside the bound, ends at the
+    bound both ways, and still on the closed-form circles."""
+    from closedchain.holds import HoldEquations, parse_holds
+    from closedchain.singular import ExtendedSystem
+
+    mech, result, circle = _solo12_slice(0.172)
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
+    system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
+                            HoldEquations(mech, hold))
+    b = result.singular_branches[0]
+    Q = np.array([mech.q_from_values(c) for c in b.configurations])
+    start = Q[np.argmin(np.abs(Q[:, 0]))][None]  # the sample nearest x = 0
+    Z = detect.newton_batch(system, system.start_batch(start), tol=1e-13, max_iter=40)[0]
+    T, ok = system.curve_tangents(Z)
+    assert ok.all()
+    h = 2 * math.pi / 8
+    bound = 0.5 * float(np.abs(Q[:, 0]).max())
+
+    def inside(q: np.ndarray) -> bool:
+        return bool(abs(q[0]) < bound)
+
+    (curve, seeds), = detect._trace_degenerate(mech, system, Z, T, h, inside)
+    assert seeds == [0] and not curve.closed and curve.end == "limit/limit"
+    C = system.config_batch(np.array(curve.points))
+    assert np.all(np.abs(C[:, 0]) < bound)
+    assert np.abs(np.abs(C[[0, -1], 0]) - bound).max() < 0.02 * bound  # both ends at it,
+    assert C[0, 0] * C[-1, 0] < 0  # one on each side
+    assert mech.row_distances(C[:-1], C[1:]).max() < 1.5 * h  # in order: no jump at the join
+    assert min(mech.distances(Z[0, :mech.nq], C)) < 1e-12  # through the seed
+    _two_legs_straight(mech, C, circle)
