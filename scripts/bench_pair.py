@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Paired speed comparison of this tree against another revision, in one process.
 
-    python scripts/bench_pair.py REV [--jobs scans,stack,classify] [--pairs N]
+    python scripts/bench_pair.py REV [--jobs scans,stack,classify,solo] [--pairs N]
     python scripts/bench_pair.py --base-path DIR [...]
 
 The other revision (a git revision, checked out into a temporary worktree that is removed
@@ -18,7 +18,11 @@ and whether the two give the same results:
   (cover samples, branches, points, free radius, and the free radius in the nominal's mode
   where both revisions have it);
 * ``classify``: ``classify_batch`` of 4,000 Gough–Stewart and TALOS configurations: the
-  same types, and the largest relative difference of the σ_min.
+  same types, and the largest relative difference of the σ_min;
+* ``solo``: Solo-12 standing, the middle slice of its default stack (``--hold roll=0
+  --hold pitch=0 --hold yaw=0 --hold z=0.1721``) at ``--resolution 16``, a free flyer and
+  singular curves where two singular sets coincide: as ``scans``. Not in the default jobs
+  (about 20-40 s a run).
 
 Why: this project's machine is a shared VM whose speed drifts by up to 2x within an hour,
 so two timings minutes apart compare hours, not code. Runs a few seconds apart, in one
@@ -60,7 +64,9 @@ SCANS = [("four_bar/crank_rocker.toml", []), ("four_bar/parallelogram.toml", [])
          ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar_weld.toml", []),
          ("parallelogram_arm/parallelogram_arm.toml", []), ("five_bar/five_bar.toml", []),
          ("three_rpr/three_rpr.toml", ["yaw=0.5"])]
-JOBS = ("scans", "stack", "classify")
+JOBS = ("scans", "stack", "classify", "solo")
+#: ``solo``: (spec under models/, holds, resolution).
+SOLO = ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0", "z=0.1721"], 16)
 
 
 def load_base(path: Path, name: str = "ccbase") -> ModuleType:
@@ -142,6 +148,21 @@ def job_scans(A: ModuleType, pairs: int, models: list[str] | None = None) -> lis
                                                              if holds else "")
         out.append(paired(label, runs[0], runs[1], pairs, _scan_same))
     return out
+
+
+def job_solo(A: ModuleType, pairs: int) -> float:
+    """Solo-12's level slice :data:`SOLO`."""
+    rel, holds, resolution = SOLO
+    runs = []
+    for pkg in (A, closedchain):
+        mech = pkg.load(ROOT / "models" / rel)
+        generic = pkg.generic_ranks(mech)
+        scan = importlib.import_module(f"{pkg.__name__}.scan.run").scan
+        hold = importlib.import_module(f"{pkg.__name__}.holds").parse_holds(holds, mech)
+        runs.append(lambda s=scan, m=mech, g=generic, h=hold: s(m, g, hold=h,
+                                                                 resolution=resolution))
+    return paired(f"solo12_stance {holds[-1]} --resolution {resolution}", runs[0], runs[1],
+                  pairs, _scan_same)
 
 
 def job_stack(A: ModuleType, pairs: int) -> float:
@@ -237,6 +258,8 @@ def main(argv: list[str] | None = None) -> int:
             job_stack(A, args.pairs)
         if "classify" in jobs:
             job_classify(A, args.pairs)
+        if "solo" in jobs:
+            job_solo(A, args.pairs)
     return 0
 
 
