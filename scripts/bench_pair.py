@@ -130,6 +130,20 @@ def _scan_same(ra: Any, rb: Any) -> str:
     return "identical" if ok else "DIFFERENT results"
 
 
+def _scan_runs(A: ModuleType, rel: str, holds: list[str], **options: Any
+               ) -> list[Callable[[], Any]]:
+    """``scan`` of the spec ``rel`` (under models/) with ``holds`` and ``options``, as a
+    call of the base revision ``A`` and one of this tree (each loads its own mechanism)."""
+    runs = []
+    for pkg in (A, closedchain):
+        mech = pkg.load(ROOT / "models" / rel)
+        generic = pkg.generic_ranks(mech)
+        scan = importlib.import_module(f"{pkg.__name__}.scan.run").scan
+        hold = importlib.import_module(f"{pkg.__name__}.holds").parse_holds(holds, mech)
+        runs.append(lambda s=scan, m=mech, g=generic, h=hold: s(m, g, hold=h, **options))
+    return runs
+
+
 def job_scans(A: ModuleType, pairs: int, models: list[str] | None = None) -> list[float]:
     """``scan`` of each model in :data:`SCANS` (or those whose spec contains one of
     ``models``)."""
@@ -137,13 +151,7 @@ def job_scans(A: ModuleType, pairs: int, models: list[str] | None = None) -> lis
     for rel, holds in SCANS:
         if models and not any(m in rel for m in models):
             continue
-        runs = []
-        for pkg in (A, closedchain):
-            mech = pkg.load(ROOT / "models" / rel)
-            generic = pkg.generic_ranks(mech)
-            scan = importlib.import_module(f"{pkg.__name__}.scan.run").scan
-            hold = importlib.import_module(f"{pkg.__name__}.holds").parse_holds(holds, mech)
-            runs.append(lambda s=scan, m=mech, g=generic, h=hold: s(m, g, hold=h))
+        runs = _scan_runs(A, rel, holds)
         label = rel.split("/")[-1].removesuffix(".toml") + (f" {' '.join(holds)}"
                                                              if holds else "")
         out.append(paired(label, runs[0], runs[1], pairs, _scan_same))
@@ -153,14 +161,7 @@ def job_scans(A: ModuleType, pairs: int, models: list[str] | None = None) -> lis
 def job_solo(A: ModuleType, pairs: int) -> float:
     """Solo-12's level slice :data:`SOLO`."""
     rel, holds, resolution = SOLO
-    runs = []
-    for pkg in (A, closedchain):
-        mech = pkg.load(ROOT / "models" / rel)
-        generic = pkg.generic_ranks(mech)
-        scan = importlib.import_module(f"{pkg.__name__}.scan.run").scan
-        hold = importlib.import_module(f"{pkg.__name__}.holds").parse_holds(holds, mech)
-        runs.append(lambda s=scan, m=mech, g=generic, h=hold: s(m, g, hold=h,
-                                                                 resolution=resolution))
+    runs = _scan_runs(A, rel, holds, resolution=resolution)
     return paired(f"solo12_stance {holds[-1]} --resolution {resolution}", runs[0], runs[1],
                   pairs, _scan_same)
 
