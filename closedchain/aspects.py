@@ -88,12 +88,28 @@ def actuator_values_of(mech: Mechanism, generic: GenericRanks, P: np.ndarray, H:
     """:func:`actuator_values` from the configurations' nondimensional constraint
     Jacobians ``H`` (shape ``(N, nr, nv)``; computed already by the scan's detection)."""
     det = actuator_det_of(mech, P, H)
-    # null(H) and σ(S_a T) as the detection and classify_batch take them: a QR of H's rows,
-    # the singular values from the Gram matrix (each about half the SVD's cost)
-    _, vt = linalg.right_singular(H, generic.constraint, DEFAULT_TOL)
-    T = linalg.null_space(vt, generic.constraint)
+    T = tangent_bases(generic, H)
     sA = linalg.singular_values(T[:, mech.actuated_v, :])
     return det, linalg.relative_sigma(sA, T.shape[2], 1.0)
+
+
+def bordered_values(generic: GenericRanks, P: np.ndarray, H: np.ndarray, B: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """det [PᵀH; B] (:func:`bordered_det`) and the σ_min of the rows ``B`` ``(N, k, nv)``
+    on null(H), relative to their largest, at each of the Jacobians ``H`` ``(N, nr, nv)``:
+    :func:`actuator_values_of` for other rows (a redundantly actuated robot's outputs,
+    :func:`closedchain.scan.zones.mode_range`)."""
+    T = tangent_bases(generic, H)
+    return bordered_det(P, H, B), linalg.relative_sigma(linalg.singular_values(B @ T),
+                                                        T.shape[2])
+
+
+def tangent_bases(generic: GenericRanks, H: np.ndarray) -> np.ndarray:
+    """Orthonormal bases of null(H) ``(N, nv, m)`` at each of the Jacobians ``H``
+    ``(N, nr, nv)``, as the detection and classify_batch take them: a QR of H's rows (about
+    half the SVD's cost; the singular values that follow come from the Gram matrix)."""
+    _, vt = linalg.right_singular(H, generic.constraint, DEFAULT_TOL)
+    return linalg.null_space(vt, generic.constraint)
 
 
 def actuator_det_of(mech: Mechanism, P: np.ndarray, H: np.ndarray) -> np.ndarray:

@@ -38,13 +38,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import lockstep
-from ..aspects import actuator_values_of, bordered_det
+from ..aspects import actuator_values_of, bordered_det, bordered_values
 from ..assembly import CLOSURE_TOL, assemble, closure_residual
 from ..classify import DEFAULT_TOL, GenericRanks, classify_batch
 from ..constraints import kinematics_batch
 from ..continuation import Equations, LoopSystem, System, newton, tangent
 from ..holds import OUTPUT_POSE, POSE_COORDINATES, Hold, HoldEquations, ee_poses
-from ..linalg import lsq_operator, null_space, relative_sigma, right_singular, singular_values
+from ..linalg import lsq_operator
 from ..mechanism import Mechanism
 from ..singular import ExtendedSystem
 from .cover import JointLimits, Limits
@@ -447,10 +447,7 @@ class _Rays:
             why = np.where((why == "") & ~self.limits.batch(R), "limit", why)
         nr = self.mech.nr
         if self.outputs:
-            det = bordered_det(self.P, J[:, :nr], J[:, nr:])
-            _, vt = right_singular(J[:, :nr], self.generic.constraint, DEFAULT_TOL)
-            T = null_space(vt, self.generic.constraint)
-            sig = relative_sigma(singular_values(J[:, nr:] @ T), T.shape[2])
+            det, sig = bordered_values(self.generic, self.P, J[:, :nr], J[:, nr:])
         else:
             det, sig = actuator_values_of(self.mech, self.generic, self.P, J[:, :nr])
         why = np.where((why == "") & (np.sign(det) != self.sign), self.kind, why)
