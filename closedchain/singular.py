@@ -409,10 +409,14 @@ class ExtendedSystem:
 
     def nullity(self, J: np.ndarray) -> np.ndarray:
         """The nullity of each of the Jacobians ``J`` ``(K, size, n)`` (:data:`NULLITY_TOL`)."""
-        s = np.linalg.svd(J, compute_uv=False)
+        return self._nullity(np.linalg.svd(J, compute_uv=False))
+
+    def _nullity(self, s: np.ndarray) -> np.ndarray:
+        """:meth:`nullity` from the Jacobians' singular values ``s`` ``(K, size)``."""
         return self.n - np.sum(s > NULLITY_TOL * s[:, :1], axis=1)
 
-    def curve_tangents(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def curve_tangents(self, Z: np.ndarray, J: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
         """Tangents of the singular curve at solutions ``Z`` where this (right-form) system
         is degenerate in the one way a curve of two coincident singular sets makes it.
 
@@ -425,6 +429,10 @@ class ExtendedSystem:
         as a regular one (the slice may be singular along it too -- its two sheets crossing
         there -- which leaves the corrector's steps defined all the same).
 
+        Args:
+            Z: The solutions, ``(K, nq + ny)``.
+            J: The Jacobians there, ``(K, size, n)``, where the caller has them.
+
         Returns:
             (unit tangents ``(K, n)``, zero where not such a point; per row whether it is:
             nullity 2, y in the two-dimensional null space of [H; M], r in the kernel)
@@ -433,9 +441,10 @@ class ExtendedSystem:
         T, ok = np.zeros((K, self.n)), np.zeros(K, dtype=bool)
         if self.form != "right" or not K:
             return T, ok
-        J = self.evaluate_batch(Z)[1]
+        if J is None:
+            J = self.evaluate_batch(Z)[1]
         _, s, vt = np.linalg.svd(J)
-        nullity = self.n - np.sum(s > NULLITY_TOL * s[:, :1], axis=1)
+        nullity = self._nullity(s)
         _, H, M = self._mats(Z[:, :nq])
         A = self._cond_matrix(H, M)
         sa, N = np.linalg.svd(A)[1:]

@@ -294,7 +294,7 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
     from closedchain.report import scan_text
     from closedchain.singular import ExtendedSystem
 
-    monkeypatch.setattr(ExtendedSystem, "curve_tangents", lambda self, Z: (
+    monkeypatch.setattr(ExtendedSystem, "curve_tangents", lambda self, Z, J=None: (
         np.zeros((len(Z), self.n)), np.zeros(len(Z), dtype=bool)))
     mech, result, circle = _solo12_slice(0.172)
     Q = np.array([mech.q_from_values(p.classification.q) for p in result.singular_points])

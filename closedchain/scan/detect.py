@@ -494,7 +494,8 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         Qs = np.array([q for q, _ in of_kind])
         system = ExtendedSystem(mech, kind, generic, P, holds)
         Z0, _, ok = newton_batch(system, system.start_batch(Qs), tol=1e-13, max_iter=40)
-        nullity = system.nullity(system.evaluate_batch(Z0)[1])
+        J0 = system.evaluate_batch(Z0)[1]
+        nullity = system.nullity(J0)
         untraced = ok & (nullity > 1)  # on the set, but degenerate there
         ok &= nullity == 1
         idx = np.flatnonzero(ok)
@@ -504,7 +505,7 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
                                     tol=1e-12, max_points=5000) if ok.any() else [])]
         # two singular sets along one curve: traced along the tangent that leaves y still
         deg = np.flatnonzero(untraced)
-        T, along = system.curve_tangents(Z0[deg])
+        T, along = system.curve_tangents(Z0[deg], J0[deg])
         pieces = [(c, [int(deg[along][i]) for i in seeds]) for c, seeds in
                   _trace_degenerate(mech, system, Z0[deg[along]], T[along], h, limits)]
         traced += pieces
@@ -547,6 +548,10 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
     than 4h apart, are traced along their tangents (:func:`closedchain.continuation.
     trace_many`), and those whose curve did not close the other way too, the two pieces
     joined."""
+    def trace(rows: list[int], sign: float) -> list[Curve]:
+        return trace_many(system, Z[rows], sign * T[rows], h=h, max_points=5000,
+                          in_limits=on_rows(limits), tol=1e-12)
+
     out: list[tuple[Curve, list[int]]] = []
     left = list(range(len(Z)))
     Q = system.config_batch(Z)
@@ -558,10 +563,6 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
             if len(pick) < DEGENERATE_BATCH and (
                     not pick or min_distance(mech, Q[i], Q[pick]) > 4 * h):
                 pick.append(i)
-        def trace(rows: list[int], sign: float) -> list[Curve]:
-            return trace_many(system, Z[rows], sign * T[rows], h=h, max_points=5000,
-                              in_limits=on_rows(limits), tol=1e-12)
-
         there = trace(pick, 1.0)
         opened = [i for i, c in zip(pick, there, strict=True) if not c.closed]
         back = dict(zip(opened, trace(opened, -1.0), strict=True)) if opened else {}
