@@ -291,7 +291,8 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
     """Where the degenerate system's curve tangent is not found (here: never), the
     detections on those curves stay points, each flagged ``untraced`` -- in the summary and
     through scan.json -- and still lie on the closed-form circles."""
-    from closedchain.report import scan_text
+    from closedchain.report import scan_text, stack_text
+    from closedchain.scan.stack import SliceAxis, SliceStack
     from closedchain.singular import ExtendedSystem
 
     monkeypatch.setattr(ExtendedSystem, "curve_tangents", lambda self, Z, J=None: (
@@ -303,6 +304,8 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
     assert all(p.untraced for p in result.singular_points)
     assert f"note: {len(Q)} end-effector points were not traced: the extended system is " \
         "degenerate through them" in scan_text(result)
+    stack = SliceStack(SliceAxis("z", 0.172, 0.172, 1), (result,))
+    assert f"end-effector {len(Q)} points ({len(Q)} untraced) 0 branches" in stack_text(stack)
     back = ScanResult.from_json(result.to_json(mech), mech)
     assert all(p.untraced for p in back.singular_points)
 
