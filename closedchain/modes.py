@@ -24,7 +24,7 @@ compare the counts with geometry.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -240,7 +240,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     h = 2 * math.pi / (resolution or DEFAULT_RESOLUTION)
     rng = np.random.default_rng(seed)
     cov = cover_curves(mech, generic, rng, h, lim, n_seeds=SEEDS, fixed=joint_holds(rest),
-                       equations=HoldEquations(mech, rest) if rest else None)
+                       equations=HoldEquations(mech, rest) if rest else None, products=False)
     g_of = HoldEquations(mech, [released])
     angle = bool(g_of.angles[0])
     Q = np.array(cov.q) if cov.q else np.zeros((0, mech.nq))
@@ -269,6 +269,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
             if found and mech.distances(res.q, np.array(found)).min() < SAME_MODE:
                 continue
             found.append(res.q)
+    found += _products(mech, found, fixed, all_eqs if all_eqs.size else None, lim, rng)
     solutions = len(found)
     found = _canonical_order(mech, found)
     found = _without_twins(mech, found)
@@ -284,6 +285,34 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
                          "curves traced, crossings refined", nearest, cov.n_curves,
                          distinct_outputs(mech, Qm), mech.stamp, twins=twins)
     return mode_aspects(mech, generic, result, seed, limits, tol) if aspects else result
+
+
+#: Solutions whose legs' assembly modes are multiplied (:func:`_products`), the first found.
+PRODUCT_MODES = 8
+
+
+def _products(mech: Mechanism, found: list[np.ndarray], fixed: Mapping[str, float],
+              equations: HoldEquations | None, limits: Callable[[np.ndarray], bool] | None,
+              rng: np.random.Generator) -> list[np.ndarray]:
+    """The solutions ``found`` does not have among the products of its first
+    :data:`PRODUCT_MODES` solutions' legs' assembly modes
+    (:func:`closedchain.subchains.mode_products`): with every hold met, a loop that closes
+    on joints of its own does so whatever the other loops' modes, so every product is a
+    solution too (Solo-12 on its feet at its nominal pose: 4 a leg, 4⁴ = 256; the slice's
+    curves reached 188 of them)."""
+    from .subchains import mode_products, sub_chains
+
+    chains = sub_chains(mech, equations, held=list(fixed))
+    if not chains.independent or not found:
+        return []
+    prng = np.random.default_rng(rng.integers(2**63))
+    seeds = np.array(found[:PRODUCT_MODES])
+    new: list[np.ndarray] = []
+    for rows in mode_products(mech, seeds, chains, fixed, [], limits, equations, prng):
+        for q in rows[1:]:
+            if mech.distances(q, np.array(found + new)).min() >= SAME_MODE:
+                new.append(q)
+    return new
 
 
 def _canonical_order(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:

@@ -209,8 +209,9 @@ def test_within_blocks_equal_all_pairs(spec, monkeypatch):
     assert 0 < (full < 1.0).sum() < full.size
 
 
-def _solo12_slice(z: float) -> tuple[cc.Mechanism, ScanResult, Callable[..., np.ndarray]]:
-    """Solo-12 level at height ``z`` [m], scanned at resolution 8, and the closed form of
+def _solo12_slice(z: float, resolution: int = 8
+                  ) -> tuple[cc.Mechanism, ScanResult, Callable[..., np.ndarray]]:
+    """Solo-12 level at height ``z`` [m], scanned at ``resolution``, and the closed form of
     the curves where a leg is straight: ``circle(leg, Q)``, zero where the body position
     of ``Q``'s rows has ``leg`` straight."""
     import pinocchio as pin
@@ -233,7 +234,8 @@ def _solo12_slice(z: float) -> tuple[cc.Mechanism, ScanResult, Callable[..., np.
         return np.einsum("ij,ij->i", delta, delta) - d ** 2 - L ** 2
 
     hold = parse_holds(["roll=0", "pitch=0", "yaw=0", f"z={z}"], mech)
-    return mech, cc.scan(mech, cc.generic_ranks(mech), hold=hold, resolution=8), circle
+    return mech, cc.scan(mech, cc.generic_ranks(mech), hold=hold, resolution=resolution), \
+        circle
 
 
 def _foot_over_haa(mech: cc.Mechanism, leg: str) -> np.ndarray:
@@ -284,6 +286,41 @@ def test_solo12_slice_singular_curves_of_two_legs_at_once_are_traced_whole():
         centre = _foot_over_haa(mech, side)
         angle = np.sort(np.arctan2(Q[:, 1] - centre[1], Q[:, 0] - centre[0]))
         assert 2 * np.pi - np.diff(np.r_[angle, angle[0] + 2 * np.pi]).max() > 1.0
+
+
+def _leg_sides(mech: cc.Mechanism, Q: np.ndarray, leg: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per row: the leg's hip abduction side (cos HAA > 0) and knee sign (sin KFE > 0)."""
+    return (np.cos(Q[:, mech.joint(f"{leg}_HAA").idx_q]) > 0,
+            np.sin(Q[:, mech.joint(f"{leg}_KFE").idx_q]) > 0)
+
+
+def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
+    """Each Solo-12 leg reaches its foot four ways (hip abduction two ways, knee two ways),
+    so the level slice has 4⁴ = 256 sheets, and the cover must reach all of them (random
+    seeds alone reached 224 at this resolution: closedchain.subchains). Its end-effector
+    singular set, where one side's two legs are straight: per side, the straight legs'
+    abductions (2 × 2) times the bent legs' abductions and knees (4 × 4), 64 arcs of the
+    circle in joint space, 128 in all, bounded by the lens tips where the bent legs
+    straighten too. Every arc is traced, and none twice: each closed branch runs along two
+    (out with the bent knees one way, back the other), 64 branches."""
+    mech, result, circle = _solo12_slice(0.172, resolution=16)
+    Q = np.asarray(result.cover.q)
+    cols = [c for leg in ("FL", "FR", "HL", "HR") for c in _leg_sides(mech, Q, leg)]
+    assert len(np.unique(np.column_stack(cols), axis=0)) == 256
+    arcs: list[tuple[object, ...]] = []
+    for b in result.singular_branches:
+        B = np.array([mech.q_from_values(c) for c in b.configurations])
+        _two_legs_straight(mech, B, circle)
+        left = bool(np.all(np.abs(np.sin(B[:, mech.joint("FL_KFE").idx_q])) < 1e-6))
+        bent = ("FR", "HR") if left else ("FL", "HL")
+        away = np.min([np.abs(np.sin(B[:, mech.joint(f"{leg}_KFE").idx_q])) for leg in bent],
+                      axis=0) > 0.05  # (off the tips, where the bent knees turn over)
+        sides = [_leg_sides(mech, B[away], leg) for leg in ("FL", "FR", "HL", "HR")]
+        rows = np.column_stack([s[0] for s in sides] + [_leg_sides(mech, B[away], leg)[1]
+                                                        for leg in bent])
+        arcs += [(left, *r) for r in np.unique(rows, axis=0).tolist()]
+    assert len(arcs) == len(set(arcs)) == 128
+    assert len(result.singular_branches) == 64 and not result.singular_points
 
 
 def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_points(

@@ -36,6 +36,7 @@ from ..continuation import (
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
+from ..subchains import mode_products, sub_chains
 
 Limits = Callable[[np.ndarray], bool]
 
@@ -333,14 +334,17 @@ def assemble_seeds(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping
     """The guesses (with ``hold``'s joints set, and they and ``held`` kept, and in each row
     the tangent coordinates ``held_rows`` marks) assembled together, those that close
     (inside the limits when given)."""
-    Q, ok = _assemble(mech, guesses, hold, held, limits, equations, held_rows)
+    Q, ok = assemble_guesses(mech, guesses, hold, held, limits, equations, held_rows)
     return list(Q[ok])
 
 
-def _assemble(mech: Mechanism, guesses: Sequence[np.ndarray], hold: Mapping[str, float],
-              held: Sequence[str], limits: Limits | None, equations: Equations | None,
-              held_rows: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The assembled guesses ``(N, nq)`` and which of them close inside the limits."""
+def assemble_guesses(mech: Mechanism, guesses: Sequence[np.ndarray] | np.ndarray,
+                     hold: Mapping[str, float], held: Sequence[str], limits: Limits | None,
+                     equations: Equations | None, held_rows: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The guesses (with ``hold``'s joints set, and they and ``held`` kept, and in each row
+    the tangent coordinates ``held_rows`` marks) assembled together ``(N, nq)``, and which
+    of them close (inside the limits when given) ``(N,)``."""
     if not len(guesses):
         return np.zeros((0, mech.nq)), np.zeros(0, dtype=bool)
     G = np.array(guesses, dtype=float)
@@ -407,13 +411,21 @@ def held_joint_guesses(mech: Mechanism, rng: np.random.Generator, n: int = HELD_
     return np.concatenate(G), np.concatenate(held)
 
 
+#: Seeds multiplied into the products of their legs' assembly modes
+#: (:func:`closedchain.subchains.mode_products`): a mobility-2 cover's first seed of as many
+#: slices, evenly spaced; a mobility-1 cover's first seeds.
+PRODUCT_SLICES = 8
+
+
 def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generator, h: float,
                  limits: Limits | None, n_seeds: int, *, fixed: Mapping[str, float] | None = None,
-                 equations: Equations | None = None) -> CoverBuilder:
+                 equations: Equations | None = None, products: bool = True) -> CoverBuilder:
     """Mobility 1 (or a slice of mobility 1: ``fixed`` joint values and ``equations``
     held): trace every branch of the curve, from random seeds and then, without holds, from
     :func:`held_joint_guesses` (drawn from their own stream, so that a branch they add is
-    the only change they make; assembled with the random ones, as one batch)."""
+    the only change they make; assembled with the random ones, as one batch); with
+    ``products``, then from the products of the legs' assembly modes at the first
+    :data:`PRODUCT_SLICES` seeds where the cover has not passed yet."""
     cov = CoverBuilder(mech)
     sysm = LoopSystem(mech, extra=equations)
     guesses = [assemble_nominal(mech).q, *mech.random_configurations(rng, n_seeds)]
@@ -426,7 +438,28 @@ def cover_curves(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     pending = assemble_seeds(mech, guesses, dict(fixed or {}), limits, equations,
                              held_rows=held_rows)
     cover_rounds(cov, mech, sysm, generic, [(0, q) for q in pending], h, limits, None)
+    more = _products(mech, rng, equations, dict(fixed or {}), [], limits,
+                     [(0, q) for q in pending[:PRODUCT_SLICES]]) if products else []
+    if more:
+        cover_rounds(cov, mech, sysm, generic, more, h, limits, None)
     return cov
+
+
+def _products(mech: Mechanism, rng: np.random.Generator, equations: Equations | None,
+              fixed: Mapping[str, float], held: Sequence[str], limits: Limits | None,
+              seeds_: Sequence[tuple[int, np.ndarray]]) -> list[tuple[int, np.ndarray]]:
+    """The other products of the legs' assembly modes at each seed ``(group, q)``
+    (:func:`closedchain.subchains.mode_products`), with the seed's group; none where fewer
+    than two loops close on joints of their own. Drawn from a stream of their own (taken
+    from ``rng`` only where they apply), so that a mechanism without them scans as
+    before."""
+    chains = sub_chains(mech, equations, held=[*held, *fixed])
+    if not chains.independent or not seeds_:
+        return []
+    prng = np.random.default_rng(rng.integers(2**63))
+    products = mode_products(mech, np.array([q for _, q in seeds_]), chains, fixed, held,
+                             limits, equations, prng)
+    return [(k, q) for (k, _), rows in zip(seeds_, products, strict=True) for q in rows[1:]]
 
 
 def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generator, h: float,
@@ -441,7 +474,11 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     (six samples a curve, the slice joint moved on or back; round the turn for a joint
     without limits), until no slice gains a curve. Carried one way only, a sheet that the
     random seeds first met at slice k was missed at the slices before k (the Delta's
-    slices lost whole working modes).
+    slices lost whole working modes). Then the first seed of :data:`PRODUCT_SLICES` slices
+    is multiplied into the products of its legs' assembly modes
+    (:func:`closedchain.subchains.mode_products`), and those the cover has not passed yet
+    are traced and carried the same way: random seeds reach few of the 4⁴ = 256 of
+    Solo-12 on its feet.
     """
     fixed = dict(fixed or {})
     free = [j for j in mech.joints if j.nv == 1 and j.name not in fixed]
@@ -485,6 +522,14 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
         return _assembled(mech, qs, gs, fixed, name, limits, equations)
 
     cover_rounds(cov, mech, sysm, generic, start, h, limits, held_v, carry)
+    # the products of the legs' assembly modes at the first seed of a few slices (sheets
+    # no random seed met), traced where the cover has not passed yet and carried on
+    firsts = dict(reversed(start))  # per slice, its first seed
+    ks = sorted(firsts)
+    more = _products(mech, rng, equations, fixed, [name],
+                     limits, [(k, firsts[k]) for k in ks[::max(1, -(-len(ks) // PRODUCT_SLICES))]])
+    if more:
+        cover_rounds(cov, mech, sysm, generic, more, h, limits, held_v, carry)
     if bar is not None:
         bar.update(int((~done).sum()))
         bar.close()
@@ -495,7 +540,7 @@ def _assembled(mech: Mechanism, guesses: list[np.ndarray], groups: list[int],
                fixed: Mapping[str, float], slice_joint: str, limits: Limits | None,
                equations: Equations | None) -> list[tuple[int, np.ndarray]]:
     """The guesses assembled with ``fixed`` and the slice joint held, with their groups."""
-    Q, ok = _assemble(mech, guesses, fixed, [slice_joint], limits, equations)
+    Q, ok = assemble_guesses(mech, guesses, fixed, [slice_joint], limits, equations)
     return [(groups[i], Q[i]) for i in np.flatnonzero(ok).tolist()]
 
 
