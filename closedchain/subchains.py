@@ -17,7 +17,9 @@ HoldEquations`), measured at random configurations (structural zeros: Pinocchio'
 Jacobians are exactly zero in the columns of joints that do not support the frame).
 Holding every other coordinate, a loop is re-closed from random values of its private
 joints (:func:`mode_products`), and each distinct solution of each loop is combined with
-every other loop's.
+every other loop's. Solutions that put every body in the same place (a universal joint's
+twin angles, the leg turned half a turn about itself) are one: a Gough–Stewart's six
+legs would otherwise multiply each sheet 2⁵ times over.
 """
 
 from __future__ import annotations
@@ -143,7 +145,7 @@ def mode_products(mech: Mechanism, seeds: np.ndarray, chains: SubChains,
             for q in Q[s, k][ok[s, k]]:
                 if mech.row_distances(q, np.array(found)).min() > SAME:
                     found.append(q)
-            options.append([f[qi] for f in found])
+            options.append([f[qi] for f in _without_twins(mech, found)])
         combos = itertools.islice(itertools.product(*options), cap)
         rows = []
         for combo in combos:
@@ -153,3 +155,21 @@ def mode_products(mech: Mechanism, seeds: np.ndarray, chains: SubChains,
             rows.append(q)
         out.append(rows)
     return out
+
+
+def _without_twins(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:
+    """The first of each set of ``found`` with one physical signature
+    (:func:`closedchain.idle.physical_signature`: every body in the same place): a leg's
+    universal joint as two revolutes solves twice for one leg line, the leg turned half a
+    turn about itself, and such twins are one mode (as ``closedchain modes`` reports
+    them), not a sheet to multiply."""
+    if len(found) < 2:
+        return found
+    from .idle import physical_signature
+
+    sig = physical_signature(mech, np.array(found))
+    kept = [0]
+    for i in range(1, len(found)):
+        if np.abs(sig[kept] - sig[i]).max(axis=1).min() >= SAME:
+            kept.append(i)
+    return [found[i] for i in kept]

@@ -10,6 +10,8 @@ import pinocchio as pin
 
 import closedchain as cc
 from closedchain.assembly import assemble_nominal
+from closedchain.idle import physical_signature
+from closedchain.scan.cover import JointLimits
 from closedchain.subchains import mode_products, sub_chains
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
@@ -101,3 +103,31 @@ def test_solo12s_working_modes_are_all_256():
     combos = {tuple(m for leg in LEGS for m in sorted(_leg_modes(mech, q[None], leg)))
               for q in np.asarray(r.configurations)}
     assert len(combos) == 256
+
+
+def test_a_gough_stewart_legs_twin_angles_are_one_mode_not_a_product():
+    """A Gough–Stewart leg (universal joint as two revolutes, prismatic, ball) is fixed by
+    the platform pose up to its universal joint's twin angles (a, b) and (a + π, π − b):
+    one leg line, the leg turned half a turn about itself, every body in the same place
+    (``closedchain modes`` reports such twins once). The legs' products at the nominal are
+    then the seed alone, where 2⁵ combinations of twins would otherwise be multiplied in
+    (the prismatic strokes 0.1–3 m leave no reversed leg)."""
+    mech = cc.load(MODELS / "stewart_gough" / "stewart_gough.toml")
+    chains = sub_chains(mech)
+    assert len(chains.loops) == 5
+    q0 = assemble_nominal(mech).q
+    values = mech.q_to_values(q0)
+    for leg in range(2, 7):
+        a, b = values[f"u{leg}x"], values[f"u{leg}y"]
+        values[f"u{leg}x"], values[f"u{leg}y"] = a + np.pi, np.pi - b
+    twin = mech.q_from_values(values)
+    assert mech.distance(q0, twin) > 1.0  # another joint configuration ...
+    assert np.linalg.norm(cc.residual(mech, twin)) < 1e-9  # ... that closes the loops,
+    S = physical_signature(mech, np.array([q0, twin]))  # every body where it was
+    assert np.abs(S[0] - S[1]).max() < 1e-9
+    rows = mode_products(mech, q0[None], chains, {}, [], JointLimits(mech), None,
+                         np.random.default_rng(0))[0]
+    assert len(rows) == 1 and np.array_equal(rows[0], q0)
+    # without the limits each leg also reaches its point reversed, p < 0: 2⁵ products
+    assert len(mode_products(mech, q0[None], chains, {}, [], None, None,
+                             np.random.default_rng(0))[0]) == 32
