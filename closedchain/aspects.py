@@ -487,8 +487,7 @@ def aspect_graph(mech: Mechanism, result: ScanResult, tol: float | None = None, 
             Hs = H[ends] if H is not None and len(H) == n else \
                 kinematics_batch(mech, Q[ends], scaled=True).H
             T = np.zeros((n, mech.nv, result.generic.mobility))
-            T[ends] = linalg.null_space(np.linalg.svd(Hs, full_matrices=True)[2],
-                                        result.generic.constraint)
+            T[ends] = linalg.null_bases(Hs, result.generic.constraint)
         cut[across] |= ~_same_sheet(T, edges[across])
     labels = _union_find(n, edges[~cut])
     labels[~regular] = -1

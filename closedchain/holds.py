@@ -312,8 +312,7 @@ def slice_mobility(mech: Mechanism, generic: GenericRanks, holds: Sequence[Hold]
     if not len(Q):
         return generic.mobility
     k = kinematics_batch(mech, Q, scaled=True)
-    vt = np.linalg.svd(k.H, full_matrices=True)[2]
-    T = linalg.null_space(vt, generic.constraint)  # (n, nv, m) C-space tangent bases
+    T = linalg.null_bases(k.H, generic.constraint)  # (n, nv, m) C-space tangent bases
     A = eqs.evaluate_batch(Q, k.end_effector)[1] @ T
     if not A.shape[1]:
         return generic.mobility

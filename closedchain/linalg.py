@@ -33,6 +33,13 @@ def null_space(vt: np.ndarray, rank: np.ndarray | int) -> np.ndarray:
     return np.swapaxes(vt[:, int(rank):, :], 1, 2)
 
 
+def null_bases(H: np.ndarray, rank: np.ndarray | int) -> np.ndarray:
+    """Orthonormal null-space bases of a batch ``H`` ``(N, m, n)`` of common rank: the last
+    ``n - rank`` right singular vectors of full SVDs (:func:`null_space`), shape
+    ``(N, n, n - rank)``."""
+    return null_space(np.linalg.svd(H, full_matrices=True)[2], rank)
+
+
 def lsq_operator(A: np.ndarray) -> np.ndarray:
     """P (n × m) with P b the least-squares solution of A x = b, for a small A (m × n) or a
     stack of them (leading axis N).

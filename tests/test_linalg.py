@@ -251,3 +251,16 @@ def test_full_rank_pinv_survives_an_svd_that_does_not_converge(monkeypatch):
     P = linalg.full_rank_pinv(A)
     assert np.isnan(P[1]).all()
     np.testing.assert_array_equal(P[[0, 2]], real(A[[0, 2]]))
+
+
+def test_null_bases_are_orthonormal_and_annihilated():
+    """Rank-3 products A B (5 × 3 times 3 × 6): three orthonormal columns a matrix, each
+    orthogonal to every row, and they span what the rows do not (with the rows, all of R⁶)."""
+    rng = np.random.default_rng(3)
+    H = rng.normal(size=(40, 5, 3)) @ rng.normal(size=(40, 3, 6))
+    T = linalg.null_bases(H, 3)
+    assert T.shape == (40, 6, 3)
+    assert np.abs(H @ T).max() < 1e-12 * np.abs(H).max()
+    assert np.abs(np.swapaxes(T, 1, 2) @ T - np.eye(3)).max() < 1e-12
+    full = np.concatenate([np.swapaxes(H, 1, 2), T], axis=2)
+    assert np.all(np.linalg.matrix_rank(full) == 6)

@@ -184,8 +184,7 @@ def free_region(mech: Mechanism, generic: GenericRanks, result: ScanResult, *,
     out["free_fraction"] = len(region) / len(reach)
     if mech.ee_frame_id is not None and generic.end_effector:
         kin = kinematics_batch(mech, Q, scaled=True)
-        vt = np.linalg.svd(kin.H, full_matrices=True)[2]
-        T = linalg.null_space(vt, generic.constraint)
+        T = linalg.null_bases(kin.H, generic.constraint)
         vol = linalg.manipulability_volume(T[:, mech.actuated_v, :], kin.J_e @ T,
                                            generic.end_effector)
         vol = vol[np.isfinite(vol)]
@@ -213,8 +212,7 @@ def _grow_line(mech: Mechanism, generic: GenericRanks, region: dict[tuple[int, .
     region already, or one that fails even from the configuration next to it (as the
     breadth-first growth of two actuators would try it)."""
     H = kinematics_batch(mech, region[start][None], scaled=True).H[0]
-    t = linalg.null_space(np.linalg.svd(H[None], full_matrices=True)[2],
-                          generic.constraint)[0, :, 0] / mech.v_scale
+    t = linalg.null_bases(H[None], generic.constraint)[0, :, 0] / mech.v_scale
     a = mech.actuated_v[0]
     if abs(t[a]) < 1e-12:
         return

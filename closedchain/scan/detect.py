@@ -81,8 +81,7 @@ def sigmas_and_jacobians(mech: Mechanism, generic: GenericRanks, Q: np.ndarray,
     out: dict[str, np.ndarray] = {
         "configuration_space": linalg.relative_sigma(sH, rg) if rg else np.ones(len(Q))}
     if T is None:
-        vt = np.linalg.svd(k.H, full_matrices=True)[2]
-        T = linalg.null_space(vt, rg)
+        T = linalg.null_bases(k.H, rg)
     m = T.shape[2]
     if len(mech.actuated_v):
         A = T[:, mech.actuated_v, :]
