@@ -190,3 +190,43 @@ def test_twins_inside_ball_joints_have_one_physical_signature():
                                 "t") for s in ((0, 0, 0), (1, 0, 0)))
     Sr = physical_signature(rrr, np.array([qa, qb]))
     assert np.abs(Sr[0] - Sr[1]).max() > 1e-3  # elbow 1 elsewhere: a different mode
+
+
+WRIST_URDF = """<robot name="wrist">
+  <link name="base"/>
+  <link name="arm"/>
+  <link name="tool"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <joint name="roll" type="revolute">
+    <parent link="arm"/><child link="tool"/>
+    <origin xyz="0.5 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_a_tool_turned_about_its_own_axis_is_another_physical_configuration(tmp_path):
+    """A tool on a roll joint whose axis runs through the tool frame: turning it moves no
+    joint origin, no joint axis and not the tool frame's origin -- only the tool frame's
+    orientation, which the signature must therefore carry (by 2 sin(θ/2) in each of the two
+    turned axes' columns: a rotation by θ about x moves y and z by that much)."""
+    from closedchain.idle import physical_signature
+
+    (tmp_path / "wrist.urdf").write_text(WRIST_URDF)
+    (tmp_path / "wrist.toml").write_text('name = "wrist"\nurdf = "wrist.urdf"\n'
+                                         '[actuation]\njoints = ["j1", "roll"]\n'
+                                         '[end_effector]\nframe = "tool"\n')
+    mech = cc.load(tmp_path / "wrist.toml")
+    q = np.zeros(mech.nq)
+    turned = q.copy()
+    turned[mech.joint("roll").idx_q] = 0.7
+    S = physical_signature(mech, np.array([q, turned]))
+    R0 = np.eye(3)
+    c, s = math.cos(0.7), math.sin(0.7)
+    R1 = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    assert np.abs(S[1] - S[0]).max() == pytest.approx(np.abs(R1 - R0).max(), rel=1e-12)

@@ -406,3 +406,28 @@ def test_quoteattr_is_the_standard_librarys(value):
     from closedchain.sources.mjcf import quoteattr
 
     assert quoteattr(value) == reference(value)
+
+
+REF_XML = """<mujoco model="ref">
+  <worldbody>
+    <body name="arm">
+      <joint name="j" type="hinge" axis="0 0 1" range="-60 90" ref="30"/>
+      <geom type="box" size="0.1 0.02 0.02"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_hinges_range_is_shifted_by_its_reference_angle(tmp_path):
+    """MuJoCo measures a hinge from its ``ref``: at the body pose as written its qpos is
+    ``ref`` (30° here), and its range (−60° to 90°) bounds that qpos. The URDF's zero is
+    the pose as written, so its limits are the range less ``ref``: −90° to 60°."""
+    xml = write(tmp_path, "ref.xml", REF_XML)
+    model = pin.buildModelFromUrdf(str(read_description(xml).urdf_path))
+    i = model.idx_qs[model.getJointId("j")]
+    lo, hi = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+    assert (lo, hi) == pytest.approx((-math.pi / 2, math.pi / 3), abs=1e-6)
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    assert m.qpos0[0] == pytest.approx(math.pi / 6)
+    assert (lo + m.qpos0[0], hi + m.qpos0[0]) == pytest.approx(tuple(m.jnt_range[0]), abs=1e-6)
