@@ -12,7 +12,10 @@ points of those curves where the released coordinate takes its held value: every
 change of the released coordinate's residual between consecutive samples (and every local
 minimum of its magnitude, for a curve that only touches the value) is refined by Newton on
 the loops and all the holds, and the refined configurations are kept once each (revolute
-angles modulo 2π).
+angles modulo 2π). Where loops close on joints of their own (a parallel robot's legs),
+the first :data:`PRODUCT_MODES` solutions are multiplied into the products of their
+legs' solutions (:func:`closedchain.subchains.mode_products`), each a solution too: the
+holds do not involve a leg's own joints.
 
 ``complete`` says what this guarantees: every curve of the slice that the cover found was
 followed to its end (closed, or at a joint limit) and each crossing on it refined. It is
