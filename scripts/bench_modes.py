@@ -5,7 +5,10 @@
 
 The cases of the README's ``closedchain modes`` section: assembly modes of the five-bar,
 the crank-rocker and the 3-RPR (nominal leg lengths: 2 modes; 2.0, 1.9, 1.7 m: 6), and the
-3-RRR's working modes at its nominal platform pose (8).
+3-RRR's working modes at its nominal platform pose (8); and Solo-12's working modes with
+its body at the nominal stance (256: each leg's hip abduction and knee two ways, the legs'
+solutions multiplied by ``closedchain.subchains``; 188 before, from the released slice's
+curves alone).
 """
 
 from __future__ import annotations
@@ -36,14 +39,18 @@ def main() -> int:
     rrr = cc.load(ROOT / "models/three_rrr/three_rrr.toml")
     p = ee_poses(rrr, cc.assemble_nominal(rrr).q)[0]
     cases.append((rrr, {"x": p[0], "y": p[1], "yaw": p[5]}))
-    print(f"{'model':<24} {'hold':<34} {'cpu s':>6} {'modes':>5} {'poses':>5} complete")
+    solo = cc.load(ROOT / "models/solo12_stance/solo12_stance.toml")
+    cases.append((solo, {"x": 0.0, "y": 0.0, "z": 0.235, "roll": 0.0, "pitch": 0.0,
+                         "yaw": 0.0}))
+    print(f"{'model':<24} {'hold':<34} {'cpu s':>6} {'modes':>5} {'poses':>5} complete",
+          flush=True)
     for mech, hold in cases:
         t0 = time.process_time()
         r = cc.modes(mech, hold)
         dt = time.process_time() - t0
         held = " ".join(f"{k}={v:.3g}" for k, v in hold.items())
         print(f"{mech.name:<24} {held:<34} {dt:>6.2f} {r.count:>5d} "
-              f"{r.distinct_outputs!s:>5} {r.complete}")
+              f"{r.distinct_outputs!s:>5} {r.complete}", flush=True)
     return 0
 
 
