@@ -137,6 +137,34 @@ def _check_urdf(path: Path) -> ET.Element:
     return root
 
 
+def _set_limits(model: pin.Model, limits: Mapping[str, tuple[float, float]],
+                mimics: Mapping[str, str], f: str) -> None:
+    """Put the spec's ``[limits]`` (joint -> (lower, upper) [rad or m]) in ``model`` in place
+    of the URDF's.
+
+    Raises:
+        JointNotFound: No such joint (a locked one is no longer in the model).
+        SpecError: A mimic joint (its leader's limits bound it), or a joint other than a
+            revolute or prismatic one.
+    """
+    if not limits:
+        return
+    lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    for name, (lo, hi) in limits.items():
+        if name in mimics:
+            raise SpecError(f, f"limits.{name}", f"{name!r} mimics {mimics[name]!r}: limit "
+                                                 f"{mimics[name]!r} instead")
+        if not model.existJointName(name):
+            raise JointNotFound(name, list(model.names)[1:], f"{f}: limits.{name}")
+        jm = model.joints[model.getJointId(name)]
+        kind = _KINDS.get(jm.shortname(), jm.shortname())
+        if kind not in ("revolute", "prismatic"):
+            raise SpecError(f, f"limits.{name}", f"{name!r} is a {kind} joint; only revolute "
+                                                 "and prismatic joints take limits")
+        lower[jm.idx_q], upper[jm.idx_q] = lo, hi
+    model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+
+
 def mimic_joints(root: ET.Element) -> dict[str, tuple[str, float, float]]:
     """``{mimic joint: (joint it follows, multiplier, offset)}`` from ``<mimic>`` tags."""
     out = {}
@@ -228,6 +256,7 @@ class Mechanism:
                     raise SpecError(f, f"locked.{name}", "only 1-DoF joints can be locked")
                 ids.append(jid)
             model = pin.buildReducedModel(model, ids, q_ref)
+        _set_limits(model, spec.limits, self.mimics, f)
         #: Joints locked by the spec (removed from the model) and their values.
         self.locked = locked
         self.model: pin.Model = model

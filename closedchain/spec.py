@@ -49,7 +49,7 @@ ERD_PREFIX = "example-robot-data:"
 
 _TOP_KEYS = {
     "name", "urdf", "loops", "actuation", "end_effector", "description", "base",
-    "length_scale", "nominal", "parameters", "locked", "idle",
+    "length_scale", "nominal", "parameters", "locked", "idle", "limits",
 }
 #: ``idle`` values: quotient idle freedoms out (default) or keep them.
 IDLE_CHOICES = ("quotient", "keep")
@@ -169,6 +169,8 @@ class MechanismSpec:
     description: str = ""
     parameters: tuple[ParameterSpec, ...] = ()
     locked: Mapping[str, float] = field(default_factory=dict)
+    #: ``[limits]``: joint name -> (lower, upper) [rad or m], in place of the URDF's.
+    limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     #: ``"quotient"``: idle freedoms are found and locked out; ``"keep"``: not.
     idle: str = "quotient"
     #: The robot description's kind (:attr:`closedchain.sources.Description.kind`).
@@ -385,6 +387,7 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         raise SpecError(f, "locked", "must be a table of joint values")
     for k, v in locked.items():
         _number(f, f"locked.{k}", v)
+    limits = _limits(f, data.get("limits", {}))
     idle = data.get("idle", "quotient")
     if idle not in IDLE_CHOICES:
         raise SpecError(f, "idle", f"must be one of {', '.join(IDLE_CHOICES)}, got {idle!r}")
@@ -394,7 +397,8 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
         loops=tuple(loops), actuated=actuated, end_effector=ee, base=base,
         length_scale=None if length_scale is None else float(length_scale),
         nominal=dict(nominal), description=description, parameters=parameters,
-        locked={k: float(v) for k, v in locked.items()}, idle=idle, description_kind=kind,
+        locked={k: float(v) for k, v in locked.items()}, limits=limits, idle=idle,
+        description_kind=kind,
         origins=origins,
     )
 
@@ -433,6 +437,22 @@ def _loop_frames(f: str, v: Any, key: str
     if names[0] == names[1]:
         raise SpecError(f, key, f"lists a name twice: {names!r}")
     return (names[0], names[1]), (offsets[0], offsets[1])
+
+
+def _limits(f: str, table: Any) -> dict[str, tuple[float, float]]:
+    """``[limits]``: joint name -> ``[lower, upper]`` [rad or m], lower below upper."""
+    if not isinstance(table, dict):
+        raise SpecError(f, "limits", "must be a table of [lower, upper] pairs, e.g. "
+                                     "j1 = [-1.5, 1.5]")
+    out = {}
+    for k, v in table.items():
+        if not isinstance(v, list) or len(v) != 2:
+            raise SpecError(f, f"limits.{k}", f"must be [lower, upper] [rad or m], got {v!r}")
+        lo, hi = (_number(f, f"limits.{k}", x) for x in v)
+        if not lo < hi:
+            raise SpecError(f, f"limits.{k}", f"lower {lo:g} must be below upper {hi:g}")
+        out[k] = (lo, hi)
+    return out
 
 
 def _number(f: str, key: str, v: Any) -> float:

@@ -362,3 +362,33 @@ def test_nearest_limit_names_the_joint_at_its_bound(tmp_path):
     assert five.nearest_limit(q) == ("j4", 2.2)
     rrr = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
     assert rrr.nearest_limit(rrr.nominal()) is None
+
+
+def test_spec_limits_replace_the_urdfs_and_leave_solo12_its_physical_modes(tmp_path):
+    """Solo-12's URDF gives every joint ±10 rad, so each leg reaches its foot four ways
+    (hip abduction two ways, knee two ways) and its body pose 4⁴ = 256 working modes.
+    ``[limits]`` in the spec replaces the URDF's: the hips within ±0.5 rad leave each
+    leg its knee's two ways, 2⁴ = 16 modes; the knees bent as in the nominal stance too
+    (front legs KFE < 0, hind legs KFE > 0) leave one, the nominal's."""
+    import closedchain as cc
+    from closedchain.assembly import assemble_nominal
+
+    legs = ("FL", "FR", "HL", "HR")
+    base = (MODELS / "solo12_stance" / "solo12_stance.toml").read_text()
+    hips = "".join(f"{leg}_HAA = [-0.5, 0.5]\n" for leg in legs)
+    knees = "".join(f"{leg}_KFE = {[-3.0, -0.01] if leg[0] == 'F' else [0.01, 3.0]}\n"
+                    for leg in legs)
+    pose = {"x": 0.0, "y": 0.0, "z": 0.235, "roll": 0.0, "pitch": 0.0, "yaw": 0.0}
+    counts = []
+    for name, table in (("hips", hips), ("both", hips + knees)):
+        spec = tmp_path / f"{name}.toml"
+        spec.write_text(base + "\n[limits]\n" + table)
+        mech = cc.load(spec)
+        assert (mech.joint("FL_HAA").lower, mech.joint("FL_HAA").upper) == (-0.5, 0.5)
+        assert mech.joint("FL_HFE").upper == 10.0  # the others keep the URDF's
+        r = cc.modes(mech, pose, resolution=64)
+        assert r.complete
+        counts.append(len(r.configurations))
+        if name == "both":
+            assert mech.distance(r.configurations[0], assemble_nominal(mech).q) < 1e-6
+    assert counts == [16, 1]
