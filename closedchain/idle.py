@@ -36,6 +36,7 @@ S_a T and J_e T, every singularity type and the manipulability are unchanged. ``
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -319,6 +320,22 @@ def physical_signature(mech: Mechanism, Q: np.ndarray) -> np.ndarray:
             parts += [M.translation / L, M.rotation.ravel()]
         rows.append(np.concatenate(parts))
     return np.array(rows)
+
+
+def without_twins(mech: Mechanism, found: Sequence[np.ndarray], tol: float
+                  ) -> list[np.ndarray]:
+    """The first of each set of ``found`` with one :func:`physical_signature` (to ``tol``,
+    the largest difference): the same bodies in the same places, differing only inside
+    ball joints modelled as revolutes (a universal joint's twin angles turn the leg it
+    carries half a turn about itself). The kept configurations are ``found``'s own."""
+    if len(found) < 2:
+        return list(found)
+    S = physical_signature(mech, np.array(found))
+    kept: list[int] = []
+    for i in range(len(S)):
+        if not kept or np.abs(S[kept] - S[i]).max(axis=1).min() >= tol:
+            kept.append(i)
+    return [found[i] for i in kept]
 
 
 def _local_axes(model: pin.Model, exempt: set[int]) -> dict[int, np.ndarray]:

@@ -47,7 +47,7 @@ from .holds import (
     joint_holds,
     slice_mobility,
 )
-from .idle import physical_signature
+from .idle import without_twins
 from .mechanism import Mechanism
 
 #: Continuation steps per full turn along the released slice (as a mobility-1 scan).
@@ -275,7 +275,7 @@ def modes(mech: Mechanism, hold: Sequence[Hold] | Mapping[str, float],
     found += _products(mech, found, fixed, all_eqs if all_eqs.size else None, lim, rng)
     solutions = len(found)
     found = _canonical_order(mech, found)
-    found = _without_twins(mech, found)
+    found = without_twins(mech, found, SAME_MODE)
     twins = solutions - len(found)
     Qm = mech.wrap(np.array(found)) if found else np.zeros((0, mech.nq))
     records = tuple(classify_batch(mech, Qm, generic, tol=tol)) if found else ()
@@ -303,15 +303,11 @@ def _products(mech: Mechanism, found: list[np.ndarray], fixed: Mapping[str, floa
     on joints of its own does so whatever the other loops' modes, so every product is a
     solution too (Solo-12 on its feet at its nominal pose: 4 a leg, 4⁴ = 256; the slice's
     curves reached 188 of them)."""
-    from .subchains import mode_products, sub_chains
+    from .subchains import seed_products
 
-    chains = sub_chains(mech, equations, held=list(fixed))
-    if not chains.independent or not found:
-        return []
-    prng = np.random.default_rng(rng.integers(2**63))
-    seeds = np.array(found[:PRODUCT_MODES])
     new: list[np.ndarray] = []
-    for rows in mode_products(mech, seeds, chains, fixed, [], limits, equations, prng):
+    for rows in seed_products(mech, found[:PRODUCT_MODES], rng, equations=equations,
+                              fixed=fixed, held=(), limits=limits):
         for q in rows[1:]:
             if mech.distances(q, np.array(found + new)).min() >= SAME_MODE:
                 new.append(q)
@@ -326,19 +322,6 @@ def _canonical_order(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarra
     X = np.round(mech.coordinates(mech.wrap(np.array(found)), wrapped=True), 6) \
         if mech.scalar_joints else np.round(mech.wrap(np.array(found)), 6)
     return [found[i] for i in np.lexsort(X.T[::-1])]
-
-
-def _without_twins(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:
-    """The first of each set of joint-space solutions with one physical signature (the same
-    bodies in the same places; they differ inside ball joints modelled as revolutes)."""
-    if len(found) < 2:
-        return found
-    S = physical_signature(mech, np.array(found))
-    kept: list[int] = []
-    for i in range(len(S)):
-        if not kept or np.abs(S[kept] - S[i]).max(axis=1).min() >= SAME_MODE:
-            kept.append(i)
-    return [found[i] for i in kept]
 
 
 def mode_aspects(mech: Mechanism, generic: GenericRanks, result: ModesResult, seed: int,

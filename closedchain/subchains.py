@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .continuation import Equations, LoopSystem
+from .idle import without_twins
 from .mechanism import Mechanism
 
 #: Random starts of a loop's private joints, per seed and loop.
@@ -129,7 +130,7 @@ def mode_products(mech: Mechanism, seeds: np.ndarray, chains: SubChains,
     if not S or K < 2:
         return [[q] for q in seeds]
     R = np.array(mech.random_configurations(rng, S * K * guesses)).reshape(S, K, guesses, -1)
-    G = np.repeat(np.repeat(seeds[:, None, None, :], K, axis=1), guesses, axis=2).copy()
+    G = np.repeat(np.repeat(seeds[:, None, None, :], K, axis=1), guesses, axis=2)
     keep = np.ones((S, K, guesses, mech.nv), dtype=bool)
     for k, (qi, vi) in enumerate(zip(chains.private_q, chains.private_v, strict=True)):
         G[:, k, :, qi] = R[:, k, :, qi]
@@ -145,7 +146,7 @@ def mode_products(mech: Mechanism, seeds: np.ndarray, chains: SubChains,
             for q in Q[s, k][ok[s, k]]:
                 if mech.row_distances(q, np.array(found)).min() > SAME:
                     found.append(q)
-            options.append([f[qi] for f in _without_twins(mech, found)])
+            options.append([f[qi] for f in without_twins(mech, found, SAME)])
         combos = itertools.islice(itertools.product(*options), cap)
         rows = []
         for combo in combos:
@@ -157,19 +158,17 @@ def mode_products(mech: Mechanism, seeds: np.ndarray, chains: SubChains,
     return out
 
 
-def _without_twins(mech: Mechanism, found: list[np.ndarray]) -> list[np.ndarray]:
-    """The first of each set of ``found`` with one physical signature
-    (:func:`closedchain.idle.physical_signature`: every body in the same place): a leg's
-    universal joint as two revolutes solves twice for one leg line, the leg turned half a
-    turn about itself, and such twins are one mode (as ``closedchain modes`` reports
-    them), not a sheet to multiply."""
-    if len(found) < 2:
-        return found
-    from .idle import physical_signature
-
-    sig = physical_signature(mech, np.array(found))
-    kept = [0]
-    for i in range(1, len(found)):
-        if np.abs(sig[kept] - sig[i]).max(axis=1).min() >= SAME:
-            kept.append(i)
-    return [found[i] for i in kept]
+def seed_products(mech: Mechanism, seeds: Sequence[np.ndarray] | np.ndarray,
+                  rng: np.random.Generator, *, equations: Equations | None,
+                  fixed: Mapping[str, float], held: Sequence[str],
+                  limits: Callable[[np.ndarray], bool] | None) -> list[list[np.ndarray]]:
+    """:func:`mode_products` at each seed, the loops' own joints found with these holds
+    (:func:`sub_chains`: ``equations``, and the joints ``fixed`` and ``held`` kept); each
+    seed alone where fewer than two loops close on joints of their own. The random values
+    are drawn from a stream of their own, taken from ``rng`` only where there are products
+    to form, so that a mechanism without them draws as before."""
+    chains = sub_chains(mech, equations, held=[*held, *fixed])
+    if not chains.independent or not len(seeds):
+        return [[q] for q in seeds]
+    prng = np.random.default_rng(rng.integers(2**63))
+    return mode_products(mech, np.asarray(seeds), chains, fixed, held, limits, equations, prng)

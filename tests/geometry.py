@@ -566,3 +566,11 @@ def delta_mode_barriers(z: float, elbows: tuple[int, int, int] = (0, 0, 0),
         return np.array([np.linalg.det(S), np.linalg.det(np.cross(t_hat, S)),
                          1.0 - float(reach), limit - bend])
     return barriers
+
+
+def solo_leg_sides(mech, Q: np.ndarray, leg: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of ``Q``: a Solo-12 leg's hip abduction side (cos HAA > 0: the leg below the
+    hip, else turned over it) and knee sign (sin KFE > 0) -- which of its four
+    inverse-kinematics solutions the leg is in."""
+    return (np.cos(Q[:, mech.joint(f"{leg}_HAA").idx_q]) > 0,
+            np.sin(Q[:, mech.joint(f"{leg}_KFE").idx_q]) > 0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import geometry as G
 import numpy as np
 import pytest
 from conftest import MODELS
@@ -288,12 +289,6 @@ def test_solo12_slice_singular_curves_of_two_legs_at_once_are_traced_whole():
         assert 2 * np.pi - np.diff(np.r_[angle, angle[0] + 2 * np.pi]).max() > 1.0
 
 
-def _leg_sides(mech: cc.Mechanism, Q: np.ndarray, leg: str) -> tuple[np.ndarray, np.ndarray]:
-    """Per row: the leg's hip abduction side (cos HAA > 0) and knee sign (sin KFE > 0)."""
-    return (np.cos(Q[:, mech.joint(f"{leg}_HAA").idx_q]) > 0,
-            np.sin(Q[:, mech.joint(f"{leg}_KFE").idx_q]) > 0)
-
-
 def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
     """Each Solo-12 leg reaches its foot four ways (hip abduction two ways, knee two ways),
     so the level slice has 4⁴ = 256 sheets, and the cover must reach all of them (random
@@ -305,7 +300,7 @@ def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
     (out with the bent knees one way, back the other), 64 branches."""
     mech, result, circle = _solo12_slice(0.172, resolution=16)
     Q = np.asarray(result.cover.q)
-    cols = [c for leg in ("FL", "FR", "HL", "HR") for c in _leg_sides(mech, Q, leg)]
+    cols = [c for leg in ("FL", "FR", "HL", "HR") for c in G.solo_leg_sides(mech, Q, leg)]
     assert len(np.unique(np.column_stack(cols), axis=0)) == 256
     arcs: list[tuple[object, ...]] = []
     for b in result.singular_branches:
@@ -315,8 +310,8 @@ def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
         bent = ("FR", "HR") if left else ("FL", "HL")
         away = np.min([np.abs(np.sin(B[:, mech.joint(f"{leg}_KFE").idx_q])) for leg in bent],
                       axis=0) > 0.05  # (off the tips, where the bent knees turn over)
-        sides = [_leg_sides(mech, B[away], leg) for leg in ("FL", "FR", "HL", "HR")]
-        rows = np.column_stack([s[0] for s in sides] + [_leg_sides(mech, B[away], leg)[1]
+        sides = [G.solo_leg_sides(mech, B[away], leg) for leg in ("FL", "FR", "HL", "HR")]
+        rows = np.column_stack([s[0] for s in sides] + [G.solo_leg_sides(mech, B[away], leg)[1]
                                                         for leg in bent])
         arcs += [(left, *r) for r in np.unique(rows, axis=0).tolist()]
     assert len(arcs) == len(set(arcs)) == 128

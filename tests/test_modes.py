@@ -173,7 +173,8 @@ def test_twins_inside_ball_joints_are_one_mode():
     import geometry as G
     from test_idle import STEWART, _stewart_pose_values
 
-    from closedchain.modes import _without_twins
+    from closedchain.idle import without_twins
+    from closedchain.modes import SAME_MODE
 
     mech = cc.load(STEWART)
     vals, _ = _stewart_pose_values(G._rz(0.3) @ G._rx(0.2), np.array([0.05, -0.02, 1.0]))
@@ -186,7 +187,7 @@ def test_twins_inside_ball_joints_are_one_mode():
     q, qt = mech.q_from_values(vals, "t"), mech.q_from_values(twin, "t")
     other = mech.q_from_values(dict(vals, p3=vals["p3"] + 0.01), "t")
     assert mech.distance(q, qt) > 1.0
-    kept = _without_twins(mech, [q, qt, other])
+    kept = without_twins(mech, [q, qt, other], SAME_MODE)
     assert len(kept) == 2 and kept[0] is q and kept[1] is other
 
 

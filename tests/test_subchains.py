@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import geometry as G
 import numpy as np
 import pinocchio as pin
 
@@ -48,12 +49,9 @@ def test_a_robots_legs_are_its_loops_private_joints_and_a_single_loop_has_none_t
 
 
 def _leg_modes(mech: cc.Mechanism, Q: np.ndarray, leg: str) -> set[tuple[int, int]]:
-    """Per configuration: the leg's hip abduction side (cos HAA > 0: the leg below the
-    hip, else turned over it) and knee sign -- its four inverse-kinematics solutions."""
-    a = Q[:, mech.joint(f"{leg}_HAA").idx_q]
-    k = Q[:, mech.joint(f"{leg}_KFE").idx_q]
-    return set(zip((np.cos(a) > 0).astype(int).tolist(), (np.sin(k) > 0).astype(int).tolist(),
-                   strict=True))
+    """The leg's solutions (:func:`geometry.solo_leg_sides`) that ``Q``'s rows are in."""
+    side, knee = G.solo_leg_sides(mech, Q, leg)
+    return set(zip(side.astype(int).tolist(), knee.astype(int).tolist(), strict=True))
 
 
 def test_solo12s_assembly_modes_at_one_body_pose_are_four_a_leg_to_the_fourth():

@@ -36,7 +36,7 @@ from ..continuation import (
 from ..mechanism import Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
-from ..subchains import mode_products, sub_chains
+from ..subchains import seed_products
 
 Limits = Callable[[np.ndarray], bool]
 
@@ -449,16 +449,10 @@ def _products(mech: Mechanism, rng: np.random.Generator, equations: Equations | 
               fixed: Mapping[str, float], held: Sequence[str], limits: Limits | None,
               seeds_: Sequence[tuple[int, np.ndarray]]) -> list[tuple[int, np.ndarray]]:
     """The other products of the legs' assembly modes at each seed ``(group, q)``
-    (:func:`closedchain.subchains.mode_products`), with the seed's group; none where fewer
-    than two loops close on joints of their own. Drawn from a stream of their own (taken
-    from ``rng`` only where they apply), so that a mechanism without them scans as
-    before."""
-    chains = sub_chains(mech, equations, held=[*held, *fixed])
-    if not chains.independent or not seeds_:
-        return []
-    prng = np.random.default_rng(rng.integers(2**63))
-    products = mode_products(mech, np.array([q for _, q in seeds_]), chains, fixed, held,
-                             limits, equations, prng)
+    (:func:`closedchain.subchains.seed_products`), with the seed's group; none where fewer
+    than two loops close on joints of their own."""
+    products = seed_products(mech, [q for _, q in seeds_], rng, equations=equations,
+                             fixed=fixed, held=held, limits=limits)
     return [(k, q) for (k, _), rows in zip(seeds_, products, strict=True) for q in rows[1:]]
 
 
