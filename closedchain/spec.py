@@ -386,7 +386,7 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     if not isinstance(locked, dict):
         raise SpecError(f, "locked", "must be a table of joint values")
     for k, v in locked.items():
-        _number(f, f"locked.{k}", v)
+        _number(f, f"locked.{k}", v, _JOINT_UNIT)
     limits = _limits(f, data.get("limits", {}))
     idle = data.get("idle", "quotient")
     if idle not in IDLE_CHOICES:
@@ -439,6 +439,10 @@ def _loop_frames(f: str, v: Any, key: str
     return (names[0], names[1]), (offsets[0], offsets[1])
 
 
+#: A joint value's unit, by the joint's type (the spec is read before the URDF).
+_JOINT_UNIT = " [rad or m]"
+
+
 def _limits(f: str, table: Any) -> dict[str, tuple[float, float]]:
     """``[limits]``: joint name -> ``[lower, upper]`` [rad or m], lower below upper."""
     if not isinstance(table, dict):
@@ -448,16 +452,18 @@ def _limits(f: str, table: Any) -> dict[str, tuple[float, float]]:
     for k, v in table.items():
         if not isinstance(v, list) or len(v) != 2:
             raise SpecError(f, f"limits.{k}", f"must be [lower, upper] [rad or m], got {v!r}")
-        lo, hi = (_number(f, f"limits.{k}", x) for x in v)
+        lo, hi = (_number(f, f"limits.{k}", x, _JOINT_UNIT) for x in v)
         if not lo < hi:
             raise SpecError(f, f"limits.{k}", f"lower {lo:g} must be below upper {hi:g}")
         out[k] = (lo, hi)
     return out
 
 
-def _number(f: str, key: str, v: Any) -> float:
+def _number(f: str, key: str, v: Any, unit: str = "") -> float:
+    """``v`` as a float; a message naming ``key`` (and the unit, e.g. ``" [rad or m]"``)
+    if it is not a finite number."""
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise SpecError(f, key, f"must be a finite number [m], got {v!r}")
+        raise SpecError(f, key, f"must be a finite number{unit}, got {v!r}")
     return float(v)
 
 
