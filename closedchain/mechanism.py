@@ -833,11 +833,18 @@ class Mechanism:
         :meth:`coordinates`, broadcast against each other: e.g. ``(n, 1, c)`` and
         ``(1, m, c)`` give all pairs ``(n, m)``); mechanisms whose joints all have one degree
         of freedom."""
+        d = self.coordinate_differences(Ca, Cb)
+        return np.sqrt(np.einsum("...c,...c->...", d, d))
+
+    def coordinate_differences(self, Ca: np.ndarray, Cb: np.ndarray) -> np.ndarray:
+        """``Cb - Ca`` of joint values (rows of :meth:`coordinates`, broadcast), angles
+        wrapped into [-π, π), nondimensional (times :attr:`v_scale`): the vectors whose
+        norms :meth:`coordinate_distances` gives."""
         d = Cb - Ca
         w = self._angle_cols
         d[..., w] = wrap_difference(d[..., w])
         d *= self.v_scale
-        return np.sqrt(np.einsum("...c,...c->...", d, d))
+        return d
 
     def coordinate_gap(self, xa: np.ndarray, xb: np.ndarray, col: int) -> np.ndarray:
         """The part of :meth:`coordinate_distances` due to joint column ``col`` alone, for

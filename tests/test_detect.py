@@ -297,8 +297,13 @@ def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
     abductions (2 × 2) times the bent legs' abductions and knees (4 × 4), 64 arcs of the
     circle in joint space, 128 in all, bounded by the lens tips where the bent legs
     straighten too. Every arc is traced, and none twice: each closed branch runs along two
-    (out with the bent knees one way, back the other), 64 branches."""
-    mech, result, circle = _solo12_slice(0.172, resolution=16)
+    (out with the bent knees one way, back the other), 64 branches.
+
+    At this coarse resolution (the step h = π/4) a bent knee's two signs near the straight
+    leg are closer than 2h: nearest samples within 2h took the arcs of one sign for the
+    other's, and detections on different curves of one slice were passed over as one
+    crossing; that code traced 100 of the 128 arcs here."""
+    mech, result, circle = _solo12_slice(0.172, resolution=8)
     Q = np.asarray(result.cover.q)
     cols = [c for leg in ("FL", "FR", "HL", "HR") for c in G.solo_leg_sides(mech, Q, leg)]
     assert len(np.unique(np.column_stack(cols), axis=0)) == 256
@@ -376,3 +381,41 @@ def test_a_degenerate_singular_curve_cut_by_a_limit_is_traced_both_ways_and_join
     assert mech.row_distances(C[:-1], C[1:]).max() < 1.5 * h  # in order: no jump at the join
     assert min(mech.distances(Z[0, :mech.nq], C)) < 1e-12  # through the seed
     _two_legs_straight(mech, C, circle)
+
+
+@pytest.mark.parametrize("spec, along, across", [
+    ("five_bar/five_bar.toml", "j1", "j2"),
+    ("solo12_stance/solo12_stance.toml", "FL_KFE", "HR_HFE"),  # a free flyer: Lie groups
+])
+def test_curve_distances_measure_to_the_segments_not_the_samples(spec, along, across):
+    """A point δ off the middle of a segment one radian long is δ from the polyline (the
+    nondimensional distance: times the joints' scales), though farther from both samples;
+    so too where the segment crosses ±π; and the closing segment counts only on a closed
+    curve."""
+    mech = cc.load(MODELS / spec)
+    q0 = assemble_nominal(mech).q
+    a_, c_ = mech.joint(along).idx_v, mech.joint(across).idx_v
+    e_a, e_c = np.zeros(mech.nv), np.zeros(mech.nv)
+    e_a[a_], e_c[c_] = 1.0, 1.0
+    s_a, s_c = mech.v_scale[a_], mech.v_scale[c_]
+    delta = 0.1
+    angle = mech.coordinates(q0)[0, [j.name for j in mech.joints].index(along)]
+    for start in (0.0, math.pi - 0.3 - angle):  # the second across π
+        a = mech.integrate(q0, start * e_a)
+        b = mech.integrate(a, 0.6 * e_a)
+        if start and mech.joint(along).kind == "revolute":  # stored a turn back, as wrapped
+            b[mech.joint(along).idx_q] -= 2 * math.pi
+        p = mech.integrate(a, 0.3 * e_a + delta * e_c)
+        C = np.array([a, b])
+        d = detect.curve_distances(mech, np.array([p, a]), C, closed=False)
+        assert d == pytest.approx([delta * s_c, 0.0], abs=1e-9)
+        # the nearest sample is farther: the distance samples alone would give
+        assert mech.distances(p, C).min() == pytest.approx(math.hypot(0.3 * s_a, delta * s_c))
+    # a triangle a -> b -> c: p beside its closing side c -> a
+    a, b = q0, mech.integrate(q0, e_a)
+    c = mech.integrate(q0, e_c)
+    p = mech.integrate(q0, 0.5 * e_c - delta * e_a)
+    open_, closed = (detect.curve_distances(mech, p[None], np.array([a, b, c]), closed=k)[0]
+                     for k in (False, True))
+    assert closed == pytest.approx(delta * s_a, abs=1e-9)
+    assert open_ > 1.5 * closed

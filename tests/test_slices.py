@@ -30,6 +30,7 @@ from closedchain.cli import main
 from closedchain.holds import parse_holds
 from closedchain.scan import zones
 from closedchain.scan.cover import JointLimits
+from closedchain.scan.detect import curve_distances
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
 A = np.array([(0.0, 0.0), (1.591, 0.0), (0.0, 1.0)])
@@ -606,3 +607,61 @@ def test_no_free_disk_where_the_nominal_pose_does_not_assemble():
     r = cc.scan(mech, hold=parse_holds([f"yaw={YAW}"], mech), resolution=16)
     assert len(r.cover.q) > 100
     assert r.free_radius is None and r.mode_free_radius is None
+
+
+def test_three_rrr_slice_traces_every_stretched_and_folded_leg():
+    """The 3-RRR's end-effector singularities at constant orientation, built from its
+    geometry (``geometry.RRR``, equal links l1 = l2): a leg stretched, its platform joint on
+    the circle of radius l1 + l2 about the base joint, or folded, the platform joint on the
+    base joint and the elbow anywhere on its circle; the other legs' elbows either way
+    where they reach. Every such configuration lies on a traced end-effector branch (within
+    h/2), and every branch sample is one of them. At this slice of the default stack, two
+    of these curves pass within 0.013 of each other, closer than the step h = 0.26: the
+    on-curve test by nearest samples within 2h took one curve for the other, and traced 2
+    of its 3 branches."""
+    from geometry import RRR, circle_intersections, three_rrr_points, three_rrr_q
+
+    mech = cc.load(MODELS / "three_rrr" / "three_rrr.toml")
+    phi = -2.0522
+    r = cc.scan(mech, hold={"yaw": phi}, resolution=24)  # the default stack's resolution
+    h = r.cover.step
+    ee = [b for b in r.singular_branches if b.traced == "end_effector"]
+    l1, l2 = RRR["l1"], RRR["l2"]
+    A, _ = three_rrr_points((0.0, 0.0), phi)
+    offset = [three_rrr_points((0.0, 0.0), phi)[1][i] for i in range(3)]  # C_i - centre
+    expected = []
+    for i in range(3):
+        others = [j for j in range(3) if j != i]
+        # stretched: the centre on a circle; folded: at one point, the elbow turning
+        stretched = [(A[i] - offset[i] + (l1 + l2) * np.array([math.cos(t), math.sin(t)]),
+                     None) for t in np.linspace(0, 2 * math.pi, 3600, endpoint=False)]
+        folded = [(A[i] - offset[i], t) for t in np.linspace(0, 2 * math.pi, 60,
+                                                                 endpoint=False)]
+        for centre, t in stretched + folded:
+            _, C = three_rrr_points(centre, phi)
+            B: list[np.ndarray | None] = [None] * 3
+            B[i] = A[i] + l1 * (np.array([math.cos(t), math.sin(t)]) if t is not None
+                                else (C[i] - A[i]) / np.linalg.norm(C[i] - A[i]))
+            for sides in ((0, 0), (0, 1), (1, 0), (1, 1)):
+                try:
+                    for j, s in zip(others, sides, strict=True):
+                        B[j] = circle_intersections(A[j], l1, C[j], l2)[s]
+                except ValueError:
+                    continue  # another leg cannot reach
+                expected.append(mech.q_from_values(three_rrr_q(centre, phi, B)))
+    expected_q = np.array(expected)
+    assert len(expected_q) > 200
+    off = np.min([curve_distances(mech, expected_q, b.q, b.closed) for b in ee], axis=0)
+    assert off.max() < 0.5 * h, f"{np.sum(off >= 0.5 * h)} of {len(off)} not traced"
+    # and each branch sample is a stretched or folded leg (forward kinematics from the
+    # joint values: A_i + l1 u(a_i) + l2 u(a_i + b_i))
+    for b in ee:
+        v = mech.coordinates(b.q)
+        names = mech.joint_names
+        reach = np.column_stack([np.linalg.norm(
+            A[i] + l1 * np.column_stack([np.cos(a), np.sin(a)])
+            + l2 * np.column_stack([np.cos(a + v[:, names.index(f"b{i + 1}")]),
+                                    np.sin(a + v[:, names.index(f"b{i + 1}")])])
+            - A[i], axis=1) for i in range(3) for a in [v[:, names.index(f"a{i + 1}")]]])
+        gap = np.minimum(np.abs(reach - (l1 + l2)), reach).min(axis=1)
+        assert gap.max() < 1e-6

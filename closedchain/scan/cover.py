@@ -150,6 +150,10 @@ class CoverBuilder:
         self.closed[cid] = closed
         self.ends[cid] = end
 
+    def groups(self) -> np.ndarray:
+        """Per sample, the group (slice) of its curve ``(n,)`` int."""
+        return np.array(self._group, dtype=int)
+
     def kinematics(self) -> Kinematics | None:
         """The nondimensional H and J_e at every sample, in order, if every curve came with
         them (``residual`` is not kept: zeros)."""

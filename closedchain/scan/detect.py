@@ -179,16 +179,21 @@ def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarra
 
 def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, int]],
                Q: np.ndarray, sig: dict[str, np.ndarray], P: np.ndarray, radius: float,
-               holds: Equations | None = None) -> list[tuple[str, np.ndarray]]:
+               holds: Equations | None = None,
+               curves: tuple[np.ndarray, np.ndarray] | None = None
+               ) -> list[tuple[str, np.ndarray]]:
     """Refine detections (``(type, sample index)`` into ``Q``) onto their singular sets:
     ``(type, refined configuration)``, by type in :data:`~closedchain.classify.TYPES`
     order, then smallest σ first, each new to 1e-6 among its type's.
 
     A detection whose sample lies within ``radius`` of the sample of one refined before it
-    is the same crossing seen from a neighbouring sample and is passed over. Only the
-    detections that rule leaves are refined (in one batched Newton, :func:`refine_batch`:
-    about a third of them on a 3-RPR slice); where one fails, the next round refines
-    those it no longer passes over.
+    is the same crossing seen from a neighbouring sample and is passed over -- unless
+    ``curves`` (each sample's cover curve and group, the slice it lies in) puts the two on
+    different curves of one slice: those are different sheets, or different stretches of
+    one, and cross the singular set at different points however close (Solo-12's knees
+    near straight, at a coarse resolution). Only the detections these rules leave are
+    refined (in one batched Newton, :func:`refine_batch`: about a third of them on a 3-RPR
+    slice); where one fails, the next round refines those it no longer passes over.
     """
     out: list[tuple[str, np.ndarray]] = []
     for kind in TYPES:  # the types are independent: their seeds and results apart
@@ -197,6 +202,9 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
             continue
         rows = [i for _, i in order]
         near = _within(mech, Q[rows], radius)  # samples of one crossing
+        if curves is not None:  # ... but never two curves of one slice
+            c, g = (np.asarray(x)[rows] for x in curves)
+            near &= (c[:, None] == c[None, :]) | (g[:, None] != g[None, :])
         refined: list[np.ndarray | None] = [None] * len(rows)
         tried = np.zeros(len(rows), dtype=bool)
         while True:
@@ -255,6 +263,60 @@ def _within(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
     """Nondimensional joint-space distance from ``q`` to the nearest row of ``Q``."""
     return float(mech.distances(q, Q).min())
+
+
+#: A configuration on a singular set lies on a curve traced along it when it is within this
+#: many steps h of the curve's polyline: the chords' sagitta, κh²/8 for curvature κ.
+ON_CURVE = 0.5
+
+
+def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool
+                    ) -> np.ndarray:
+    """Nondimensional joint-space distance from each row of ``Q`` to the polyline through
+    the rows of ``C`` (with the segment from the last row back to the first if
+    ``closed``), each segment straight in the tangent space at its first end (angles modulo
+    2π), shape ``(n,)``.
+
+    Two singular curves closer than the step h (a Solo-12 leg's two knee signs near the
+    straight leg, at a coarse ``--resolution``) are told apart by this, where the distance
+    to the nearest sample, up to h/2 on the curve itself, is not."""
+    Q, C = np.atleast_2d(Q), np.atleast_2d(C)
+    ends = np.roll(C, -1, axis=0) if closed and len(C) > 2 else C[1:]
+    if mech.scalar_joints:
+        CC = mech.coordinates(C)
+        S = mech.coordinate_differences(CC[:len(ends)], mech.coordinates(ends))  # (m, c)
+        CQ = mech.coordinates(Q)
+        out = np.empty(len(Q))
+        step = max(1, PAIR_BLOCK // (len(C) * CC.shape[1]))  # bounded temporaries
+        for a in range(0, len(Q), step):
+            D = mech.coordinate_differences(CC[None, :, :], CQ[a:a + step, None, :])
+            out[a:a + step] = _polyline_min(D, S)
+        return out
+    S = mech.wrapped_difference_batch(C[:len(ends)], ends) * mech.v_scale
+    out = np.empty(len(Q))
+    m, nv = len(C), len(mech.v_scale)
+    step = max(1, PAIR_BLOCK // (m * nv))
+    for a in range(0, len(Q), step):
+        rows = Q[a:a + step]  # every (row, vertex) pair in one batch
+        D = mech.wrapped_difference_batch(np.tile(C, (len(rows), 1)),
+                                          np.repeat(rows, m, axis=0)) * mech.v_scale
+        out[a:a + step] = _polyline_min(D.reshape(len(rows), m, nv), S)
+    return out
+
+
+def _polyline_min(D: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """Per row of ``D`` ``(n, m, c)`` (the vertices' differences to a point), the distance
+    to the nearest of the segments ``S`` ``(k, c)`` (k ≤ m, from the first k vertices) or
+    vertices."""
+    vertex = np.sqrt(np.einsum("nmc,nmc->nm", D, D)).min(axis=1)
+    if not len(S):
+        return vertex
+    Dk = D[:, :len(S)]
+    t = np.clip(np.einsum("nkc,kc->nk", Dk, S) / np.maximum(np.einsum("kc,kc->k", S, S),
+                                                            1e-300), 0.0, 1.0)
+    R = Dk - t[..., None] * S
+    return np.minimum(vertex, np.sqrt(np.einsum("nkc,nkc->nk", R, R)).min(axis=1))
+
 
 
 def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
@@ -458,8 +520,8 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
         if not ok:
             continue  # refined onto the singular set outside the joint limits
         trace_kind = "configuration_space" if "configuration_space" in c.types else kind
-        if any(b.traced == trace_kind and min_distance(mech, q, b.q) < 2 * h
-               for b in branches):
+        if any(b.traced == trace_kind and curve_distances(mech, q, b.q, b.closed)[0]
+               < ON_CURVE * h for b in branches):
             continue  # on a singular set found already
         out.append((trace_kind, q, c))
     return out
@@ -515,14 +577,16 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
             if len(curve.points) < 3:
                 lone += seeds
                 continue
-            if any(all(min_distance(mech, Qs[i], b.q) < 2 * h for i in seeds) for b in mine):
+            if any(np.all(curve_distances(mech, Qs[seeds], b.q, b.closed) < ON_CURVE * h)
+                   for b in mine):
                 continue  # the same curve, traced twice
             Bq = system.config_batch(np.array(curve.points))
             ends: tuple[str, ...] = () if curve.closed else tuple(curve.end.split("/"))
             mine.append(make_branch(mech, generic, kind, Bq, curve.closed, tol, ends=ends))
         branches += mine
         alone = [i for i in sorted(lone)
-                 if not any(min_distance(mech, Qs[i], b.q) < 2 * h for b in mine)]
+                 if not any(curve_distances(mech, Qs[i], b.q, b.closed)[0] < ON_CURVE * h
+                            for b in mine)]
         if alone:  # classified again, with the locked-motion test
             cls = classify_batch(mech, Qs[alone], generic, tol=tol, closure_tol=1e-9)
             for i, c in zip(alone, cls, strict=True):
@@ -570,7 +634,8 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
                 points=[*back[i].points[::-1], *there[a].points[1:]], closed=False,
                 end=f"{back[i].end}/{there[a].end}")
             C = system.config_batch(np.array(curve.points))
-            near = [j for j in left if j == i or min_distance(mech, Q[j], C) < 2 * h]
+            on = curve_distances(mech, Q[left], C, curve.closed) < ON_CURVE * h
+            near = [j for j, o in zip(left, on.tolist(), strict=True) if o or j == i]
             out.append((curve, near))
         done = {j for _, seeds in out[-len(pick):] for j in seeds}
         left = [j for j in left if j not in done]

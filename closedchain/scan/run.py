@@ -126,7 +126,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             else [(kind, i) for kind in TYPES if kind in sig
                   for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0].tolist()]
         todo = [c for c in cands if c not in along]
-        refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs)
+        refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs,
+                             (np.array(cov.curve), cov.groups())
+                             if method == "continuation" else None)
         if m != 1 or hold:
             break
         new = [q for kind, q in refined if kind == "configuration_space"
