@@ -627,8 +627,7 @@ def test_three_rrr_slice_traces_every_stretched_and_folded_leg():
     h = r.cover.step
     ee = [b for b in r.singular_branches if b.traced == "end_effector"]
     l1, l2 = RRR["l1"], RRR["l2"]
-    A, _ = three_rrr_points((0.0, 0.0), phi)
-    offset = [three_rrr_points((0.0, 0.0), phi)[1][i] for i in range(3)]  # C_i - centre
+    A, offset = three_rrr_points((0.0, 0.0), phi)  # offset: C_i less the centre
     expected = []
     for i in range(3):
         others = [j for j in range(3) if j != i]
@@ -654,14 +653,12 @@ def test_three_rrr_slice_traces_every_stretched_and_folded_leg():
     off = np.min([curve_distances(mech, expected_q, b.q, b.closed) for b in ee], axis=0)
     assert off.max() < 0.5 * h, f"{np.sum(off >= 0.5 * h)} of {len(off)} not traced"
     # and each branch sample is a stretched or folded leg (forward kinematics from the
-    # joint values: A_i + l1 u(a_i) + l2 u(a_i + b_i))
+    # joint values: |C_i - A_i| = |l1 u(a_i) + l2 u(a_i + b_i)|)
+    names = mech.joint_names
     for b in ee:
         v = mech.coordinates(b.q)
-        names = mech.joint_names
-        reach = np.column_stack([np.linalg.norm(
-            A[i] + l1 * np.column_stack([np.cos(a), np.sin(a)])
-            + l2 * np.column_stack([np.cos(a + v[:, names.index(f"b{i + 1}")]),
-                                    np.sin(a + v[:, names.index(f"b{i + 1}")])])
-            - A[i], axis=1) for i in range(3) for a in [v[:, names.index(f"a{i + 1}")]]])
+        a = v[:, [names.index(f"a{k}") for k in (1, 2, 3)]]
+        e = a + v[:, [names.index(f"b{k}") for k in (1, 2, 3)]]
+        reach = np.hypot(l1 * np.cos(a) + l2 * np.cos(e), l1 * np.sin(a) + l2 * np.sin(e))
         gap = np.minimum(np.abs(reach - (l1 + l2)), reach).min(axis=1)
         assert gap.max() < 1e-6

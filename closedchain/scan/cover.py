@@ -187,7 +187,7 @@ class CoverBuilder:
         out = np.zeros(len(Q), dtype=bool)
         if not self.q or not len(Q):
             return out
-        S, G = np.array(self.q), np.array(self._group)
+        S, G = np.array(self.q), self.groups()
         mech = self.mech
         if not mech.scalar_joints:
             for i, q in enumerate(Q):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -282,25 +282,26 @@ def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool
     to the nearest sample, up to h/2 on the curve itself, is not."""
     Q, C = np.atleast_2d(Q), np.atleast_2d(C)
     ends = np.roll(C, -1, axis=0) if closed and len(C) > 2 else C[1:]
+    m = len(C)
+    diffs: Callable[[np.ndarray], np.ndarray]  # rows of Q -> (rows, m, c): vertex to row
     if mech.scalar_joints:
         CC = mech.coordinates(C)
-        S = mech.coordinate_differences(CC[:len(ends)], mech.coordinates(ends))  # (m, c)
-        CQ = mech.coordinates(Q)
-        out = np.empty(len(Q))
-        step = max(1, PAIR_BLOCK // (len(C) * CC.shape[1]))  # bounded temporaries
-        for a in range(0, len(Q), step):
-            D = mech.coordinate_differences(CC[None, :, :], CQ[a:a + step, None, :])
-            out[a:a + step] = _polyline_min(D, S)
-        return out
-    S = mech.wrapped_difference_batch(C[:len(ends)], ends) * mech.v_scale
+        S = mech.coordinate_differences(CC[:len(ends)], mech.coordinates(ends))  # (k, c)
+
+        def diffs(rows: np.ndarray) -> np.ndarray:
+            return mech.coordinate_differences(CC[None, :, :], mech.coordinates(rows)[:, None])
+    else:
+        S = mech.wrapped_difference_batch(C[:len(ends)], ends) * mech.v_scale if len(ends) \
+            else np.zeros((0, len(mech.v_scale)))
+
+        def diffs(rows: np.ndarray) -> np.ndarray:  # every (row, vertex) pair in one batch
+            D = mech.wrapped_difference_batch(np.tile(C, (len(rows), 1)),
+                                              np.repeat(rows, m, axis=0)) * mech.v_scale
+            return D.reshape(len(rows), m, -1)
     out = np.empty(len(Q))
-    m, nv = len(C), len(mech.v_scale)
-    step = max(1, PAIR_BLOCK // (m * nv))
+    step = max(1, PAIR_BLOCK // (m * S.shape[1]))  # bounded temporaries
     for a in range(0, len(Q), step):
-        rows = Q[a:a + step]  # every (row, vertex) pair in one batch
-        D = mech.wrapped_difference_batch(np.tile(C, (len(rows), 1)),
-                                          np.repeat(rows, m, axis=0)) * mech.v_scale
-        out[a:a + step] = _polyline_min(D.reshape(len(rows), m, nv), S)
+        out[a:a + step] = _polyline_min(diffs(Q[a:a + step]), S)
     return out
 
 
@@ -316,7 +317,6 @@ def _polyline_min(D: np.ndarray, S: np.ndarray) -> np.ndarray:
                                                             1e-300), 0.0, 1.0)
     R = Dk - t[..., None] * S
     return np.minimum(vertex, np.sqrt(np.einsum("nkc,nkc->nk", R, R)).min(axis=1))
-
 
 
 def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,

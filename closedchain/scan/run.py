@@ -115,20 +115,19 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     for _ in range(MAX_ROUNDS):
         # the detection's copies of the cover, its σ and Jacobians: a few nv² numbers a row
         check_budget(len(cov.q), rows_bytes(mech, len(cov.q)))
-        Q = np.array(cov.q)
+        Q, curve_ids = np.array(cov.q), np.array(cov.curve)
         frames = np.array(cov.frames) if method == "continuation" else None
         sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
                                       cov.sigma_h())
-        runs = singular_runs(sig, np.array(cov.curve), cov.closed, tol) \
+        runs = singular_runs(sig, curve_ids, cov.closed, tol) \
             if method == "continuation" else []
         along = {(kind, i) for kind, idx, _ in runs for i in idx.tolist()}
-        cands = candidates(sig, np.array(cov.curve), cov.closed) if method == "continuation" \
+        cands = candidates(sig, curve_ids, cov.closed) if method == "continuation" \
             else [(kind, i) for kind in TYPES if kind in sig
                   for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0].tolist()]
         todo = [c for c in cands if c not in along]
         refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs,
-                             (np.array(cov.curve), cov.groups())
-                             if method == "continuation" else None)
+                             (curve_ids, cov.groups()) if method == "continuation" else None)
         if m != 1 or hold:
             break
         new = [q for kind, q in refined if kind == "configuration_space"
