@@ -626,6 +626,9 @@ def test_three_rrr_slice_traces_every_stretched_and_folded_leg():
     r = cc.scan(mech, hold={"yaw": phi}, resolution=24)  # the default stack's resolution
     h = r.cover.step
     ee = [b for b in r.singular_branches if b.traced == "end_effector"]
+    closest = min(curve_distances(mech, a.q, b.q, b.closed).min()
+                  for a in ee for b in ee if b is not a)
+    assert closest < 0.014 < 0.5 * h  # two curves closer than the on-curve radius
     l1, l2 = RRR["l1"], RRR["l2"]
     A, offset = three_rrr_points((0.0, 0.0), phi)  # offset: C_i less the centre
     expected = []
