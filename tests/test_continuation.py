@@ -205,6 +205,41 @@ def test_a_tightly_curved_ellipse_with_dense_seeds_is_one_curve():
     assert (np.sign(steps) == np.sign(steps[0])).all()
 
 
+
+def dumbbell(a: float, b: float, w: float, k: float) -> tuple[PlaneCurve, Callable]:
+    """y² = g(x), g(x) = (x + a)(b − x)(w² + k x⁴)/(ab): a closed curve over −a ≤ x ≤ b whose
+    two strands pass within 2√g(x) of each other, 2w at x = 0 (a narrow neck), between a
+    large bulb on the left and a small one on the right. Returns it and g."""
+    def g(x: np.ndarray) -> np.ndarray:
+        return (x + a) * (b - x) * (w ** 2 + k * x ** 4) / (a * b)
+
+    def dg(x: np.ndarray) -> np.ndarray:
+        return ((b - a - 2 * x) * (w ** 2 + k * x ** 4) + (x + a) * (b - x) * 4 * k * x ** 3
+                ) / (a * b)
+
+    return PlaneCurve(lambda x, y: y ** 2 - g(x),
+                      lambda x, y: np.stack([-dg(x), 2 * y], axis=-1)), g
+
+
+def test_a_curve_that_passes_its_start_the_other_way_goes_on():
+    """A seed on a dumbbell's neck, whose other strand passes 0.36 h away: the head that goes
+    round the small bulb comes back along that strand -- near its start, but moving the
+    other way -- and must go on round the large bulb, not call the curve closed there."""
+    a, b = 1.5, 0.9
+    sysm, g = dumbbell(a, b, w=0.02, k=2.0)
+    xs = 0.1
+    seed = np.array([[xs, math.sqrt(g(xs))]])
+    assert 2 * seed[0, 1] < 0.75 * H  # the premise: the other strand within the "back" radius
+    out = trace_linked(sysm, seed, h=H)
+    assert len(out) == 1 and out[0].curve.closed
+    P = np.array(out[0].curve.points)
+    assert np.abs(sysm.f(P[:, 0], P[:, 1])).max() < 1e-10
+    # both bulbs, both strands: every point of the curve lies near a sample
+    x = np.linspace(-a, b, 4001)
+    ref = np.vstack([np.column_stack([x, s * np.sqrt(g(x))]) for s in (1, -1)])
+    assert np.linalg.norm(ref[:, None] - P[None], axis=2).min(axis=1).max() < 0.75 * H
+    assert np.linalg.norm(np.diff(P, axis=0), axis=1).max() < 1.3 * H  # no jump
+
 def test_the_lemniscate_is_covered_through_its_crossing():
     """Seeds on both lobes: every point of the figure eight lies near a sample, every sample
     lies on it, and no curve jumps (consecutive samples within 1.3 h)."""
