@@ -664,6 +664,10 @@ def trace_many(system: System | BatchSystem, Z0: np.ndarray, T0: np.ndarray, *, 
             Tq = bs.q_part_batch(Tn[fi])
             back = _norms(bs.q_part_batch(bs.diff_batch(Z0[A[fi]], Zn[fi])))
             closed = (back < 0.75 * h) & (np.einsum("ij,ij->i", Tq, Tq0[A[fi]]) > 0)
+            if closed.any():  # not a parallel lap of a curve that winds on
+                ci = np.flatnonzero(closed)
+                closed[ci] = _chord_cosines(bs, Z0[A[fi[ci]]], T0[A[fi[ci]]], Zn[fi[ci]],
+                                            Tn[fi[ci]])[3] < _OFFSET * h
             if closed.any():
                 end(A[fi[closed]], "closed")
                 stop[fi[closed]] = True
@@ -766,30 +770,54 @@ def _maybe_within(gap: Callable[[np.ndarray, np.ndarray, int], np.ndarray], Ca: 
 
 
 def _chord_cosines(bs: BatchSystem, Za: np.ndarray, Ta: np.ndarray, Zb: np.ndarray,
-                   Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """For pairs of points with tangents on curves: the chord's length from a to b (joint
-    part, nondimensional) and its cosines with each tangent.
+    part, nondimensional), its cosines with each tangent, and its offset: the length of
+    its part normal to the two tangents' mean.
 
     Two points of one smooth curve lie along their chord (each tangent within half the
     turn between them of it) even where the tangents differ by tens of degrees, as on a
-    tightly curved singular curve; a crossing branch's point does not.
+    tightly curved singular curve; a crossing branch's point does not. The chord of two
+    points of one circle is parallel to the mean of their tangents (offset 0, however
+    tight the circle; a smooth curve's offset is third order in the chord), while two
+    parallel curves δ apart give offset δ: :func:`_along` tells them apart by it. The
+    offset is 0 where the tangents are more than 25° off one line.
     """
     if not len(Za):
-        return np.zeros(0), np.zeros(0), np.zeros(0)
+        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)
     dq = bs.q_part_batch(bs.diff_batch(Za, Zb))
     dn = np.maximum(_norms(dq), 1e-300)
     ta, tb = bs.q_part_batch(Ta), bs.q_part_batch(Tb)
-    ca = np.einsum("ij,ij->i", dq, ta) / (dn * np.maximum(_norms(ta), 1e-300))
-    cb = np.einsum("ij,ij->i", dq, tb) / (dn * np.maximum(_norms(tb), 1e-300))
-    return dn, ca, cb
+    na, nb = np.maximum(_norms(ta), 1e-300), np.maximum(_norms(tb), 1e-300)
+    ca = np.einsum("ij,ij->i", dq, ta) / (dn * na)
+    cb = np.einsum("ij,ij->i", dq, tb) / (dn * nb)
+    ua, ub = ta / na[:, None], tb / nb[:, None]
+    cab = np.einsum("ij,ij->i", ua, ub)
+    m = ua + np.where(cab < 0, -1.0, 1.0)[:, None] * ub
+    m /= np.maximum(_norms(m), 1e-300)[:, None]
+    off = _norms(dq - np.einsum("ij,ij->i", dq, m)[:, None] * m)
+    # measured between tangents within 25° of one line only: where the curve turns further
+    # in a step (the Delta's singular curves turn by up to a radian) a step resolves no
+    # parallel curve, and the offset of one curve's points is no longer small
+    return dn, ca, cb, np.where(np.abs(cab) >= math.cos(_LINE), off, 0.0)
 
 
 #: Two tangents within this angle [rad] lie on one line (25°).
 _LINE = math.acos(0.9)
 
 
+#: Two points of curves whose chord's offset (:func:`_chord_cosines`) exceeds this [steps]
+#: are on different curves. On one smooth curve the offset is third order in the chord
+#: (zero on a circle); the tracer's own corrector cannot keep curves much closer apart.
+_OFFSET = 0.15
+
+
+#: A tracer's last step turned sharply above this [rad a step] (:func:`_along`).
+_SHARP = 0.5
+
+
 def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: float,
-           bend: np.ndarray | None = None) -> np.ndarray:
+           bend: np.ndarray | None = None, off: np.ndarray | None = None) -> np.ndarray:
     """Pairs on one curve.
 
     Tangents within 25° of one line, and both within 25° of the chord's line (unless closer
@@ -797,7 +825,9 @@ def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: fl
     (``bend``: the larger turning rate [rad per unit length] of the two tracers' last
     steps), tangents further apart as long as the chord explains them: on an arc the
     tangents turn by the bend times the distance, at a crossing of two curves they differ
-    by the crossing angle over any distance.
+    by the crossing angle over any distance. With ``off`` (:func:`_chord_cosines`), not
+    where the chord's offset is 0.15 h or more: a parallel curve -- unless a tracer turned
+    by more than half a radian in its last step (:data:`_SHARP`).
     """
     def angle(c: np.ndarray) -> np.ndarray:  # between lines [rad]
         return np.arccos(np.clip(np.abs(c), 0.0, 1.0))
@@ -806,7 +836,14 @@ def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: fl
     turn_ok = angle(ct) <= np.maximum(_LINE, 1.5 * wide + 0.05)
     # on an arc, each tangent is half the turn off the chord
     chord_ok = np.maximum(angle(ca), angle(cb)) <= np.maximum(_LINE, 0.75 * wide + 0.05)
-    return turn_ok & (chord_ok | (dn < 0.25 * h))
+    ok = turn_ok & (chord_ok | (dn < 0.25 * h))
+    if off is None:
+        return ok
+    # where a head turned sharply in its last step (a bifurcation passed, a tangent
+    # flipped: bends of radians a step on the Delta's singular curves) its tangent says too
+    # little of the curve's course to tell a parallel curve by a fraction of a step
+    sharp = np.zeros(len(dn), dtype=bool) if bend is None else bend * h > _SHARP
+    return ok & ((off < _OFFSET * h) | sharp)
 
 
 def _turning(T0: np.ndarray, T1: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -853,13 +890,20 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
     about 1/k of the lock-steps one seed would take. Two heads are on the same curve when
     their tangents lie along the chord between them, within 25° -- or, where the heads'
     own paths bend, within the turn that bend explains over the chord (:func:`_along`), so
-    a sharply turning curve links and a crossing one does not. The two heads of one seed
+    a sharply turning curve links and a crossing one does not -- and when the chord's part
+    normal to the tangents' mean is under 0.15 h (:data:`_OFFSET`; measured where the
+    tangents are within 25° of one line): a parallel curve further off is another one (two
+    circles 0.2 h apart were one curve of half of each, and are two now). The
+    same offset keeps a curve that comes back near its start on a parallel strand (one
+    that winds on) from being called closed there. The two heads of one seed
     meet only after more than 4 h together (having gone round a closed curve); so do heads
     of two seeds less than 2.5 h apart that start off away from each other.
 
     Seeds of a group within 1.5 h of an earlier one are passed over (denser seeds would
     leave a head more than one neighbour to meet in a step); one that no traced sample then
-    comes within 0.75 h of is traced in a further round. A seed at a singular point of the
+    comes within 0.75 h of, on the same curve (offset under 0.15 h), is traced in a further
+    round. Curves closer than about 0.15 h are below what a step of h resolves (the
+    corrector may land on either). A seed at a singular point of the
     curves (a bifurcation: no tangent of its own) is left to the seeds around it first.
 
     Args:
@@ -923,6 +967,11 @@ def trace_linked(system: System | BatchSystem, Z0: np.ndarray,
                             None if coords is None else coords(bs.config_batch(Z0[si])),
                             None if coords is None else coords(bs.config_batch(Pz[pj])))
         near = d < 0.75 * h
+        if near.any():  # and on the same curve: a parallel one 0.15 h off is another
+            Tz = np.concatenate([np.array(lk.curve.tangents) for lk in out])
+            off = _chord_cosines(bs, Z0[si[near]], T0[si[near]], Pz[pj[near]],
+                                 Tz[pj[near]])[3]
+            near[near] = (off < _OFFSET * h) | singular[si[near]]
         on = dict(zip(si[near].tolist(), PI[pj[near]].tolist(), strict=True))
         for k in skipped.tolist():
             if k in on:
@@ -1115,9 +1164,9 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
             pa, pc, cos = pa[sel], pc[sel], cos[sel]
             # on one curve, and approaching within 1.25 h or crossed (each behind the
             # other) in the last step
-            d, ca, cc = _chord_cosines(bs, Z[pa], T[pa], Z[pc], T[pc])
+            d, ca, cc, off = _chord_cosines(bs, Z[pa], T[pa], Z[pc], T[pc])
             bend = np.maximum(_bends(curves, pa), _bends(curves, pc))
-            sel = _along(d, ca, cc, cos, h, bend) & (
+            sel = _along(d, ca, cc, cos, h, bend, off) & (
                 (d < 0.25 * h) | ((ca > 0) & (cc < 0) & (d < 1.25 * h))
                 | ((ca < 0) & (cc > 0)))
             pa, pc, d = pa[sel], pc[sel], d[sel]
@@ -1145,8 +1194,8 @@ def _trace_linked(bs: BatchSystem, Z0: np.ndarray, T0: np.ndarray, G: np.ndarray
             pa, ps = pa[sel], ps[sel]
             if len(pa):
                 cos = np.einsum("ij,ij->i", Tq[pa], Tq0[ps]) / nT[pa]
-                d, ca, cs = _chord_cosines(bs, Z[pa], T[pa], Z0[ps], T0[ps])
-                sel = _along(d, ca, cs, cos, h, _bends(curves, pa))
+                d, ca, cs, off = _chord_cosines(bs, Z[pa], T[pa], Z0[ps], T0[ps])
+                sel = _along(d, ca, cs, cos, h, _bends(curves, pa), off)
                 for i, s_, c in zip(pa[sel].tolist(), ps[sel].tolist(), cos[sel].tolist(),
                                     strict=True):
                     port = 2 * s_ + (1 if c > 0 else 0)  # moving along +t: from s's back

@@ -169,6 +169,93 @@ def test_two_circles_and_their_seeds():
         assert abs(abs(turning(np.vstack([P, P[:1]]), c).sum()) - 2 * math.pi) < 1e-9
 
 
+def two_circles(gap: float) -> PlaneCurve:
+    """The circles of radius 1 and 1 + gap about 0 [same units as H]."""
+    r2 = 1 + gap
+
+    def f(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return (x ** 2 + y ** 2 - 1) * (x ** 2 + y ** 2 - r2 ** 2)
+
+    def grad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        s = 2 * (x ** 2 + y ** 2) - 1 - r2 ** 2
+        return np.stack([2 * x * s, 2 * y * s], axis=-1)
+
+    return PlaneCurve(f, grad)
+
+
+@pytest.mark.parametrize("gap", [0.2, 0.3, 0.5])
+@pytest.mark.parametrize("turn", [0.0, 1.0, math.pi])
+def test_circles_closer_than_a_step_are_two_curves(gap, turn):
+    """Two circles ``gap`` steps apart, one seed on each (``turn`` apart round the centre):
+    heads of the two meet side by side, tangents and chord nearly along one line, and a
+    seed passed over for its neighbour lies within 0.75 h of the other circle's samples.
+    Neither makes them one curve (before, one 'closed' curve of half of each, or one circle
+    alone): each circle is traced whole, on its own."""
+    sysm = two_circles(gap * H)
+    Z = np.vstack([seeds_on(np.array([0.3])), seeds_on(np.array([0.3 + turn]), r=1 + gap * H)])
+    out = trace_linked(sysm, Z, h=H)
+    assert sorted(sorted(lk.seeds) for lk in out) == [[0], [1]]
+    for lk in out:
+        P = np.array(lk.curve.points)
+        r = 1.0 if lk.seeds == [0] else 1 + gap * H
+        assert lk.curve.closed and np.abs(np.hypot(P[:, 0], P[:, 1]) - r).max() < 1e-10
+        assert abs(abs(turning(np.vstack([P, P[:1]]), np.zeros(2)).sum()) - 2 * math.pi) < 1e-9
+
+
+class DoubleLap:
+    """(x, y, u, v) with (u + iv)² = ε²(x + iy) and u² + v² = ε²: as (u, v) goes once round
+    its circle of radius ε, (x, y) goes twice round the unit circle. After one lap the
+    curve is 2ε from where it started, moving the same way."""
+
+    n = 4
+    cheap_jacobian = True
+    normal_equations = True
+
+    def __init__(self, eps: float) -> None:
+        self.e2 = eps ** 2
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        x, y, u, v = Z.T
+        return np.column_stack([u ** 2 - v ** 2 - self.e2 * x, 2 * u * v - self.e2 * y,
+                                u ** 2 + v ** 2 - self.e2])
+
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, _, u, v = Z.T
+        o, z = np.ones_like(x), np.zeros_like(x)
+        J = np.stack([np.stack([-self.e2 * o, z, 2 * u, -2 * v], axis=-1),
+                      np.stack([z, -self.e2 * o, 2 * v, 2 * u], axis=-1),
+                      np.stack([z, z, 2 * u, 2 * v], axis=-1)], axis=1)
+        return self.residual_batch(Z), J
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        return Z + dZ
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return Z1 - Z0
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return dZ
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return Z
+
+
+def test_a_curve_that_winds_twice_is_not_closed_after_one_lap():
+    """Back within 0.75 h of its start and moving the same way after one lap -- but on a
+    parallel strand 2ε = 0.4 h off: the tracer goes on round the second lap."""
+    eps = 0.2 * H
+    sysm = DoubleLap(eps)
+    seed = np.array([[1.0, 0.0, eps, 0.0]])
+    (lk,) = trace_linked(sysm, seed, h=H)
+    P = np.array(lk.curve.points)
+    assert lk.curve.closed and np.abs(sysm.residual_batch(P)).max() < 1e-10
+    # (u, v) once round: the samples' angles about its centre add up to a full turn
+    assert abs(abs(turning(np.vstack([P[:, 2:], P[:1, 2:]]), np.zeros(2)).sum())
+               - 2 * math.pi) < 1e-9
+    assert abs(abs(turning(np.vstack([P[:, :2], P[:1, :2]]), np.zeros(2)).sum())
+               - 4 * math.pi) < 1e-9
+
+
 def test_groups_are_traced_apart():
     a = np.linspace(0, 2 * math.pi, 8, endpoint=False)
     out = trace_linked(circle(), seeds_on(a), np.arange(8) % 2, h=H)
@@ -221,13 +308,16 @@ def dumbbell(a: float, b: float, w: float, k: float) -> tuple[PlaneCurve, Callab
                       lambda x, y: np.stack([-dg(x), 2 * y], axis=-1)), g
 
 
-def test_a_curve_that_passes_its_start_the_other_way_goes_on():
-    """A seed on a dumbbell's neck, whose other strand passes 0.36 h away: the head that goes
-    round the small bulb comes back along that strand -- near its start, but moving the
-    other way -- and must go on round the large bulb, not call the curve closed there."""
+@pytest.mark.parametrize("w, k, xs", [(0.02, 2.0, 0.1), (0.009, 1.0, 0.0)])
+def test_a_curve_that_passes_its_start_the_other_way_goes_on(w, k, xs):
+    """A seed on a dumbbell's neck, whose other strand passes 0.36 h (0.14 h) away: the head
+    that goes round the small bulb comes back along that strand -- near its start, but
+    moving the other way -- and must go on round the large bulb, not call the curve closed
+    there. (The chord across the neck is normal to the tangents: 0.36 h is another curve by
+    the offset alone, 0.14 h only by the direction. Narrower necks are below what a step
+    of h resolves: the corrector lands on the other strand now and then.)"""
     a, b = 1.5, 0.9
-    sysm, g = dumbbell(a, b, w=0.02, k=2.0)
-    xs = 0.1
+    sysm, g = dumbbell(a, b, w=w, k=k)
     seed = np.array([[xs, math.sqrt(g(xs))]])
     assert 2 * seed[0, 1] < 0.75 * H  # the premise: the other strand within the "back" radius
     out = trace_linked(sysm, seed, h=H)
@@ -238,7 +328,11 @@ def test_a_curve_that_passes_its_start_the_other_way_goes_on():
     x = np.linspace(-a, b, 4001)
     ref = np.vstack([np.column_stack([x, s * np.sqrt(g(x))]) for s in (1, -1)])
     assert np.linalg.norm(ref[:, None] - P[None], axis=2).min(axis=1).max() < 0.75 * H
-    assert np.linalg.norm(np.diff(P, axis=0), axis=1).max() < 1.3 * H  # no jump
+    # no jump (where two heads met, the pieces join within 1.25 h and a trimmed step)
+    assert np.linalg.norm(np.diff(P, axis=0), axis=1).max() < 1.5 * H
+    # one way round: from strand to strand only round the bulbs, never across the neck
+    y = np.append(P[:, 1], P[0, 1])
+    assert (np.sign(y[1:]) != np.sign(y[:-1])).sum() == 2
 
 def test_the_lemniscate_is_covered_through_its_crossing():
     """Seeds on both lobes: every point of the figure eight lies near a sample, every sample
