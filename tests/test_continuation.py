@@ -16,7 +16,24 @@ from closedchain.continuation import RowLimits, trace_linked, trace_many
 H = 2 * math.pi / 48  # the scan's step at its default mobility-2 resolution
 
 
-class PlaneCurve:
+class Flat:
+    """A :class:`~closedchain.continuation.BatchSystem`'s operations in a flat space, its
+    points their own configurations."""
+
+    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
+        return Z + dZ
+
+    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
+        return Z1 - Z0
+
+    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
+        return dZ
+
+    def config_batch(self, Z: np.ndarray) -> np.ndarray:
+        return Z
+
+
+class PlaneCurve(Flat):
     """F(x, y) = 0 in the plane as a :class:`~closedchain.continuation.BatchSystem`."""
 
     n = 2
@@ -35,18 +52,6 @@ class PlaneCurve:
     def residual_batch(self, Z: np.ndarray) -> np.ndarray:
         self.evaluations += 1
         return self.f(Z[:, 0], Z[:, 1])[:, None]
-
-    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
-        return Z + dZ
-
-    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
-        return Z1 - Z0
-
-    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
-        return dZ
-
-    def config_batch(self, Z: np.ndarray) -> np.ndarray:
-        return Z
 
 
 def circle(cx: float = 0.0, r: float = 1.0) -> PlaneCurve:
@@ -202,7 +207,7 @@ def test_circles_closer_than_a_step_are_two_curves(gap, turn):
         assert abs(abs(turning(np.vstack([P, P[:1]]), np.zeros(2)).sum()) - 2 * math.pi) < 1e-9
 
 
-class DoubleLap:
+class DoubleLap(Flat):
     """(x, y, u, v) with (u + iv)² = ε²(x + iy) and u² + v² = ε²: as (u, v) goes once round
     its circle of radius ε, (x, y) goes twice round the unit circle. After one lap the
     curve is 2ε from where it started, moving the same way."""
@@ -226,18 +231,6 @@ class DoubleLap:
                       np.stack([z, -self.e2 * o, 2 * v, 2 * u], axis=-1),
                       np.stack([z, z, 2 * u, 2 * v], axis=-1)], axis=1)
         return self.residual_batch(Z), J
-
-    def retract_batch(self, Z: np.ndarray, dZ: np.ndarray) -> np.ndarray:
-        return Z + dZ
-
-    def diff_batch(self, Z0: np.ndarray, Z1: np.ndarray) -> np.ndarray:
-        return Z1 - Z0
-
-    def q_part_batch(self, dZ: np.ndarray) -> np.ndarray:
-        return dZ
-
-    def config_batch(self, Z: np.ndarray) -> np.ndarray:
-        return Z
 
 
 def test_a_curve_that_winds_twice_is_not_closed_after_one_lap():
@@ -290,7 +283,6 @@ def test_a_tightly_curved_ellipse_with_dense_seeds_is_one_curve():
     steps = turning(np.vstack([P, P[:1]]), np.zeros(2))
     assert abs(abs(steps.sum()) - 2 * math.pi) < 1e-9
     assert (np.sign(steps) == np.sign(steps[0])).all()
-
 
 
 def dumbbell(a: float, b: float, w: float, k: float) -> tuple[PlaneCurve, Callable]:
