@@ -817,7 +817,7 @@ _SHARP = 0.5
 
 
 def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: float,
-           bend: np.ndarray | None = None, off: np.ndarray | None = None) -> np.ndarray:
+           bend: np.ndarray, off: np.ndarray) -> np.ndarray:
     """Pairs on one curve.
 
     Tangents within 25° of one line, and both within 25° of the chord's line (unless closer
@@ -825,24 +825,22 @@ def _along(dn: np.ndarray, ca: np.ndarray, cb: np.ndarray, ct: np.ndarray, h: fl
     (``bend``: the larger turning rate [rad per unit length] of the two tracers' last
     steps), tangents further apart as long as the chord explains them: on an arc the
     tangents turn by the bend times the distance, at a crossing of two curves they differ
-    by the crossing angle over any distance. With ``off`` (:func:`_chord_cosines`), not
-    where the chord's offset is 0.15 h or more: a parallel curve -- unless a tracer turned
+    by the crossing angle over any distance. Not where the chord's offset ``off``
+    (:func:`_chord_cosines`) is 0.15 h or more: a parallel curve -- unless a tracer turned
     by more than half a radian in its last step (:data:`_SHARP`).
     """
     def angle(c: np.ndarray) -> np.ndarray:  # between lines [rad]
         return np.arccos(np.clip(np.abs(c), 0.0, 1.0))
 
-    wide = 0.0 if bend is None else bend * dn  # an arc's turn over the chord
+    wide = bend * dn  # an arc's turn over the chord
     turn_ok = angle(ct) <= np.maximum(_LINE, 1.5 * wide + 0.05)
     # on an arc, each tangent is half the turn off the chord
     chord_ok = np.maximum(angle(ca), angle(cb)) <= np.maximum(_LINE, 0.75 * wide + 0.05)
     ok = turn_ok & (chord_ok | (dn < 0.25 * h))
-    if off is None:
-        return ok
     # where a head turned sharply in its last step (a bifurcation passed, a tangent
     # flipped: bends of radians a step on the Delta's singular curves) its tangent says too
     # little of the curve's course to tell a parallel curve by a fraction of a step
-    sharp = np.zeros(len(dn), dtype=bool) if bend is None else bend * h > _SHARP
+    sharp = bend * h > _SHARP
     return ok & ((off < _OFFSET * h) | sharp)
 
 

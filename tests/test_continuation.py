@@ -156,12 +156,21 @@ def test_a_curve_steps_onto_a_limit_instead_of_bisecting_towards_it():
     assert ends["step"][0] + 8 < ends["bisect"][0]  # ≥ 2 lock-steps fewer
 
 
+def two_circles(cx: float, r: float) -> PlaneCurve:
+    """The unit circle about 0 and the circle of radius ``r`` about (``cx``, 0), as one
+    equation: the product of theirs."""
+    def f(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return (x ** 2 + y ** 2 - 1) * ((x - cx) ** 2 + y ** 2 - r ** 2)
+
+    def grad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        a, b = x ** 2 + y ** 2 - 1, (x - cx) ** 2 + y ** 2 - r ** 2
+        return np.stack([2 * x * b + 2 * (x - cx) * a, 2 * y * b + 2 * y * a], axis=-1)
+
+    return PlaneCurve(f, grad)
+
+
 def test_two_circles_and_their_seeds():
-    sysm = PlaneCurve(lambda x, y: (x ** 2 + y ** 2 - 1) * ((x - 3) ** 2 + y ** 2 - 1),
-                      lambda x, y: np.stack([
-                          2 * x * ((x - 3) ** 2 + y ** 2 - 1) + 2 * (x - 3) * (x ** 2 + y ** 2 - 1),
-                          2 * y * ((x - 3) ** 2 + y ** 2 - 1) + 2 * y * (x ** 2 + y ** 2 - 1)],
-                          axis=-1))
+    sysm = two_circles(3.0, 1.0)
     a = np.linspace(0.1, 2 * math.pi, 5, endpoint=False)
     Z = np.vstack([seeds_on(a), seeds_on(a + 0.5, cx=3.0)])
     out = trace_linked(sysm, Z, h=H)
@@ -174,20 +183,6 @@ def test_two_circles_and_their_seeds():
         assert abs(abs(turning(np.vstack([P, P[:1]]), c).sum()) - 2 * math.pi) < 1e-9
 
 
-def two_circles(gap: float) -> PlaneCurve:
-    """The circles of radius 1 and 1 + gap about 0 [same units as H]."""
-    r2 = 1 + gap
-
-    def f(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return (x ** 2 + y ** 2 - 1) * (x ** 2 + y ** 2 - r2 ** 2)
-
-    def grad(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        s = 2 * (x ** 2 + y ** 2) - 1 - r2 ** 2
-        return np.stack([2 * x * s, 2 * y * s], axis=-1)
-
-    return PlaneCurve(f, grad)
-
-
 @pytest.mark.parametrize("gap", [0.2, 0.3, 0.5])
 @pytest.mark.parametrize("turn", [0.0, 1.0, math.pi])
 def test_circles_closer_than_a_step_are_two_curves(gap, turn):
@@ -196,7 +191,7 @@ def test_circles_closer_than_a_step_are_two_curves(gap, turn):
     seed passed over for its neighbour lies within 0.75 h of the other circle's samples.
     Neither makes them one curve (before, one 'closed' curve of half of each, or one circle
     alone): each circle is traced whole, on its own."""
-    sysm = two_circles(gap * H)
+    sysm = two_circles(0.0, 1 + gap * H)
     Z = np.vstack([seeds_on(np.array([0.3])), seeds_on(np.array([0.3 + turn]), r=1 + gap * H)])
     out = trace_linked(sysm, Z, h=H)
     assert sorted(sorted(lk.seeds) for lk in out) == [[0], [1]]
@@ -305,9 +300,11 @@ def test_a_curve_that_passes_its_start_the_other_way_goes_on(w, k, xs):
     """A seed on a dumbbell's neck, whose other strand passes 0.36 h (0.14 h) away: the head
     that goes round the small bulb comes back along that strand -- near its start, but
     moving the other way -- and must go on round the large bulb, not call the curve closed
-    there. (The chord across the neck is normal to the tangents: 0.36 h is another curve by
-    the offset alone, 0.14 h only by the direction. Narrower necks are below what a step
-    of h resolves: the corrector lands on the other strand now and then.)"""
+    there. (The 0.14 h neck is below the chord offset's 0.15 h, so there only the direction
+    tells the strands apart; at 0.36 h the head passes where the flaring strands' tangents
+    are more than 25° apart, and the offset is not measured either. Narrower necks are
+    below what a step of h resolves: the corrector lands on the other strand now and
+    then.)"""
     a, b = 1.5, 0.9
     sysm, g = dumbbell(a, b, w=w, k=k)
     seed = np.array([[xs, math.sqrt(g(xs))]])
