@@ -3,6 +3,7 @@
 
     python scripts/bench_scan.py [--repeat N] [--pairs P] [--only mobility-2|slices|stack]
     python scripts/bench_scan.py --only concurrency
+    python scripts/bench_scan.py --only instructions
 
 ``--only concurrency``: what two busy processes get of this machine (two 11-slice stacks at
 once; a pure-Python loop; the 21-slice stack's worker shares in its pool against alone) and
@@ -176,6 +177,12 @@ gain, 1.75x and 1.94x in two rounds (09:20 UTC, the machine drifting); each shar
 bound pool 1.04-1.14x its time alone; the pool's start and end 0.02-0.04 s (a timeline of
 one run). Tried and not kept: the command's own process as one of the two workers
 (1.69-1.80x against 1.65-1.77x, 4 alternating runs of a one-off script).
+
+Session 28 (2026-12-24): ``--only instructions`` counts the stack's work with valgrind's
+cachegrind, which the VM's noise does not reach: 45.76 G instructions in one process, its
+2-worker shares 24.55 G (11 slices) and 23.18 G (10), the lock-step split 4.3 % dearer in
+all: at most 1.86x on 2 cores. Contiguous halves (a one-off run): 23.52 G and 23.89 G,
+1.91x, only because this model's positive-yaw slices cost more (2.65-3.52 G a slice alone).
 """
 
 from __future__ import annotations
@@ -333,6 +340,61 @@ def stack11() -> int:
     return 0
 
 
+#: The 3-RPR stack's slices as :func:`closedchain.scan.stack.scan_stack` runs them.
+STACK_OPTIONS: dict[str, Any] = {"resolution": None, "seed": 0, "limits": True, "tol": 1e-6}
+
+
+def stack_part(part: str) -> int:
+    """One process of :func:`bench_instructions`: load the 3-RPR and measure its generic
+    ranks (what a forked worker inherits), then scan ``part`` of the 21-slice yaw stack:
+    ``none``, ``all`` (in one process) or ``share-K`` (worker K's share of 2)."""
+    from closedchain.classify import generic_ranks
+    from closedchain.scan.stack import _scan_many, shares
+
+    spec = str(ROOT / "models/three_rpr/three_rpr.toml")
+    generic_ranks(cc.load(spec))
+    jobs = [[f"yaw={v!r}"] for v in SliceAxis("yaw", -1.0, 1.0, 21).values()]
+    if part == "all":
+        _scan_many(spec, jobs, STACK_OPTIONS)
+    elif part.startswith("share-"):
+        _scan_many(spec, [jobs[i] for i in shares(len(jobs), 2)[int(part[6:])]],
+                   STACK_OPTIONS)
+    return 0
+
+
+def bench_instructions() -> None:
+    """Instructions, not seconds (valgrind's cachegrind, whose counts this VM's noise does
+    not reach): the 21-slice 3-RPR stack in one process against each 2-worker share. Their
+    ratio is the most 2 workers can gain on this work; the wall-time ratio of
+    :func:`bench_stack` falls short of it by what the two processes take from each other
+    (``--only concurrency``). Each count is of a whole process less one that only loads
+    the model (~30x slower than native: about 5 minutes on 2 cores)."""
+    import shutil
+    import subprocess
+    from concurrent.futures import ThreadPoolExecutor
+
+    if shutil.which("valgrind") is None:
+        print("instructions: valgrind is not installed")
+        return
+
+    def count(part: str) -> float:
+        run = subprocess.run(["valgrind", "--tool=cachegrind", "--cache-sim=no",
+                              "--cachegrind-out-file=/dev/null", sys.executable, __file__,
+                              "--only", "stack-part", "--part", part],
+                             capture_output=True, text=True, check=True)
+        refs = next(line for line in run.stderr.splitlines() if "I   refs:" in line)
+        return int(refs.rsplit(":", 1)[1].replace(",", "")) / 1e9
+
+    with ThreadPoolExecutor(2) as pool:
+        none, whole, a, b = pool.map(count, ["none", "all", "share-0", "share-1"])
+    whole, a, b = whole - none, a - none, b - none
+    print(f"instructions (cachegrind): loading the 3-RPR and its generic ranks {none:.2f} G; "
+          f"the 21-slice stack in one process {whole:.2f} G ({whole / 21:.2f} G a slice)")
+    print(f"  2-worker shares: 11 slices {a:.2f} G, 10 slices {b:.2f} G (splitting the "
+          f"lock-step adds {100 * (a + b - whole) / whole:.1f} %): at most "
+          f"{whole / max(a, b):.2f}x on 2 cores (21/11 = 1.91x without that loss)")
+
+
 def bench_concurrency(rounds: int = 2) -> None:
     """What two busy processes get of this machine: an 11-slice stack in a process alone,
     then in two processes started together, left to the scheduler and bound to a core each,
@@ -476,9 +538,11 @@ def main() -> int:
     ap.add_argument("--pairs", type=int, default=3,
                     help="alternating 1- and 2-worker runs of the stack (0: none)")
     ap.add_argument("--only", choices=["mobility-2", "slices", "stack", "concurrency",
-                                       "stack11"],
+                                       "instructions", "stack11", "stack-part"],
                     help="one part of the bench (stack: the 21-slice stack alone; "
-                         "concurrency: what two processes at once get of this machine)")
+                         "concurrency: what two processes at once get of this machine; "
+                         "instructions: the stack's 2-worker shares counted by valgrind)")
+    ap.add_argument("--part", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     # as the command and its pool's workers run: the in-process 1-worker stack otherwise
     # gives each lock-step thread a malloc arena of its own, unlike the 2-worker pool
@@ -486,6 +550,11 @@ def main() -> int:
     one_malloc_arena()
     if args.only == "stack11":  # one process of --only concurrency
         return stack11()
+    if args.only == "stack-part":  # one process of --only instructions
+        return stack_part(args.part)
+    if args.only == "instructions":
+        bench_instructions()
+        return 0
     if args.only == "concurrency":
         bench_concurrency()
         bench_concurrency_parts()

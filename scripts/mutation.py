@@ -257,9 +257,14 @@ MUTANTS: list[Mutant] = [
       "if mech.n_actuated != generic.mobility or not nominal.is_closed():",
       "no mode range for a redundantly actuated robot (its stack sampled instead)"),
     M("stack-order", "closedchain/scan/stack.py",
-      "out = [parts[i % workers][i // workers] for i in range(len(jobs))]",
-      "out = [parts[i // workers % workers][i % workers % len(parts[i // workers % workers])]"
-      " for i in range(len(jobs))]", "the workers' slices put back in the wrong order"),
+      "out = [got[i] for i in range(len(jobs))]",
+      "out = [o for part in parts for o in part]",
+      "the workers' slices put back share after share, not in the stack's order"),
+    M("stack-shares-contiguous", "closedchain/scan/stack.py",
+      "return [list(range(w, n, workers)) for w in range(workers)]",
+      "return [list(range(n))[w * -(-n // workers):(w + 1) * -(-n // workers)]"
+      " for w in range(workers)]",
+      "each worker given a contiguous run of slices (one share may hold a dear end)"),
     # --- holds (slices)
     M("holds-yaw-transposed", "closedchain/holds.py",
       "return np.arctan2(R[:, 1, 0], R[:, 0, 0])", "return np.arctan2(R[:, 0, 1], R[:, 0, 0])",

@@ -9,6 +9,7 @@ here is computed from that formula and the platform geometry, not by the code un
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -31,6 +32,7 @@ from closedchain.holds import parse_holds
 from closedchain.scan import zones
 from closedchain.scan.cover import JointLimits
 from closedchain.scan.detect import curve_distances
+from closedchain.scan.stack import shares
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
 A = np.array([(0.0, 0.0), (1.591, 0.0), (0.0, 1.0)])
@@ -227,6 +229,17 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
         assert rec["mode_free_radius"] == pytest.approx(alone.mode_free_radius, abs=1e-12)
     assert d["free_radius"] == min(s["free_radius"] for s in d["slices"])
     assert d["mode_free_radius"] == min(s["mode_free_radius"] for s in d["slices"])
+
+
+@pytest.mark.parametrize("n,workers", [(1, 2), (3, 2), (21, 2), (5, 3), (8, 4)])
+def test_stack_shares_take_every_slice_once_and_span_the_range(n, workers):
+    """Each slice goes to one worker; the shares differ by one slice at most, and each
+    holds every ``workers``-th slice, so that each spans the stepped range."""
+    split = shares(n, workers)
+    assert len(split) == workers
+    assert sorted(i for idx in split for i in idx) == list(range(n))
+    assert max(map(len, split)) - min(map(len, split)) <= 1
+    assert all(b - a == workers for idx in split for a, b in itertools.pairwise(idx))
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")

@@ -155,6 +155,12 @@ def _scan_many(spec: str, jobs: Sequence[Sequence[str]], options: dict[str, Any]
                         on_call=on_call)
 
 
+def shares(n: int, workers: int) -> list[list[int]]:
+    """The slices (by index) each of ``workers`` processes scans: every ``workers``-th one,
+    so that each share spans the stepped range (no share holds only its dear end)."""
+    return [list(range(w, n, workers)) for w in range(workers)]
+
+
 def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: SliceAxis, *,
                workers: int | None = None, resolution: int | None = None, seed: int = 0,
                limits: bool = True, tol: float = 1e-6,
@@ -187,15 +193,18 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
     if workers <= 1:
         out = _scan_many(spec, jobs, options, on_call)
     else:  # each worker advances its share of the slices in lock-step
-        shares = [jobs[w::workers] for w in range(workers)]
+        split = shares(len(jobs), workers)
         with LocalPool(workers) as pool:
             try:
-                parts = list(pool.map(_scan_many, [spec] * workers, shares,
+                parts = list(pool.map(_scan_many, [spec] * workers,
+                                      [[jobs[i] for i in idx] for idx in split],
                                       [options] * workers))
             except KeyboardInterrupt:
                 pool.stop()
                 raise
-        out = [parts[i % workers][i // workers] for i in range(len(jobs))]
+        got = {i: o for idx, part in zip(split, parts, strict=True)
+               for i, o in zip(idx, part, strict=True)}
+        out = [got[i] for i in range(len(jobs))]
     return SliceStack(axis, tuple(ScanResult.from_json(o, mech) if isinstance(o, dict) else o
                                   for o in out))
 
