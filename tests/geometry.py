@@ -364,16 +364,17 @@ def stewart_line_det(B, P, conn, R, t) -> float:
 DELTA = {"rb": 0.2, "rp": 0.05, "upper": 0.2, "fore": 0.45, "width": 0.05}
 
 
-def delta_forearms(P, elbows: tuple[int, int, int]
+def delta_forearms(P, elbows: tuple[int, int, int], per_arm: bool = False
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The level platform's arms at positions ``P`` (..., 3) in a working mode: each arm's
     angle θ_i from |p + rp r̂_i − E(θ_i)| = fore, E(θ) = B + upper (cos θ r̂ − sin θ ẑ)
     (``elbows``: each arm's root, 0 or 1), the forearm vectors p + rp r̂_i − E(θ_i)
     (..., 3, 3) and each point's largest |K/R| over the arms (> 1: an arm cannot reach p;
-    there the angle is the nearest)."""
+    there the angle is the nearest; = 1: the arm is stretched or folded, its two roots
+    one). ``per_arm``: each arm's |K/R|, (..., 3), instead of the largest."""
     d = DELTA
     P = np.asarray(P, float)
-    th, s, reach = [], [], np.zeros(P.shape[:-1])
+    th, s, reach = [], [], []
     for i in range(3):
         phi = math.radians(120 * i)
         r = np.array([math.cos(phi), math.sin(phi), 0.0])
@@ -383,13 +384,15 @@ def delta_forearms(P, elbows: tuple[int, int, int]
             / (2 * d["upper"])
         # dr cos θ − dz sin θ = K  ->  R cos(θ + δ) = K
         R = np.hypot(dr, dz)
-        reach = np.maximum(reach, np.abs(K / R))
+        reach.append(np.abs(K / R))
         t = -np.arctan2(dz, dr) + (1 if elbows[i] == 0 else -1) * np.arccos(
             np.clip(K / R, -1.0, 1.0))
         ex = np.cos(t)[..., None] * r - np.sin(t)[..., None] * np.array([0.0, 0.0, 1.0])
         th.append(t)
         s.append(D - d["upper"] * ex)
-    return np.stack(th, axis=-1), np.stack(s, axis=-2), reach
+    reach_all = np.stack(reach, axis=-1)
+    return (np.stack(th, axis=-1), np.stack(s, axis=-2),
+            reach_all if per_arm else reach_all.max(axis=-1))
 
 
 def delta_q(p, elbow: int | tuple[int, int, int] = 0,

@@ -179,6 +179,104 @@ def test_the_level_locus_lies_on_traced_branches_of_its_working_mode(sliced):
     assert all(np.hypot(*xy) > 0.39 for xy in far), far
 
 
+def rim_points(mech: cc.Mechanism, n: int = 21, fine: int = 401
+               ) -> list[tuple[np.ndarray, dict[str, float], int, tuple[int, int, int]]]:
+    """Points of the level platform's rim in the slice: arm i stretched or folded (|K/R| = 1,
+    its two elbow roots one), by root finding on lines x = c and y = c, in each mode of the
+    other two arms, where those reach with a margin (|K/R| < 0.97) and every joint is within
+    the URDF's limits. Each with its joint values (``delta_q``), the arm and the mode."""
+    out = []
+    t = np.linspace(-0.6, 0.6, fine)
+    for i, el in itertools.product(range(3), itertools.product((0, 1), repeat=3)):
+        if el[i]:
+            continue  # arm i at its double root: either root is the same
+        for c, vertical in itertools.product(np.linspace(-0.6, 0.6, n), (True, False)):
+            def f(u: float, c: float = c, vertical: bool = vertical, i: int = i,
+                  el: tuple[int, int, int] = el) -> float:
+                xy = (c, u) if vertical else (u, c)
+                return float(arm_reach(*xy, el)[i] - 1)
+            g = arm_reach(*((np.full(fine, c), t) if vertical else (t, np.full(fine, c))), el)
+            vals = np.where(np.delete(g, i, axis=-1).max(axis=-1) < 0.97, g[:, i] - 1, np.nan)
+            for k in np.flatnonzero(vals[:-1] * vals[1:] < 0).tolist():
+                u = brentq(f, t[k], t[k + 1], xtol=1e-13)
+                xy = np.array((c, u) if vertical else (u, c))
+                v = delta_q([*xy, Z], el)
+                if in_limits(mech, v):
+                    out.append((xy, v, i, el))
+    return out
+
+
+def arm_reach(x, y, el: tuple[int, int, int]) -> np.ndarray:
+    """Each arm's |K/R| at the level platform's (x, y, Z), (..., 3)."""
+    P = np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float),
+                                     np.asarray(Z, float)), axis=-1)
+    return delta_forearms(P, el, per_arm=True)[2]
+
+
+def in_limits(mech: cc.Mechanism, v: dict[str, float]) -> bool:
+    return all(j.lower - 1e-12 <= v[j.name] <= j.upper + 1e-12 for j in mech.joints
+               if j.nv == 1 and j.limited and j.name in v)
+
+
+def rim_arc_a1(mech: cc.Mechanism, xy: np.ndarray, i: int, el: tuple[int, int, int],
+               dpsi: float = 0.002) -> tuple[float, float]:
+    """The range of a1 [rad] over the rim arc through ``xy`` (arm i's |K/R| = 1, followed in
+    steps of ``dpsi`` in the polar angle of (x, y)) while every joint is within its limits
+    and the other arms reach."""
+    rho0, psi0 = float(np.hypot(*xy)), float(np.arctan2(xy[1], xy[0]))
+    a1 = []
+    for sign in (1, -1):
+        rho, psi = rho0, psi0
+        while True:
+            def f(rho: float, psi: float = psi) -> float:
+                return float(arm_reach(rho * math.cos(psi), rho * math.sin(psi), el)[i] - 1)
+            brackets = [(rho - d, rho + d) for d in (0.005, 0.01, 0.02)]
+            ab = next(((a, b) for a, b in brackets if f(a) * f(b) < 0), None)
+            if ab is None:
+                break
+            rho = brentq(f, *ab, xtol=1e-13)
+            x, y = rho * math.cos(psi), rho * math.sin(psi)
+            v = delta_q([x, y, Z], el)
+            if np.delete(arm_reach(x, y, el), i).max() >= 1 or not in_limits(mech, v):
+                break
+            a1.append(v["a1"])
+            psi += sign * dpsi
+    return min(a1), max(a1)
+
+
+def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
+    """Completeness of the end-effector (Type I) set for the level platform: where an arm
+    is stretched or folded (``rim_points``) it turns with the platform held, so J_e T loses
+    rank there. Every rim point whose arc (the rim within the joint limits, ``rim_arc_a1``)
+    crosses one of the cover's held a1 values lies within one step (joint space) of a
+    traced end-effector branch. The others are not found, and the test records it: an arc
+    between two consecutive a1 values, ended by the joint limits at both ends, is crossed by
+    no cover curve and reached by no branch's continuation (README, *Limits of the
+    slices*). Here 15 of the 28 rim points, on 7 such arcs (arms folded inwards), spanning
+    0.015 and 0.002 rad of a1 against the grid's 0.39 rad step; at the default resolution
+    13 points on 5 arcs. The 12 crossed points lie within 0.02-0.41 step of a branch."""
+    mech, r = sliced
+    pts = rim_points(mech)
+    assert len(pts) >= 12
+    h = r.cover.step
+    assert r.cover.slice_joint == "a1"
+    held = np.unique(np.round(mech.coordinates(r.cover.q)[:, mech.joint_names.index("a1")],
+                              9))
+    ee = [b.q for b in r.singular_branches if "end_effector" in b.types]
+    assert ee, "no end-effector branch traced"
+    EE = np.concatenate(ee)
+    crossed, missed = [], []
+    for xy, v, i, el in pts:
+        lo, hi = rim_arc_a1(mech, xy, i, el)
+        d = mech.distances(mech.q_from_values(v), EE).min() / h
+        if ((held >= lo) & (held <= hi)).any():
+            crossed.append(d)
+        elif d > 1:
+            missed.append((xy, i, el, round(lo, 4), round(hi, 4)))
+    assert len(crossed) >= 12 and max(crossed) < 1, crossed
+    assert len(missed) <= 15, missed
+
+
 def test_the_rod_line_determinant_changes_sign_only_near_traced_branches(sliced):
     """Completeness in every mode the cover reached, tilted ones too (no closed form
     enumerates those): wherever the Plücker determinant of the rod lines changes sign
