@@ -345,9 +345,11 @@ STACK_OPTIONS: dict[str, Any] = {"resolution": None, "seed": 0, "limits": True, 
 
 
 def stack_part(part: str) -> int:
-    """One process of :func:`bench_instructions`: load the 3-RPR and measure its generic
-    ranks (what a forked worker inherits), then scan ``part`` of the 21-slice yaw stack:
-    ``none``, ``all`` (in one process) or ``share-K`` (worker K's share of 2)."""
+    """One process of :func:`bench_instructions`: the imports, the 3-RPR loaded and its
+    generic ranks measured (the baseline, ``none``), then ``part`` of the 21-slice yaw
+    stack scanned: ``all`` (in one process) or ``share-K`` (worker K's share of 2). The
+    stack's own worker function loads the spec and measures the ranks once more, as each
+    worker of ``scan --slices ... --workers 2`` does."""
     from closedchain.classify import generic_ranks
     from closedchain.scan.stack import _scan_many, shares
 
@@ -367,8 +369,8 @@ def bench_instructions() -> None:
     not reach): the 21-slice 3-RPR stack in one process against each 2-worker share. Their
     ratio is the most 2 workers can gain on this work; the wall-time ratio of
     :func:`bench_stack` falls short of it by what the two processes take from each other
-    (``--only concurrency``). Each count is of a whole process less one that only loads
-    the model (~30x slower than native: about 5 minutes on 2 cores)."""
+    (``--only concurrency``). Each count is of a whole process less one that only
+    imports and loads the model (~30x slower than native: 3.5 minutes on 2 cores)."""
     import shutil
     import subprocess
     from concurrent.futures import ThreadPoolExecutor
@@ -388,7 +390,7 @@ def bench_instructions() -> None:
     with ThreadPoolExecutor(2) as pool:
         none, whole, a, b = pool.map(count, ["none", "all", "share-0", "share-1"])
     whole, a, b = whole - none, a - none, b - none
-    print(f"instructions (cachegrind): loading the 3-RPR and its generic ranks {none:.2f} G; "
+    print(f"instructions (cachegrind): imports, the 3-RPR and its generic ranks {none:.2f} G; "
           f"the 21-slice stack in one process {whole:.2f} G ({whole / 21:.2f} G a slice)")
     print(f"  2-worker shares: 11 slices {a:.2f} G, 10 slices {b:.2f} G (splitting the "
           f"lock-step adds {100 * (a + b - whole) / whole:.1f} %): at most "
