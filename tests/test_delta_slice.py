@@ -46,6 +46,7 @@ from scipy.spatial.transform import Rotation
 
 import closedchain as cc
 from closedchain.holds import parse_holds
+from closedchain.scan.detect import curve_distances
 
 SPEC = MODELS / "delta" / "delta.toml"
 Z = -0.3  # [m] below the base: the three forearms are parallel on a circle of radius 0.125
@@ -249,12 +250,13 @@ def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
     is stretched or folded (``rim_points``) it turns with the platform held, so J_e T loses
     rank there. Every rim point whose arc (the rim within the joint limits, ``rim_arc_a1``)
     crosses one of the cover's held a1 values lies within one step (joint space) of a
-    traced end-effector branch. The others are not found, and the test records it: an arc
-    between two consecutive a1 values, ended by the joint limits at both ends, is crossed by
-    no cover curve and reached by no branch's continuation (README, *Limits of the
-    slices*). Here 15 of the 28 rim points, on 7 such arcs (arms folded inwards), spanning
-    0.015 and 0.002 rad of a1 against the grid's 0.39 rad step; at the default resolution
-    13 points on 5 arcs. The 12 crossed points lie within 0.02-0.41 step of a branch."""
+    traced end-effector branch. The others lie on arcs between two consecutive a1 values,
+    ended by the joint limits at both ends (arms folded inwards: 0.015 or 0.002 rad of a1
+    against the grid's 0.39 rad step), which no cover curve crosses; the limit boundaries
+    traced from the cover's ends (:mod:`closedchain.scan.boundary`) find most of them:
+    6 of the 28 points are missed at this resolution (15 before the boundaries were
+    traced), none at the default (13 before).
+    """
     mech, r = sliced
     pts = rim_points(mech)
     assert len(pts) >= 12
@@ -274,7 +276,26 @@ def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
         elif d > 1:
             missed.append((xy, i, el, round(lo, 4), round(hi, 4)))
     assert len(crossed) >= 12 and max(crossed) < 1, crossed
-    assert len(missed) <= 15, missed
+    assert len(missed) <= 6, missed
+
+
+def test_no_branch_repeats_another(sliced):
+    """Every branch adds at least two samples farther than h/2 from every other branch of
+    its type: a singular curve traced from the cover and again from a limit boundary (its
+    first tracing stopped short of the bound) is one branch, not two."""
+    mech, r = sliced
+    h = r.cover.step
+    B = r.singular_branches
+    C = [mech.coordinates(b.q) for b in B]
+    box = [(c.min(axis=0) - h, c.max(axis=0) + h) for c in C]
+    repeats = []
+    for (i, a), (j, b) in itertools.permutations(enumerate(B), 2):
+        if a.traced != b.traced or np.any(C[j].min(axis=0) > box[i][1]) \
+                or np.any(C[j].max(axis=0) < box[i][0]):
+            continue
+        if int((curve_distances(mech, b.q, a.q, a.closed) > 0.5 * h).sum()) < 2:
+            repeats.append((j, i))
+    assert len(B) > 150 and not repeats, repeats
 
 
 def test_the_rod_line_determinant_changes_sign_only_near_traced_branches(sliced):

@@ -66,25 +66,47 @@ def reachable(x: float, y: float, yaw: float = YAW, margin: float = 0.0) -> bool
     return bool(np.all((n > STROKE[0] + margin) & (n < STROKE[1] - margin)))
 
 
-def locus_points(n: int = 161) -> np.ndarray:
-    """Points of the locus inside the reachable slice, by root finding on vertical and
-    horizontal lines."""
+def locus_points(n: int = 161, yaw: float = YAW, margin: float = 0.03) -> np.ndarray:
+    """Points of the locus inside the reachable slice (by ``margin`` [m] of stroke), by root
+    finding on vertical and horizontal lines."""
     out = []
     grid = np.linspace(-3.2, 3.2, n)
     fine = np.linspace(-3.2, 3.2, 801)
     for c in grid:
         for vertical in (True, False):
             def f(t: float, c: float = c, vertical: bool = vertical) -> float:
-                return locus(c, t) if vertical else locus(t, c)
+                return locus(c, t, yaw) if vertical else locus(t, c, yaw)
             vals = [f(t) for t in fine]
             for t0, t1, f0, f1 in zip(fine[:-1], fine[1:], vals[:-1], vals[1:], strict=True):
                 if f0 * f1 < 0:  # (NaN compares false)
                     t = brentq(f, t0, t1, xtol=1e-12)
                     p = (c, t) if vertical else (t, c)
                     # a true root, not the jump where a leg vector passes through zero
-                    if abs(locus(*p)) < 1e-9 and reachable(*p, margin=0.03):
+                    if abs(locus(*p, yaw)) < 1e-9 and reachable(*p, yaw, margin=margin):
                         out.append(p)
     return np.array(out)
+
+
+def locus_distance(yaw: float = YAW, n: int = 81) -> float:
+    """The distance from the nominal B1 to the reachable locus at ``yaw``, minimised on the
+    locus by SLSQP from the locus points nearest it, the legs kept within their strokes
+    (the nearest point may be where a leg reaches one)."""
+    pts = locus_points(n, yaw, margin=0.0)
+    d = np.linalg.norm(pts - CENTRE, axis=1)
+    best = math.inf
+
+    def strokes(p: np.ndarray) -> np.ndarray:
+        n = np.linalg.norm(legs(*p, yaw), axis=1)
+        return np.concatenate([n - STROKE[0], STROKE[1] - n])
+
+    for p0 in pts[np.argsort(d)[:8]]:
+        res = minimize(lambda p: float(np.sum((p - CENTRE) ** 2)), p0, method="SLSQP",
+                       constraints=[{"type": "eq", "fun": lambda p: locus(*p, yaw)},
+                                    {"type": "ineq", "fun": strokes}],
+                       options={"ftol": 1e-14, "maxiter": 200})
+        if res.success and reachable(*res.x, yaw, margin=-1e-9):
+            best = min(best, float(np.sqrt(res.fun)))
+    return best
 
 
 @pytest.fixture(scope="module")
@@ -142,17 +164,19 @@ def test_free_radius_is_the_distance_to_the_locus(sliced):
     """The largest singularity-free disk around the nominal B1: the distance from it to the
     reachable locus, minimised on the locus by SLSQP from every locus point."""
     _, r = sliced
-    pts = locus_points(81)
-    d = np.linalg.norm(pts - CENTRE, axis=1)
-    best = math.inf
-    for p0 in pts[np.argsort(d)[:8]]:
-        res = minimize(lambda p: float(np.sum((p - CENTRE) ** 2)), p0, method="SLSQP",
-                       constraints=[{"type": "eq", "fun": lambda p: locus(*p)}],
-                       options={"ftol": 1e-14, "maxiter": 200})
-        if res.success and reachable(*res.x):
-            best = min(best, float(np.sqrt(res.fun)))
-    assert r.free_radius == pytest.approx(best, abs=1e-5)
+    assert r.free_radius == pytest.approx(locus_distance(), abs=1e-5)
     assert json.loads(json.dumps(r.to_json(cc.load(SPEC))))["free_radius"] == r.free_radius
+
+
+def test_free_radius_where_the_nearest_locus_arc_ends_at_the_strokes():
+    """At yaw = -0.1 (slice 9 of the README's 21-slice stack) the locus nearest the nominal
+    is an arc between two held values of r1 that ends where legs reach their strokes: no
+    cover curve crosses it, and before the limit boundaries were traced
+    (:mod:`closedchain.scan.boundary`) the scan gave a free radius of 1.0650 m against the
+    0.9929 m of the geometry."""
+    mech = cc.load(SPEC)
+    r = cc.scan(mech, hold=parse_holds(["yaw=-0.1"], mech))
+    assert r.free_radius == pytest.approx(locus_distance(-0.1), abs=1e-5)
 
 
 def test_held_scan_cli_and_json(tmp_path, capsys):

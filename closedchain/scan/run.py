@@ -18,6 +18,7 @@ from ..exceptions import CannotAssemble, ConfigurationError, StructureError
 from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
+from .boundary import boundary_detections, new_arcs
 from .cover import (
     JointLimits,
     add_bifurcation_branches,
@@ -145,6 +146,14 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
              for kind, idx, closed in runs]
     points, branches = singular_sets(mech, generic, refined, P, h, lim, tol, known,
                                      dimension=dim, holds=eqs)
+    if dim == 2 and lim is not None:  # arcs between two held values, ended by limits
+        extra = boundary_detections(mech, generic, cov, h, lim, P, fixed, hold, eqs)
+        if extra:
+            first = len(branches)
+            more, branches = singular_sets(mech, generic, extra, P, h, lim, tol, branches,
+                                           dimension=dim, holds=eqs)
+            points += more
+            branches = new_arcs(mech, branches, first, h)
     if m == 1 and not hold:  # how many branches meet at each bifurcation
         points = [SingularPoint(p.classification, branches_through(
             cov, mech, mech.q_from_values(p.classification.q), 3 * h))
