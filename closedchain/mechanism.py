@@ -1004,16 +1004,19 @@ class Mechanism:
             x = np.where(angle, wrap_angle(x, lo, hi), x)
         return np.all((x >= lo - margin) & (x <= hi + margin), axis=1)
 
-    def limit_fraction(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray | None:
+    def limit_fraction(self, Q0: np.ndarray, Q1: np.ndarray, margin: float = 0.0
+                       ) -> np.ndarray | None:
         """For each row, the fraction t ∈ [0, 1] of the way from ``Q0`` (inside the limits)
         to ``Q1`` at which the joint values, moving in a straight line (angles the short
-        way), first reach a limit; 1 where ``Q1`` is inside. ``None`` with mimic joints."""
+        way), first reach a limit (± ``margin``); 1 where ``Q1`` is inside. ``None`` with
+        mimic joints."""
         if self._mimic_limits:
             return None
         Q0, Q1 = np.atleast_2d(Q0), np.atleast_2d(Q1)
         idx, lo, hi, angle = self._limit_table
         if not len(idx):
             return np.ones(len(Q1))
+        lo, hi = lo - margin, hi + margin
         x0 = Q0[:, idx]
         d = Q1[:, idx] - Q0[:, idx]
         if angle.any():

@@ -254,7 +254,7 @@ def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
     ended by the joint limits at both ends (arms folded inwards: 0.015 or 0.002 rad of a1
     against the grid's 0.39 rad step), which no cover curve crosses; the limit boundaries
     traced from the cover's ends (:mod:`closedchain.scan.boundary`) find most of them:
-    6 of the 28 points are missed at this resolution (15 before the boundaries were
+    3 of the 28 points are missed at this resolution (15 before the boundaries were
     traced), none at the default (13 before).
     """
     mech, r = sliced
@@ -276,7 +276,7 @@ def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
         elif d > 1:
             missed.append((xy, i, el, round(lo, 4), round(hi, 4)))
     assert len(crossed) >= 12 and max(crossed) < 1, crossed
-    assert len(missed) <= 6, missed
+    assert len(missed) <= 3, missed
 
 
 def test_no_branch_repeats_another(sliced):

@@ -28,6 +28,11 @@ from .results import SingularBranch
 
 #: A cover curve's end lies on a bound when the joint is within this many steps h of it.
 AT_BOUND = 0.05
+#: How far past its bound [rad, m] a joint may be on a boundary: round-off. Where two
+#: joints reach their bounds together (a Delta parallelogram's two rods, parallel in the
+#: level platform's modes) the one not held lands a hair past its bound, and with no
+#: margin that boundary ended where it began.
+BOUND_MARGIN = 1e-9
 
 
 def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float
@@ -56,15 +61,12 @@ def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float
     return out
 
 
-def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder,
-                        h: float, limits: Limits, P: np.ndarray,
-                        fixed: Mapping[str, float], hold: Sequence[Hold],
-                        equations: Equations | None
-                        ) -> list[tuple[str, np.ndarray]]:
-    """Trace the limit boundaries that the cover's curves end on, and refine the singular
-    sets' crossings of them: ``(type, configuration)`` as
-    :func:`closedchain.scan.detect.refine_all` gives them, each with its joint exactly at
-    its bound.
+def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, h: float,
+                     limits: Limits, fixed: Mapping[str, float], equations: Equations | None
+                     ) -> dict[str, CoverBuilder]:
+    """The limit boundaries that the cover's curves end on, traced: by joint, its curves
+    (group 0 at its lower bound, 1 at its upper) with their tangent frames, as the
+    cover's (:func:`closedchain.scan.cover.add_curves`).
 
     Args:
         mech: The mechanism.
@@ -72,15 +74,13 @@ def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilde
         cov: The cover (mobility 2 or a slice of mobility 2).
         h: Continuation step (nondimensional).
         limits: The joint limits.
-        P: Generic row-space basis of H.
         fixed: The slice's joint holds ``{name: value}`` [rad, m].
-        hold: The slice's holds.
         equations: The slice's hold equations (``None``: none).
     """
-    out: list[tuple[str, np.ndarray]] = []
     by_joint: dict[str, list[tuple[int, np.ndarray]]] = {}
     for (name, b), E in limit_ends(mech, cov, h).items():
         by_joint.setdefault(name, []).append((b, E))
+    out: dict[str, CoverBuilder] = {}
     for name, parts in by_joint.items():
         j = mech.joint(name)
         bounds = (j.lower, j.upper)
@@ -98,8 +98,36 @@ def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilde
         new = [(int(groups[lk.seeds[0]]), lk.curve)
                for lk in trace_seeds(sysm, np.array(seeds), np.array(groups), h, limits)]
         add_curves(bcov, mech, sysm, new, held_v, generic)
-        if not bcov.q:
-            continue
+        if bcov.q:
+            out[name] = bcov
+    return out
+
+
+def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder,
+                        h: float, limits: Limits, P: np.ndarray,
+                        fixed: Mapping[str, float], hold: Sequence[Hold],
+                        equations: Equations | None
+                        ) -> list[tuple[str, np.ndarray]]:
+    """The singular sets' crossings of the limit boundaries (:func:`trace_boundaries`),
+    refined: ``(type, configuration)`` as :func:`closedchain.scan.detect.refine_all` gives
+    them, each with its joint exactly at its bound.
+
+    Args:
+        mech: The mechanism.
+        generic: Its generic ranks.
+        cov: The cover (mobility 2 or a slice of mobility 2).
+        h: Continuation step (nondimensional).
+        limits: The joint limits.
+        P: Generic row-space basis of H.
+        fixed: The slice's joint holds ``{name: value}`` [rad, m].
+        hold: The slice's holds.
+        equations: The slice's hold equations (``None``: none).
+    """
+    out: list[tuple[str, np.ndarray]] = []
+    for name, bcov in trace_boundaries(mech, generic, cov, h, limits, fixed,
+                                       equations).items():
+        j = mech.joint(name)
+        bounds = (j.lower, j.upper)
         Q = np.array(bcov.q)
         curve, group = np.array(bcov.curve), bcov.groups()
         sig, _ = sigmas_and_jacobians(mech, generic, Q, np.array(bcov.frames),

@@ -43,20 +43,21 @@ Limits = Callable[[np.ndarray], bool]
 
 class JointLimits:
     """The mechanism's joint limits as a predicate on one configuration (``limits(q)``) and
-    on rows (``limits.batch(Q)``)."""
+    on rows (``limits.batch(Q)``), with a ``margin`` [rad, m] beyond them allowed."""
 
-    def __init__(self, mech: Mechanism) -> None:
+    def __init__(self, mech: Mechanism, margin: float = 0.0) -> None:
         self.mech = mech
+        self.margin = margin
 
     def __call__(self, q: np.ndarray) -> bool:
-        return self.mech.in_limits(q)
+        return self.mech.in_limits(q, self.margin)
 
     def batch(self, Q: np.ndarray) -> np.ndarray:
-        return self.mech.in_limits_batch(Q)
+        return self.mech.in_limits_batch(Q, self.margin)
 
     def fraction(self, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray | None:
         """:meth:`closedchain.mechanism.Mechanism.limit_fraction`."""
-        return self.mech.limit_fraction(Q0, Q1)
+        return self.mech.limit_fraction(Q0, Q1, self.margin)
 
     @property
     def key(self) -> tuple[str, tuple[bytes, ...]]:

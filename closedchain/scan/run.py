@@ -18,7 +18,7 @@ from ..exceptions import CannotAssemble, ConfigurationError, StructureError
 from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
-from .boundary import boundary_detections, new_arcs
+from .boundary import BOUND_MARGIN, boundary_detections, new_arcs
 from .cover import (
     JointLimits,
     add_bifurcation_branches,
@@ -147,11 +147,14 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     points, branches = singular_sets(mech, generic, refined, P, h, lim, tol, known,
                                      dimension=dim, holds=eqs)
     if dim == 2 and lim is not None:  # arcs between two held values, ended by limits
-        extra = boundary_detections(mech, generic, cov, h, lim, P, fixed, hold, eqs)
+        # (a bound's round-off allowed: two joints may reach theirs together, a Delta
+        # parallelogram's rods)
+        at_bound = JointLimits(mech, margin=BOUND_MARGIN)
+        extra = boundary_detections(mech, generic, cov, h, at_bound, P, fixed, hold, eqs)
         if extra:
             first = len(branches)
-            more, branches = singular_sets(mech, generic, extra, P, h, lim, tol, branches,
-                                           dimension=dim, holds=eqs)
+            more, branches = singular_sets(mech, generic, extra, P, h, at_bound, tol,
+                                           branches, dimension=dim, holds=eqs)
             points += more
             branches = new_arcs(mech, branches, first, h)
     if m == 1 and not hold:  # how many branches meet at each bifurcation
