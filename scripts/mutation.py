@@ -489,6 +489,8 @@ MUTANTS: list[Mutant] = [
     M("boundary-bound-free", "closedchain/scan/boundary.py",
       'at = HoldEquations(mech, (*hold, Hold(name, float(bounds[b]), "joint")))',
       "at = equations", "a boundary's detections refined with its joint free (off the bound)"),
+    M("boundary-no-margin", "closedchain/scan/boundary.py", "BOUND_MARGIN = 1e-9",
+      "BOUND_MARGIN = 0.0", "a boundary ended where a second joint reached its bound too"),
     M("boundary-repeats-kept", "closedchain/scan/boundary.py",
       "if int((d > ON_CURVE * h).sum()) >= 2:", "if True:",
       "a boundary's branch kept though it repeats one traced already"),
