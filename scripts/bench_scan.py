@@ -183,6 +183,8 @@ cachegrind, which the VM's noise does not reach: 45.76 G instructions in one pro
 2-worker shares 24.55 G (11 slices) and 23.18 G (10), the lock-step split 4.3 % dearer in
 all: at most 1.86x on 2 cores. Contiguous halves (a one-off run): 23.52 G and 23.89 G,
 1.91x, only because this model's positive-yaw slices cost more (2.65-3.52 G a slice alone).
+After the limit boundaries (08bd510, a37e8f3): 49.88 G, shares 26.76 G and 25.54 G, the split
+4.9 % dearer, still at most 1.86x.
 """
 
 from __future__ import annotations
