@@ -1,0 +1,65 @@
+"""closedchain.scan.boundary, piece by piece: which cover curves end on a bound, and which
+boundary branches only repeat one traced already. (End to end, against geometry: the 3-RPR
+free radius in tests/test_slices.py and the Delta's rims in tests/test_delta_slice.py.)"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from conftest import MODELS
+
+import closedchain as cc
+from closedchain.scan.boundary import AT_BOUND, limit_ends, new_arcs
+from closedchain.scan.cover import CoverBuilder
+from closedchain.scan.results import SingularBranch
+
+SPEC = MODELS / "three_rpr" / "three_rpr.toml"  # legs p1, p2, p3 with strokes 0.1-3.0 m
+H = 2 * math.pi / 48
+
+
+def pose(mech: cc.Mechanism, **values: float) -> np.ndarray:
+    """A configuration (not assembled: only its joint values matter here)."""
+    return mech.q_from_values({"r1": 0.0, "p1": 1.0, "s1": 0.0, "r2": 0.0, "p2": 1.0,
+                               "r3": 0.0, "p3": 1.0, **values})
+
+
+def test_limit_ends_are_the_open_curves_ends_on_a_bound():
+    mech = cc.load(SPEC)
+    near = 0.5 * AT_BOUND * H * mech.length_scale  # [m]: within the tolerance of a bound
+    cov = CoverBuilder(mech)
+    frames = np.zeros((3, mech.nv, 2))
+    # open, ends at p1's upper stroke
+    cov.add(np.array([pose(mech, p1=2.0), pose(mech, p1=2.5), pose(mech, p1=3.0)]), frames,
+            closed=False)
+    # closed: no ends, though two samples sit on p2's lower stroke
+    cov.add(np.array([pose(mech, p2=0.1), pose(mech, p2=0.5), pose(mech, p2=0.1 + near)]),
+            frames, closed=True)
+    # open, on p3's lower stroke in its middle only, its last sample near p2's lower one
+    cov.add(np.array([pose(mech, p3=0.2), pose(mech, p3=0.1), pose(mech, p2=0.1 + near)]),
+            frames, closed=False)
+    ends = limit_ends(mech, cov, H)
+    assert sorted(ends) == [("p1", 1), ("p2", 0)]
+    assert np.array_equal(ends[("p1", 1)], [pose(mech, p1=3.0)])
+    assert np.array_equal(ends[("p2", 0)], [pose(mech, p2=0.1 + near)])
+
+
+def branch(Q: np.ndarray, traced: str = "actuator") -> SingularBranch:
+    return SingularBranch((traced,), None, None, (), False, traced, q=Q)
+
+
+def test_new_arcs_drops_only_the_branches_that_repeat_one_of_their_type():
+    mech = cc.load(SPEC)
+    L = mech.length_scale
+    line = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(10)])
+    beside = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L, p2=1.0 + 0.1 * H * L)
+                       for k in range(10)])  # 0.1 h off the line
+    longer = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(13)])
+    one_more = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(11)])
+    old = branch(line)
+    kept = new_arcs(mech, [old, branch(beside), branch(one_more), branch(longer),
+                           branch(line, "end_effector")], 1, H)
+    # the repeat 0.1 h beside the old one and the one a sample longer go; the branch
+    # three samples longer (2.4 h) and the other type's stay
+    assert [len(b.q) for b in kept] == [10, 13, 10]
+    assert [b.traced for b in kept] == ["actuator", "actuator", "end_effector"]
