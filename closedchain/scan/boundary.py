@@ -110,18 +110,9 @@ def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilde
                         ) -> list[tuple[str, np.ndarray]]:
     """The singular sets' crossings of the limit boundaries (:func:`trace_boundaries`),
     refined: ``(type, configuration)`` as :func:`closedchain.scan.detect.refine_all` gives
-    them, each with its joint exactly at its bound.
-
-    Args:
-        mech: The mechanism.
-        generic: Its generic ranks.
-        cov: The cover (mobility 2 or a slice of mobility 2).
-        h: Continuation step (nondimensional).
-        limits: The joint limits.
-        P: Generic row-space basis of H.
-        fixed: The slice's joint holds ``{name: value}`` [rad, m].
-        hold: The slice's holds.
-        equations: The slice's hold equations (``None``: none).
+    them, each with its joint exactly at its bound. The arguments are
+    :func:`trace_boundaries`', with ``P`` (the generic row-space basis of H) and ``hold``
+    (the slice's holds, to which each boundary's joint hold is added for the refinement).
     """
     out: list[tuple[str, np.ndarray]] = []
     for name, bcov in trace_boundaries(mech, generic, cov, h, limits, fixed,
