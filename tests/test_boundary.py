@@ -10,8 +10,8 @@ import numpy as np
 from conftest import MODELS
 
 import closedchain as cc
-from closedchain.scan.boundary import AT_BOUND, limit_ends, new_arcs
-from closedchain.scan.cover import CoverBuilder
+from closedchain.scan.boundary import AT_BOUND, BOUND_MARGIN, limit_ends, new_arcs
+from closedchain.scan.cover import CoverBuilder, JointLimits
 from closedchain.scan.results import SingularBranch
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"  # legs p1, p2, p3 with strokes 0.1-3.0 m
@@ -63,3 +63,13 @@ def test_new_arcs_drops_only_the_branches_that_repeat_one_of_their_type():
     # three samples longer (2.4 h) and the other type's stay
     assert [len(b.q) for b in kept] == [10, 13, 10]
     assert [b.traced for b in kept] == ["actuator", "actuator", "end_effector"]
+
+
+def test_joint_limits_with_a_margin_do_not_merge_with_those_without():
+    """Lock-step calls merge by their limits' key (closedchain.lockstep): the boundary
+    pass's limits, which allow BOUND_MARGIN past a bound, must not stand in for the
+    cover's in a merged call, nor the other way round."""
+    mech = cc.load(SPEC)
+    assert JointLimits(mech).key == JointLimits(cc.load(SPEC)).key
+    assert JointLimits(mech, BOUND_MARGIN).key == JointLimits(mech, BOUND_MARGIN).key
+    assert JointLimits(mech).key != JointLimits(mech, BOUND_MARGIN).key

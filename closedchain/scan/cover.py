@@ -60,10 +60,10 @@ class JointLimits:
         return self.mech.limit_fraction(Q0, Q1, self.margin)
 
     @property
-    def key(self) -> tuple[str, tuple[bytes, ...]]:
-        """Equal for equal joint limits (see :attr:`closedchain.continuation.RowLimits.key`):
-        those of one spec's designs."""
-        return ("joint limits", self.mech.limits_key())
+    def key(self) -> tuple[str, tuple[bytes, ...], float]:
+        """Equal for equal joint limits and margins (see
+        :attr:`closedchain.continuation.RowLimits.key`): those of one spec's designs."""
+        return ("joint limits", self.mech.limits_key(), self.margin)
 
 
 def tangent_frames(mech: Mechanism, sysm: LoopSystem, tangents: np.ndarray,
