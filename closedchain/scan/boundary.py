@@ -53,7 +53,7 @@ def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float
         if j.nv != 1 or not j.limited:
             continue
         x = E[:, j.idx_q]
-        scale = 1.0 if j.is_angle else 1.0 / mech.length_scale
+        scale = mech.v_scale[j.idx_v]  # nondimensional, as the step h
         for b, bound in enumerate((j.lower, j.upper)):
             on = np.abs(x - bound) * scale < AT_BOUND * h
             if on.any():
