@@ -215,8 +215,7 @@ def arm_reach(x, y, el: tuple[int, int, int]) -> np.ndarray:
 
 
 def in_limits(mech: cc.Mechanism, v: dict[str, float]) -> bool:
-    return all(j.lower - 1e-12 <= v[j.name] <= j.upper + 1e-12 for j in mech.joints
-               if j.nv == 1 and j.limited and j.name in v)
+    return mech.in_limits(mech.q_from_values(v), 1e-12)
 
 
 def rim_arc_a1(mech: cc.Mechanism, xy: np.ndarray, i: int, el: tuple[int, int, int],
