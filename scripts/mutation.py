@@ -497,6 +497,10 @@ MUTANTS: list[Mutant] = [
     M("boundary-repeats-kept", "closedchain/scan/boundary.py",
       "if int((d > ON_CURVE * h).sum()) >= 2:", "if True:",
       "a boundary's branch kept though it repeats one traced already"),
+    M("points-merged-twice", "closedchain/scan/detect.py",
+      "    seen = [mech.q_from_values(p.classification.q, \"scan\") for p in points]",
+      "    seen: list[np.ndarray] = []",
+      "the boundary pass's points added again where the cover pass found them"),
     # --- Gough-Stewart forward kinematics by homotopy
     M("fk-every-root-real", "closedchain/stewart_fk.py", "IMAG_TOL = 1e-8", "IMAG_TOL = 1.0",
       "complex assembly modes counted as real"),

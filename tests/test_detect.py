@@ -1,9 +1,11 @@
-"""Detection helpers: the vectorised joint values of branch samples."""
+"""Detection helpers: the vectorised joint values of branch samples, the candidates and runs
+along the cover, distances to curves, and the merging of singular points."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import geometry as G
 import numpy as np
@@ -17,11 +19,13 @@ from closedchain.scan import detect
 from closedchain.scan.detect import (
     MIN_RUN,
     MINIMUM_THRESHOLD,
+    SAME_POINT,
     candidates,
+    merged_points,
     singular_runs,
     values_of_rows,
 )
-from closedchain.scan.results import ScanResult
+from closedchain.scan.results import ScanResult, SingularPoint
 
 
 @pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
@@ -419,3 +423,28 @@ def test_curve_distances_measure_to_the_segments_not_the_samples(spec, along, ac
                      for k in (False, True))
     assert closed == pytest.approx(delta * s_a, abs=1e-9)
     assert open_ > 1.5 * closed
+
+
+def test_merged_points_add_only_the_points_not_found_already():
+    """scan() merges the limit boundaries' singular points into the cover pass's: one
+    within SAME_POINT of a point found already is that point, a farther one is new, and
+    the merged points keep their records (the untraced flag included)."""
+    mech = cc.load(MODELS / "three_rpr" / "three_rpr.toml")
+    nominal = assemble_nominal(mech).q
+    at_nominal = cc.classify(mech, nominal, cc.generic_ranks(mech))
+
+    def point(q: np.ndarray, untraced: bool = False) -> SingularPoint:
+        """A point's record at ``q`` (the nominal's classification: only q matters)."""
+        return SingularPoint(replace(at_nominal, q=mech.q_to_values(q)), untraced=untraced)
+
+    d = np.zeros(mech.nv)
+    d[mech.joint_names.index("r1")] = 1.0
+    again = mech.integrate(nominal, 0.1 * SAME_POINT * d)  # the same point, off by round-off
+    other = mech.integrate(nominal, 100 * SAME_POINT * d)
+    first = [point(nominal)]
+    merged = merged_points(mech, first, [point(again), point(other, untraced=True)])
+    assert len(merged) == 2
+    assert merged[0] is first[0]
+    assert merged[1].untraced
+    assert mech.distance(mech.q_from_values(merged[1].classification.q), other) < 1e-12
+    assert merged_points(mech, [], [point(nominal), point(again)]) == [point(nominal)]

@@ -527,14 +527,30 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
     return out
 
 
+#: Two singular points closer than this (nondimensional joint-space distance) are one.
+SAME_POINT = 1e-6
+
+
 def _add_point(mech: Mechanism, points: list[SingularPoint], seen: list[np.ndarray],
                q: np.ndarray, c: Classification, untraced: bool = False) -> None:
-    """``c`` (at ``q``) as a singular point, unless one lies within 1e-6 of it already
-    (``untraced``: :attr:`SingularPoint.untraced`)."""
-    if seen and mech.distances(q, np.array(seen)).min() < 1e-6:
+    """``c`` (at ``q``) as a singular point, unless one lies within :data:`SAME_POINT` of it
+    already (``untraced``: :attr:`SingularPoint.untraced`)."""
+    if seen and mech.distances(q, np.array(seen)).min() < SAME_POINT:
         return
     seen.append(q)
     points.append(SingularPoint(c, untraced=untraced))
+
+
+def merged_points(mech: Mechanism, points: list[SingularPoint], more: list[SingularPoint]
+                  ) -> list[SingularPoint]:
+    """``points`` and those of ``more`` (another :func:`singular_sets` call's, the limit
+    boundaries') not within :data:`SAME_POINT` of one of them."""
+    out = list(points)
+    seen = [mech.q_from_values(p.classification.q, "scan") for p in points]
+    for p in more:
+        _add_point(mech, out, seen, mech.q_from_values(p.classification.q, "scan"),
+                   p.classification, p.untraced)
+    return out
 
 
 def _traced_sets(mech: Mechanism, generic: GenericRanks,

@@ -31,6 +31,7 @@ from .detect import (
     MINIMUM_THRESHOLD,
     candidates,
     make_branch,
+    merged_points,
     min_distance,
     refine_all,
     sigmas_and_jacobians,
@@ -155,7 +156,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             first = len(branches)
             more, branches = singular_sets(mech, generic, extra, P, h, at_bound, tol,
                                            branches, dimension=dim, holds=eqs)
-            points += more
+            points = merged_points(mech, points, more)
             branches = new_arcs(mech, branches, first, h)
     if m == 1 and not hold:  # how many branches meet at each bifurcation
         points = [SingularPoint(p.classification, branches_through(
