@@ -212,7 +212,7 @@ import closedchain as cc  # noqa: E402
 from closedchain.holds import parse_holds  # noqa: E402
 from closedchain.processes import one_blas_thread, one_malloc_arena  # noqa: E402
 from closedchain.scan import scan  # noqa: E402
-from closedchain.scan.stack import SliceAxis, scan_stack  # noqa: E402
+from closedchain.scan.stack import SliceAxis, scan_stack, slice_options  # noqa: E402
 
 #: The stages of a scan, by the function that does each (module, name).
 STAGES = [("closedchain/assembly.py", "assemble_batch", "seeds (assembly)"),
@@ -343,7 +343,7 @@ def stack11() -> int:
 
 
 #: The 3-RPR stack's slices as :func:`closedchain.scan.stack.scan_stack` runs them.
-STACK_OPTIONS: dict[str, Any] = {"resolution": None, "seed": 0, "limits": True, "tol": 1e-6}
+STACK_OPTIONS: dict[str, Any] = slice_options()
 
 
 def stack_part(part: str) -> int:
@@ -477,7 +477,7 @@ def bench_concurrency_parts(rounds: int = 2) -> None:
               + ", ".join(f"{w:.2f} s wall ({c:.2f} CPU)" for w, c in both)
               + f": {max(w for w, _ in both) / alone[0]:.2f}x", flush=True)
     spec = str(ROOT / "models/three_rpr/three_rpr.toml")
-    options = {"resolution": None, "seed": 0, "limits": True, "tol": 1e-6}
+    options = STACK_OPTIONS
     jobs = [[f"yaw={v!r}"] for v in SliceAxis("yaw", -1.0, 1.0, 21).values()]
     shares = [jobs[0::2], jobs[1::2]]
     _share_seconds(spec, shares[1], options)  # warm-up

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..classify import DEFAULT_TOL
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
 from ..processes import LocalPool, allowed_cores
@@ -161,9 +162,16 @@ def shares(n: int, workers: int) -> list[list[int]]:
     return [list(range(w, n, workers)) for w in range(workers)]
 
 
+def slice_options(*, resolution: int | None = None, seed: int = 0, limits: bool = True,
+                  tol: float = DEFAULT_TOL) -> dict[str, Any]:
+    """The options each slice of a stack is scanned with (:func:`scan_stack`'s, as its
+    workers get them; the defaults are its defaults)."""
+    return {"resolution": resolution, "seed": seed, "limits": limits, "tol": tol}
+
+
 def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: SliceAxis, *,
                workers: int | None = None, resolution: int | None = None, seed: int = 0,
-               limits: bool = True, tol: float = 1e-6,
+               limits: bool = True, tol: float = DEFAULT_TOL,
                on_call: Callable[[str, int, float], None] | None = None) -> SliceStack:
     """Scan N slices: ``hold`` plus ``axis.name`` at each of ``axis.values()``.
 
@@ -187,7 +195,7 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         raise ConfigurationError(f"--slices {axis.name}", f"{axis.name!r} is also held with "
                                                           "--hold")
     spec = str(Path(spec).resolve())
-    options = {"resolution": resolution, "seed": seed, "limits": limits, "tol": tol}
+    options = slice_options(resolution=resolution, seed=seed, limits=limits, tol=tol)
     jobs = [[*hold, f"{axis.name}={v!r}"] for v in axis.values()]
     workers = min(workers or len(allowed_cores()), len(jobs))
     if workers <= 1:
