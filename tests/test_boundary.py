@@ -10,7 +10,15 @@ import numpy as np
 from conftest import MODELS
 
 import closedchain as cc
-from closedchain.scan.boundary import AT_BOUND, BOUND_MARGIN, limit_ends, new_arcs
+from closedchain.holds import HoldEquations, parse_holds
+from closedchain.scan import boundary
+from closedchain.scan.boundary import (
+    AT_BOUND,
+    BOUND_MARGIN,
+    limit_ends,
+    new_arcs,
+    trace_boundaries,
+)
 from closedchain.scan.cover import CoverBuilder, JointLimits
 from closedchain.scan.results import SingularBranch
 
@@ -49,6 +57,8 @@ def branch(Q: np.ndarray, traced: str = "actuator") -> SingularBranch:
 
 
 def test_new_arcs_drops_only_the_branches_that_repeat_one_of_their_type():
+    """Both ways: a boundary branch that repeats a cover branch, and a cover branch that a
+    boundary branch traced whole."""
     mech = cc.load(SPEC)
     L = mech.length_scale
     line = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(10)])
@@ -56,12 +66,16 @@ def test_new_arcs_drops_only_the_branches_that_repeat_one_of_their_type():
                        for k in range(10)])  # 0.1 h off the line
     longer = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(13)])
     one_more = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L) for k in range(11)])
-    old = branch(line)
-    kept = new_arcs(mech, [old, branch(beside), branch(one_more), branch(longer),
-                           branch(line, "end_effector")], 1, H)
+    aside = np.array([pose(mech, p1=1.0 + 0.8 * k * H * L, p2=1.0 + H * L)
+                      for k in range(10)])  # a step off the line
+    old, other = branch(line), branch(aside)
+    kept = new_arcs(mech, [old, other, branch(beside), branch(one_more), branch(longer),
+                           branch(line, "end_effector")], 2, H)
     # the repeat 0.1 h beside the old one and the one a sample longer go; the branch
-    # three samples longer (2.4 h) and the other type's stay
+    # three samples longer (2.4 h) and the other type's stay; the old one, all of it on
+    # the longer one, goes too, and the cover's branch a step aside stays
     assert [len(b.q) for b in kept] == [10, 13, 10]
+    assert kept[0] is other
     assert [b.traced for b in kept] == ["actuator", "actuator", "end_effector"]
 
 
@@ -73,3 +87,42 @@ def test_joint_limits_with_a_margin_do_not_merge_with_those_without():
     assert JointLimits(mech).key == JointLimits(cc.load(SPEC)).key
     assert JointLimits(mech, BOUND_MARGIN).key == JointLimits(mech, BOUND_MARGIN).key
     assert JointLimits(mech).key != JointLimits(mech, BOUND_MARGIN).key
+
+
+def test_boundaries_are_traced_from_the_corners_of_those_traced_before(monkeypatch):
+    """A cover of one curve whose two ends lie on p3's upper stroke (the 3-RPR at yaw 0.5):
+    p3's boundary is traced from them, and where it ends at p1's and p2's upper strokes
+    (corners: two legs at 3.0 m), their boundaries are traced from there, each from a
+    sample with both legs at their strokes to round-off. Without the corner rounds only
+    p3's is."""
+    mech = cc.load(SPEC)
+    generic = cc.generic_ranks(mech)
+    hold = parse_holds(["yaw=0.5"], mech)
+    r = cc.scan(mech, generic, hold=hold)
+    Q, curve = np.asarray(r.cover.q), np.asarray(r.cover.curve)
+    p = {n: mech.joint_names.index(n) for n in ("p1", "p2", "p3")}
+    cov = None
+    for c in np.unique(curve):
+        if r.cover.closed.get(int(c), False):
+            continue
+        cov = CoverBuilder(mech)
+        cov.add(Q[curve == c], np.zeros((int((curve == c).sum()), mech.nv, 2)), closed=False)
+        ends = limit_ends(mech, cov, r.cover.step)
+        if sorted(ends) == [("p3", 1)] and len(ends[("p3", 1)]) == 2:
+            break
+    else:
+        raise AssertionError("no cover curve with both ends on p3's upper stroke")
+
+    def traced() -> dict[str, np.ndarray]:
+        out = trace_boundaries(mech, generic, cov, r.cover.step,
+                               JointLimits(mech, BOUND_MARGIN), {}, HoldEquations(mech, hold))
+        return {k: mech.coordinates(np.array(b.q)) for k, b in out.items()}
+
+    got = traced()
+    assert sorted(got) == ["p1", "p2", "p3"]
+    for name in ("p1", "p2"):
+        C = got[name]
+        assert np.all(np.abs(C[:, p[name]] - 3.0) < 1e-9)  # on its own upper stroke
+        assert np.min(np.abs(C[:, p["p3"]] - 3.0)) < 1e-9  # from a corner with p3's
+    monkeypatch.setattr(boundary, "CORNER_ROUNDS", 0)
+    assert sorted(traced()) == ["p3"]

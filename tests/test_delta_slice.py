@@ -278,6 +278,52 @@ def test_the_level_rim_lies_on_traced_end_effector_branches(sliced):
     assert len(missed) <= 3, missed
 
 
+#: A configuration of the Delta at z = -0.39045 m (a slice of its default stack) near an
+#: actuator arc that lies between two held values of a1 (a1 = a3 along it, arm 2 turning
+#: by 0.8 rad) with both ends at s1x's lower bound [rad].
+CORNER_ARC = {"a1": 2.41886, "r1m1": 0.19017, "r1m2": -0.14902, "r1p1": 0.08612,
+              "r1p2": -0.2964, "s1y": 0.92751, "s1x": -0.8924, "s1z": 2.16474, "a2": 1.98653,
+              "r2m1": -0.017, "r2m2": 0.94767, "r2p1": -0.017, "r2p2": 0.94767, "a3": 2.41886,
+              "r3m1": -1.69054, "r3m2": -0.54682, "r3p1": -1.68305, "r3p2": -0.7256}
+
+
+def test_an_actuator_arc_reached_only_from_a_corner_of_the_limit_boundaries():
+    """Completeness where no cover curve leads: at z = -0.39045 m, with a2 held at 1.98653,
+    the rod-line determinant changes sign between a1 = 2.40886 and 2.42886 (both closed on
+    the loops inside the limits; its root by Brent's method), so an actuator arc crosses
+    there. It lies between two of the cover's held a1 values and ends on s1x's lower
+    bound, a boundary no cover curve ends on; the boundaries traced from the corners of
+    those traced before (closedchain.scan.boundary.CORNER_ROUNDS) reach it. Within 0.26 h
+    of a traced actuator branch at this resolution; 2.73 h without the corners."""
+    from scipy.optimize import brentq
+
+    from closedchain.assembly import assemble
+    from closedchain.holds import HoldEquations
+
+    mech = cc.load(SPEC)
+    z = ["z=-0.39045"]
+    slice_eqs = HoldEquations(mech, parse_holds(z, mech))
+
+    def at(a1: float) -> np.ndarray:
+        res = assemble(mech, mech.q_from_values({**CORNER_ARC, "a1": a1}), hold=["a1", "a2"],
+                       extra=slice_eqs)
+        assert res.is_closed() and mech.in_limits(res.q), a1
+        return res.q
+
+    def det(a1: float) -> float:
+        return float(delta_line_det(*rods(mech, at(a1)[None]))[0] / W3)
+
+    lo, hi = CORNER_ARC["a1"] - 0.01, CORNER_ARC["a1"] + 0.01
+    assert det(lo) * det(hi) < 0
+    root = at(brentq(det, lo, hi, xtol=1e-12))
+    r = cc.scan(mech, hold=parse_holds(z, mech), resolution=RESOLUTION)
+    held = np.unique(np.round(mech.coordinates(r.cover.q)[:, mech.joint_names.index("a1")],
+                              9))
+    assert not ((held > lo) & (held < hi)).any()  # no cover curve crosses it
+    A = np.concatenate([b.q for b in r.singular_branches if "actuator" in b.types])
+    assert mech.distances(root, A).min() < 0.5 * r.cover.step
+
+
 def test_no_branch_repeats_another(sliced):
     """Every branch adds at least two samples farther than h/2 from every other branch of
     its type: a singular curve traced from the cover and again from a limit boundary (its

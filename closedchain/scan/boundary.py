@@ -10,6 +10,12 @@ curve that ends at a limit ends on one, so they are traced from those ends (each
 two bounds one system), and the singular sets are detected along them as along the cover
 (:func:`boundary_detections`); each detection is refined with the joint still at its bound,
 so that it lands on the arc's end inside the limits.
+
+A boundary no cover curve ends on can still meet one that is traced, at a *corner*, where a
+second joint reaches its bound. Boundaries are therefore traced from the corners of those
+traced before too, for :data:`CORNER_ROUNDS` rounds (the Delta at z = -0.39045 m: an
+actuator arc of 21 samples over which a2 turns by 0.8 rad, a1 and a3 held, both its ends at
+s1x's lower bound, 12.8 h from every branch traced without the corners).
 """
 
 from __future__ import annotations
@@ -33,16 +39,19 @@ AT_BOUND = 0.05
 #: level platform's modes) the one not held lands a hair past its bound, and with no
 #: margin that boundary ended where it began.
 BOUND_MARGIN = 1e-9
+#: Rounds of boundaries traced from the corners of the boundaries traced before them.
+CORNER_ROUNDS = 4
 
 
-def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float
+def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float, start: int = 0
                ) -> dict[tuple[str, int], np.ndarray]:
     """The open cover curves' end samples that lie on a joint's bound, by (joint, bound:
-    0 lower, 1 upper): rows ``(k, nq)``."""
-    if not cov.q:
+    0 lower, 1 upper): rows ``(k, nq)``; of the curves from sample ``start`` on (a curve
+    starts there)."""
+    if len(cov.q) <= start:
         return {}
-    curve = np.array(cov.curve)
-    Q = np.array(cov.q)
+    curve = np.array(cov.curve[start:])
+    Q = np.array(cov.q[start:])
     last = np.flatnonzero(np.diff(curve, append=-1) != 0)
     first = np.flatnonzero(np.diff(curve, prepend=-1) != 0)
     ends = np.unique(np.concatenate([first, last]))
@@ -61,12 +70,17 @@ def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float
     return out
 
 
+#: Seeds of one joint's boundary: (its bound: 0 lower, 1 upper; configurations ``(k, nq)``
+#: near it; other joints held with it while they assemble -- a corner's other joint).
+_Seeds = list[tuple[int, np.ndarray, dict[str, float]]]
+
+
 def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, h: float,
                      limits: Limits, fixed: Mapping[str, float], equations: Equations | None
                      ) -> dict[str, CoverBuilder]:
-    """The limit boundaries that the cover's curves end on, traced: by joint, its curves
-    (group 0 at its lower bound, 1 at its upper) with their tangent frames, as the
-    cover's (:func:`closedchain.scan.cover.add_curves`).
+    """The limit boundaries that the cover's curves end on, and those their corners reach,
+    traced: by joint, its curves (group 0 at its lower bound, 1 at its upper) with their
+    tangent frames, as the cover's (:func:`closedchain.scan.cover.add_curves`).
 
     Args:
         mech: The mechanism.
@@ -77,30 +91,60 @@ def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, 
         fixed: The slice's joint holds ``{name: value}`` [rad, m].
         equations: The slice's hold equations (``None``: none).
     """
-    by_joint: dict[str, list[tuple[int, np.ndarray]]] = {}
+    todo: dict[str, _Seeds] = {}
     for (name, b), E in limit_ends(mech, cov, h).items():
-        by_joint.setdefault(name, []).append((b, E))
+        todo.setdefault(name, []).append((b, E, {}))
     out: dict[str, CoverBuilder] = {}
-    for name, parts in by_joint.items():
-        j = mech.joint(name)
-        bounds = (j.lower, j.upper)
-        seeds, groups = [], []
-        for b, E in parts:
-            Q, ok = assemble_guesses(mech, E, {**fixed, name: bounds[b]}, [], limits,
-                                     equations)
-            seeds += list(Q[ok])
-            groups += [b] * int(ok.sum())
-        if not seeds:
-            continue
-        held_v = np.array([j.idx_v])
-        sysm = LoopSystem(mech, held_v, equations)
-        bcov = CoverBuilder(mech)
-        new = [(int(groups[lk.seeds[0]]), lk.curve)
-               for lk in trace_seeds(sysm, np.array(seeds), np.array(groups), h, limits)]
-        add_curves(bcov, mech, sysm, new, held_v, generic)
-        if bcov.q:
+    for _ in range(1 + CORNER_ROUNDS):
+        corners: dict[str, _Seeds] = {}
+        for name, parts in todo.items():
+            bcov = out.get(name) or CoverBuilder(mech)
+            start = len(bcov.q)
+            _trace_boundary(mech, generic, bcov, name, parts, h, limits, fixed, equations)
+            if not bcov.q:
+                continue
             out[name] = bcov
+            j = mech.joint(name)
+            for (other, b), E in limit_ends(mech, bcov, h, start).items():
+                if other == name:
+                    continue
+                at_upper = np.abs(E[:, j.idx_q] - j.upper) < np.abs(E[:, j.idx_q] - j.lower)
+                for up in (False, True):
+                    if (at_upper == up).any():
+                        corners.setdefault(other, []).append(
+                            (b, E[at_upper == up], {name: j.upper if up else j.lower}))
+        if not corners:
+            break
+        todo = corners
     return out
+
+
+def _trace_boundary(mech: Mechanism, generic: GenericRanks, bcov: CoverBuilder, name: str,
+                    parts: _Seeds, h: float, limits: Limits, fixed: Mapping[str, float],
+                    equations: Equations | None) -> None:
+    """Trace joint ``name``'s boundary from the seeds ``parts`` into ``bcov`` (its curves so
+    far: seeds within ``ON_CURVE`` · h of one are on it already)."""
+    j = mech.joint(name)
+    bounds = (j.lower, j.upper)
+    seeds, groups = [], []
+    for b, E, also in parts:
+        Q, ok = assemble_guesses(mech, E, {**fixed, **also, name: bounds[b]}, [], limits,
+                                 equations)
+        Q = Q[ok]
+        if bcov.q and len(Q):
+            C, curve = np.array(bcov.q), np.array(bcov.curve)
+            d = np.min([curve_distances(mech, Q, C[curve == c], bcov.closed.get(int(c), False))
+                        for c in np.unique(curve)], axis=0)
+            Q = Q[d > ON_CURVE * h]
+        seeds += list(Q)
+        groups += [b] * len(Q)
+    if not seeds:
+        return
+    held_v = np.array([j.idx_v])
+    sysm = LoopSystem(mech, held_v, equations)
+    new = [(int(groups[lk.seeds[0]]), lk.curve)
+           for lk in trace_seeds(sysm, np.array(seeds), np.array(groups), h, limits)]
+    add_curves(bcov, mech, sysm, new, held_v, generic)
 
 
 def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder,
@@ -139,17 +183,23 @@ def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilde
 
 def new_arcs(mech: Mechanism, branches: Sequence[SingularBranch], first: int, h: float
              ) -> list[SingularBranch]:
-    """``branches`` without those from index ``first`` on (the boundaries' branches) that
-    add fewer than two samples farther than ``ON_CURVE`` · h from every branch of their
-    type kept before them: a branch whose tracing stopped short of a bound (where its step
-    fell below h/64) is met again from the bound and traced again, the same arc but for
-    its last stretch to the bound."""
-    kept = list(branches[:first])
-    for b in branches[first:]:
+    """``branches`` without the repeats between those before index ``first`` (the cover's)
+    and those from it on (the boundaries'): a boundary branch that adds fewer than two
+    samples farther than ``ON_CURVE`` · h from every branch of its type kept before it,
+    then a cover branch that adds fewer than two beyond the boundary branches kept. A
+    branch whose tracing stopped short of a bound (where its step fell below h/64) is met
+    again from the bound and traced again: the same arc but for its last stretch to the
+    bound (the boundary's repeat goes), or the whole arc (the cover's part goes)."""
+    def repeats(b: SingularBranch, others: Sequence[SingularBranch]) -> bool:
         d = np.full(len(b.q), np.inf)
-        for k in kept:
+        for k in others:
             if k.traced == b.traced:
                 d = np.minimum(d, curve_distances(mech, b.q, k.q, k.closed))
-        if int((d > ON_CURVE * h).sum()) >= 2:
+        return int((d > ON_CURVE * h).sum()) < 2
+
+    kept = list(branches[:first])
+    for b in branches[first:]:
+        if not repeats(b, kept):
             kept.append(b)
-    return kept
+    added = kept[first:]
+    return [b for b in kept[:first] if not repeats(b, added)] + added
