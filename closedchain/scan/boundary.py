@@ -14,8 +14,9 @@ so that it lands on the arc's end inside the limits.
 A boundary no cover curve ends on can still meet one that is traced, at a *corner*, where a
 second joint reaches its bound. Boundaries are therefore traced from the corners of those
 traced before too, for :data:`CORNER_ROUNDS` rounds (the Delta at z = -0.39045 m: an
-actuator arc of 21 samples over which a2 turns by 0.8 rad, a1 and a3 held, both its ends at
-s1x's lower bound, 12.8 h from every branch traced without the corners).
+actuator arc over which a2 turns by 0.8 rad with a1 = a3 still, both its ends on s1x's lower
+bound: without the corners its crossing at a2 = 1.98653 lay 11.3 h from every actuator
+branch at the default resolution, 2.73 h at 16).
 """
 
 from __future__ import annotations
