@@ -324,6 +324,36 @@ def test_an_actuator_arc_reached_only_from_a_corner_of_the_limit_boundaries():
     assert mech.distances(root, A).min() < 0.5 * r.cover.step
 
 
+def test_every_assembly_at_a_held_value_lies_on_the_cover(sliced):
+    """Completeness of the cover itself: 4,000 random guesses, each with a1 set to one of
+    the cover's held values, closed on the loops with z and a1 held; each of those inside
+    the joint limits lies within 1.5 h (the cover's own "reached" radius) of a cover sample
+    at its a1. Before the cover was completed from its limit boundaries' crossings of the
+    held values (closedchain.scan.boundary.complete_cover), 9 of 219 lay 2.8-7.0 h away:
+    pieces of slices cut off by the limits, which no seed met."""
+    from closedchain.holds import HoldEquations
+    from closedchain.scan.cover import JointLimits, assemble_guesses, set_joint, slice_grid
+
+    mech, r = sliced
+    h = r.cover.step
+    grid = slice_grid(mech.joint("a1"), RESOLUTION)
+    rng = np.random.default_rng(1)
+    k = rng.integers(0, len(grid), 4000)
+    G = set_joint(mech, mech.random_configurations(rng, 4000), "a1", grid[k])
+    hold = parse_holds([f"z={Z}"], mech)
+    X, ok = assemble_guesses(mech, G, {}, ["a1"], JointLimits(mech), HoldEquations(mech, hold))
+    assert ok.sum() > 150
+    Q = np.asarray(r.cover.q)
+    a1 = mech.coordinates(Q)[:, mech.joint_names.index("a1")]
+    far = []
+    for x, c in zip(X[ok], grid[k[ok]], strict=True):
+        at = np.abs(np.angle(np.exp(1j * (a1 - c)))) < 1e-9
+        d = mech.distances(x, Q[at]).min() / h if at.any() else math.inf
+        if d > 1.5:
+            far.append(round(float(d), 2))
+    assert not far, far
+
+
 def test_no_branch_repeats_another(sliced):
     """Every branch adds at least two samples farther than h/2 from every other branch of
     its type: a singular curve traced from the cover and again from a limit boundary (its

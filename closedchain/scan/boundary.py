@@ -17,6 +17,12 @@ traced before too, for :data:`CORNER_ROUNDS` rounds (the Delta at z = -0.39045 m
 actuator arc over which a2 turns by 0.8 rad with a1 = a3 still, both its ends on s1x's lower
 bound: without the corners its crossing at a2 = 1.98653 lay 11.3 h from every actuator
 branch at the default resolution, 2.73 h at 16).
+
+The boundaries also complete the cover (:func:`complete_cover`): where one crosses a held
+value of the slice joint, a curve of that slice ends at the bound, and a piece of a slice
+cut off by the limits that no seed met shows there as a crossing no cover curve reaches.
+Those pieces are traced before the detection (the Delta at z = -0.3 m, resolution 16: 9 of
+219 random assemblies at held values lay 2.8-7.0 h from the cover without them).
 """
 
 from __future__ import annotations
@@ -29,7 +35,16 @@ from ..classify import GenericRanks
 from ..continuation import Equations, LoopSystem
 from ..holds import Hold, HoldEquations
 from ..mechanism import Mechanism
-from .cover import CoverBuilder, Limits, add_curves, assemble_guesses, trace_seeds
+from .cover import (
+    CoverBuilder,
+    Limits,
+    add_curves,
+    assemble_guesses,
+    cover_rounds,
+    set_joint,
+    slice_grid,
+    trace_seeds,
+)
 from .detect import ON_CURVE, candidates, curve_distances, refine_all, sigmas_and_jacobians
 from .results import SingularBranch
 
@@ -42,6 +57,9 @@ AT_BOUND = 0.05
 BOUND_MARGIN = 1e-9
 #: Rounds of boundaries traced from the corners of the boundaries traced before them.
 CORNER_ROUNDS = 4
+#: Rounds of the cover completed from its boundaries' crossings of the held values, and
+#: boundaries traced from the new curves' ends.
+COVER_ROUNDS = 4
 
 
 def limit_ends(mech: Mechanism, cov: CoverBuilder, h: float, start: int = 0
@@ -77,7 +95,8 @@ _Seeds = list[tuple[int, np.ndarray, dict[str, float]]]
 
 
 def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, h: float,
-                     limits: Limits, fixed: Mapping[str, float], equations: Equations | None
+                     limits: Limits, fixed: Mapping[str, float], equations: Equations | None,
+                     *, start: int = 0, out: dict[str, CoverBuilder] | None = None
                      ) -> dict[str, CoverBuilder]:
     """The limit boundaries that the cover's curves end on, and those their corners reach,
     traced: by joint, its curves (group 0 at its lower bound, 1 at its upper) with their
@@ -91,11 +110,13 @@ def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, 
         limits: The joint limits.
         fixed: The slice's joint holds ``{name: value}`` [rad, m].
         equations: The slice's hold equations (``None``: none).
+        start: Only the ends of the cover's curves from this sample on.
+        out: Boundaries traced already, extended here (their curves' seeds skipped).
     """
     todo: dict[str, _Seeds] = {}
-    for (name, b), E in limit_ends(mech, cov, h).items():
+    for (name, b), E in limit_ends(mech, cov, h, start).items():
         todo.setdefault(name, []).append((b, E, {}))
-    out: dict[str, CoverBuilder] = {}
+    out = {} if out is None else out
     for _ in range(1 + CORNER_ROUNDS):
         corners: dict[str, _Seeds] = {}
         for name, parts in todo.items():
@@ -148,20 +169,96 @@ def _trace_boundary(mech: Mechanism, generic: GenericRanks, bcov: CoverBuilder, 
     add_curves(bcov, mech, sysm, new, held_v, generic)
 
 
-def boundary_detections(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder,
-                        h: float, limits: Limits, P: np.ndarray,
-                        fixed: Mapping[str, float], hold: Sequence[Hold],
-                        equations: Equations | None
-                        ) -> list[tuple[str, np.ndarray]]:
-    """The singular sets' crossings of the limit boundaries (:func:`trace_boundaries`),
-    refined: ``(type, configuration)`` as :func:`closedchain.scan.detect.refine_all` gives
-    them, each with its joint exactly at its bound. The arguments are
-    :func:`trace_boundaries`', with ``P`` (the generic row-space basis of H) and ``hold``
-    (the slice's holds, to which each boundary's joint hold is added for the refinement).
+def complete_cover(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder,
+                   slice_joint: str, n_slices: int, h: float, limits: Limits,
+                   fixed: Mapping[str, float], equations: Equations | None
+                   ) -> dict[str, CoverBuilder]:
+    """The limit boundaries of a mobility-2 cover (:func:`trace_boundaries`), and the cover
+    completed from them: where a boundary crosses a held value of the slice joint, a curve
+    of that slice ends at the bound; one no cover curve reaches (a piece of the slice cut
+    off by limits, which no seed met and no neighbouring slice carried into) is traced
+    from there, and the boundaries its ends lead to are traced in turn, for at most
+    :data:`COVER_ROUNDS` rounds.
+
+    Args:
+        mech: The mechanism.
+        generic: Its generic ranks.
+        cov: The cover of :func:`closedchain.scan.cover.cover_slices`, extended here.
+        slice_joint: Its slice joint.
+        n_slices: Its number of held values (:func:`closedchain.scan.cover.slice_grid`).
+        h: Continuation step (nondimensional).
+        limits: The joint limits, a bound's round-off allowed (:data:`BOUND_MARGIN`).
+        fixed: The slice's joint holds ``{name: value}`` [rad, m].
+        equations: The slice's hold equations (``None``: none).
+
+    Returns:
+        The boundaries, by joint, as :func:`trace_boundaries` gives them.
+    """
+    j = mech.joint(slice_joint)
+    grid = slice_grid(j, n_slices)
+    held_v = np.array([j.idx_v])
+    sysm = LoopSystem(mech, held_v, equations)
+    bounds: dict[str, CoverBuilder] = {}
+    start = 0
+    for _ in range(COVER_ROUNDS):
+        since = {name: len(b.q) for name, b in bounds.items()}
+        trace_boundaries(mech, generic, cov, h, limits, fixed, equations, start=start,
+                         out=bounds)
+        seeds = held_crossings(mech, bounds, since, slice_joint, grid, limits, fixed,
+                               equations)
+        start = len(cov.q)
+        cover_rounds(cov, mech, sysm, generic, seeds, h, limits, held_v)
+        if len(cov.q) == start:
+            break
+    return bounds
+
+
+def held_crossings(mech: Mechanism, bounds: Mapping[str, CoverBuilder],
+                   since: Mapping[str, int], slice_joint: str, grid: np.ndarray,
+                   limits: Limits, fixed: Mapping[str, float], equations: Equations | None
+                   ) -> list[tuple[int, np.ndarray]]:
+    """Where the boundaries' curves (from sample ``since[joint]`` on) cross a held value
+    ``grid[k]`` of the slice joint: ``(k, configuration)``, closed with the slice joint
+    there and the boundary's joint at its bound (the sample nearer the value the guess)."""
+    col = mech.joint_names.index(slice_joint)
+    out: list[tuple[int, np.ndarray]] = []
+    for name, bcov in bounds.items():
+        first = since.get(name, 0)
+        if len(bcov.q) - first < 2:
+            continue
+        Q = np.array(bcov.q[first:])
+        a = mech.coordinates(Q)[:, col]
+        curve, group = np.array(bcov.curve[first:]), bcov.groups()[first:]
+        pair = np.flatnonzero((curve[:-1] == curve[1:]) & (np.abs(np.diff(a)) < np.pi))
+        lo, hi = np.minimum(a[pair], a[pair + 1]), np.maximum(a[pair], a[pair + 1])
+        i, k = np.nonzero((lo[:, None] < grid) & (grid < hi[:, None]))
+        if not len(i):
+            continue
+        p = pair[i]
+        near = np.where(np.abs(a[p] - grid[k]) <= np.abs(a[p + 1] - grid[k]), p, p + 1)
+        G = set_joint(mech, Q[near], slice_joint, grid[k])
+        j = mech.joint(name)
+        for b, bound in enumerate((j.lower, j.upper)):
+            on = group[near] == b
+            if on.any():
+                X, ok = assemble_guesses(mech, G[on], {**fixed, name: bound}, [slice_joint],
+                                         limits, equations)
+                out += [(int(kk), x) for kk, x in zip(k[on][ok], X[ok], strict=True)]
+    return out
+
+
+def boundary_detections(mech: Mechanism, generic: GenericRanks,
+                        boundaries: Mapping[str, CoverBuilder], h: float, P: np.ndarray,
+                        hold: Sequence[Hold]) -> list[tuple[str, np.ndarray]]:
+    """The singular sets' crossings of the limit ``boundaries``
+    (:func:`complete_cover`), refined: ``(type, configuration)`` as
+    :func:`closedchain.scan.detect.refine_all` gives them, each with its joint exactly at
+    its bound. ``h``: the continuation step; ``P``: the generic row-space basis of H;
+    ``hold``: the slice's holds, to which each boundary's joint hold is added for the
+    refinement.
     """
     out: list[tuple[str, np.ndarray]] = []
-    for name, bcov in trace_boundaries(mech, generic, cov, h, limits, fixed,
-                                       equations).items():
+    for name, bcov in boundaries.items():
         j = mech.joint(name)
         bounds = (j.lower, j.upper)
         Q = np.array(bcov.q)

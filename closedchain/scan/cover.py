@@ -33,7 +33,7 @@ from ..continuation import (
     rows_bytes,
     trace_linked,
 )
-from ..mechanism import Mechanism
+from ..mechanism import JointInfo, Mechanism
 from ..progress import progress_bar
 from ..singular import tangent_cone
 from ..subchains import seed_products
@@ -482,10 +482,7 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     fixed = dict(fixed or {})
     free = [j for j in mech.joints if j.nv == 1 and j.name not in fixed]
     slice_joint = next((j for j in free if j.actuated), free[0])
-    if slice_joint.limited:
-        grid = np.linspace(slice_joint.lower, slice_joint.upper, n_slices)
-    else:
-        grid = np.linspace(-math.pi, math.pi, n_slices, endpoint=False)
+    grid = slice_grid(slice_joint, n_slices)
     held_v = np.array([slice_joint.idx_v])
     sysm = LoopSystem(mech, held_v, equations)
     cov = CoverBuilder(mech)
@@ -533,6 +530,15 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
         bar.update(int((~done).sum()))
         bar.close()
     return cov, name
+
+
+def slice_grid(joint: JointInfo, n_slices: int) -> np.ndarray:
+    """The values [rad or m] at which :func:`cover_slices` holds its slice joint: from bound
+    to bound, or a full turn (without its end) for a joint without limits; the cover's
+    group k is value k."""
+    if joint.limited:
+        return np.linspace(joint.lower, joint.upper, n_slices)
+    return np.linspace(-math.pi, math.pi, n_slices, endpoint=False)
 
 
 def _assembled(mech: Mechanism, guesses: list[np.ndarray], groups: list[int],

@@ -18,7 +18,7 @@ from ..exceptions import CannotAssemble, ConfigurationError, StructureError
 from ..holds import Hold, HoldEquations, as_holds, joint_holds, slice_mobility
 from ..linalg import row_space
 from ..mechanism import Mechanism
-from .boundary import BOUND_MARGIN, boundary_detections, new_arcs
+from .boundary import BOUND_MARGIN, boundary_detections, complete_cover, new_arcs
 from .cover import (
     JointLimits,
     add_bifurcation_branches,
@@ -108,6 +108,12 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     if not cov.q:
         raise CannotAssemble(mech.name, 0, math.nan,
                              ", ".join(f"{h.name}={h.value:g}" for h in hold))
+    bounds = None
+    if dim == 2 and lim is not None and slice_joint is not None:
+        # the limit boundaries, and the pieces of slices they lead to (a bound's round-off
+        # allowed: two joints may reach theirs together, a Delta parallelogram's rods)
+        at_bound = JointLimits(mech, margin=BOUND_MARGIN)
+        bounds = complete_cover(mech, generic, cov, slice_joint, R, h, at_bound, fixed, eqs)
 
     P = row_space(kinematics_batch(mech, np.array(cov.q[:1]), scaled=True).H[0],
                   generic.constraint)
@@ -147,11 +153,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
              for kind, idx, closed in runs]
     points, branches = singular_sets(mech, generic, refined, P, h, lim, tol, known,
                                      dimension=dim, holds=eqs)
-    if dim == 2 and lim is not None:  # arcs between two held values, ended by limits
-        # (a bound's round-off allowed: two joints may reach theirs together, a Delta
-        # parallelogram's rods)
-        at_bound = JointLimits(mech, margin=BOUND_MARGIN)
-        extra = boundary_detections(mech, generic, cov, h, at_bound, P, fixed, hold, eqs)
+    if bounds:  # arcs between two held values, ended by limits
+        extra = boundary_detections(mech, generic, bounds, h, P, hold)
         if extra:
             first = len(branches)
             more, branches = singular_sets(mech, generic, extra, P, h, at_bound, tol,
