@@ -31,6 +31,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from ..angles import wrap_difference
 from ..classify import GenericRanks
 from ..continuation import Equations, LoopSystem
 from ..holds import Hold, HoldEquations
@@ -121,13 +122,13 @@ def trace_boundaries(mech: Mechanism, generic: GenericRanks, cov: CoverBuilder, 
         corners: dict[str, _Seeds] = {}
         for name, parts in todo.items():
             bcov = out.get(name) or CoverBuilder(mech)
-            start = len(bcov.q)
+            before = len(bcov.q)
             _trace_boundary(mech, generic, bcov, name, parts, h, limits, fixed, equations)
             if not bcov.q:
                 continue
             out[name] = bcov
             j = mech.joint(name)
-            for (other, b), E in limit_ends(mech, bcov, h, start).items():
+            for (other, b), E in limit_ends(mech, bcov, h, before).items():
                 if other == name:
                     continue
                 at_upper = np.abs(E[:, j.idx_q] - j.upper) < np.abs(E[:, j.idx_q] - j.lower)
@@ -221,6 +222,7 @@ def held_crossings(mech: Mechanism, bounds: Mapping[str, CoverBuilder],
     ``grid[k]`` of the slice joint: ``(k, configuration)``, closed with the slice joint
     there and the boundary's joint at its bound (the sample nearer the value the guess)."""
     col = mech.joint_names.index(slice_joint)
+    turns = not mech.joint(slice_joint).limited  # a full turn: held values modulo 2π
     out: list[tuple[int, np.ndarray]] = []
     for name, bcov in bounds.items():
         first = since.get(name, 0)
@@ -229,13 +231,18 @@ def held_crossings(mech: Mechanism, bounds: Mapping[str, CoverBuilder],
         Q = np.array(bcov.q[first:])
         a = mech.coordinates(Q)[:, col]
         curve, group = np.array(bcov.curve[first:]), bcov.groups()[first:]
-        pair = np.flatnonzero((curve[:-1] == curve[1:]) & (np.abs(np.diff(a)) < np.pi))
-        lo, hi = np.minimum(a[pair], a[pair + 1]), np.maximum(a[pair], a[pair + 1])
-        i, k = np.nonzero((lo[:, None] < grid) & (grid < hi[:, None]))
+        pair = np.flatnonzero(curve[:-1] == curve[1:])
+        step = a[pair + 1] - a[pair]
+        off = grid - a[pair, None]  # from each pair's first sample to each held value
+        if turns:
+            step, off = wrap_difference(step), wrap_difference(off)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = off / step[:, None]  # where along the pair: a crossing in (0, 1)
+        i, k = np.nonzero((t > 0) & (t < 1))
         if not len(i):
             continue
         p = pair[i]
-        near = np.where(np.abs(a[p] - grid[k]) <= np.abs(a[p + 1] - grid[k]), p, p + 1)
+        near = np.where(t[i, k] <= 0.5, p, p + 1)
         G = set_joint(mech, Q[near], slice_joint, grid[k])
         j = mech.joint(name)
         for b, bound in enumerate((j.lower, j.upper)):
