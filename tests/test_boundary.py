@@ -15,6 +15,7 @@ from closedchain.scan import boundary
 from closedchain.scan.boundary import (
     AT_BOUND,
     BOUND_MARGIN,
+    held_crossings,
     limit_ends,
     new_arcs,
     trace_boundaries,
@@ -126,3 +127,26 @@ def test_boundaries_are_traced_from_the_corners_of_those_traced_before(monkeypat
         assert np.min(np.abs(C[:, p["p3"]] - 3.0)) < 1e-9  # from a corner with p3's
     monkeypatch.setattr(boundary, "CORNER_ROUNDS", 0)
     assert sorted(traced()) == ["p3"]
+
+
+def test_held_crossings_find_every_held_value_between_two_samples(monkeypatch):
+    """held_crossings on a boundary curve of the Delta (its slice joint a1 turns freely):
+    a pair of samples crosses the held values strictly between them, modulo 2π across
+    ±π, and each crossing's guess is the nearer sample with a1 set to the value (the
+    assembly stubbed: only the crossings are checked here)."""
+    mech = cc.load(MODELS / "delta" / "delta.toml")
+    monkeypatch.setattr(boundary, "assemble_guesses",
+                        lambda mech, G, *a: (np.asarray(G), np.ones(len(G), dtype=bool)))
+    a1 = [0.3, 1.0, 3.0, -3.0, -2.9]  # crosses pi/2 (near 1.0) and -pi (near -3.0)
+    Q = np.array([mech.q_from_values({"a1": v}, require_all=False) for v in a1])
+    bcov = CoverBuilder(mech)
+    bcov.add(Q, np.zeros((len(Q), mech.nv, 1)), closed=False, group=1)
+    grid = np.array([-math.pi, -math.pi / 2, 0.0, math.pi / 2])
+    got = held_crossings(mech, {"s1x": bcov}, {}, "a1", grid, JointLimits(mech), {}, None)
+    col = mech.joint_names.index("a1")
+    assert sorted(k for k, _ in got) == [0, 3]
+    for k, q in got:
+        C = mech.coordinates(q[None])[0]
+        assert abs(math.remainder(C[col] - grid[k], 2 * math.pi)) < 1e-12
+    assert held_crossings(mech, {"s1x": bcov}, {"s1x": 4}, "a1", grid, JointLimits(mech),
+                          {}, None) == []  # nothing after the samples seen already
