@@ -185,6 +185,15 @@ all: at most 1.86x on 2 cores. Contiguous halves (a one-off run): 23.52 G and 23
 1.91x, only because this model's positive-yaw slices cost more (2.65-3.52 G a slice alone).
 After the limit boundaries (08bd510, a37e8f3): 49.88 G, shares 26.76 G and 25.54 G, the split
 4.9 % dearer, still at most 1.86x.
+
+Session 29 (2026-12-24, 23:13-23:33 UTC): ``--only stack`` 1.84x (1.70-1.93x, 5 pairs) and
+1.79x (1.74-1.84x, 3 pairs); a 22-slice stack (split 11/11) 1.80x in a one-off script, no
+better. Alternating the stack, its two shares alone and the pool in one script (4 rounds):
+the stack 1.84-1.95x (median 1.85x) its 11-slice share, the wall-time ceiling the
+instructions' 1.86x; a share in the pool 1.01-1.14x its time alone. With k identical
+slices the lock-step's cost is about 0.2 s + 0.227 s k (yaw 0.5; 0.12 s of the fixed part
+in the merged tracer's width-independent numpy calls, the rest spread over some 30
+functions): the fixed part, paid once a worker, is what a 2-worker run repeats.
 """
 
 from __future__ import annotations
