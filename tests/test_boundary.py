@@ -1,6 +1,8 @@
-"""closedchain.scan.boundary, piece by piece: which cover curves end on a bound, and which
-boundary branches only repeat one traced already. (End to end, against geometry: the 3-RPR
-free radius in tests/test_slices.py and the Delta's rims in tests/test_delta_slice.py.)"""
+"""closedchain.scan.boundary, piece by piece: which cover curves end on a bound, which
+boundaries the corners of others lead to, where boundaries cross the held values, and
+which branches only repeat one traced already. (End to end, against geometry: the 3-RPR
+free radius in tests/test_slices.py; the Delta's rims, its corner arc and its cover's
+completeness in tests/test_delta_slice.py.)"""
 
 from __future__ import annotations
 
