@@ -642,12 +642,6 @@ EQUIVALENT: dict[str, str] = {
         "whose end-effector condition [H; D·J_e] y = 0 (or its left form) has the same zero set "
         "for every positive diagonal row scaling D: the refined points are the same, only the "
         "chord iterates differ (classification and detection use kinematics_batch, unmutated)",
-    "boundary-corners-retraced":
-        "a boundary curve traced again from seeds on it repeats itself: its detections refine "
-        "onto the same points (merged_points) and the same arcs (new_arcs drops the repeats), "
-        "and its crossings of the held values are covered already (cover_rounds): more work, "
-        "the same results (killed alone before new_arcs dropped repeats both ways; survives "
-        "since)",
 }
 
 #: Module (path prefix) -> the test files that guard it.

@@ -6,6 +6,7 @@ completeness in tests/test_delta_slice.py.)"""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -23,6 +24,7 @@ from closedchain.scan.boundary import (
     trace_boundaries,
 )
 from closedchain.scan.cover import CoverBuilder, JointLimits
+from closedchain.scan.detect import ON_CURVE, curve_distances
 from closedchain.scan.results import SingularBranch
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"  # legs p1, p2, p3 with strokes 0.1-3.0 m
@@ -123,6 +125,16 @@ def test_boundaries_are_traced_from_the_corners_of_those_traced_before(monkeypat
 
     got = traced()
     assert sorted(got) == ["p1", "p2", "p3"]
+    # and each boundary curve once: a corner's seed on a curve traced already is skipped
+    # (p1's and p2's corners lead back to p3's boundary)
+    out = trace_boundaries(mech, generic, cov, r.cover.step, JointLimits(mech, BOUND_MARGIN),
+                           {}, HoldEquations(mech, hold))
+    for name, b in out.items():
+        Q, cur = np.array(b.q), np.array(b.curve)
+        ids = np.unique(cur)
+        for i, j in itertools.permutations(ids, 2):
+            d = curve_distances(mech, Q[cur == i], Q[cur == j], b.closed.get(int(j), False))
+            assert int((d > ON_CURVE * r.cover.step).sum()) >= 2, (name, i, j)
     for name in ("p1", "p2"):
         C = got[name]
         assert np.all(np.abs(C[:, p[name]] - 3.0) < 1e-9)  # on its own upper stroke
