@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -757,6 +758,10 @@ def run_one(m: Mutant, work: Path, timeout: float, workers: str) -> tuple[str, f
     return status, time.time() - t0, detail
 
 
+def _terminated(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
@@ -774,6 +779,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{m.id:34s} {m.file:34s} {m.why}")
         return 0
     results = []
+    # a ``kill`` (SIGTERM) ends the run as an interrupt does: the running pytest killed
+    # (subprocess.run) and the scratch copy removed, not left in the temporary folder
+    signal.signal(signal.SIGTERM, _terminated)
     with tempfile.TemporaryDirectory(prefix="closedchain-mutation-") as tmp:
         work = Path(tmp)
         for name in ("closedchain", "tests", "models", "scripts", "docs"):
