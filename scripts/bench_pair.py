@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Paired speed comparison of this tree against another revision, in one process.
 
-    python scripts/bench_pair.py REV [--jobs scans,stack,classify,solo,solo8] [--pairs N]
+    python scripts/bench_pair.py REV [--jobs scans,stack,classify,solo,solo8,delta]
+        [--pairs N]
     python scripts/bench_pair.py --base-path DIR [...]
 
 The other revision (a git revision, checked out into a temporary worktree that is removed
@@ -24,7 +25,10 @@ and whether the two give the same results:
   singular curves where two singular sets coincide: as ``scans``. Not in the default jobs
   (about 20-40 s a run);
 * ``solo8``: the level slice z = 0.172 at ``--resolution 8`` (``tests/test_detect.py``'s
-  128 arcs, a bent knee's two signs closer than 2h): as ``scans``, 15-25 s a run.
+  128 arcs, a bent knee's two signs closer than 2h): as ``scans``, 15-25 s a run;
+* ``delta``: the Delta's dearest slice of its default stack, z = -0.3309 at ``--resolution
+  24`` (hundreds of detections and branches, limit boundaries): as ``scans``, 20-30 s a
+  run.
 
 Why: this project's machine is a shared VM whose speed drifts by up to 2x within an hour,
 so two timings minutes apart compare hours, not code. Runs a few seconds apart, in one
@@ -66,9 +70,10 @@ SCANS = [("four_bar/crank_rocker.toml", []), ("four_bar/parallelogram.toml", [])
          ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar_weld.toml", []),
          ("parallelogram_arm/parallelogram_arm.toml", []), ("five_bar/five_bar.toml", []),
          ("three_rpr/three_rpr.toml", ["yaw=0.5"])]
-JOBS = ("scans", "stack", "classify", "solo", "solo8")
-#: ``solo`` and ``solo8``: (spec under models/, holds, resolution).
-SOLO = {"solo": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
+JOBS = ("scans", "stack", "classify", "solo", "solo8", "delta")
+#: ``solo``, ``solo8`` and ``delta``: (spec under models/, holds, resolution).
+HELD = {"delta": ("delta/delta.toml", ["z=-0.3309"], 24),
+        "solo": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
                                                       "z=0.1721"], 16),
         "solo8": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
                                                        "z=0.172"], 8)}
@@ -163,11 +168,11 @@ def job_scans(A: ModuleType, pairs: int, models: list[str] | None = None) -> lis
     return out
 
 
-def job_solo(A: ModuleType, pairs: int, job: str = "solo") -> float:
-    """Solo-12's level slice ``SOLO[job]``."""
-    rel, holds, resolution = SOLO[job]
+def job_held(A: ModuleType, pairs: int, job: str = "solo") -> float:
+    """The held slice ``HELD[job]``."""
+    rel, holds, resolution = HELD[job]
     runs = _scan_runs(A, rel, holds, resolution=resolution)
-    return paired(f"solo12_stance {holds[-1]} --resolution {resolution}", runs[0], runs[1],
+    return paired(f"{Path(rel).stem} {holds[-1]} --resolution {resolution}", runs[0], runs[1],
                   pairs, _scan_same)
 
 
@@ -264,9 +269,9 @@ def main(argv: list[str] | None = None) -> int:
             job_stack(A, args.pairs)
         if "classify" in jobs:
             job_classify(A, args.pairs)
-        for job in ("solo", "solo8"):
+        for job in HELD:
             if job in jobs:
-                job_solo(A, args.pairs, job)
+                job_held(A, args.pairs, job)
     return 0
 
 

@@ -425,6 +425,42 @@ def test_curve_distances_measure_to_the_segments_not_the_samples(spec, along, ac
     assert open_ > 1.5 * closed
 
 
+
+@pytest.mark.parametrize("spec, along, across", [
+    ("five_bar/five_bar.toml", "j1", "j2"),
+    ("solo12_stance/solo12_stance.toml", "FL_KFE", "HR_HFE"),  # a free flyer: Lie groups
+])
+def test_polyline_distances_measure_to_each_polyline_apart(spec, along, across):
+    """Two polylines a -> b and c -> d along one joint, with a gap b -> c: a point δ beside
+    the gap's middle is as far as the nearest end, not δ (no segment bridges two
+    polylines); a point beside a triangle's closing side is δ from it only when that
+    triangle is closed, whatever the other polylines; and the distance to several is the
+    smallest of the distances to each."""
+    mech = cc.load(MODELS / spec)
+    q0 = assemble_nominal(mech).q
+    e_a, e_c = np.zeros(mech.nv), np.zeros(mech.nv)
+    e_a[mech.joint(along).idx_v], e_c[mech.joint(across).idx_v] = 1.0, 1.0
+    s_a, s_c = mech.v_scale[mech.joint(along).idx_v], mech.v_scale[mech.joint(across).idx_v]
+    delta = 0.05
+    a, b, c, d = (mech.integrate(q0, t * e_a) for t in (0.0, 0.4, 0.8, 1.2))
+    p = mech.integrate(q0, 0.6 * e_a + delta * e_c)  # beside the gap
+    gap = detect.polyline_distances(mech, p[None], [(np.array([a, b]), False),
+                                                   (np.array([c, d]), False)])
+    assert gap == pytest.approx([math.hypot(0.2 * s_a, delta * s_c)], abs=1e-9)
+    # a triangle t0 -> t1 -> t2 away from the line, and r beside its closing side t2 -> t0
+    t0 = mech.integrate(q0, 0.3 * e_c)
+    t1, t2 = mech.integrate(t0, e_a), mech.integrate(t0, e_c)
+    r = mech.integrate(t0, 0.5 * e_c - delta * e_a)
+    tri = np.array([t0, t1, t2])
+    for closed in (False, True):
+        curves = [(np.array([a, b]), False), (tri, closed), (np.array([c, d]), True)]
+        got = detect.polyline_distances(mech, np.array([p, r]), curves)
+        each = np.min([detect.curve_distances(mech, np.array([p, r]), C, k)
+                       for C, k in curves], axis=0)
+        assert got == pytest.approx(each, abs=1e-12)
+        assert (got[1] == pytest.approx(delta * s_a, abs=1e-9)) == closed
+    assert np.all(np.isinf(detect.polyline_distances(mech, np.array([p, r]), [])))
+
 def test_merged_points_add_only_the_points_not_found_already():
     """scan() merges the limit boundaries' singular points into the cover pass's: one
     within SAME_POINT of a point found already is that point, a farther one is new, and

@@ -46,7 +46,7 @@ from .cover import (
     slice_grid,
     trace_seeds,
 )
-from .detect import ON_CURVE, candidates, curve_distances, refine_all, sigmas_and_jacobians
+from .detect import ON_CURVE, candidates, polyline_distances, refine_all, sigmas_and_jacobians
 from .results import SingularBranch
 
 #: A cover curve's end lies on a bound when the joint is within this many steps h of it.
@@ -156,8 +156,8 @@ def _trace_boundary(mech: Mechanism, generic: GenericRanks, bcov: CoverBuilder, 
         Q = Q[ok]
         if bcov.q and len(Q):
             C, curve = np.array(bcov.q), np.array(bcov.curve)
-            d = np.min([curve_distances(mech, Q, C[curve == c], bcov.closed.get(int(c), False))
-                        for c in np.unique(curve)], axis=0)
+            d = polyline_distances(mech, Q, [(C[curve == c], bcov.closed.get(int(c), False))
+                                             for c in np.unique(curve)])
             Q = Q[d > ON_CURVE * h]
         seeds += list(Q)
         groups += [b] * len(Q)
@@ -296,10 +296,8 @@ def new_arcs(mech: Mechanism, branches: Sequence[SingularBranch], first: int, h:
     again from the bound and traced again: the same arc but for its last stretch to the
     bound (the boundary's repeat goes), or the whole arc (the cover's part goes)."""
     def repeats(b: SingularBranch, others: Sequence[SingularBranch]) -> bool:
-        d = np.full(len(b.q), np.inf)
-        for k in others:
-            if k.traced == b.traced:
-                d = np.minimum(d, curve_distances(mech, b.q, k.q, k.closed))
+        d = polyline_distances(mech, b.q, [(k.q, k.closed) for k in others
+                                           if k.traced == b.traced])
         return int((d > ON_CURVE * h).sum()) < 2
 
     kept = list(branches[:first])

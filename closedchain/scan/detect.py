@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -280,39 +280,63 @@ def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool
     Two singular curves closer than the step h (a Solo-12 leg's two knee signs near the
     straight leg, at a coarse ``--resolution``) are told apart by this, where the distance
     to the nearest sample, up to h/2 on the curve itself, is not."""
-    Q, C = np.atleast_2d(Q), np.atleast_2d(C)
-    ends = np.roll(C, -1, axis=0) if closed and len(C) > 2 else C[1:]
-    m = len(C)
+    return polyline_distances(mech, Q, [(C, closed)])
+
+
+def polyline_distances(mech: Mechanism, Q: np.ndarray,
+                       curves: Sequence[tuple[np.ndarray, bool]]) -> np.ndarray:
+    """Nondimensional joint-space distance from each row of ``Q`` to the nearest of the
+    polylines ``curves`` (each ``(C, closed)``, as :func:`curve_distances` measures to one),
+    shape ``(n,)``; ``inf`` where there is none.
+
+    All of them in one batch: the vertices stacked, and each polyline's segments between
+    its own vertices only. Each (row, vertex) and (row, segment) distance is formed as for
+    one polyline, so the minimum is the smallest of :func:`curve_distances` over the
+    polylines -- in a few numpy calls where a loop over them took a few each (the Delta's
+    slices compare hundreds of detections with a hundred branches)."""
+    Q = np.atleast_2d(Q)
+    parts = [(np.atleast_2d(C), closed) for C, closed in curves if len(C)]
+    if not parts or not len(Q):
+        return np.full(len(Q), np.inf)
+    V = np.concatenate([C for C, _ in parts])
+    # each polyline's segments: from vertex i to i + 1 (and the last back to the first)
+    ends = np.concatenate([np.roll(C, -1, axis=0) if closed and len(C) > 2 else C[1:]
+                           for C, closed in parts])
+    first = np.cumsum([0] + [len(C) for C, _ in parts[:-1]])
+    seg = np.concatenate([f + np.arange(len(C) if closed and len(C) > 2 else len(C) - 1)
+                          for f, (C, closed) in zip(first.tolist(), parts, strict=True)])
+    starts: slice | np.ndarray = slice(0, len(seg)) if len(parts) == 1 else seg
+    m = len(V)
     diffs: Callable[[np.ndarray], np.ndarray]  # rows of Q -> (rows, m, c): vertex to row
     if mech.scalar_joints:
-        CC = mech.coordinates(C)
-        S = mech.coordinate_differences(CC[:len(ends)], mech.coordinates(ends))  # (k, c)
+        CC = mech.coordinates(V)
+        S = mech.coordinate_differences(CC[starts], mech.coordinates(ends))  # (k, c)
 
         def diffs(rows: np.ndarray) -> np.ndarray:
             return mech.coordinate_differences(CC[None, :, :], mech.coordinates(rows)[:, None])
     else:
-        S = mech.wrapped_difference_batch(C[:len(ends)], ends) * mech.v_scale if len(ends) \
+        S = mech.wrapped_difference_batch(V[starts], ends) * mech.v_scale if len(ends) \
             else np.zeros((0, len(mech.v_scale)))
 
         def diffs(rows: np.ndarray) -> np.ndarray:  # every (row, vertex) pair in one batch
-            D = mech.wrapped_difference_batch(np.tile(C, (len(rows), 1)),
+            D = mech.wrapped_difference_batch(np.tile(V, (len(rows), 1)),
                                               np.repeat(rows, m, axis=0)) * mech.v_scale
             return D.reshape(len(rows), m, -1)
     out = np.empty(len(Q))
     step = max(1, PAIR_BLOCK // (m * S.shape[1]))  # bounded temporaries
     for a in range(0, len(Q), step):
-        out[a:a + step] = _polyline_min(diffs(Q[a:a + step]), S)
+        out[a:a + step] = _polyline_min(diffs(Q[a:a + step]), S, starts)
     return out
 
 
-def _polyline_min(D: np.ndarray, S: np.ndarray) -> np.ndarray:
+def _polyline_min(D: np.ndarray, S: np.ndarray, starts: slice | np.ndarray) -> np.ndarray:
     """Per row of ``D`` ``(n, m, c)`` (the vertices' differences to a point), the distance
-    to the nearest of the segments ``S`` ``(k, c)`` (k ≤ m, from the first k vertices) or
-    vertices."""
+    to the nearest of the segments ``S`` ``(k, c)`` (from the vertices ``starts``, k of
+    them) or vertices."""
     vertex = np.sqrt(np.einsum("nmc,nmc->nm", D, D)).min(axis=1)
     if not len(S):
         return vertex
-    Dk = D[:, :len(S)]
+    Dk = D[:, starts]
     t = np.clip(np.einsum("nkc,kc->nk", Dk, S) / np.maximum(np.einsum("kc,kc->k", S, S),
                                                             1e-300), 0.0, 1.0)
     R = Dk - t[..., None] * S
@@ -516,14 +540,18 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
     lim = on_rows(limits)
     inside = lim(np.array([q for _, q, _ in confirmed])) if lim is not None and confirmed \
         else np.ones(len(confirmed), dtype=bool)
-    for (kind, q, c), ok in zip(confirmed, inside.tolist(), strict=True):
-        if not ok:
-            continue  # refined onto the singular set outside the joint limits
-        trace_kind = "configuration_space" if "configuration_space" in c.types else kind
-        if any(b.traced == trace_kind and curve_distances(mech, q, b.q, b.closed)[0]
-               < ON_CURVE * h for b in branches):
-            continue  # on a singular set found already
-        out.append((trace_kind, q, c))
+    traced = np.array(["configuration_space" if "configuration_space" in c.types else kind
+                       for kind, _, c in confirmed])
+    new = inside.copy()  # (outside: refined onto the singular set beyond the joint limits)
+    for kind in np.unique(traced[new]).tolist():
+        rows = np.flatnonzero(new & (traced == kind))
+        known = [(b.q, b.closed) for b in branches if b.traced == kind]
+        on = polyline_distances(mech, np.array([confirmed[i][1] for i in rows]), known)
+        new[rows] = ~(on < ON_CURVE * h)  # on a singular set found already
+    for (_, q, c), trace_kind, ok in zip(confirmed, traced.tolist(), new.tolist(),
+                                         strict=True):
+        if ok:
+            out.append((trace_kind, q, c))
     return out
 
 
@@ -589,20 +617,19 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
         covered = {i for _, seeds in pieces for i in seeds}
         lone = [i for i in np.flatnonzero(~ok).tolist() if i not in covered]
         mine: list[SingularBranch] = []
+        on = np.zeros((len(traced), len(Qs)), dtype=bool)  # row k: the detections on mine[k]
         for curve, seeds in sorted(traced, key=lambda cs: -len(cs[0].points)):
             if len(curve.points) < 3:
                 lone += seeds
                 continue
-            if any(np.all(curve_distances(mech, Qs[seeds], b.q, b.closed) < ON_CURVE * h)
-                   for b in mine):
+            if on[:len(mine), seeds].all(axis=1).any():
                 continue  # the same curve, traced twice
             Bq = system.config_batch(np.array(curve.points))
             ends: tuple[str, ...] = () if curve.closed else tuple(curve.end.split("/"))
+            on[len(mine)] = curve_distances(mech, Qs, Bq, curve.closed) < ON_CURVE * h
             mine.append(make_branch(mech, generic, kind, Bq, curve.closed, tol, ends=ends))
         branches += mine
-        alone = [i for i in sorted(lone)
-                 if not any(curve_distances(mech, Qs[i], b.q, b.closed)[0] < ON_CURVE * h
-                            for b in mine)]
+        alone = [i for i in sorted(lone) if not on[:len(mine), i].any()]
         if alone:  # classified again, with the locked-motion test
             cls = classify_batch(mech, Qs[alone], generic, tol=tol, closure_tol=1e-9)
             for i, c in zip(alone, cls, strict=True):
