@@ -41,6 +41,7 @@ from geometry import (
     free_disk,
     segments_distance,
 )
+from held_assemblies import far_assemblies
 from scipy.optimize import brentq, minimize
 from scipy.spatial.transform import Rotation
 
@@ -331,26 +332,9 @@ def test_every_assembly_at_a_held_value_lies_on_the_cover(sliced):
     at its a1. Before the cover was completed from its limit boundaries' crossings of the
     held values (closedchain.scan.boundary.complete_cover), 9 of 219 lay 2.8-7.0 h away:
     pieces of slices cut off by the limits, which no seed met."""
-    from closedchain.holds import HoldEquations
-    from closedchain.scan.cover import JointLimits, assemble_guesses, set_joint, slice_grid
-
     mech, r = sliced
-    h = r.cover.step
-    grid = slice_grid(mech.joint("a1"), RESOLUTION)
-    rng = np.random.default_rng(1)
-    k = rng.integers(0, len(grid), 4000)
-    G = set_joint(mech, mech.random_configurations(rng, 4000), "a1", grid[k])
-    hold = parse_holds([f"z={Z}"], mech)
-    X, ok = assemble_guesses(mech, G, {}, ["a1"], JointLimits(mech), HoldEquations(mech, hold))
-    assert ok.sum() > 150
-    Q = np.asarray(r.cover.q)
-    a1 = mech.coordinates(Q)[:, mech.joint_names.index("a1")]
-    far = []
-    for x, c in zip(X[ok], grid[k[ok]], strict=True):
-        at = np.abs(np.angle(np.exp(1j * (a1 - c)))) < 1e-9
-        d = mech.distances(x, Q[at]).min() / h if at.any() else math.inf
-        if d > 1.5:
-            far.append(round(float(d), 2))
+    closed, far = far_assemblies(mech, r)
+    assert closed > 150
     assert not far, far
 
 

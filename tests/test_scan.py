@@ -9,8 +9,10 @@ import geometry as G
 import numpy as np
 import pytest
 from conftest import MODELS
+from held_assemblies import far_assemblies
 
 import closedchain as cc
+from closedchain.holds import parse_holds
 from closedchain.scan import nearest_on_branch, scan, write_results
 
 
@@ -251,3 +253,31 @@ def test_slice_tangent_frames_span_the_slice_and_the_sheet(spec):
     np.testing.assert_allclose(np.einsum("nv,nv->n", u, u), 1, atol=1e-12)
     assert np.abs(np.einsum("nv,nv->n", t, u)).max() < 1e-12
     assert (np.einsum("nv,nv->n", t, raw) >= 0).all()  # oriented as the tracer went
+
+
+@pytest.mark.parametrize("spec, holds, resolution", [
+    ("five_bar/five_bar.toml", [], None),
+    ("five_bar/five_bar_weld.toml", [], None),
+    ("parallelogram_arm/parallelogram_arm.toml", [], None),
+    ("three_rpr/three_rpr.toml", ["yaw=0.5"], None),
+    ("three_rrr/three_rrr.toml", ["yaw=-0.5"], 24),
+    ("spherical_6r/spherical_6r.toml", ["j1=0.2"], 24),
+    pytest.param("planar_6r/planar_6r_ee_a2.toml", ["yaw=0"], 24, marks=pytest.mark.xfail(
+        strict=True, reason="equal links, yaw = 0: ground-a1-a2-a3 moves as a "
+        "parallelogram (a2 level) while the two links at j5 lie folded (j5 = ±π) and turn "
+        "freely about j6 -- a sheet of the slice, actuator singular all over, that no seed "
+        "reaches (7 of 4,000 assemblies 1.8-5.4 h from the cover)")),
+], ids=["five-bar", "five-bar-weld", "arm", "3-RPR", "3-RRR", "spherical-6R",
+        "planar-6R-folded"])
+def test_every_assembly_at_a_held_value_lies_on_the_cover(spec, holds, resolution):
+    """Completeness of a mobility-2 cover (of a mechanism, or of a slice), from outside it:
+    4,000 random guesses, each with the slice joint set to one of its held values, closed
+    on the loops with it and the holds kept; each inside the limits lies within 1.5 h of a
+    cover sample at its held value (tests/held_assemblies.py; the Delta's own in
+    tests/test_delta_slice.py). The equal-link planar 6R held at yaw = 0 misses a sheet
+    (its xfail: only mobility-1 scans switch branches at C-space singular points)."""
+    mech = cc.load(MODELS / spec)
+    r = scan(mech, hold=parse_holds(holds, mech), resolution=resolution)
+    closed, far = far_assemblies(mech, r)
+    assert closed > 1000
+    assert not far, far
