@@ -193,7 +193,31 @@ the stack 1.84-1.95x (median 1.85x) its 11-slice share, the wall-time ceiling th
 instructions' 1.86x; a share in the pool 1.01-1.14x its time alone. With k identical
 slices the lock-step's cost is about 0.2 s + 0.227 s k (yaw 0.5; 0.12 s of the fixed part
 in the merged tracer's width-independent numpy calls, the rest spread over some 30
-functions): the fixed part, paid once a worker, is what a 2-worker run repeats.
+functions): the fixed part, paid once a worker, is what a 2-worker run repeats. Counted in
+cProfile calls (one worker, default resolution): 1 slice 322 k, 11 slices 756 k, 21 slices
+1,126 k -- about 280 k calls a lock-step run makes whatever its width, 40 k a slice.
+
+Session 30 (2026-12-25): the Delta's default stack, its slices alone (CPU, from the lowest
+up): 3.1-3.7, 6.8-6.9, 10.8-11.0, 15.2-16.4, 21.3-22.6 s, in proportion to their covers
+(1,582 to 11,443 samples), so every other slice to a worker gives one 3 of 5 (36 of 58 s).
+Profile of the dearest, z = -0.3309 (cProfile, tottime, 29.7 s profiled)::
+
+    ncalls  tottime  cumtime  function
+     13734    2.913    2.913  constraints._read_rows
+      6157    2.491    2.646  constraints._frame_jacobians
+     96078    1.093    1.833  Mechanism.coordinate_differences  (curve_distances: 46,253
+    144073    1.011    1.693  Mechanism.coordinates              calls, 4.8 s cumulative)
+        15    0.008   10.810  detect.refine_all (cumulative; 6.75 s in its first C-space
+                              batch: 796 detections, 6 kept)
+
+The curve distances are one batch per polyline set now (detect.polyline_distances): 20.6 s
+profiled, 5.3 M calls instead of 10.0 M; ``bench_pair.py 31c1f29 --jobs delta`` 0.91x
+(0.90-0.98x, 3 pairs), identical. What remains is refinement (8.9 of 20.7 s): the C-space
+detections along the slice's near-singular stretches (sigma_cs 1e-3 to 1e-2), of which 37 of
+796 converge and 6 within REFINE_RADIUS, each failing row taking ~20 Newton iterations with
+a central-difference Jacobian (2 nv + 1 kinematics). A smaller REFINE_REACH would save most
+of it (1.0: 4.8 -> 1.7 s on that batch, the same 6 kept) but is not safe: across
+``scripts/snapshot.py`` kept refinements went as far as 2.49 from their start.
 """
 
 from __future__ import annotations
