@@ -262,11 +262,7 @@ def test_slice_tangent_frames_span_the_slice_and_the_sheet(spec):
     ("three_rpr/three_rpr.toml", ["yaw=0.5"], None),
     ("three_rrr/three_rrr.toml", ["yaw=-0.5"], 24),
     ("spherical_6r/spherical_6r.toml", ["j1=0.2"], 24),
-    pytest.param("planar_6r/planar_6r_ee_a2.toml", ["yaw=0"], 24, marks=pytest.mark.xfail(
-        strict=True, reason="equal links, yaw = 0: ground-a1-a2-a3 moves as a "
-        "parallelogram (a2 level) while the two links at j5 lie folded (j5 = ±π) and turn "
-        "freely about j6 -- a sheet of the slice, actuator singular all over, that no seed "
-        "reaches (7 of 4,000 assemblies 1.8-5.4 h from the cover)")),
+    ("planar_6r/planar_6r_ee_a2.toml", ["yaw=0"], 24),
 ], ids=["five-bar", "five-bar-weld", "arm", "3-RPR", "3-RRR", "spherical-6R",
         "planar-6R-folded"])
 def test_every_assembly_at_a_held_value_lies_on_the_cover(spec, holds, resolution):
@@ -274,10 +270,46 @@ def test_every_assembly_at_a_held_value_lies_on_the_cover(spec, holds, resolutio
     4,000 random guesses, each with the slice joint set to one of its held values, closed
     on the loops with it and the holds kept; each inside the limits lies within 1.5 h of a
     cover sample at its held value (tests/held_assemblies.py; the Delta's own in
-    tests/test_delta_slice.py). The equal-link planar 6R held at yaw = 0 misses a sheet
-    (its xfail: only mobility-1 scans switch branches at C-space singular points)."""
+    tests/test_delta_slice.py). The equal-link planar 6R held at yaw = 0 has a second sheet
+    that no random seed reached (7 of these assemblies lay 1.8-5.4 h away): the cover
+    switches onto it where the two cross (test_a_folded_sheet_is_covered_where_it_crosses)."""
     mech = cc.load(MODELS / spec)
     r = scan(mech, hold=parse_holds(holds, mech), resolution=resolution)
     closed, far = far_assemblies(mech, r)
     assert closed > 1000
     assert not far, far
+
+
+def test_a_folded_sheet_is_covered_where_it_crosses():
+    """The equal-link planar 6R (links of 1 m, j1 at the origin, j6 at (1, 0)) held at
+    yaw = 0, link a2 level: besides its generic sheet the slice holds a folded one, where
+    ground-a1-a2-a3 is a parallelogram (a3 antiparallel to a1: j2 = -j1, j3 = j1 + π) and
+    the two links at j5 lie folded onto each other (j5 = ±π), free to turn about j6. With
+    j1, j2, j3 locked j6 still turns: actuator singular all over. The two sheets cross
+    along a curve, where the loops' and holds' Jacobian loses rank; the cover switches
+    sheets there (closedchain.scan.cover.cover_sheets_at). At every held value of j1 the
+    cover holds the folded sheet's whole circle of j6, and actuator branches run along it.
+    """
+    mech = cc.load(MODELS / "planar_6r" / "planar_6r_ee_a2.toml")
+    r = scan(mech, hold=parse_holds(["yaw=0"], mech), resolution=24)
+    assert r.cover.slice_joint == "j1"
+    X = mech.coordinates(np.asarray(r.cover.q))
+    j1, j2, j3, j6, j5 = (X[:, mech.joint_names.index(n)] for n in ("j1", "j2", "j3", "j6",
+                                                                      "j5"))
+
+    def wrapped(a):
+        return np.abs(np.angle(np.exp(1j * a)))
+
+    folded = (wrapped(j2 + j1) < 1e-6) & (wrapped(j3 - j1 - math.pi) < 1e-6) \
+        & (wrapped(j5 - math.pi) < 1e-6)
+    for c in np.linspace(-math.pi, math.pi, 24, endpoint=False):
+        at = folded & (wrapped(j1 - c) < 1e-9)
+        turn = np.sort(np.mod(j6[at], 2 * math.pi))
+        assert len(turn) > 10, c
+        gaps = np.diff(np.concatenate([turn, turn[:1] + 2 * math.pi]))
+        assert gaps.max() < 0.5, (c, gaps.max())  # the whole circle
+    assert np.all(r.cover.sigma["actuator"][folded] < 1e-6)
+    on = [b for b in r.singular_branches if "actuator" in b.types
+          and np.all(wrapped(mech.coordinates(b.q)[:, mech.joint_names.index("j5")]
+                             - math.pi) < 1e-6)]
+    assert len(on) >= 24

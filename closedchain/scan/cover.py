@@ -5,8 +5,11 @@
   tangent cone gives the other branches, traced too (:func:`add_bifurcation_branches`).
 * mobility 2 -- the C-space is a surface, cut into slices by holding one joint (the first
   actuated one) on a grid; each slice is a curve traced on all its branches, seeded from
-  random guesses and from the previous slice (:func:`cover_slices`). Folds of the actuator
-  projection are ordinary turning points of the slices, so every sheet is covered.
+  random guesses and from the neighbouring slices (:func:`cover_slices`). Folds of the
+  actuator projection are ordinary turning points of the slices, so every sheet a seed
+  reaches is covered; where another sheet crosses a covered one (the loops' and holds'
+  Jacobian loses rank), seeds around the crossing switch onto it
+  (:func:`cover_sheets_at`).
 * mobility ≥ 3 -- sampling: random guesses projected onto the loops (:func:`cover_samples`).
 """
 
@@ -497,25 +500,12 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
     bar = progress_bar(n_slices, "scan: slices", "slice", quiet=quiet)
     done = np.zeros(n_slices, dtype=bool)
 
-    wraps = not slice_joint.limited  # the grid of a full turn: slice 0 follows the last
-
     def carry(new: list[tuple[int, Curve]]) -> list[tuple[int, np.ndarray]]:
-        gs, qs = [], []
-        for k, c in new:
-            # both ways: a sheet that a random seed first meets at slice k may reach back
-            for k2 in (k - 1, k + 1):
-                if wraps:
-                    k2 %= n_slices
-                if not 0 <= k2 < n_slices or k2 == k:
-                    continue
-                Q = set_joint(mech, np.array(c.points[:: max(1, len(c.points) // 6)]),
-                              name, grid[k2])
-                qs += list(Q)
-                gs += [k2] * len(Q)
+        for k, _ in new:
             if bar is not None and not done[k]:
                 done[k] = True
                 bar.update(1)
-        return _assembled(mech, qs, gs, fixed, name, limits, equations)
+        return carried(mech, new, slice_joint, grid, fixed, limits, equations)
 
     cover_rounds(cov, mech, sysm, generic, start, h, limits, held_v, carry)
     # the products of the legs' assembly modes at the first seed of a few slices (sheets
@@ -530,6 +520,165 @@ def cover_slices(mech: Mechanism, generic: GenericRanks, rng: np.random.Generato
         bar.update(int((~done).sum()))
         bar.close()
     return cov, name
+
+
+def carried(mech: Mechanism, new: Sequence[tuple[int, Curve]], slice_joint: JointInfo,
+            grid: np.ndarray, fixed: Mapping[str, float], limits: Limits | None,
+            equations: Equations | None, along: bool = False
+            ) -> list[tuple[int, np.ndarray]]:
+    """The seeds :func:`cover_slices` carries from a round's new curves ``(group, curve)``
+    to the neighbouring held values ``grid[k ± 1]``: six samples a curve, the slice joint
+    moved on or back (round the turn for a joint without limits), closed there.
+
+    With ``along``, each sample first moves to the neighbouring value along its own sheet
+    (the least move in the null space of the loops' and the holds' Jacobian that changes
+    the slice joint by the step), so that the seed closes on that sheet where another
+    crosses it nearby (:func:`cover_sheets_at`'s sheets; the joint moved alone, the
+    nearest solution may lie on the other)."""
+    n, name = len(grid), slice_joint.name
+    gs, qs = [], []
+    loops = LoopSystem(mech, None, equations) if along else None
+    for k, c in new:
+        Q = np.array(c.points[:: max(1, len(c.points) // 6)])
+        N = _null_bases(loops, Q) if loops is not None else None
+        # both ways: a sheet that a random seed first meets at slice k may reach back
+        for k2 in (k - 1, k + 1):
+            if not slice_joint.limited:  # the grid of a full turn: slice 0 follows the last
+                k2 %= n
+            if not 0 <= k2 < n or k2 == k:
+                continue
+            P = Q
+            if loops is not None and N is not None:
+                step = grid[k2] - grid[k]
+                if not slice_joint.limited:
+                    step = math.remainder(step, 2 * math.pi)
+                P = np.array([_along(loops, q, B, slice_joint.idx_v, step)
+                              for q, B in zip(Q, N, strict=True)])
+            qs += list(set_joint(mech, P, name, grid[k2]))
+            gs += [k2] * len(P)
+    return _assembled(mech, qs, gs, fixed, name, limits, equations)
+
+
+def _sheets_near(loops: LoopSystem, Q: np.ndarray, most: int) -> int:
+    """How many distinct tangent planes (null spaces of ``loops``' Jacobian, none within a
+    principal angle of about 25° of another) the samples ``Q`` lie on, counted up to
+    ``most``."""
+    planes: list[np.ndarray] = []
+    for B in _null_bases(loops, Q):
+        if not any(P.shape == B.shape and np.linalg.svd(P.T @ B, compute_uv=False).min()
+                   >= 0.9 for P in planes):
+            planes.append(B)
+            if len(planes) >= most:
+                break
+    return len(planes)
+
+
+def _null_bases(loops: LoopSystem, Q: np.ndarray, tol: float = DEFAULT_TOL
+                ) -> list[np.ndarray]:
+    """Per row of ``Q``, a basis ``(nv, k)`` of the null space of ``loops``' Jacobian
+    (nondimensional tangent coordinates)."""
+    _, J = loops.evaluate_batch(Q)
+    _, s, vt = np.linalg.svd(J, full_matrices=True)
+    ranks = (s > tol * s[:, :1]).sum(axis=1)
+    return [V[r:].T for r, V in zip(ranks.tolist(), vt, strict=True)]
+
+
+def _along(loops: LoopSystem, q: np.ndarray, N: np.ndarray, iv: int, step: float
+           ) -> np.ndarray:
+    """``q`` moved by the least step in span(``N``) that changes tangent coordinate ``iv``
+    by ``step`` [rad or m] (q itself where the span cannot: a fold of the sheet)."""
+    vs = loops.mech.v_scale[iv]
+    row = N[iv]
+    if float(row @ row) < 1e-12:
+        return q
+    return loops.retract_batch(q[None], (step * vs * (N @ row) / (row @ row))[None])[0]
+
+
+#: Seeds a dimension of null(H) on the small sphere around a singular point.
+SPHERE_PER_DIMENSION = 8
+#: :func:`cover_sheets_at`: how far from a crossing of sheets its seeds start, and how far
+#: apart the crossings it seeds at lie at least [h].
+SHEET_SEED_RADIUS = 3.0
+SHEET_SPACING = 6.0
+
+
+def sheet_directions(mech: Mechanism, Q: np.ndarray, equations: Equations | None,
+                     dimension: int, tol: float = DEFAULT_TOL,
+                     per_dimension: int = SPHERE_PER_DIMENSION) -> list[np.ndarray]:
+    """Per row of ``Q``: unit directions (the nondimensional tangent coordinates of
+    :class:`closedchain.continuation.LoopSystem`) spread over the sphere of the null space
+    of the loops' and ``equations``' Jacobian, where that null space is larger than
+    ``dimension`` -- where sheets of the C-space or of the slice cross -- else none
+    (:func:`sphere_directions`' spread, deterministic)."""
+    if not len(Q):
+        return []
+    out: list[np.ndarray] = []
+    for N in _null_bases(LoopSystem(mech, None, equations), Q, tol):
+        k = N.shape[1]
+        if k <= dimension:
+            out.append(np.zeros((0, N.shape[0])))
+            continue
+        A = np.random.default_rng(0).normal(size=(per_dimension * k, k))
+        out.append((A / np.linalg.norm(A, axis=1, keepdims=True)) @ N.T)
+    return out
+
+
+def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
+                    points: Sequence[np.ndarray], slice_joint: str, n_slices: int, h: float,
+                    limits: Limits | None, fixed: Mapping[str, float],
+                    equations: Equations | None, tol: float) -> int:
+    """Mobility 2: seed the cover where sheets of the C-space (of the slice: the holds'
+    equations with the loops') cross at ``points`` -- mobility 1's branch switching, for
+    surfaces. A cover holds only the sheets its seeds met; where another crosses one it
+    holds, the Jacobian of the loops and the holds loses rank. At each such point (at
+    least :data:`SHEET_SPACING` · h apart): directions spread over that null space
+    (:func:`sheet_directions`), :data:`SHEET_SEED_RADIUS` · h out, each closed at the two
+    held values of the slice joint nearest the point, traced where not covered and carried
+    to the neighbouring held values along its own sheet (:func:`carried`): a seed closes
+    on the sheet nearest it, most of them on the one covered already, a few on the other.
+
+    Returns:
+        How many curves were added.
+    """
+    j = mech.joint(slice_joint)
+    grid = slice_grid(j, n_slices)
+    col = mech.joint_names.index(slice_joint)
+    Q = np.array(points).reshape(-1, mech.nq)
+    loops = LoopSystem(mech, None, equations)
+    guesses: list[np.ndarray] = []
+    groups: list[int] = []
+    crossing = [(q, d) for q, d in zip(Q, sheet_directions(mech, Q, equations, 2, tol=tol),
+                                       strict=True) if len(d)]
+    # sheets cross along curves, a refined detection at every held value on one: a few
+    # points of each suffice, the cover carries what they reach to the other held values
+    picked: list[np.ndarray] = []
+    C = np.array(cov.q)
+    for q, dirs in crossing:
+        if picked and mech.distances(q, np.array(picked)).min() <= SHEET_SPACING * h:
+            continue
+        picked.append(q)
+        # sheets of dimension 2 whose tangent planes span a null space of dimension k
+        # (two crossing: 3): the cover passes there on k - 1 already
+        most = dirs.shape[0] // SPHERE_PER_DIMENSION - 1
+        if _sheets_near(loops, C[mech.distances(q, C) < 2 * h], most) >= most:
+            continue
+        G = loops.retract_batch(np.tile(q, (len(dirs), 1)), SHEET_SEED_RADIUS * h * dirs)
+        off = grid - mech.coordinates(q[None])[0, col]
+        if not j.limited:
+            off = np.angle(np.exp(1j * off))
+        for k in np.argsort(np.abs(off), kind="stable")[:2].tolist():
+            guesses += list(set_joint(mech, G, slice_joint, grid[k]))
+            groups += [k] * len(G)
+    if not guesses:
+        return 0
+    held_v = np.array([j.idx_v])
+    sysm = LoopSystem(mech, held_v, equations)
+    before = cov.n_curves
+    cover_rounds(cov, mech, sysm, generic,
+                 _assembled(mech, guesses, groups, fixed, slice_joint, limits, equations),
+                 h, limits, held_v,
+                 lambda new: carried(mech, new, j, grid, fixed, limits, equations, along=True))
+    return cov.n_curves - before
 
 
 def slice_grid(joint: JointInfo, n_slices: int) -> np.ndarray:
@@ -597,10 +746,6 @@ def add_bifurcation_branches(cov: CoverBuilder, mech: Mechanism, generic: Generi
     cover_rounds(cov, mech, sysm, generic, [(0, q) for q in Qn[ok]], h, limits, None,
                  radius=1.0)
     return cov.n_curves - before
-
-
-#: Seeds a dimension of null(H) on the small sphere around a singular point.
-SPHERE_PER_DIMENSION = 8
 
 
 def sphere_directions(mech: Mechanism, q: np.ndarray, generic: GenericRanks, tol: float,

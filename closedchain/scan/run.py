@@ -25,6 +25,7 @@ from .cover import (
     branches_through,
     cover_curves,
     cover_samples,
+    cover_sheets_at,
     cover_slices,
 )
 from .detect import (
@@ -41,7 +42,8 @@ from .detect import (
 from .results import Cover, ScanResult, SingularBranch, SingularPoint
 from .zones import cover_spacing, free_radius, mode_free_radius, slice_centre
 
-#: Rounds of branch switching at new bifurcation points (mobility 1) before giving up.
+#: Rounds of branch switching at new C-space singular points (the bifurcations of mobility
+#: 1, the sheets' crossings of mobility 2) before giving up.
 MAX_ROUNDS = 8
 
 
@@ -136,12 +138,22 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         todo = [c for c in cands if c not in along]
         refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs,
                              (curve_ids, cov.groups()) if method == "continuation" else None)
-        if m != 1 or hold:
+        if not (m == 1 and not hold) and not (dim == 2 and slice_joint is not None):
             break
-        new = [q for kind, q in refined if kind == "configuration_space"
+        # mobility 1: the refined C-space singular points; 2: every refined detection
+        # (the holds' equations can cross two sheets of a slice where H keeps its rank)
+        new = [q for kind, q in refined if (dim == 2 or kind == "configuration_space")
                and (not switched or min_distance(mech, q, np.array(switched)) > 0.5 * h)]
         switched += new
-        if not new or not add_bifurcation_branches(cov, mech, generic, new, h, lim, tol, P):
+        if not new:
+            break
+        if dim == 1:
+            added = add_bifurcation_branches(cov, mech, generic, new, h, lim, tol, P)
+        else:  # a surface: the sheets through its C-space singular points
+            assert slice_joint is not None
+            added = cover_sheets_at(cov, mech, generic, new, slice_joint, R, h, lim, fixed,
+                                    eqs, tol)
+        if not added:
             break
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
         Q = np.array(cov.q)
