@@ -122,6 +122,8 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     # detect and refine; mobility 1: switch branches at every new bifurcation point and
     # detect again on the new curves, until no new branch appears
     switched: list[np.ndarray] = []
+    before: list[tuple[str, np.ndarray]] = []  # mobility 2: the rounds' refinements so far
+    fresh = 0  # ... and the first sample of the curves the last switch added
     for _ in range(MAX_ROUNDS):
         # the detection's copies of the cover, its σ and Jacobians: a few nv² numbers a row
         check_budget(len(cov.q), rows_bytes(mech, len(cov.q)))
@@ -135,9 +137,12 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         cands = candidates(sig, curve_ids, cov.closed) if method == "continuation" \
             else [(kind, i) for kind in TYPES if kind in sig
                   for i in np.nonzero(sig[kind] < MINIMUM_THRESHOLD)[0].tolist()]
-        todo = [c for c in cands if c not in along]
-        refined = refine_all(mech, generic, todo, Q, sig, P, 2 * h, eqs,
-                             (curve_ids, cov.groups()) if method == "continuation" else None)
+        # (mobility 2: after a switch, only the new curves' detections -- the others were
+        # refined in the round before, and their refinements are kept)
+        todo = [c for c in cands if c not in along and c[1] >= fresh]
+        refined = before + refine_all(
+            mech, generic, todo, Q, sig, P, 2 * h, eqs,
+            (curve_ids, cov.groups()) if method == "continuation" else None)
         if not (m == 1 and not hold) and not (dim == 2 and slice_joint is not None):
             break
         # mobility 1: the refined C-space singular points; 2: every refined detection
@@ -149,8 +154,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
             break
         if dim == 1:
             added = add_bifurcation_branches(cov, mech, generic, new, h, lim, tol, P)
-        else:  # a surface: the sheets through its C-space singular points
+        else:  # a surface: the sheets crossing it
             assert slice_joint is not None
+            before, fresh = refined, len(cov.q)
             added = cover_sheets_at(cov, mech, generic, new, slice_joint, R, h, lim, fixed,
                                     eqs, tol)
         if not added:
