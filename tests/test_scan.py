@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -288,7 +289,9 @@ def test_a_folded_sheet_is_covered_where_it_crosses():
     j1, j2, j3 locked j6 still turns: actuator singular all over. The two sheets cross
     along a curve, where the loops' and holds' Jacobian loses rank; the cover switches
     sheets there (closedchain.scan.cover.cover_sheets_at). At every held value of j1 the
-    cover holds the folded sheet's whole circle of j6, and actuator branches run along it.
+    cover holds the folded sheet's whole circle of j6, and actuator branches run along it;
+    and the C-space singular points the first detection found -- the six poses with every
+    link on the ground line -- are all still there after the switch.
     """
     mech = cc.load(MODELS / "planar_6r" / "planar_6r_ee_a2.toml")
     r = scan(mech, hold=parse_holds(["yaw=0"], mech), resolution=24)
@@ -313,3 +316,20 @@ def test_a_folded_sheet_is_covered_where_it_crosses():
           and np.all(wrapped(mech.coordinates(b.q)[:, mech.joint_names.index("j5")]
                              - math.pi) < 1e-6)]
     assert len(on) >= 24
+    # and the generic sheet keeps what it had: every configuration with all six links on
+    # the ground line (each joint at 0 or π, the loop closed, a2 level) is a C-space
+    # singular point of the slice (plain plane geometry, not the model)
+    names = ("j1", "j2", "j3", "j6", "j5")
+    flat = []
+    for a in itertools.product((0.0, math.pi), repeat=5):
+        t1 = np.cumsum(a[:3])
+        t2 = np.cumsum(a[3:])
+        tip1 = np.array([np.cos(t1).sum(), np.sin(t1).sum()])
+        tip2 = np.array([1.0 + np.cos(t2).sum(), np.sin(t2).sum()])
+        if np.allclose(tip1, tip2, atol=1e-9) and wrapped(a[0] + a[1]) < 1e-9:
+            flat.append(a)
+    cs = [np.array([p.classification.q[n] for n in names]) for p in r.singular_points
+          if "configuration_space" in p.classification.types]
+    assert len(flat) == 6
+    for a in flat:
+        assert min(wrapped(c - np.array(a)).max() for c in cs) < 1e-6, a
