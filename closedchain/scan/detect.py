@@ -169,7 +169,8 @@ def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarra
         return []
     system = ExtendedSystem(mech, kind, generic, P, holds)
     # a row that wanders past REFINE_REACH is given up (it would have to come back within
-    # REFINE_RADIUS; the farthest a refinement that did went out was 0.95, on the Delta)
+    # REFINE_RADIUS; across the shipped models' snapshots kept ones went out as far as
+    # 2.49 from their start, 2026-12-25: a smaller reach would drop some)
     Z, _, ok = newton_batch(system, system.start_batch(Q), tol=1e-13, max_iter=40,
                             reach=REFINE_REACH)
     qz = system.config_batch(Z)
