@@ -21,6 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from .. import linalg
+from ..angles import wrap_difference
 from ..arrays import PAIR_BLOCK
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import DEFAULT_TOL, GenericRanks
@@ -549,9 +550,9 @@ def carried(mech: Mechanism, new: Sequence[tuple[int, Curve]], slice_joint: Join
                 continue
             P = Q
             if loops is not None and N is not None:
-                step = grid[k2] - grid[k]
+                step = float(grid[k2] - grid[k])
                 if not slice_joint.limited:
-                    step = math.remainder(step, 2 * math.pi)
+                    step = float(wrap_difference(np.array(step)))
                 P = np.array([_along(loops, q, B, slice_joint.idx_v, step)
                               for q, B in zip(Q, N, strict=True)])
             qs += list(set_joint(mech, P, name, grid[k2]))
@@ -579,8 +580,7 @@ def _null_bases(loops: LoopSystem, Q: np.ndarray, tol: float = DEFAULT_TOL
     (nondimensional tangent coordinates)."""
     _, J = loops.evaluate_batch(Q)
     _, s, vt = np.linalg.svd(J, full_matrices=True)
-    ranks = (s > tol * s[:, :1]).sum(axis=1)
-    return [V[r:].T for r, V in zip(ranks.tolist(), vt, strict=True)]
+    return [V[r:].T for r, V in zip(linalg.rank(s, tol).tolist(), vt, strict=True)]
 
 
 def _along(loops: LoopSystem, q: np.ndarray, N: np.ndarray, iv: int, step: float
@@ -602,27 +602,6 @@ SHEET_SEED_RADIUS = 3.0
 SHEET_SPACING = 6.0
 
 
-def sheet_directions(mech: Mechanism, Q: np.ndarray, equations: Equations | None,
-                     dimension: int, tol: float = DEFAULT_TOL,
-                     per_dimension: int = SPHERE_PER_DIMENSION) -> list[np.ndarray]:
-    """Per row of ``Q``: unit directions (the nondimensional tangent coordinates of
-    :class:`closedchain.continuation.LoopSystem`) spread over the sphere of the null space
-    of the loops' and ``equations``' Jacobian, where that null space is larger than
-    ``dimension`` -- where sheets of the C-space or of the slice cross -- else none
-    (:func:`sphere_directions`' spread, deterministic)."""
-    if not len(Q):
-        return []
-    out: list[np.ndarray] = []
-    for N in _null_bases(LoopSystem(mech, None, equations), Q, tol):
-        k = N.shape[1]
-        if k <= dimension:
-            out.append(np.zeros((0, N.shape[0])))
-            continue
-        A = np.random.default_rng(0).normal(size=(per_dimension * k, k))
-        out.append((A / np.linalg.norm(A, axis=1, keepdims=True)) @ N.T)
-    return out
-
-
 def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
                     points: Sequence[np.ndarray], slice_joint: str, n_slices: int, h: float,
                     limits: Limits | None, fixed: Mapping[str, float],
@@ -632,7 +611,7 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     surfaces. A cover holds only the sheets its seeds met; where another crosses one it
     holds, the Jacobian of the loops and the holds loses rank. At each such point (at
     least :data:`SHEET_SPACING` · h apart): directions spread over that null space
-    (:func:`sheet_directions`), :data:`SHEET_SEED_RADIUS` · h out, each closed at the two
+    (:func:`sphere_spread`), :data:`SHEET_SEED_RADIUS` · h out, each closed at the two
     held values of the slice joint nearest the point, traced where not covered and carried
     to the neighbouring held values along its own sheet (:func:`carried`): a seed closes
     on the sheet nearest it, most of them on the one covered already, a few on the other.
@@ -647,25 +626,28 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     loops = LoopSystem(mech, None, equations)
     guesses: list[np.ndarray] = []
     groups: list[int] = []
-    crossing = [(q, d) for q, d in zip(Q, sheet_directions(mech, Q, equations, 2, tol=tol),
-                                       strict=True) if len(d)]
+    # where the null space of the loops' and holds' Jacobian exceeds the slice's 2
+    # dimensions, sheets cross
+    crossing = [(q, N) for q, N in zip(Q, _null_bases(loops, Q, tol), strict=True)
+                if N.shape[1] > 2]
     # sheets cross along curves, a refined detection at every held value on one: a few
     # points of each suffice, the cover carries what they reach to the other held values
     picked: list[np.ndarray] = []
     C = np.array(cov.q)
-    for q, dirs in crossing:
+    for q, N in crossing:
         if picked and mech.distances(q, np.array(picked)).min() <= SHEET_SPACING * h:
             continue
         picked.append(q)
         # sheets of dimension 2 whose tangent planes span a null space of dimension k
         # (two crossing: 3): the cover passes there on k - 1 already
-        most = dirs.shape[0] // SPHERE_PER_DIMENSION - 1
+        most = N.shape[1] - 1
         if _sheets_near(loops, C[mech.distances(q, C) < 2 * h], most) >= most:
             continue
+        dirs = sphere_spread(N.shape[1]) @ N.T
         G = loops.retract_batch(np.tile(q, (len(dirs), 1)), SHEET_SEED_RADIUS * h * dirs)
         off = grid - mech.coordinates(q[None])[0, col]
         if not j.limited:
-            off = np.angle(np.exp(1j * off))
+            off = wrap_difference(off)
         for k in np.argsort(np.abs(off), kind="stable")[:2].tolist():
             guesses += list(set_joint(mech, G, slice_joint, grid[k]))
             groups += [k] * len(G)
@@ -759,14 +741,21 @@ def sphere_directions(mech: Mechanism, q: np.ndarray, generic: GenericRanks, tol
     k = N.shape[1]
     if k <= generic.mobility:
         return []
+    return [N @ x for x in sphere_spread(k, per_dimension)]
+
+
+def sphere_spread(k: int, per_dimension: int = SPHERE_PER_DIMENSION) -> np.ndarray:
+    """``per_dimension`` · k unit vectors spread over the unit sphere of R^k, deterministic:
+    evenly round the circle for k = 2, else normal draws from a fixed seed, normalised
+    (coefficients on a null space's basis: :func:`sphere_directions`,
+    :func:`cover_sheets_at`)."""
     n = per_dimension * k
     if k == 2:
         a = np.linspace(0, 2 * math.pi, n, endpoint=False)
-        A = np.column_stack([np.cos(a), np.sin(a)])
-    else:  # a Fibonacci-like spread from a fixed seed
-        A = np.random.default_rng(0).normal(size=(n, k))
-        A /= np.linalg.norm(A, axis=1, keepdims=True)
-    return [N @ x for x in A]
+        return np.column_stack([np.cos(a), np.sin(a)])
+    A = np.random.default_rng(0).normal(size=(n, k))
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    return A
 
 
 def branches_through(cov: CoverBuilder, mech: Mechanism, q: np.ndarray, radius: float

@@ -119,8 +119,9 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
 
     P = row_space(kinematics_batch(mech, np.array(cov.q[:1]), scaled=True).H[0],
                   generic.constraint)
-    # detect and refine; mobility 1: switch branches at every new bifurcation point and
-    # detect again on the new curves, until no new branch appears
+    # detect and refine; then switch branches at every new bifurcation point (mobility 1)
+    # or sheets where another crosses the cover's (mobility 2) and detect again on the new
+    # curves, until none appears
     switched: list[np.ndarray] = []
     before: list[tuple[str, np.ndarray]] = []  # mobility 2: the rounds' refinements so far
     fresh = 0  # ... and the first sample of the curves the last switch added
