@@ -198,8 +198,9 @@ cProfile calls (one worker, default resolution): 1 slice 322 k, 11 slices 756 k,
 1,126 k -- about 280 k calls a lock-step run makes whatever its width, 40 k a slice.
 
 Session 30 (2026-12-25): the Delta's default stack, its slices alone (CPU, from the lowest
-up): 3.1-3.7, 6.8-6.9, 10.8-11.0, 15.2-16.4, 21.3-22.6 s, in proportion to their covers
-(1,582 to 11,443 samples), so every other slice to a worker gives one 3 of 5 (36 of 58 s).
+up; two one-off scripts, not this one): 3.1-3.7, 6.8-6.9, 10.8-11.0, 15.2-16.4,
+21.3-22.6 s, in proportion to their covers (1,582 to 11,443 samples), so every other slice
+to a worker gives one 3 of 5 (36 of 58 s).
 Profile of the dearest, z = -0.3309 (cProfile, tottime, 29.7 s profiled)::
 
     ncalls  tottime  cumtime  function
