@@ -533,7 +533,8 @@ MUTANTS: list[Mutant] = [
       "        cover_rounds(cov, mech, sysm, generic, seeds, h, limits, held_v)\n", "",
       "pieces of slices cut off by limits left out of the cover"),
     M("boundary-crossings-unwrapped", "closedchain/scan/boundary.py",
-      "            step, off = wrap_difference(step), wrap_difference(off)\n", "",
+      "            step, off = wrap_difference(step), wrap_difference(off)\n",
+      "            pass\n",
       "a slice joint without limits crossed as if its angles did not wrap"),
     M("points-merged-twice", "closedchain/scan/detect.py",
       "    seen = [mech.q_from_values(p.classification.q, \"scan\") for p in points]",
@@ -752,11 +753,19 @@ def tests_for(file: str) -> list[str]:
 
 
 def check(mutants: list[Mutant]) -> None:
-    """Every mutant's snippet occurs exactly once (the code moved on: update the mutant)."""
+    """Every mutant's snippet occurs exactly once (the code moved on: update the mutant),
+    and the mutated file still compiles: a mutant that leaves, say, an empty block would
+    be "killed" by the import error, not by a test."""
     for m in mutants:
-        n = (ROOT / m.file).read_text().count(m.old)
+        text = (ROOT / m.file).read_text()
+        n = text.count(m.old)
         if n != 1:
             raise SystemExit(f"mutant {m.id}: the snippet occurs {n} times in {m.file}")
+        try:
+            compile(text.replace(m.old, m.new), m.file, "exec")
+        except SyntaxError as exc:
+            raise SystemExit(f"mutant {m.id}: {m.file} no longer compiles ({exc.msg}, "
+                             f"line {exc.lineno})") from None
         if not any(m.file.startswith(prefix) for prefix in TESTS):
             raise SystemExit(f"mutant {m.id}: no tests mapped for {m.file} in TESTS")
 
