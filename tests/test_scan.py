@@ -281,6 +281,29 @@ def test_every_assembly_at_a_held_value_lies_on_the_cover(spec, holds, resolutio
     assert not far, far
 
 
+@pytest.mark.parametrize("yaw", [0.3, -1.2])
+def test_a_folded_circle_at_one_held_value_is_in_the_cover(yaw):
+    """The equal-link planar 6R (links of 1 m, j1 at the origin, j6 at (1, 0)) at any yaw:
+    with j1 = 0, a1's tip lies on j6's pivot, so with a3 folded back onto a2 (j3 = π) and
+    a5 onto a4 (j5 = π) the loop closes for every j6 -- plain plane geometry: a circle of
+    the slice along which the slice joint j1 stays 0, a held value. No neighbouring held
+    value carries a curve into it and few random seeds reach it (at yaw = 0.3, 1 of 12,000
+    held assemblies, 4.8 h from the cover before). The singular-curve tracer reaches it
+    as an actuator branch; the cover seeds it from those refined points
+    (closedchain.scan.cover.cover_sheets_at): every point of the circle lies within h/2 of
+    a cover sample at j1 = 0."""
+    mech = cc.load(MODELS / "planar_6r" / "planar_6r_ee_a2.toml")
+    r = scan(mech, hold=parse_holds([f"yaw={yaw}"], mech), resolution=24)
+    assert r.cover.slice_joint == "j1"
+    Q = np.asarray(r.cover.q)
+    at = np.abs(mech.coordinates(Q)[:, mech.joint_names.index("j1")]) < 1e-9
+    circle = np.array([mech.q_from_values({"j1": 0.0, "j2": yaw, "j3": math.pi, "j6": t,
+                                           "j5": math.pi}, "test")
+                       for t in np.linspace(-math.pi, math.pi, 48, endpoint=False)])
+    d = np.array([mech.distances(q, Q[at]).min() for q in circle]) / r.cover.step
+    assert d.max() < 0.5, d.max()
+
+
 def test_a_folded_sheet_is_covered_where_it_crosses():
     """The equal-link planar 6R (links of 1 m, j1 at the origin, j6 at (1, 0)) held at
     yaw = 0, link a2 level: besides its generic sheet the slice holds a folded one, where

@@ -574,6 +574,43 @@ def _sheets_near(loops: LoopSystem, Q: np.ndarray, most: int) -> int:
     return len(planes)
 
 
+def _spaced(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
+    """Indices of the rows of ``Q`` kept when each, in order, is kept unless it lies within
+    ``radius`` of one kept before it (one distance pass a kept row)."""
+    left = np.ones(len(Q), dtype=bool)
+    kept: list[int] = []
+    while left.any():
+        i = int(np.argmax(left))
+        kept.append(i)
+        left &= mech.distances(Q[i], Q) > radius
+    return np.array(kept, dtype=int)
+
+
+def _lines_near(loops: LoopSystem, C: np.ndarray, curve: np.ndarray, near: np.ndarray,
+                N: np.ndarray) -> int:
+    """How many distinct lines (none within about 25° of another) the cover's curves run
+    along at its samples ``C[near]`` (each sample's chord to its neighbour on its curve,
+    ``curve`` the samples' curve ids, in ``loops``' tangent coordinates) within about 25°
+    of span(``N``), counted up to its dimension."""
+    if not len(near) or not N.shape[1]:
+        return 0
+    last = len(C) - 1
+    nb = np.where((near < last) & (curve[np.minimum(near + 1, last)] == curve[near]),
+                  near + 1, near - 1)
+    ok = (nb >= 0) & (curve[np.maximum(nb, 0)] == curve[near])
+    if not ok.any():
+        return 0
+    D = loops.diff_batch(C[near[ok]], C[nb[ok]])
+    D /= np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
+    lines: list[np.ndarray] = []
+    for b in D[np.linalg.norm(D @ N, axis=1) >= 0.9]:
+        if not any(abs(float(a @ b)) >= 0.9 for a in lines):
+            lines.append(b)
+            if len(lines) >= N.shape[1]:
+                break
+    return len(lines)
+
+
 def _null_bases(loops: LoopSystem, Q: np.ndarray, tol: float = DEFAULT_TOL
                 ) -> list[np.ndarray]:
     """Per row of ``Q``, a basis ``(nv, k)`` of the null space of ``loops``' Jacobian
@@ -600,6 +637,12 @@ SPHERE_PER_DIMENSION = 8
 #: apart the crossings it seeds at lie at least [h].
 SHEET_SEED_RADIUS = 3.0
 SHEET_SPACING = 6.0
+#: :func:`cover_sheets_at`: a point whose slice joint lies this close to a held value
+#: [rad or m] lies on that slice (refined points reach 1e-13).
+ON_HELD_VALUE = 1e-9
+#: ... and how many seeds a dimension of the slice's tangents it spreads there (two for a
+#: line: both ways along it).
+HELD_PER_DIMENSION = 4
 
 
 def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
@@ -615,6 +658,9 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     held values of the slice joint nearest the point, traced where not covered and carried
     to the neighbouring held values along its own sheet (:func:`carried`): a seed closes
     on the sheet nearest it, most of them on the one covered already, a few on the other.
+    A point of ``points`` at a held value also seeds that slice, there and
+    :data:`SHEET_SEED_RADIUS` · h out along the slice's tangents: a curve of the slice
+    along which the slice joint stays constant is carried in from no other held value.
 
     Returns:
         How many curves were added.
@@ -632,12 +678,11 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
                 if N.shape[1] > 2]
     # sheets cross along curves, a refined detection at every held value on one: a few
     # points of each suffice, the cover carries what they reach to the other held values
-    picked: list[np.ndarray] = []
     C = np.array(cov.q)
+    if crossing:
+        keep = _spaced(mech, np.array([q for q, _ in crossing]), SHEET_SPACING * h)
+        crossing = [crossing[i] for i in keep.tolist()]
     for q, N in crossing:
-        if picked and mech.distances(q, np.array(picked)).min() <= SHEET_SPACING * h:
-            continue
-        picked.append(q)
         # sheets of dimension 2 whose tangent planes span a null space of dimension k
         # (two crossing: 3): the cover passes there on k - 1 already
         most = N.shape[1] - 1
@@ -651,10 +696,44 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
         for k in np.argsort(np.abs(off), kind="stable")[:2].tolist():
             guesses += list(set_joint(mech, G, slice_joint, grid[k]))
             groups += [k] * len(G)
-    if not guesses:
-        return 0
     held_v = np.array([j.idx_v])
     sysm = LoopSystem(mech, held_v, equations)
+    # a point at a held value lies on that slice, where the slice may have a curve the
+    # cover misses: one along which the slice joint stays constant, which no neighbouring
+    # held value carries into and few random seeds reach (the equal-link planar 6R's
+    # folded circle at j1 = 0). Its seeds: the point, and 3h out along the slice's own
+    # tangents there (a detection's refinement lands where that curve crosses a covered
+    # one, within the covered one's reach); cover_rounds skips those covered
+    gap = mech.coordinates(Q)[:, col, None] - grid[None, :]
+    if not j.limited:
+        gap = wrap_difference(gap)
+    G_of, curve_of = cov.groups(), np.array(cov.curve, dtype=int)
+    rows, ks = np.nonzero(np.abs(gap) < ON_HELD_VALUE)
+    # (points along one curve at a held value -- a flat parallelogram's, where the loops'
+    # first order alone has a second tangent -- are candidates all along it: a few of each
+    # held value suffice)
+    held = [(int(rows[at[i]]), int(k)) for k in np.unique(ks).tolist()
+            for at in [np.flatnonzero(ks == k)]
+            for i in _spaced(mech, Q[rows[at]], SHEET_SPACING * h).tolist()]
+    for i, k in held:
+        Ns = _null_bases(sysm, Q[i][None], tol)[0]  # the slice's tangents there
+        # (most such points are a detection refined along a covered curve, or a crossing
+        # of covered curves: the cover passes there on every tangent line the slice has)
+        in_k = np.flatnonzero(G_of == k)
+        near = in_k[mech.distances(Q[i], C[in_k]) < 2 * h] if len(in_k) else in_k
+        if _lines_near(sysm, C, curve_of, near, Ns) >= Ns.shape[1]:
+            continue
+        guesses.append(Q[i])
+        groups.append(k)
+        if Ns.shape[1]:
+            spread = np.array([[1.0], [-1.0]]) if Ns.shape[1] == 1 \
+                else sphere_spread(Ns.shape[1], HELD_PER_DIMENSION)
+            G = sysm.retract_batch(np.tile(Q[i], (len(spread), 1)),
+                                   SHEET_SEED_RADIUS * h * spread @ Ns.T)
+            guesses += list(G)
+            groups += [k] * len(G)
+    if not guesses:
+        return 0
     before = cov.n_curves
     cover_rounds(cov, mech, sysm, generic,
                  _assembled(mech, guesses, groups, fixed, slice_joint, limits, equations),
