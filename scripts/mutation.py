@@ -502,7 +502,7 @@ MUTANTS: list[Mutant] = [
       "        if _sheets_near(loops, C[mech.distances(q, C) < 2 * h], most) >= 1:",
       "a crossing not seeded where the cover passes on one sheet (it always does)"),
     M("cover-held-points-unseeded", "closedchain/scan/cover.py",
-      "np.nonzero(np.abs(gap) < ON_HELD_VALUE)", "np.nonzero(np.abs(gap) < -1.0)",
+      "np.nonzero(np.abs(off) < ON_HELD_VALUE)", "np.nonzero(np.abs(off) < -1.0)",
       "a refined point at a held value not taken as a seed of that slice"),
     M("cover-held-points-at-the-point-only", "closedchain/scan/cover.py",
       "        if Ns.shape[1]:\n", "        if False:\n",

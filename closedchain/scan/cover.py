@@ -669,20 +669,24 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     grid = slice_grid(j, n_slices)
     col = mech.joint_names.index(slice_joint)
     Q = np.array(points).reshape(-1, mech.nq)
+    # from each point's slice joint to each held value [rad or m]
+    off = grid[None, :] - mech.coordinates(Q)[:, col, None]
+    if not j.limited:
+        off = wrap_difference(off)
     loops = LoopSystem(mech, None, equations)
     guesses: list[np.ndarray] = []
     groups: list[int] = []
     # where the null space of the loops' and holds' Jacobian exceeds the slice's 2
     # dimensions, sheets cross
-    crossing = [(q, N) for q, N in zip(Q, _null_bases(loops, Q, tol), strict=True)
-                if N.shape[1] > 2]
+    bases = _null_bases(loops, Q, tol)
+    crossing = [i for i, N in enumerate(bases) if N.shape[1] > 2]
     # sheets cross along curves, a refined detection at every held value on one: a few
     # points of each suffice, the cover carries what they reach to the other held values
     C = np.array(cov.q)
     if crossing:
-        keep = _spaced(mech, np.array([q for q, _ in crossing]), SHEET_SPACING * h)
-        crossing = [crossing[i] for i in keep.tolist()]
-    for q, N in crossing:
+        crossing = [crossing[i] for i in _spaced(mech, Q[crossing], SHEET_SPACING * h)]
+    for i in crossing:
+        q, N = Q[i], bases[i]
         # sheets of dimension 2 whose tangent planes span a null space of dimension k
         # (two crossing: 3): the cover passes there on k - 1 already
         most = N.shape[1] - 1
@@ -690,10 +694,7 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
             continue
         dirs = sphere_spread(N.shape[1]) @ N.T
         G = loops.retract_batch(np.tile(q, (len(dirs), 1)), SHEET_SEED_RADIUS * h * dirs)
-        off = grid - mech.coordinates(q[None])[0, col]
-        if not j.limited:
-            off = wrap_difference(off)
-        for k in np.argsort(np.abs(off), kind="stable")[:2].tolist():
+        for k in np.argsort(np.abs(off[i]), kind="stable")[:2].tolist():
             guesses += list(set_joint(mech, G, slice_joint, grid[k]))
             groups += [k] * len(G)
     held_v = np.array([j.idx_v])
@@ -704,19 +705,17 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     # folded circle at j1 = 0). Its seeds: the point, and 3h out along the slice's own
     # tangents there (a detection's refinement lands where that curve crosses a covered
     # one, within the covered one's reach); cover_rounds skips those covered
-    gap = mech.coordinates(Q)[:, col, None] - grid[None, :]
-    if not j.limited:
-        gap = wrap_difference(gap)
-    G_of, curve_of = cov.groups(), np.array(cov.curve, dtype=int)
-    rows, ks = np.nonzero(np.abs(gap) < ON_HELD_VALUE)
+    rows, ks = np.nonzero(np.abs(off) < ON_HELD_VALUE)
     # (points along one curve at a held value -- a flat parallelogram's, where the loops'
     # first order alone has a second tangent -- are candidates all along it: a few of each
     # held value suffice)
-    held = [(int(rows[at[i]]), int(k)) for k in np.unique(ks).tolist()
-            for at in [np.flatnonzero(ks == k)]
-            for i in _spaced(mech, Q[rows[at]], SHEET_SPACING * h).tolist()]
-    for i, k in held:
-        Ns = _null_bases(sysm, Q[i][None], tol)[0]  # the slice's tangents there
+    held: list[tuple[int, int]] = []
+    for k in np.unique(ks).tolist():
+        at = rows[ks == k]
+        held += [(int(at[i]), k) for i in _spaced(mech, Q[at], SHEET_SPACING * h).tolist()]
+    G_of, curve_of = cov.groups(), np.array(cov.curve, dtype=int)
+    slice_bases = _null_bases(sysm, Q[[i for i, _ in held]], tol) if held else []
+    for (i, k), Ns in zip(held, slice_bases, strict=True):  # Ns: the slice's tangents there
         # (most such points are a detection refined along a covered curve, or a crossing
         # of covered curves: the cover passes there on every tangent line the slice has)
         in_k = np.flatnonzero(G_of == k)
