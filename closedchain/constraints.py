@@ -362,7 +362,7 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
     if JF is not None:  # Pinocchio's own: in the rows of the batch layout
         no = plan.n_oriented
         J = np.concatenate([JF[:, :no].reshape(K, 6 * no, nv),
-                            JF[:, no:, :3].reshape(K, -1, nv)], axis=1)
+                            JF[:, no:, :3].reshape(K, 3 * (nf - no), nv)], axis=1)
         return plan, P, R, J, r1, H1
     if Jw is None:
         return plan, P, R, None, r1, H1

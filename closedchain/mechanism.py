@@ -756,7 +756,8 @@ class Mechanism:
         """:meth:`integrate` row by row: ``Q`` ``(N, nq)``, ``V`` ``(N, nv)`` physical."""
         Q, V = np.atleast_2d(Q), np.atleast_2d(V)
         if not self.vector_groups or len(Q) == 1:  # (one row: Pinocchio is faster than numpy)
-            return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)])
+            return np.array([pin.integrate(self.model, q, v) for q, v in zip(Q, V, strict=True)]
+                            ).reshape(len(Q), self.nq)
         out = Q.copy()
         if len(self._free_pos):
             pos, quat = self._free_pos, self._free_quat
@@ -779,7 +780,7 @@ class Mechanism:
         if not self.vector_groups or len(Q1) == 1:
             Q0 = np.broadcast_to(Q0, Q1.shape)
             return np.array([pin.difference(self.model, a, b)
-                             for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), -1)
+                             for a, b in zip(Q0, Q1, strict=True)]).reshape(len(Q1), self.nv)
         out = np.empty((max(len(Q0), len(Q1)), len(self.v_scale)))
         if len(self._free_pos):
             pos, quat = self._free_pos, self._free_quat

@@ -33,7 +33,7 @@ and whether the two give the same results:
 Why: this project's machine is a shared VM whose speed drifts by up to 2x within an hour,
 so two timings minutes apart compare hours, not code. Runs a few seconds apart, in one
 process, with the same inputs, compare code; the median of the pairs' ratios is what the
-git log quotes. (Whole processes: ``farm-bench --vs``.)
+git log quotes. (Whole processes: run the two commands alternately.)
 """
 
 from __future__ import annotations

@@ -40,12 +40,12 @@ Session 10 (2026-12-21): position-only loop frames skip rotations and angular Ja
 only the detections the refinement keeps are refined, the tracer's met heads are trimmed in
 batches, the aspects' slice edges measured in one call; results bit-identical.
 ``--only stack`` against the session's starting code, whole processes back to back
-(farm-bench, 5 pairs, CPU): 0.89x (0.87-1.05), 17.2 s against 18.7 s median in a slow hour.
+(alternated, 5 pairs, CPU): 0.89x (0.87-1.05), 17.2 s against 18.7 s median in a slow hour.
 
 Session 11 (2026-12-21): the slices' refinement Newton merged too (lockstep), σ(H) and
 null(H) from a QR of H's independent rows (linalg.right_singular), q_from_values, σ₁(J_e)
 and the aspects' nearest chords cheaper; summaries unchanged. ``--only stack`` against
-session 10's last commit (farm-bench, CPU, two calls of 5 pairs): 0.87x (0.85-0.91) and
+session 10's last commit (processes alternated, CPU, 2 calls of 5 pairs): 0.87x (0.85-0.91) and
 0.92x (0.83-0.94), 14.8-16.0 s against 16.8-18.5 s median; in a faster hour 0.81x
 (0.75-0.87, 4 pairs), the stack alone 11.2-13.3 s (10.9 s in one run of this script). With
 2 workers 7.1 s, 1.54x (issue #13 asks 1.8x: each worker merges half the slices and loads
@@ -117,7 +117,7 @@ Session 18 (2026-12-24): the scan's random guesses drawn as one array
 5a74e6c --jobs scans,stack --pairs 3`` 0.96-1.05x on the scans, 0.975x (0.84-1.09) on the
 stack, identical results, in a slow hour (stack 12.5-14.3 s CPU). The finite-difference
 extended systems (C-space and left forms) batched over rows: the Delta's held slice
-(``--hold z=-0.35 --resolution 16 --no-plots``, farm-bench, 3 pairs) 0.58x, 22.9 s against
+(``--hold z=-0.35 --resolution 16 --no-plots``, processes alternated, 3 pairs) 0.58x, 22.9 s against
 37.8 s; a cProfile of it had put 10.6 of 21.2 s in the refinement, 6.7 s of that in
 row-by-row ``_evaluate`` calls. A Gough-Stewart slice near its singular base plane (z =
 0.15 m, level, ``--resolution 24``) spent 54 of 77 s (profiled) refining 3,300 sigma

@@ -171,6 +171,26 @@ def test_batched_kinematics_equal_pinocchio_one_configuration_at_a_time(spec):
                                atol=1e-15)
 
 
+@pytest.mark.parametrize("spec", shipped_specs(), ids=lambda p: p.stem)
+def test_an_empty_batch_gives_empty_arrays(spec):
+    """No configurations in, arrays of no rows out, with the shapes of a full batch's: a
+    cover's crossing point with no sample within reach asks for the Jacobians of none (the
+    Delta's slice at z = -0.3309 m stopped on a reshape there)."""
+    mech = cc.load(spec)
+    E, V = np.empty((0, mech.nq)), np.empty((0, mech.nv))
+    nout = len(mech.ee_rows) if mech.ee_frame_id is not None else 0
+    for scaled in (False, True):
+        k = cc.kinematics_batch(mech, E, scaled=scaled)
+        assert k.residual.shape == (0, mech.nr)
+        assert k.H.shape == (0, mech.nr, mech.nv)
+        assert k.J_e.shape == (0, nout, mech.nv)
+    assert cc.constraints.residual_batch(mech, E)[0].shape == (0, mech.nr)
+    assert mech.integrate_batch(E, V).shape == (0, mech.nq)
+    assert mech.difference_batch(E, E).shape == (0, mech.nv)
+    assert mech.row_distances(E, E).shape == (0,)
+    assert cc.classify_batch(mech, E, cc.generic_ranks(mech)) == []
+
+
 def test_batched_rpy_and_rates_equal_pinocchio():
     from closedchain.holds import rpy_batch, rpy_rates_batch
 
