@@ -552,3 +552,63 @@ def test_newton_batch_gives_up_rows_that_go_past_their_reach():
     Z1, n1, ok1 = newton_batch(system, Z, tol=1e-12, max_iter=40, reach=reach)
     assert ok1.tolist() == [True, True, False]
     assert np.array_equal(Z1[:2], Z0[:2]) and np.array_equal(n1[:2], n0[:2])
+
+
+class Lines(Flat):
+    """F(x) = ((x - a)^p, (x - b)^p) for each row's own (a, b, p). With p = 1 its
+    least-squares solution x = (a + b)/2 leaves |F| = |a - b|/√2, a zero only where a = b;
+    with a = b and p = 3, Gauss–Newton converges onto it linearly (x → 2x/3: |F| falls
+    0.3-fold an iterate). Counts each row's evaluations."""
+
+    n = 2  # x and the row's tag
+    cheap_jacobian = True
+    normal_equations = False
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, p: np.ndarray) -> None:
+        self.a, self.b, self.p = a, b, p
+        self.evaluations = np.zeros(len(a), dtype=int)  # per row
+
+    def residual_batch(self, Z: np.ndarray) -> np.ndarray:
+        # (a row that stops leaves the batch: each row's offsets are found by its tag, its
+        # index, in Z[:, 1], which no step changes)
+        i = Z[:, 1].astype(int)
+        np.add.at(self.evaluations, i, 1)
+        x = Z[:, 0]
+        return np.column_stack([(x - self.a[i]) ** self.p[i], (x - self.b[i]) ** self.p[i]])
+
+    def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        i = Z[:, 1].astype(int)
+        x, p = Z[:, 0], self.p[i]
+        J = np.zeros((len(Z), 2, 2))
+        J[:, 0, 0] = p * (x - self.a[i]) ** (p - 1)
+        J[:, 1, 0] = p * (x - self.b[i]) ** (p - 1)
+        return self.residual_batch(Z), J
+
+
+def test_newton_batch_gives_up_rows_whose_residual_levels_off_above_zero():
+    """``stall``: Gauss–Newton on an inconsistent system settles at once on its
+    least-squares point and stays there, |F| constant and nonzero; with ``stall`` such a
+    row stops after :data:`~closedchain.continuation.STALL_WINDOW` iterates, not after
+    ``max_iter``, not converged either way. Rows that converge -- at once, or slowly
+    through residuals above the floor -- get what they get without ``stall``, and a
+    residual that levels off below the floor is not given up."""
+    from closedchain.continuation import STALL_FLOOR, STALL_WINDOW, newton_batch
+
+    # consistent; far from it; just off it (below the floor); slow (x³: 2x/3 an iterate)
+    a = np.array([0.0, 0.0, 0.0, 0.0])
+    b = np.array([0.0, 0.3, 0.1 * STALL_FLOOR, 0.0])
+    p = np.array([1, 1, 1, 3])
+    Z = np.column_stack([np.ones(4), np.arange(4.0)])
+    runs = {}
+    for stall in (False, True):
+        s = Lines(a, b, p)
+        Zs, nrm, ok = newton_batch(s, Z, tol=1e-13, max_iter=40, stall=stall)
+        runs[stall] = (Zs, nrm, ok, s.evaluations)
+    (Z0, n0, ok0, ev0), (Z1, n1, ok1, ev1) = runs[False], runs[True]
+    assert ok0.tolist() == ok1.tolist() == [True, False, False, True]
+    for i in (0, 2, 3):
+        assert np.array_equal(Z0[i], Z1[i]) and n0[i] == n1[i] and ev0[i] == ev1[i]
+    np.testing.assert_allclose(Z1[1, 0], 0.15)  # the least-squares point
+    np.testing.assert_allclose(n1[1], 0.3 / math.sqrt(2))
+    # without stall the inconsistent row runs all 40 iterations; with it, the window's
+    assert ev0[1] - ev1[1] >= 40 - STALL_WINDOW

@@ -172,7 +172,7 @@ def refine_batch(mech: Mechanism, generic: GenericRanks, kind: str, Q: np.ndarra
     # REFINE_RADIUS; across the shipped models' snapshots kept ones went out as far as
     # 2.49 from their start, 2026-12-25: a smaller reach would drop some)
     Z, _, ok = newton_batch(system, system.start_batch(Q), tol=1e-13, max_iter=40,
-                            reach=REFINE_REACH)
+                            reach=REFINE_REACH, stall=True)
     qz = system.config_batch(Z)
     ok &= mech.row_distances(Q, qz) <= REFINE_RADIUS  # else converged somewhere else
     return [qz[i] if ok[i] else None for i in range(len(Q))]
