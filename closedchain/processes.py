@@ -1,24 +1,24 @@
-"""Worker processes that die with their parent (sweeps and stacks of slices).
+"""How closedchain's processes run: the command's and its pool workers' settings (one BLAS
+thread, one malloc arena, the cores allowed), and workers that die with their parent
+(sweeps and stacks of slices; the pool itself is :class:`closedchain.pool.LocalPool`,
+imported only by the commands that start one).
 
 A SIGKILLed parent runs no clean-up, and a pool worker blocked on its task queue would then
 live on, reparented to init. Each worker therefore asks the kernel for a parent-death
 signal (Linux ``prctl(PR_SET_PDEATHSIG)``) and also watches its parent's pid from a thread
-(every other system, and a parent that died before the worker asked). :class:`LocalPool`
-is a ``ProcessPoolExecutor`` whose workers run :func:`worker_init`, and which an interrupt
-stops at once. A pool with a worker for each core this process may use binds each worker to
-a core of its own.
+(every other system, and a parent that died before the worker asked): :func:`worker_init`.
+A pool with a worker for each core this process may use binds each worker to a core of its
+own (:func:`binds`).
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 #: ``prctl`` option: deliver a signal to this process when its parent thread dies (Linux).
@@ -136,7 +136,7 @@ def allowed_cores() -> list[int]:
 
 def binds(workers: int, cores: Sequence[int]) -> bool:
     """Whether a pool of ``workers`` binds each to a core of its own, ``cores`` allowed: when
-    it has one a core (:class:`LocalPool`)."""
+    it has one a core (:class:`closedchain.pool.LocalPool`)."""
     return 1 < workers == len(cores) and hasattr(os, "sched_setaffinity")
 
 
@@ -151,7 +151,7 @@ def _take_core(slots: Any, cores: Sequence[int]) -> None:
 
 def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> None:
     """Initializer of a local pool worker: die with the sweep process ``parent``; with
-    ``slots``, run on a core of ``cores`` of its own (:class:`LocalPool`).
+    ``slots``, run on a core of ``cores`` of its own (:class:`closedchain.pool.LocalPool`).
 
     Two independent ways, so that neither a SIGKILLed parent (which runs no clean-up) nor a
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
@@ -170,54 +170,3 @@ def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> No
         os.kill(os.getpid(), signal.SIGKILL)
     threading.Thread(target=_watch_parent, args=(parent, ppid, WATCH_PERIOD), daemon=True,
                      name="closedchain-parent-watch").start()
-
-
-#: Seconds :meth:`LocalPool.stop` waits for the executor's manager thread to finish.
-MANAGER_JOIN = 5.0
-
-
-class LocalPool(ProcessPoolExecutor):
-    """A process pool whose workers die with this process (:func:`worker_init`) and which
-    :meth:`stop` stops at once.
-
-    With as many workers as this process has cores (:func:`allowed_cores`, the default of
-    ``--workers``) each worker runs on a core of its own. Left free, two busy processes on a
-    2-core VM shared one core for part of their run while the other idled: two 11-slice
-    3-RPR stacks started together took 1.23-1.25x their wall time alone at the same CPU
-    time, 1.01-1.03x bound (2026-12-24, ``scripts/bench_scan.py --only concurrency``). With
-    fewer workers than cores nothing is bound, so that two such commands run side by side
-    on a larger machine do not pile onto its first cores.
-
-    Args:
-        workers: Worker processes.
-        bind: Bind the workers to cores as above (``False``: never).
-    """
-
-    def __init__(self, workers: int, bind: bool = True) -> None:
-        #: this process's children from before the pool: never the pool's to kill
-        self._before = set(multiprocessing.active_children())
-        cores = allowed_cores()
-        bind = bind and binds(workers, cores)
-        slots = multiprocessing.Value("i", 0) if bind else None
-        super().__init__(max_workers=workers, initializer=worker_init,
-                         initargs=(os.getpid(), slots, cores))
-
-    def stop(self) -> None:
-        """Stop at once (on Ctrl-C): cancel the queued tasks and kill the worker processes,
-        whose running tasks would otherwise be waited for (a stack's share of slices is
-        most of the job). ``kill -INT`` reaches this process only; a terminal's Ctrl-C
-        reaches the workers too, and they die of it anyway. Children this process had
-        before the pool (a caller's own) are left alone."""
-        # (shutdown forgets the executor's manager thread: keep it to wait for below)
-        manager = getattr(self, "_executor_manager_thread", None)
-        self.shutdown(wait=False, cancel_futures=True)
-        for child in multiprocessing.active_children():
-            if child not in self._before:
-                child.kill()
-        # Let the manager thread see its workers die and close its wake-up pipe before the
-        # interpreter exits: CPython 3.11's exit hook (concurrent.futures.process.
-        # _python_exit) otherwise races it, writing to the pipe as it closes, and prints an
-        # OSError traceback after the command's own message (seen once in this project's
-        # interrupted-stack test). It takes milliseconds; at most MANAGER_JOIN seconds.
-        if manager is not None:
-            manager.join(timeout=MANAGER_JOIN)

@@ -42,7 +42,7 @@ import numpy as np
 
 from .exceptions import ClosedChainError, OutputError, ParameterError, SweepError
 from .metrics import versions as metric_versions
-from .processes import LocalPool, allowed_cores
+from .processes import allowed_cores
 from .progress import progress_bar
 from .spec import MechanismSpec, load_spec
 
@@ -345,6 +345,8 @@ def _run_local(todo, spec, options, metric_fn, workers, on_result) -> None:
     were not running and are never blamed. The running ones become suspects and are retried
     one at a time in a new pool, so a second death names its design unambiguously: it is
     stored as failed, the others run normally."""
+    from .pool import LocalPool
+
     attempts: dict[int, int] = {}
     queue = batches(todo, workers)
     while queue:

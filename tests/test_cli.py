@@ -218,7 +218,7 @@ def test_console_script_never_prints_a_traceback(tmp_path):
 BLAS_PROBE = """
 import json
 from closedchain.cli import main
-from closedchain.processes import LocalPool
+from closedchain.pool import LocalPool
 from threadpoolctl import threadpool_info
 
 def blas():

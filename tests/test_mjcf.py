@@ -380,13 +380,14 @@ def test_tendon_and_polynomial_equalities_are_reported(tmp_path):
 
 
 def test_info_on_a_urdf_does_not_import_mujoco():
-    """Nor what only other commands need (pictures, the viewer, Dask, scipy), nor xml.sax
-    and urllib.request (≈ 35 ms of start-up, once pulled in by the MJCF reader's quoting)."""
+    """Nor what only other commands need (pictures, the viewer, Dask, scipy, the process
+    pool's multiprocessing: ≈ 20 ms), nor xml.sax and urllib.request (≈ 35 ms of start-up,
+    once pulled in by the MJCF reader's quoting)."""
     import subprocess
     import sys
 
     heavy = ("mujoco", "matplotlib", "meshcat", "dask", "distributed", "scipy", "xml.sax",
-             "urllib.request")
+             "urllib.request", "multiprocessing", "concurrent.futures")
     code = ("import sys; from closedchain.cli import main; "
             "assert main(['info', 'models/four_bar/crank_rocker.toml']) == 0; "
             f"bad = [m for m in {heavy!r} if m in sys.modules]; "

@@ -11,7 +11,8 @@ import time
 
 import pytest
 
-from closedchain.processes import LocalPool, allowed_cores, binds
+from closedchain.pool import LocalPool
+from closedchain.processes import allowed_cores, binds
 
 needs_affinity = pytest.mark.skipif(not hasattr(os, "sched_getaffinity"),
                                     reason="no processor affinity on this system")
@@ -110,7 +111,7 @@ if __name__ == "__main__":
         from closedchain.cli import main
         main(["info", sys.argv[2]])
     if sys.argv[1] == "worker":
-        from closedchain.processes import LocalPool
+        from closedchain.pool import LocalPool
         with LocalPool(1) as pool:
             print(pool.submit(arenas).result())
     else:

@@ -434,7 +434,7 @@ def test_a_stopped_local_pool_kills_its_workers_and_no_other_child():
     (the Python API runs in the caller's process)."""
     import multiprocessing
 
-    from closedchain.processes import LocalPool
+    from closedchain.pool import LocalPool
 
     mine = multiprocessing.Process(target=time.sleep, args=(60,))
     mine.start()

@@ -26,7 +26,7 @@ import numpy as np
 from ..classify import DEFAULT_TOL
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
-from ..processes import LocalPool, allowed_cores
+from ..processes import allowed_cores
 from .results import ScanResult
 
 
@@ -201,6 +201,8 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
     if workers <= 1:
         out = _scan_many(spec, jobs, options, on_call)
     else:  # each worker advances its share of the slices in lock-step
+        from ..pool import LocalPool
+
         split = shares(len(jobs), workers)
         with LocalPool(workers) as pool:
             try:
