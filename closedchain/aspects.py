@@ -222,8 +222,8 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     n = len(E)
     if n < 2:
         return np.zeros((0, 2), dtype=int)
-    Y, key, radix, side = _grid(E, r)
-    axes = np.arange(Y.shape[1])
+    Y, key, radix, side = _grid(E, r, PRUNE_AXES)
+    axes = np.arange(len(radix))
     order = np.argsort(key, kind="stable")
     X, Yo, ks = E[order], Y[order], key[order]
     rows = np.arange(n)
@@ -247,7 +247,9 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
             i = np.repeat(np.arange(start, end), cnt)
             j = np.repeat(first[start:end], cnt) + \
                 (np.arange(len(i)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-            for d in axes.tolist():  # prune on single coordinates (cheap gathers) first
+            # prune on single principal coordinates (cheap gathers) first: the grid's and
+            # the next ones (a projection never lengthens a distance)
+            for d in range(Y.shape[1]):
                 near = np.abs(Yo[i, d] - Yo[j, d]) <= side
                 i, j = i[near], j[near]
             keep = np.empty(len(i), dtype=bool)
@@ -259,21 +261,36 @@ def close_pairs(E: np.ndarray, r: float, chunk: int = 2_000_000) -> np.ndarray:
     return np.sort(np.vstack(out), axis=1)
 
 
-def _grid(E: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+#: Principal coordinates :func:`close_pairs` prunes candidate pairs on: the grid's three and
+#: the next five. The Delta's dearest slice (11,443 samples in 36 embedding coordinates,
+#: r = 1.31): 8.8 million candidates in the grid's neighbouring cells, 1.6 million left
+#: after the eight coordinates' test, 194,321 pairs; 0.66-0.77 s against 1.21-1.31 s with
+#: the grid's three alone (5 alternating runs, 2026-12-25), the same pairs.
+PRUNE_AXES = 8
+
+
+def _grid(E: np.ndarray, r: float, dims: int = 3
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """A grid of cells of side ``r`` on the (up to) three principal directions of the rows
     of ``E`` (an orthogonal projection never lengthens a distance, and a surface of samples
     spreads over them most evenly).
 
+    Args:
+        E: The rows, ``(n, d)``.
+        r: The cell side.
+        dims: Principal coordinates to return (at least the grid's; at most ``d``).
+
     Returns:
-        (the rows' coordinates on those directions ``(n, ≤ 3)``, each row's cell as one
-        sortable key, the key of a unit step along each direction (a neighbour's key is
-        ``key + offset @ radix``), the cell side: ``r`` and a hair more, so that the
-        projection's round-off never loses a pair at exactly ``r``)
+        (the rows' coordinates on the first ``dims`` principal directions ``(n, ≤ dims)``,
+        the grid on the first three of them: each row's cell as one sortable key, the key of
+        a unit step along each grid direction (a neighbour's key is ``key + offset @
+        radix``), the cell side: ``r`` and a hair more, so that the projection's round-off
+        never loses a pair at exactly ``r``)
     """
     C = E - E.mean(axis=0)
-    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:3].T
+    Y = C @ np.linalg.svd(C, full_matrices=False)[2][:max(dims, 3)].T
     side = r * (1 + 1e-9)
-    cells = np.floor((Y - Y.min(axis=0)) / side).astype(np.int64) + 1
+    cells = np.floor((Y[:, :3] - Y[:, :3].min(axis=0)) / side).astype(np.int64) + 1
     width = cells.max(axis=0) + 2  # cells 0 .. max + 1 on each axis: no wrap-around
     radix = np.cumprod(np.concatenate([[1], width[:0:-1]]))[::-1]
     return Y, cells @ radix, radix, side
@@ -597,7 +614,7 @@ def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float
     n = len(E)
     if n < 2:
         return np.zeros(n, dtype=bool)
-    Y, cell, radix, _ = _grid(E, r)
+    _, cell, radix, _ = _grid(E, r)
     s = (sign > 0).astype(np.int64)
     L = int(labels.max()) + 1
     # (cell, sign) and (cell, sign, label) as single sortable keys
@@ -606,7 +623,7 @@ def _mixed_cells(E: np.ndarray, labels: np.ndarray, sign: np.ndarray, r: float
     # distinct labels per (cell, sign)
     per = np.searchsorted(ucsl // L, ucs, side="right") - np.searchsorted(ucsl // L, ucs)
     ok = np.zeros(n, dtype=bool)
-    for off in itertools.product((-1, 0, 1), repeat=Y.shape[1]):
+    for off in itertools.product((-1, 0, 1), repeat=len(radix)):
         t = cs + 2 * int(np.dot(off, radix))  # the neighbouring cell, the same sign
         k = np.searchsorted(ucs, t)
         there = (k < len(ucs)) & (ucs[np.minimum(k, len(ucs) - 1)] == t)

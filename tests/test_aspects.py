@@ -238,7 +238,8 @@ def test_four_bar_change_points_aspects_from_their_branches(spec, expected):
 @pytest.mark.parametrize("pair_block", [None, 37])
 def test_numpy_pairs_and_components_match_scipy(pair_block, monkeypatch):
     """The numpy sweep-and-prune pairs and hook-and-compress components (no scipy import on
-    the scan's path) against scipy's k-d tree and connected_components on random data."""
+    the scan's path) against scipy's k-d tree and connected_components on random data (in
+    12 dimensions: pruned on more principal coordinates than the grid's three)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
@@ -248,7 +249,7 @@ def test_numpy_pairs_and_components_match_scipy(pair_block, monkeypatch):
     if pair_block is not None:  # the candidates' distances in blocks of a few rows
         monkeypatch.setattr(aspects, "PAIR_BLOCK", pair_block)
     rng = np.random.default_rng(3)
-    for n, dim, r in ((300, 2, 0.05), (800, 6, 0.4), (50, 3, 2.0)):
+    for n, dim, r in ((300, 2, 0.05), (800, 6, 0.4), (50, 3, 2.0), (600, 12, 0.9)):
         E = rng.random((n, dim))
         E[: n // 4, 0] = 0.5  # many equal sweep coordinates (as a slice's held joint)
         got = {tuple(p) for p in aspects.close_pairs(E, r, chunk=997).tolist()}
