@@ -295,7 +295,7 @@ def _scan_stack(args: argparse.Namespace, mech: Mechanism,
     out = prepare_output(Path(args.out or f"scan-{mech.name}"))
     stack = scan_stack(mech, args.spec, args.hold, axis, workers=args.workers,
                        resolution=args.resolution, seed=args.seed,
-                       limits=not args.ignore_limits, tol=args.tol)
+                       limits=not args.ignore_limits, tol=args.tol, progress=not args.quiet)
     failed = [(v, s) for v, s in zip(axis.values(), stack.slices, strict=True)
               if isinstance(s, str)]
     if len(failed) == len(stack.slices):  # nothing to write: not a result that looks done

@@ -9,6 +9,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 from .processes import allowed_cores, binds, worker_init
 
@@ -31,16 +32,18 @@ class LocalPool(ProcessPoolExecutor):
     Args:
         workers: Worker processes.
         bind: Bind the workers to cores as above (``False``: never).
+        counter: A ``multiprocessing.Value`` the workers' tasks advance as they finish
+            (:func:`closedchain.processes.tick`): the caller's progress.
     """
 
-    def __init__(self, workers: int, bind: bool = True) -> None:
+    def __init__(self, workers: int, bind: bool = True, counter: Any = None) -> None:
         #: this process's children from before the pool: never the pool's to kill
         self._before = set(multiprocessing.active_children())
         cores = allowed_cores()
         bind = bind and binds(workers, cores)
         slots = multiprocessing.Value("i", 0) if bind else None
         super().__init__(max_workers=workers, initializer=worker_init,
-                         initargs=(os.getpid(), slots, cores))
+                         initargs=(os.getpid(), slots, cores, counter))
 
     def stop(self) -> None:
         """Stop at once (on Ctrl-C): cancel the queued tasks and kill the worker processes,

@@ -13,12 +13,13 @@ own (:func:`binds`).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 #: ``prctl`` option: deliver a signal to this process when its parent thread dies (Linux).
@@ -149,9 +150,39 @@ def _take_core(slots: Any, cores: Sequence[int]) -> None:
     os.sched_setaffinity(0, {cores[k % len(cores)]})
 
 
-def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> None:
+#: This process's count of finished tasks (a ``multiprocessing.Value``) that
+#: :func:`tick` advances: the pool's, in a pool worker (:func:`worker_init`), or one the
+#: caller set (:func:`counting`); ``None``: nobody is counting.
+_COUNTER: Any = None
+
+
+def tick() -> None:
+    """One task done (a slice of a stack): advance the count the caller shows as progress,
+    if anybody is counting (:func:`counting`, :class:`closedchain.pool.LocalPool`'s
+    ``counter``)."""
+    c = _COUNTER
+    if c is not None:
+        with c.get_lock():
+            c.value += 1
+
+
+@contextlib.contextmanager
+def counting(counter: Any) -> Iterator[None]:
+    """Within the block, :func:`tick` in this process advances ``counter`` (``None``: no
+    count) -- the tasks a caller runs here rather than in a pool."""
+    global _COUNTER
+    before, _COUNTER = _COUNTER, counter
+    try:
+        yield
+    finally:
+        _COUNTER = before
+
+
+def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = (),
+                counter: Any = None) -> None:
     """Initializer of a local pool worker: die with the sweep process ``parent``; with
-    ``slots``, run on a core of ``cores`` of its own (:class:`closedchain.pool.LocalPool`).
+    ``slots``, run on a core of ``cores`` of its own (:class:`closedchain.pool.LocalPool`);
+    with ``counter``, count the tasks it finishes there (:func:`tick`).
 
     Two independent ways, so that neither a SIGKILLed parent (which runs no clean-up) nor a
     system without ``prctl`` leaves a worker blocked forever on its task queue: a
@@ -160,10 +191,12 @@ def worker_init(parent: int, slots: Any = None, cores: Sequence[int] = ()) -> No
     parent that died before it. The worker runs one BLAS thread (:func:`one_blas_thread`)
     and one malloc arena (:func:`one_malloc_arena`).
     """
+    global _COUNTER
     one_blas_thread()
     one_malloc_arena()
     if slots is not None:
         _take_core(slots, cores)
+    _COUNTER = counter
     ppid = os.getppid()
     _parent_death_signal(signal.SIGKILL)
     if _orphaned(parent, ppid) or (ppid != parent and not _alive(ppid)):

@@ -273,6 +273,13 @@ MUTANTS: list[Mutant] = [
       "out = [got[i] for i in range(len(jobs))]",
       "out = [o for part in parts for o in part]",
       "the workers' slices put back share after share, not in the stack's order"),
+    M("stack-progress-untold", "closedchain/scan/stack.py",
+      "        tick()  # (the caller's progress: a slice done, scanned or not)\n",
+      "        pass\n",
+      "a stack's progress bar never told of a slice done"),
+    M("stack-progress-pool-uncounted", "closedchain/scan/stack.py",
+      "LocalPool(workers, counter=counter) as pool:", "LocalPool(workers) as pool:",
+      "a stack's progress bar not told of the slices its pool's workers finish"),
     M("stack-shares-contiguous", "closedchain/scan/stack.py",
       "return [list(range(w, n, workers)) for w in range(workers)]",
       "return [list(range(n))[w * -(-n // workers):(w + 1) * -(-n // workers)]"

@@ -9,6 +9,7 @@ here is computed from that formula and the platform geometry, not by the code un
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import json
 import math
@@ -32,7 +33,7 @@ from closedchain.holds import parse_holds
 from closedchain.scan import zones
 from closedchain.scan.cover import JointLimits
 from closedchain.scan.detect import curve_distances
-from closedchain.scan.stack import shares
+from closedchain.scan.stack import SliceAxis, shares
 
 SPEC = MODELS / "three_rpr" / "three_rpr.toml"
 A = np.array([(0.0, 0.0), (1.591, 0.0), (0.0, 1.0)])
@@ -253,6 +254,46 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
         assert rec["mode_free_radius"] == pytest.approx(alone.mode_free_radius, abs=1e-12)
     assert d["free_radius"] == min(s["free_radius"] for s in d["slices"])
     assert d["mode_free_radius"] == min(s["mode_free_radius"] for s in d["slices"])
+
+
+class CountingBar:
+    """What a progress bar is told (tqdm's ``n``, ``refresh`` and ``close``)."""
+
+    def __init__(self) -> None:
+        self.n, self.shown, self.closed = 0, [], False
+
+    def refresh(self) -> None:
+        self.shown.append(self.n)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_stack_shows_its_slices_done_on_a_progress_bar(workers, monkeypatch):
+    """With ``progress`` (``scan --slices`` without ``--quiet``, on a terminal) a bar counts
+    the slices done -- in the pool's workers too -- rising to all of them, and is closed
+    after; without it there is none."""
+    mod = importlib.import_module("closedchain.scan.stack")  # (closedchain.scan.scan hides it)
+    bars: list[CountingBar] = []
+
+    def bar(total, desc, unit, *, quiet=False):
+        if quiet:
+            return None
+        bars.append(CountingBar())
+        bars[-1].total = total
+        return bars[-1]
+
+    monkeypatch.setattr(mod, "progress_bar", bar)
+    monkeypatch.setattr("closedchain.progress.FOLLOW_PERIOD", 0.01)
+    mech = cc.load(SPEC)
+    axis = SliceAxis("yaw", 0.3, 0.5, 3)
+    mod.scan_stack(mech, SPEC, [], axis, workers=workers, resolution=12)
+    assert bars == []
+    mod.scan_stack(mech, SPEC, [], axis, workers=workers, resolution=12, progress=True)
+    (b,) = bars
+    assert b.total == 3 and b.closed and b.shown[-1] == 3
+    assert b.shown == sorted(b.shown)  # it only rises
 
 
 @pytest.mark.parametrize("n,workers", [(1, 2), (3, 2), (21, 2), (5, 3), (8, 4)])

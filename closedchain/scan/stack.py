@@ -26,7 +26,8 @@ import numpy as np
 from ..classify import DEFAULT_TOL
 from ..exceptions import ClosedChainError, ConfigurationError
 from ..mechanism import Mechanism
-from ..processes import allowed_cores
+from ..processes import allowed_cores, counting, tick
+from ..progress import follow, progress_bar
 from .results import ScanResult
 
 
@@ -143,6 +144,8 @@ def _scan_one(spec: str, holds: Sequence[str], options: dict[str, Any]
         return scan(mech, generic, hold=hold, **options).to_json(mech)
     except ClosedChainError as exc:
         return str(exc)
+    finally:
+        tick()  # (the caller's progress: a slice done, scanned or not)
 
 
 def _scan_many(spec: str, jobs: Sequence[Sequence[str]], options: dict[str, Any],
@@ -172,7 +175,8 @@ def slice_options(*, resolution: int | None = None, seed: int = 0, limits: bool 
 def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: SliceAxis, *,
                workers: int | None = None, resolution: int | None = None, seed: int = 0,
                limits: bool = True, tol: float = DEFAULT_TOL,
-               on_call: Callable[[str, int, float], None] | None = None) -> SliceStack:
+               on_call: Callable[[str, int, float], None] | None = None,
+               progress: bool = False) -> SliceStack:
     """Scan N slices: ``hold`` plus ``axis.name`` at each of ``axis.values()``.
 
     Args:
@@ -187,6 +191,8 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
         tol: Relative singular-value tolerance.
         on_call: With one worker, told of each lock-step merged call
             (:func:`closedchain.lockstep.run`).
+        progress: A progress bar of the slices done, on a terminal (the slices of a
+            lock-step share finish close together, so it moves in steps; its clock runs).
 
     Raises:
         ConfigurationError: ``axis.name`` is also in ``hold``.
@@ -198,13 +204,20 @@ def scan_stack(mech: Mechanism, spec: str | Path, hold: Sequence[str], axis: Sli
     options = slice_options(resolution=resolution, seed=seed, limits=limits, tol=tol)
     jobs = [[*hold, f"{axis.name}={v!r}"] for v in axis.values()]
     workers = min(workers or len(allowed_cores()), len(jobs))
+    bar = progress_bar(len(jobs), "scan: slices of the stack", "slice", quiet=not progress)
+    counter = None
+    if bar is not None:  # the slices done, here or in the pool's workers
+        import multiprocessing
+
+        counter = multiprocessing.Value("i", 0)
     if workers <= 1:
-        out = _scan_many(spec, jobs, options, on_call)
+        with follow(bar, counter), counting(counter):
+            out = _scan_many(spec, jobs, options, on_call)
     else:  # each worker advances its share of the slices in lock-step
         from ..pool import LocalPool
 
         split = shares(len(jobs), workers)
-        with LocalPool(workers) as pool:
+        with follow(bar, counter), LocalPool(workers, counter=counter) as pool:
             try:
                 parts = list(pool.map(_scan_many, [spec] * workers,
                                       [[jobs[i] for i in idx] for idx in split],
