@@ -219,6 +219,17 @@ detections along the slice's near-singular stretches (sigma_cs 1e-3 to 1e-2), of
 a central-difference Jacobian (2 nv + 1 kinematics). A smaller REFINE_REACH would save most
 of it (1.0: 4.8 -> 1.7 s on that batch, the same 6 kept) but is not safe: across
 ``scripts/snapshot.py`` kept refinements went as far as 2.49 from their start.
+
+Session 32 (2026-12-25): the refinement gives up a row whose residual has levelled off far
+from zero (continuation.STALL_RTOL: a local minimum of |F| that is not a zero, where the
+failing rows of the dearest slice had spent up to 40 iterations each): ``bench_pair.py
+c0e12f0 --jobs delta`` 0.85x (0.79-0.90x, 3 pairs), identical; the 3-RPR stack 0.92x.
+``--only instructions`` now also scans 1 and 11 copies of one slice in lock-step: 3.88 G
+and 27.65 G instructions, so 1.50 G a lock-step run (with the first scan's one-time work)
+and 2.38 G a slice; the stack 51.48 G, its shares 27.59 G and 26.53 G: at most 1.87x.
+Even with no fixed cost the 11/10 split allows 1.91x, and ``--only concurrency``'s
+pure-Python loop, now bound to a core as the pool binds its workers, ran 1.04x its time
+alone when both cores were busy (median of 5 rounds, 0.84-1.53x; 08:07 UTC).
 """
 
 from __future__ import annotations
@@ -230,6 +241,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import math  # noqa: E402
+import statistics  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -394,6 +406,8 @@ def stack_part(part: str) -> int:
     jobs = [[f"yaw={v!r}"] for v in SliceAxis("yaw", -1.0, 1.0, 21).values()]
     if part == "all":
         _scan_many(spec, jobs, STACK_OPTIONS)
+    elif part.startswith("same-"):  # K copies of one slice: the lock-step's fixed cost
+        _scan_many(spec, [["yaw=0.5"]] * int(part[5:]), STACK_OPTIONS)
     elif part.startswith("share-"):
         _scan_many(spec, [jobs[i] for i in shares(len(jobs), 2)[int(part[6:])]],
                    STACK_OPTIONS)
@@ -424,13 +438,18 @@ def bench_instructions() -> None:
         return int(refs.rsplit(":", 1)[1].replace(",", "")) / 1e9
 
     with ThreadPoolExecutor(2) as pool:
-        none, whole, a, b = pool.map(count, ["none", "all", "share-0", "share-1"])
-    whole, a, b = whole - none, a - none, b - none
+        none, whole, a, b, one, eleven = pool.map(
+            count, ["none", "all", "share-0", "share-1", "same-1", "same-11"])
+    whole, a, b, one, eleven = (x - none for x in (whole, a, b, one, eleven))
     print(f"instructions (cachegrind): imports, the 3-RPR and its generic ranks {none:.2f} G; "
           f"the 21-slice stack in one process {whole:.2f} G ({whole / 21:.2f} G a slice)")
     print(f"  2-worker shares: 11 slices {a:.2f} G, 10 slices {b:.2f} G (splitting the "
           f"lock-step adds {100 * (a + b - whole) / whole:.1f} %): at most "
           f"{whole / max(a, b):.2f}x on 2 cores (21/11 = 1.91x without that loss)")
+    per = (eleven - one) / 10
+    print(f"  1 and 11 copies of the slice yaw=0.5 in lock-step: {one:.2f} G and "
+          f"{eleven:.2f} G, so {one - per:.2f} G a lock-step run (its fixed cost, with the "
+          f"first scan's one-time work) and {per:.2f} G a slice")
 
 
 def bench_concurrency(rounds: int = 2) -> None:
@@ -471,8 +490,11 @@ def bench_concurrency(rounds: int = 2) -> None:
                   f"and {both[1][0] / alone[0]:.2f}x the wall time alone", flush=True)
 
 
-def _loop_seconds(n: int = 20_000_000) -> tuple[float, float]:
-    """A pure-Python loop (its data in the caches): wall and CPU seconds."""
+def _loop_seconds(n: int = 20_000_000, core: int | None = None) -> tuple[float, float]:
+    """A pure-Python loop (its data in the caches), on ``core`` if given: wall and CPU
+    seconds."""
+    if core is not None:
+        os.sched_setaffinity(0, {core})
     w, c = time.perf_counter(), time.process_time()
     x = 0
     for i in range(n):
@@ -501,15 +523,22 @@ def bench_concurrency_parts(rounds: int = 2) -> None:
     import subprocess
     from concurrent.futures import ProcessPoolExecutor
 
-    from closedchain.processes import LocalPool
+    from closedchain.pool import LocalPool
 
-    for _ in range(rounds):
-        alone = _loop_seconds()
-        with ProcessPoolExecutor(2) as pool:
-            both = list(pool.map(_loop_seconds, [20_000_000] * 2))
-        print(f"pure-Python loop alone: {alone[0]:.2f} s wall; two at once: "
+    cores = sorted(os.sched_getaffinity(0))[:2]
+    loops = []
+    for _ in range(max(rounds, 5)):  # bound to a core each, as the stack's pool binds them
+        alone = [_loop_seconds(60_000_000, c)[0] for c in cores]
+        with ProcessPoolExecutor(len(cores)) as pool:
+            both = list(pool.map(_loop_seconds, [60_000_000] * len(cores), cores))
+        loops.append(max(w for w, _ in both) / statistics.mean(alone))
+        print("pure-Python loop alone on each core: "
+              + ", ".join(f"{a:.2f} s" for a in alone) + "; two at once: "
               + ", ".join(f"{w:.2f} s wall ({c:.2f} CPU)" for w, c in both)
-              + f": {max(w for w, _ in both) / alone[0]:.2f}x", flush=True)
+              + f": {loops[-1]:.2f}x", flush=True)
+    print(f"  two busy processes on this machine: the slower {statistics.median(loops):.2f}x "
+          f"its time alone (median of {len(loops)} rounds, {min(loops):.2f}-"
+          f"{max(loops):.2f}x)", flush=True)
     spec = str(ROOT / "models/three_rpr/three_rpr.toml")
     options = STACK_OPTIONS
     jobs = [[f"yaw={v!r}"] for v in SliceAxis("yaw", -1.0, 1.0, 21).values()]
