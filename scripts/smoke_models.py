@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -33,14 +32,21 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def smoke(spec: Path, out: Path, plots: bool) -> tuple[int, float, float, str]:
     """One ``closedchain scan`` of ``spec`` into ``out``: (exit status, wall time [s], peak
-    RSS of the largest child process so far [MiB], its stderr)."""
+    RSS of its largest process -- the command or a pool worker it waited for [MiB], its
+    stderr)."""
     argv = [sys.executable, "-m", "closedchain.cli", "scan", str(spec), "--out", str(out),
             "--quiet", *([] if plots else ["--no-plots"])]
-    t0 = time.perf_counter()
-    run = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT)
-    wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024  # Linux: KiB
-    return run.returncode, wall, peak, run.stderr
+    with tempfile.TemporaryFile("w+") as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, cwd=ROOT)
+        # wait4: this child's own usage, its reaped descendants' folded in (not the
+        # largest child of this script so far, as RUSAGE_CHILDREN would give)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        err.seek(0)
+        text = err.read()
+    return proc.returncode, wall, usage.ru_maxrss / 1024, text  # Linux: KiB
 
 
 def main(argv: list[str] | None = None) -> int:
