@@ -28,6 +28,7 @@ import pinocchio as pin
 
 from . import liegroups
 from .angles import wrap_angle, wrap_difference
+from .arrays import PAIR_BLOCK
 from .exceptions import (
     ConfigurationError,
     FrameNotFound,
@@ -814,6 +815,59 @@ class Mechanism:
         """:meth:`distance` from ``q`` to each row of ``Q``, vectorised where every joint has
         one degree of freedom."""
         return self.row_distances(np.atleast_2d(q), Q)
+
+    def joint_part_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
+        """A lower bound of :meth:`distance` between every row of ``A`` and every row of
+        ``B``, shape ``(len(A), len(B))``: the norm of the one-degree-of-freedom joints'
+        components of the same scaled, wrapped difference, the free flyers' left out
+        (cheap: no SE(3) logarithm). ``None`` unless :attr:`vector_groups`. Within round-off
+        of the rounding of a sum: compare it with a hair of slack."""
+        if not self.vector_groups:
+            return None
+        A, B = np.atleast_2d(A), np.atleast_2d(B)
+        out = np.zeros((len(A), len(B)))
+        if len(self._lin_q):
+            d = B[None, :, self._lin_q] - A[:, None, self._lin_q]
+            rev = np.isin(self._lin_v, self._revolute_v)
+            if rev.any():
+                d[..., rev] = wrap_difference(d[..., rev])
+            d *= self.v_scale[self._lin_v]
+            out += np.einsum("...c,...c->...", d, d)
+        if len(self._cont_q):
+            c0, s0 = A[:, None, self._cont_q], A[:, None, self._cont_q + 1]
+            c1, s1 = B[None, :, self._cont_q], B[None, :, self._cont_q + 1]
+            a = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1) * self.v_scale[self._cont_v]
+            out += np.einsum("...c,...c->...", a, a)
+        return np.sqrt(out)
+
+    def within(self, A: np.ndarray, B: np.ndarray, radius: float) -> np.ndarray:
+        """Which rows of ``B`` lie within ``radius`` (:meth:`distance`, strictly below) of
+        each row of ``A``, shape ``(len(A), len(B))`` bool -- the same answer as
+        :meth:`distances` row by row. For a free-flying robot its SE(3) logarithms only
+        where :meth:`joint_part_distances` leaves a pair in doubt (Solo-12's lowest
+        slice: of its cover's nearness tests and the refinement's, 8.6 of 58 s went to
+        those logarithms row by row). Pairs are formed in blocks of
+        :data:`~closedchain.arrays.PAIR_BLOCK` elements."""
+        A, B = np.atleast_2d(A), np.atleast_2d(B)
+        out = np.zeros((len(A), len(B)), dtype=bool)
+        if not len(A) or not len(B):
+            return out
+        if self.scalar_joints:
+            CA, CB = self.coordinates(A), self.coordinates(B)
+            step = max(1, PAIR_BLOCK // (len(B) * CA.shape[1]))
+            for a in range(0, len(A), step):
+                out[a:a + step] = self.coordinate_distances(CA[a:a + step, None, :],
+                                                            CB[None, :, :]) < radius
+            return out
+        step = max(1, PAIR_BLOCK // (len(B) * A.shape[1]))
+        for a in range(0, len(A), step):
+            lower = self.joint_part_distances(A[a:a + step], B)
+            for k in range(len(A[a:a + step])):
+                cand = np.arange(len(B)) if lower is None else \
+                    np.flatnonzero(lower[k] < radius * (1 + 1e-9))
+                if len(cand):
+                    out[a + k, cand] = self.distances(A[a + k], B[cand]) < radius
+        return out
 
     def row_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """:meth:`distance` between the rows of ``A`` and ``B`` pairwise (``A`` may be one

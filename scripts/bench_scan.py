@@ -230,6 +230,13 @@ and 2.38 G a slice; the stack 51.48 G, its shares 27.59 G and 26.53 G: at most 1
 Even with no fixed cost the 11/10 split allows 1.91x, and ``--only concurrency``'s
 pure-Python loop, now bound to a core as the pool binds its workers, ran 1.04x its time
 alone when both cores were busy (median of 5 rounds, 0.84-1.53x; 08:07 UTC).
+A wall-clock profile (pyinstrument, not cProfile: its per-call cost had put 65 of 238
+profiled seconds in the degenerate tracer's seed choice, which takes under 0.5 s)
+of Solo-12's lowest slice at --resolution 16 (58 s): the free flyer's SE(3) logarithms
+were 14 s of it, 8.6 s in the cover's and the refinement's nearness tests row by row
+(CoverBuilder.near_many, detect._within). Mechanism.within now takes them only where the
+legs' joints (a lower bound) leave a pair in doubt: 0.92x and 0.94x (2 alternating pairs,
+whole processes), scan.json identical.
 """
 
 from __future__ import annotations

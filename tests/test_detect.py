@@ -197,6 +197,38 @@ def test_singular_runs_skip_only_curves_that_cannot_hold_one(seed):
     assert [i for k, i, _ in got if k == "actuator" and np.isin(i, seven).any()]
 
 
+@pytest.mark.parametrize("spec", ["solo12_stance/solo12_stance.toml",
+                                  "robotiq_2f85/robotiq_2f85.toml", "three_rpr/three_rpr.toml"])
+def test_within_equals_the_distances_row_by_row(spec, monkeypatch):
+    """Mechanism.within: the same answer as ``distances(q, Q) < r`` row by row, on a free
+    flyer (its SE(3) logarithms only where the one-degree-of-freedom joints' part, a lower
+    bound, leaves a pair in doubt), on mimic joints (Pinocchio row by row) and on 1-DoF
+    joints; in blocks of a few rows too. And the joints' part never exceeds the
+    distance."""
+    from closedchain import mechanism
+
+    mech = cc.load(MODELS / spec)
+    rng = np.random.default_rng(6)
+    Q = np.array([mech.random_configuration(rng) for _ in range(60)])
+    Q[30:] = Q[:30] + 0.02 * rng.normal(size=Q[:30].shape)  # near pairs, as on a cover
+    Q = mech.normalize_batch(Q)
+    D = np.array([mech.distances(q, Q) for q in Q])
+    lower = mech.joint_part_distances(Q, Q)
+    if mech.vector_groups:
+        assert lower is not None and (lower <= D * (1 + 1e-12) + 1e-15).all()
+        free = any(j.kind == "free" for j in mech.joints)
+        assert (lower < 0.999 * D).any() == free  # the free flyer's part left out
+    else:
+        assert lower is None
+    for r in (0.05, float(np.quantile(D, 0.3)), 3.0):
+        want = D < r
+        assert 0 < want.sum()
+        assert np.array_equal(mech.within(Q, Q[::-1], r), want[:, ::-1])
+        monkeypatch.setattr(mechanism, "PAIR_BLOCK", 5 * len(Q) * Q.shape[1])
+        assert np.array_equal(mech.within(Q, Q, r), want)
+        monkeypatch.undo()
+
+
 @pytest.mark.parametrize("spec", ["delta/delta.toml", "three_rpr/three_rpr.toml"])
 def test_within_blocks_equal_all_pairs(spec, monkeypatch):
     """detect._within forms the pairwise differences in blocks (bounded memory: the Delta's

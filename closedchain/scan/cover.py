@@ -194,10 +194,13 @@ class CoverBuilder:
             return out
         S, G = np.array(self.q), self.groups()
         mech = self.mech
-        if not mech.scalar_joints:
-            for i, q in enumerate(Q):
-                rows = S if groups is None else S[G == groups[i]]
-                out[i] = len(rows) > 0 and bool(mech.distances(q, rows).min() < radius)
+        if not mech.scalar_joints:  # every seed of a group against that group's samples
+            gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)
+            gs = np.zeros(len(S), dtype=int) if groups is None else G
+            for g in np.unique(gq).tolist():
+                qi, si = np.flatnonzero(gq == g), np.flatnonzero(gs == g)
+                if len(si):
+                    out[qi] = mech.within(Q[qi], S[si], radius).any(axis=1)
             return out
         # every seed of a group against that group's samples at once, joint values once
         gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)

@@ -250,9 +250,7 @@ def _within(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
     n = len(Q)
     out = np.empty((n, n), dtype=bool)
     if not mech.scalar_joints:
-        for i, q in enumerate(Q):
-            out[i] = mech.distances(q, Q) < radius
-        return out
+        return mech.within(Q, Q, radius)
     C = mech.coordinates(Q)
     step = max(1, PAIR_BLOCK // max(1, n * C.shape[1]))
     for a in range(0, n, step):
