@@ -847,7 +847,9 @@ class Mechanism:
         where :meth:`joint_part_distances` leaves a pair in doubt (Solo-12's lowest
         slice: of its cover's nearness tests and the refinement's, 8.6 of 58 s went to
         those logarithms row by row). Pairs are formed in blocks of
-        :data:`~closedchain.arrays.PAIR_BLOCK` elements."""
+        :data:`~closedchain.arrays.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
+        slice thousands of detections, and all their pairs at once took gigabytes (the
+        Delta's default stack at ``--resolution 8`` was killed for memory)."""
         A, B = np.atleast_2d(A), np.atleast_2d(B)
         out = np.zeros((len(A), len(B)), dtype=bool)
         if not len(A) or not len(B):

@@ -231,17 +231,20 @@ def test_within_equals_the_distances_row_by_row(spec, monkeypatch):
 
 @pytest.mark.parametrize("spec", ["delta/delta.toml", "three_rpr/three_rpr.toml"])
 def test_within_blocks_equal_all_pairs(spec, monkeypatch):
-    """detect._within forms the pairwise differences in blocks (bounded memory: the Delta's
-    detections at a coarse resolution took gigabytes as one array): the same matrix as all
-    pairs at once, with blocks of a few rows."""
+    from closedchain import mechanism
+
+    """Mechanism.within (the refinement's nearness of detections) forms the pairwise
+    differences in blocks (bounded memory: the Delta's detections at a coarse resolution
+    took gigabytes as one array): the same matrix as all pairs at once, with blocks of a
+    few rows."""
     mech = cc.load(MODELS / spec)
     rng = np.random.default_rng(3)
     Q = np.array([mech.random_configuration(rng) for _ in range(300)])
     C = mech.coordinates(Q)
     full = mech.coordinate_distances(C[:, None, :], C[None, :, :])
-    monkeypatch.setattr(detect, "PAIR_BLOCK", 7 * Q.shape[0] * C.shape[1])  # 7 rows a block
+    monkeypatch.setattr(mechanism, "PAIR_BLOCK", 7 * Q.shape[0] * C.shape[1])  # 7 rows a block
     for r in (0.3, 1.0, 3.0):
-        got = detect._within(mech, Q, r)
+        got = mech.within(Q, Q, r)
         assert np.array_equal(got, full < r)
     assert 0 < (full < 1.0).sum() < full.size
 

@@ -22,7 +22,6 @@ import numpy as np
 
 from .. import linalg
 from ..angles import wrap_difference
-from ..arrays import PAIR_BLOCK
 from ..assembly import CLOSURE_TOL, assemble_batch, assemble_nominal
 from ..classify import DEFAULT_TOL, GenericRanks
 from ..constraints import Kinematics, kinematics_batch
@@ -193,28 +192,13 @@ class CoverBuilder:
         if not self.q or not len(Q):
             return out
         S, G = np.array(self.q), self.groups()
-        mech = self.mech
-        if not mech.scalar_joints:  # every seed of a group against that group's samples
-            gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)
-            gs = np.zeros(len(S), dtype=int) if groups is None else G
-            for g in np.unique(gq).tolist():
-                qi, si = np.flatnonzero(gq == g), np.flatnonzero(gs == g)
-                if len(si):
-                    out[qi] = mech.within(Q[qi], S[si], radius).any(axis=1)
-            return out
-        # every seed of a group against that group's samples at once, joint values once
+        # every seed of a group against that group's samples at once
         gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)
         gs = np.zeros(len(S), dtype=int) if groups is None else G
-        CQ, CS = mech.coordinates(Q), mech.coordinates(S)
         for g in np.unique(gq).tolist():
             qi, si = np.flatnonzero(gq == g), np.flatnonzero(gs == g)
-            if not len(si):
-                continue
-            step = max(1, PAIR_BLOCK // (len(si) * CS.shape[1]))  # bounded temporaries
-            for a in range(0, len(qi), step):
-                rows = qi[a:a + step]
-                d = mech.coordinate_distances(CQ[rows][:, None, :], CS[si][None, :, :])
-                out[rows] = d.min(axis=1) < radius
+            if len(si):
+                out[qi] = self.mech.within(Q[qi], S[si], radius).any(axis=1)
         return out
 
 

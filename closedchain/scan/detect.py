@@ -202,7 +202,7 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
         if not order:
             continue
         rows = [i for _, i in order]
-        near = _within(mech, Q[rows], radius)  # samples of one crossing
+        near = mech.within(Q[rows], Q[rows], radius)  # samples of one crossing
         if curves is not None:  # ... but never two curves of one slice
             c, g = (np.asarray(x)[rows] for x in curves)
             near &= (c[:, None] == c[None, :]) | (g[:, None] != g[None, :])
@@ -218,7 +218,8 @@ def refine_all(mech: Mechanism, generic: GenericRanks, cands: list[tuple[str, in
                 refined[k], tried[k] = qr, True
         qs = [refined[k] for k in taken]
         # refined onto one point: the first of them stands for it
-        same = _within(mech, np.array(qs), 1e-6) if qs else np.zeros((0, 0), dtype=bool)
+        same = mech.within(np.array(qs), np.array(qs), 1e-6) if qs \
+            else np.zeros((0, 0), dtype=bool)
         repeated = np.zeros(len(taken), dtype=bool)
         for i, qr in enumerate(qs):
             if not repeated[i]:
@@ -239,24 +240,6 @@ def _taken(near: np.ndarray, refined: list[np.ndarray | None], tried: np.ndarray
         blocked |= near[k]
         taken.append(k)
     return taken
-
-
-def _within(mech: Mechanism, Q: np.ndarray, radius: float) -> np.ndarray:
-    """Which rows of ``Q`` lie within ``radius`` (nondimensional joint-space distance) of
-    which, ``(n, n)`` bool. The differences are formed in blocks of rows of at most
-    :data:`~closedchain.arrays.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
-    slice thousands of detections, and all their pairs at once took gigabytes (the Delta's
-    default stack at ``--resolution 8`` was killed for memory)."""
-    n = len(Q)
-    out = np.empty((n, n), dtype=bool)
-    if not mech.scalar_joints:
-        return mech.within(Q, Q, radius)
-    C = mech.coordinates(Q)
-    step = max(1, PAIR_BLOCK // max(1, n * C.shape[1]))
-    for a in range(0, n, step):
-        out[a:a + step] = mech.coordinate_distances(C[a:a + step, None, :],
-                                                    C[None, :, :]) < radius
-    return out
 
 
 def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
