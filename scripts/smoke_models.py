@@ -62,7 +62,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"smoke_models: no spec matches --models {args.models!r}", file=sys.stderr)
         return 2
     failed = []
-    os.environ.setdefault("PYTHONUNBUFFERED", "1")
     with tempfile.TemporaryDirectory() as tmp:
         for spec in specs:
             rc, wall, peak, err = smoke(spec, Path(tmp) / spec.stem, not args.no_plots)

@@ -259,8 +259,8 @@ def test_a_stack_of_slices_equals_its_slices_scanned_alone(tmp_path, capsys):
 class CountingBar:
     """What a progress bar is told (tqdm's ``n``, ``refresh`` and ``close``)."""
 
-    def __init__(self) -> None:
-        self.n, self.shown, self.closed = 0, [], False
+    def __init__(self, total: int) -> None:
+        self.total, self.n, self.shown, self.closed = total, 0, [], False
 
     def refresh(self) -> None:
         self.shown.append(self.n)
@@ -280,8 +280,7 @@ def test_a_stack_shows_its_slices_done_on_a_progress_bar(workers, monkeypatch):
     def bar(total, desc, unit, *, quiet=False):
         if quiet:
             return None
-        bars.append(CountingBar())
-        bars[-1].total = total
+        bars.append(CountingBar(total))
         return bars[-1]
 
     monkeypatch.setattr(mod, "progress_bar", bar)
