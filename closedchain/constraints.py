@@ -34,6 +34,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .brackets import (
+    column_order,
+    directional_derivative,
+    exponential_joints,
+    weighted_derivative,
+)
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
 
@@ -92,7 +98,7 @@ class _Plan:
     """What one batch pass computes for a mechanism: the frames whose placements are read,
     their support columns, and the loops evaluated one configuration at a time."""
 
-    def __init__(self, mech: Mechanism) -> None:
+    def __init__(self, mech: Mechanism, all_oriented: bool = False) -> None:
         model = mech.model
         self.model = model
         fids = [f for lp in mech.loops if lp.kind.batched for f in lp.frame_ids]
@@ -101,8 +107,8 @@ class _Plan:
         # frames whose orientation something reads first (the end effector's: holds and
         # angular outputs), then those of position-only loop types: rotations and angular
         # Jacobian rows are computed for the first n_oriented frames only
-        oriented = {f for lp in mech.loops if lp.kind.batched and lp.kind.orientation
-                    for f in lp.frame_ids}
+        oriented = {f for lp in mech.loops if lp.kind.batched
+                    and (lp.kind.orientation or all_oriented) for f in lp.frame_ids}
         if mech.ee_frame_id is not None:
             oriented.add(mech.ee_frame_id)
         fids = list(dict.fromkeys(fids))
@@ -184,6 +190,13 @@ class _Plan:
                           tuple((lp.rows, ia, ib) for lp, ia, ib in self.batched), self.ee,
                           self.ee_rows.tobytes(), self.exact, bool(self.single))
         self._view: tuple[pin.Data, np.ndarray | None] | None = None
+        #: With every frame oriented (the second-order plan): whether the loops' and the
+        #: end effector's derivatives can come from brackets (no mimic joints, every joint
+        #: an exponential one, every loop type second-order), and the column order they use.
+        self.second_order = bool(all_oriented and not mech.mimics and not self.single
+                                 and all(lp.kind.second_order for lp in mech.loops)
+                                 and exponential_joints(model))
+        self.order = column_order(model) if self.second_order else None
 
     def view(self, data: pin.Data) -> np.ndarray | None:
         """:func:`placement_view` of ``data`` (made once; the plan keeps ``data`` alive)."""
@@ -290,16 +303,19 @@ def _frame_jacobians(plan: _Plan, P: np.ndarray, Jw: np.ndarray) -> np.ndarray:
 
 
 _PLANS: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
+#: The second-order passes' plans: every frame with its rotation and 6-row Jacobian.
+_ORIENTED: weakref.WeakKeyDictionary[Mechanism, _Plan] = weakref.WeakKeyDictionary()
 
 
-def _plan(mech: Mechanism) -> _Plan:
-    plan = _PLANS.get(mech)
+def _plan(mech: Mechanism, all_oriented: bool = False) -> _Plan:
+    plans = _ORIENTED if all_oriented else _PLANS
+    plan = plans.get(mech)
     if plan is None or plan.model is not mech.model or plan.revision != mech.revision:
-        plan = _PLANS[mech] = _Plan(mech)
+        plan = plans[mech] = _Plan(mech, all_oriented)
     return plan
 
 
-def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
+def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool, plan: _Plan | None = None
           ) -> tuple[_Plan, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
     """The per-configuration Pinocchio work of a batch.
 
@@ -308,9 +324,10 @@ def _pass(mech: Mechanism, Q: np.ndarray, jacobians: bool
         LOCAL_WORLD_ALIGNED frame Jacobians' rows ``(K, 6 n_oriented + 3 (nf - n_oriented),
         nv)`` (the oriented frames' 6 rows, then the others' 3 linear ones, from
         ``plan.offset[f]``; ``None`` without ``jacobians``), the one-at-a-time loops'
-        residuals ``(K, nr)`` and Jacobians ``(K, nr, nv)`` in their rows)
+        residuals ``(K, nr)`` and Jacobians ``(K, nr, nv)`` in their rows; ``plan``: the
+        mechanism's, or its second-order plan)
     """
-    plan = _plan(mech)
+    plan = plan or _plan(mech)
     model, data = mech.model, mech.workspace()
     K, nv, nf = len(Q), mech.nv, len(plan.frames)
     # a few rows: Pinocchio's own frame Jacobians cost less than the batch transform's
@@ -423,6 +440,76 @@ def _kinematics(plan: _Plan, c: _Consts, P: np.ndarray, R: np.ndarray, J: np.nda
         H *= c.r_scale[..., :, None] / c.v_scale[..., None, :]
         Je = Je * (c.out_scale[..., :, None] / c.v_scale[..., None, :])
     return Kinematics(r, H, Je, ee)
+
+
+def second_order(mech: Mechanism) -> bool:
+    """Whether :func:`weighted_derivatives` and :func:`directional_derivatives` apply to
+    ``mech`` (see :mod:`closedchain.brackets`: no mimic joints, every joint an exponential
+    one, every loop of a second-order type)."""
+    return _plan(mech, True).second_order
+
+
+def _oriented_pass(mech: Mechanism, Q: np.ndarray
+                   ) -> tuple[_Plan, np.ndarray, Kinematics,
+                              list[tuple[Any, FrameBatch, FrameBatch]]]:
+    """The second-order plan's pass at the rows of ``Q``: the plan, its column order, the
+    scaled kinematics and each loop's two frames with their 6-row Jacobians [m, rad]."""
+    plan = _plan(mech, True)
+    order = plan.order
+    assert order is not None, "second-order derivatives of a mechanism without them"
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    plan, P, R, J, r, H = _pass(mech, Q, True, plan)
+    assert J is not None
+    k = _kinematics(plan, plan.consts, P, R, J, r, H, mech.nv, True)
+    return plan, order, k, [(lp, _frame(plan, P, R, J, ia), _frame(plan, P, R, J, ib))
+                            for lp, ia, ib in plan.batched]
+
+
+def weighted_derivatives(mech: Mechanism, Q: np.ndarray, V: np.ndarray,
+                         U: np.ndarray | None = None) -> tuple[Kinematics, np.ndarray]:
+    """Scaled kinematics at the rows of ``Q`` and the derivative of H̃ᵀV + J̃_eᵀU along the
+    scaled tangent coordinates, with ``V`` ``(K, nr)`` and ``U`` ``(K, n_out)`` held fixed:
+    one kinematics pass (:mod:`closedchain.brackets`; needs :func:`second_order`).
+
+    Returns:
+        (the kinematics as ``kinematics_batch(scaled=True)``'s, ``(K, nv, nv)``: entry
+        ``[k, b, a]`` is ∂(H̃ᵀV + J̃_eᵀU)_b/∂z̃_a)
+    """
+    plan, order, k, frames = _oriented_pass(mech, Q)
+    c = plan.consts
+    Vp = V * c.r_scale  # weights on the physical rows
+    D = np.zeros((len(Vp), mech.nv, mech.nv))
+    for lp, A, B in frames:
+        D += lp.kind.weighted_derivative_batch(A, B, Vp[:, lp.rows], order)
+    if U is not None and U.shape[1]:
+        assert k.end_effector is not None and k.end_effector.J is not None
+        w = np.zeros((len(U), 6))
+        w[:, plan.ee_rows] = U * c.out_scale
+        D += weighted_derivative(k.end_effector.J, w, order)
+    D /= c.v_scale[:, None] * c.v_scale[None, :]
+    return k, D
+
+
+def directional_derivatives(mech: Mechanism, Q: np.ndarray, Y: np.ndarray
+                            ) -> tuple[Kinematics, np.ndarray, np.ndarray]:
+    """Scaled kinematics at the rows of ``Q`` and the derivatives of H̃ Y and J̃_e Y along
+    the scaled tangent coordinates, with ``Y`` ``(K, nv)`` held fixed: one kinematics pass
+    (:mod:`closedchain.brackets`; needs :func:`second_order`).
+
+    Returns:
+        (the kinematics, ``(K, nr, nv)``, ``(K, n_out, nv)``)
+    """
+    plan, order, k, frames = _oriented_pass(mech, Q)
+    c = plan.consts
+    y = Y / c.v_scale
+    dH = np.empty((len(y), mech.nr, mech.nv))
+    for lp, A, B in frames:
+        dH[:, lp.rows] = lp.kind.directional_derivative_batch(A, B, y, order)
+    dH *= c.r_scale[:, None] / c.v_scale
+    if k.end_effector is None or k.end_effector.J is None:
+        return k, dH, np.zeros((len(y), 0, mech.nv))
+    dM = directional_derivative(k.end_effector.J, y, order)[:, plan.ee_rows]
+    return k, dH, dM * (c.out_scale[:, None] / c.v_scale)
 
 
 def residual_batch(mech: Mechanism, Q: np.ndarray, *, scaled: bool = True

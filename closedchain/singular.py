@@ -27,20 +27,30 @@ before it (∂ω_j/∂q_i = ω_i × ω_j for i before j, 0 otherwise), so
     ∂(J_ω y)/∂q_i = ∂_y J_ω[:, i] + ω_i × (J_ω y),
 
 the directional derivative plus one cross product (the Lie bracket of the two motions).
-Other joints keep one central difference per coordinate (:meth:`ExtendedSystem.fd_jacobian`
-builds the full one for the tests).
+The left and C-space forms need the whole ∂(Hᵀv)/∂q, and other joints (a free flyer) do
+not commute: there the Lie brackets of the joints' twists give every column of the
+derivative from the Jacobians at q alone, in one kinematics pass
+(:mod:`closedchain.brackets`), where the mechanism has no mimic joints and its loops are of
+types that give their derivatives (``point``). The rest take one central difference per
+tangent coordinate (:meth:`ExtendedSystem.fd_jacobian` builds the full one for the tests).
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 
 import numpy as np
 
 from . import linalg
 from .classify import GenericRanks
-from .constraints import kinematics_batch, scaled_single
+from .constraints import (
+    directional_derivatives,
+    kinematics_batch,
+    scaled_single,
+    second_order,
+    weighted_derivatives,
+)
 from .continuation import Equations, extra_evaluate, extra_residual, joint_bound, system_key
 from .loops.base import FrameBatch
 from .mechanism import Mechanism
@@ -58,7 +68,9 @@ class ExtendedSystem:
     """Loop equations plus a rank-loss condition; unknowns z = (q, y).
 
     Its Jacobian needs 3 kinematics evaluations for the right forms on one-degree-of-freedom
-    joints, 2·nv + 1 otherwise; the tracer uses chord steps.
+    joints; one, with the Jacobians' brackets, for the other forms and joints where the
+    mechanism allows (:mod:`closedchain.brackets`); 2·nv + 1 otherwise. The tracer uses
+    chord steps.
 
     Args:
         mech: The mechanism.
@@ -107,6 +119,10 @@ class ExtendedSystem:
         #: ∂(H y)/∂q (and ∂(M y)/∂q) as the one directional derivative ∂_y [H; M] (plus
         #: the bracket term on J_e's angular rows, :meth:`_bracket`)
         self.directional = bool(self.form == "right" and mech.scalar_joints)
+        #: Otherwise ∂c/∂q from the Jacobians' Lie brackets in one kinematics pass where the
+        #: mechanism allows it (:func:`closedchain.constraints.second_order`), else central
+        #: differences, 2·nv + 1 passes.
+        self.brackets = bool(not self.directional and second_order(mech))
         #: J_e's angular rows: (their indices among the outputs, the world axis 0-2 of each)
         ang = np.flatnonzero(mech.ee_rows >= 3) if kind == "end_effector" \
             else np.zeros(0, dtype=int)
@@ -236,41 +252,94 @@ class ExtendedSystem:
         coordinate (any joints): each row and its 2·nv neighbours q ⊕ ±ε e_i in one
         kinematics pass, in blocks of rows that bound its arrays (``holds``: the hold
         equations of these rows, default the system's)."""
-        holds = self.holds if holds is None else holds
+        block = FD_BLOCK // ((2 * self.nv + 1) * (self.mech.nr + self.nm + 1) * self.nv)
+        return self._blocks(Z, self.holds if holds is None else holds, max(1, block),
+                            self._fd_rows)
+
+    def _bracket_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F and J at the rows of ``Z`` with ∂c/∂q from the Jacobians' Lie brackets
+        (:mod:`closedchain.brackets`): one kinematics pass, in blocks of rows that bound
+        its ``(K, nv, nv)`` arrays."""
+        block = FD_BLOCK // (8 * self.nv * max(self.nv, self.mech.nr + self.nm))
+        return self._blocks(np.asarray(Z, dtype=float), self.holds, max(1, block),
+                            self._bracket_rows)
+
+    def _blocks(self, Z: np.ndarray, holds: Equations | None, block: int,
+                rows: Callable[[np.ndarray, Equations | None],
+                               tuple[np.ndarray, np.ndarray]]
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """``rows(Z, holds)`` in blocks of at most ``block`` rows, each with its rows'
+        hold equations."""
+        K = len(Z)
+        if K <= block:
+            return rows(Z, holds)
+        parts = [rows(Z[a:a + block], self._held_rows(holds, a, a + block, K))
+                 for a in range(0, K, block)]
+        return np.concatenate([f for f, _ in parts]), np.concatenate([j for _, j in parts])
+
+    def _fd_rows(self, Z: np.ndarray, holds: Equations | None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_fd_batch` of one block."""
         K, nq, nv = len(Z), self._nq, self.nv
-        block = max(1, FD_BLOCK // ((2 * nv + 1) * (self.mech.nr + self.nm + 1) * nv))
-        if K > block:
-            parts = [self._fd_batch(Z[a:a + block], self._held_rows(holds, a, a + block, K))
-                     for a in range(0, K, block)]
-            return np.concatenate([f for f, _ in parts]), np.concatenate([j for _, j in parts])
         Q, Y = Z[:, :nq], Z[:, nq:]
         E = np.tile(np.diag(FD_EPS / self._vs), (K, 1))  # row k·nv + i: coordinate i
         Qr = np.repeat(Q, nv, axis=0)
         r, H, M, ee = self._kinematics(np.concatenate([
             Q, self.mech.integrate_batch(Qr, E), self.mech.integrate_batch(Qr, -E)]))
-        H0, M0, n = H[:K], M[:K], K * nv
+        n = K * nv
 
         def cond(a: int) -> np.ndarray:  # c at the neighbours from row a on, (K, nv, nc)
             return self._cond(H[a:a + n].reshape(K, nv, *H.shape[1:]),
                               M[a:a + n].reshape(K, nv, *M.shape[1:]), Y[:, None])
 
         dc_dq = np.swapaxes(cond(K) - cond(K + n), 1, 2) / (2 * FD_EPS)
-        c0 = self._cond(H0, M0, Y)
-        dc_dy = self._cond_matrix(H0, M0)
+        return self._assembled(Q, Y, r[:K], H[:K], M[:K], _first_rows(ee, K), dc_dq, holds)
+
+    def _bracket_rows(self, Z: np.ndarray, holds: Equations | None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_bracket_batch` of one block: c's derivative in q as one directional
+        derivative of [H; M] along y (right forms) or one weighted derivative of
+        Mᵀu − HᵀPμ (left) and HᵀPμ (C-space) -- :func:`closedchain.constraints.
+        directional_derivatives` and :func:`~closedchain.constraints.weighted_derivatives`."""
+        nq = self._nq
+        Q, Y = Z[:, :nq], Z[:, nq:]
+        ee_kind = self.kind == "end_effector"
+        if self.form == "right":
+            k, dH, dM = directional_derivatives(self.mech, Q, Y)
+            dc_dq = np.concatenate([dH, dM if ee_kind else np.zeros((len(Z), self.nm,
+                                                                     self.nv))], axis=1)
+        else:
+            assert self.P is not None
+            if self.form == "left":  # c = Mᵀu − HᵀPμ
+                u, V = Y[:, : self.nm], -(Y[:, self.nm:] @ self.P.T)
+            else:  # c = HᵀPμ
+                u, V = None, Y @ self.P.T
+            k, dc_dq = weighted_derivatives(self.mech, Q, V, u if ee_kind else None)
+        M = k.J_e if ee_kind else np.broadcast_to(self._S, (len(Z), *self._S.shape)) \
+            if self.kind == "actuator" else np.zeros((len(Z), 0, self.nv))
+        return self._assembled(Q, Y, k.residual, k.H, M, k.end_effector, dc_dq, holds)
+
+    def _assembled(self, Q: np.ndarray, Y: np.ndarray, r: np.ndarray, H: np.ndarray,
+                   M: np.ndarray, ee: FrameBatch | None, dc_dq: np.ndarray,
+                   holds: Equations | None) -> tuple[np.ndarray, np.ndarray]:
+        """F and J of rows from their residuals, H, M, end-effector frames and ∂c/∂q
+        ``(K, nc, nv)``."""
+        K, nv = len(Q), self.nv
+        c0 = self._cond(H, M, Y)
+        dc_dy = self._cond_matrix(H, M)
         norm_y = Y if self.form != "left" else np.concatenate(
             [Y[:, : self.nm], np.zeros((K, self.ny - self.nm))], axis=1)
         nr, nc = r.shape[1], c0.shape[1]
         F = np.empty((K, self._size))
         J = np.zeros((K, self._size, self.n))
-        F[:, :nr], F[:, nr:nr + nc] = r[:K], c0
+        F[:, :nr], F[:, nr:nr + nc] = r, c0
         F[:, nr + nc] = 0.5 * (np.einsum("ij,ij->i", norm_y, norm_y) - 1.0)
-        J[:, :nr, :nv] = H0
+        J[:, :nr, :nv] = H
         J[:, nr:nr + nc, :nv] = dc_dq
         J[:, nr:nr + nc, nv:] = dc_dy
         J[:, nr + nc, nv:] = norm_y
         if holds is not None:
-            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(
-                holds, Q, _first_rows(ee, K))
+            F[:, nr + nc + 1:], J[:, nr + nc + 1:, :nv] = extra_evaluate(holds, Q, ee)
         return F, J
 
     def residual(self, z: np.ndarray) -> np.ndarray:
@@ -310,6 +379,8 @@ class ExtendedSystem:
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`evaluate` on rows: one kinematics pass for every row and its two
         directional neighbours (other forms: :meth:`_fd_batch`, its 2·nv)."""
+        if self.brackets:
+            return self._bracket_batch(Z)
         if not self.directional:
             return self._fd_batch(np.asarray(Z, dtype=float))
         K, nq, nv = len(Z), self._nq, self.nv

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import shipped_specs
+from conftest import MODELS, shipped_specs
 
 import closedchain as cc
 from closedchain.loops import loop_type as loop_type_of
@@ -274,3 +274,56 @@ def test_rows_of_several_designs_share_one_pass(name, K):
     other = cc.load(MODELS / "five_bar/five_bar.toml" if "four" in name
                     else MODELS / "four_bar/crank_rocker.toml")
     assert cc.constraints.kinematics_rows([mechs[0], other], np.array([0, 1]), Q[:2]) is None
+
+
+def _fd_of(mech: cc.Mechanism, Q: np.ndarray, fn, eps: float = 1e-6) -> np.ndarray:
+    """Central differences of ``fn(scaled kinematics)`` along each scaled tangent
+    coordinate (q ⊕ ε e_a / v_scale_a), stacked last."""
+    cols = []
+    for a in range(mech.nv):
+        E = np.zeros((len(Q), mech.nv))
+        E[:, a] = eps / mech.v_scale[a]
+        cols.append((fn(cc.kinematics_batch(mech, mech.integrate_batch(Q, E), scaled=True))
+                     - fn(cc.kinematics_batch(mech, mech.integrate_batch(Q, -E),
+                                              scaled=True))) / (2 * eps))
+    return np.stack(cols, axis=-1)
+
+
+@pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
+                                  "delta/delta.toml", "solo12_stance/solo12_stance.toml"])
+def test_second_order_derivatives_match_finite_differences(spec):
+    """weighted_derivatives and directional_derivatives (one pass, Lie brackets) against
+    central differences of the scaled H and J_e: revolute, prismatic (lengths scaled by
+    1/L), continuous and free-flyer joints; and the kinematics they return are
+    kinematics_batch's."""
+    from closedchain.constraints import (
+        directional_derivatives,
+        second_order,
+        weighted_derivatives,
+    )
+
+    mech = cc.load(MODELS / spec)
+    assert second_order(mech)
+    rng = np.random.default_rng(4)
+    Q = np.array([mech.random_configuration(rng) for _ in range(3)])
+    V, Y = rng.normal(size=(3, mech.nr)), rng.normal(size=(3, mech.nv))
+    U = rng.normal(size=(3, len(mech.outputs)))
+    k, D = weighted_derivatives(mech, Q, V, U)
+    ref = cc.kinematics_batch(mech, Q, scaled=True)
+    assert np.allclose(k.H, ref.H, rtol=0, atol=1e-12)
+    assert np.allclose(k.J_e, ref.J_e, rtol=0, atol=1e-12)
+    want = _fd_of(mech, Q, lambda kk: np.einsum("kri,kr->ki", kk.H, V)
+                  + np.einsum("kri,kr->ki", kk.J_e, U))
+    assert np.abs(D - want).max() < 1e-7 * np.abs(want).max()
+    _, dH, dM = directional_derivatives(mech, Q, Y)
+    want = _fd_of(mech, Q, lambda kk: np.einsum("kri,ki->kr", kk.H, Y))
+    assert np.abs(dH - want).max() < 1e-7 * np.abs(want).max()
+    want = _fd_of(mech, Q, lambda kk: np.einsum("kri,ki->kr", kk.J_e, Y))
+    assert np.abs(dM - want).max() < 1e-7 * np.abs(want).max()
+
+
+def test_second_order_needs_exponential_joints_and_second_order_loops(spatial):
+    """A weld loop gives no second-order rows, a point loop does."""
+    from closedchain.constraints import second_order
+
+    assert second_order(spatial("point")) and not second_order(spatial("weld"))

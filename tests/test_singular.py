@@ -42,18 +42,30 @@ def systems(mech: cc.Mechanism, kinds: tuple[str, ...]):
         yield kind, system, z
 
 
-@pytest.mark.parametrize("spec,kinds,directional", [
-    ("five_bar/five_bar.toml", ("actuator", "end_effector"), True),
-    ("five_bar/five_bar.toml", ("configuration_space",), False),
-    ("three_rpr/three_rpr.toml", ("actuator",), True),
-    ("three_rpr/three_rpr.toml", ("end_effector",), True),  # an angular output (rz)
-    ("slider_crank/slider_crank.toml", ("actuator", "configuration_space"), None),
+@pytest.mark.parametrize("spec,kinds,directional,brackets", [
+    ("five_bar/five_bar.toml", ("actuator", "end_effector"), True, False),
+    ("five_bar/five_bar.toml", ("configuration_space",), False, True),
+    ("three_rpr/three_rpr.toml", ("actuator",), True, False),
+    ("three_rpr/three_rpr.toml", ("end_effector",), True, False),  # an angular output (rz)
+    ("slider_crank/slider_crank.toml", ("actuator", "configuration_space"), None, None),
+    # every form of a free flyer (its columns do not commute)
+    ("solo12_stance/solo12_stance.toml", ("actuator", "end_effector", "configuration_space"),
+     False, True),
+    ("stewart_ss/stewart_ss.toml", ("configuration_space",), False, True),
+    ("delta/delta.toml", ("configuration_space",), False, True),
+    # a weld loop has no second-order rows: central differences
+    ("five_bar/five_bar_weld.toml", ("configuration_space",), False, False),
 ])
-def test_jacobian_matches_finite_differences(spec, kinds, directional):
+def test_jacobian_matches_finite_differences(spec, kinds, directional, brackets):
+    """Each form's Jacobian -- directional derivatives, Lie brackets or central differences
+    -- against central differences of its residual, and against the central-difference
+    Jacobian :meth:`ExtendedSystem.fd_jacobian`."""
     mech = cc.load(MODELS / spec)
     for kind, system, z in systems(mech, kinds):
         if directional is not None:
             assert system.directional is directional, kind
+        if brackets is not None:
+            assert system.brackets is brackets, kind
         F, J = system.evaluate(z)
         assert np.allclose(F, system.residual(z), atol=1e-12)
         Jfd = residual_fd(system, z)
@@ -83,6 +95,7 @@ def test_jacobian_matches_finite_differences_spatial(tmp_path, loop, actuated, o
     mech = cc.load(tmp_path / "spatial.toml")
     for kind, system, z in systems(mech, ("actuator", "end_effector")):
         assert system.directional is directional[kind], kind
+        assert system.brackets is (loop == "point" and not directional[kind]), kind
         J = system.evaluate(z)[1]
         Jfd = residual_fd(system, z)
         assert np.abs(J - Jfd).max() < 1e-7 * max(1.0, np.abs(Jfd).max()), (loop, kind)
@@ -93,12 +106,13 @@ def test_jacobian_matches_finite_differences_spatial(tmp_path, loop, actuated, o
     ("slider_crank/slider_crank.toml", "configuration_space", None),
     ("three_rpr/three_rpr.toml", "end_effector", "yaw=0.5"),
     ("delta/delta.toml", "configuration_space", "z=-0.35"),
+    ("five_bar/five_bar_weld.toml", "configuration_space", None),
 ])
 def test_batched_rows_are_the_rows_alone(monkeypatch, spec, kind, hold):
-    """The finite-difference forms' batch (every row and its 2·nv neighbours in one pass,
-    in blocks of rows: here two a block) gives each row what it gets alone, its Jacobian
-    still the finite differences of the residual, and its residuals and starts too; with a
-    slice's holds where given."""
+    """The finite-difference and bracket forms' batch (every row and its 2·nv neighbours,
+    or every row, in one pass, in blocks of rows: here two a block) gives each row what it
+    gets alone, its Jacobian still the finite differences of the residual, and its
+    residuals and starts too; with a slice's holds where given."""
     from closedchain import singular
     from closedchain.holds import HoldEquations, parse_holds
 
@@ -112,8 +126,9 @@ def test_batched_rows_are_the_rows_alone(monkeypatch, spec, kind, hold):
     Q = np.array([cc.assemble(mech, mech.random_configuration(rng)).q for _ in range(5)])
     Z = np.array([system.retract(z, 0.02 * rng.normal(size=system.n))
                   for z in system.start_batch(Q)])
-    monkeypatch.setattr(singular, "FD_BLOCK", 2 * (2 * mech.nv + 1)
-                        * (mech.nr + system.nm + 1) * mech.nv)
+    monkeypatch.setattr(singular, "FD_BLOCK", 2 * 8 * mech.nv * max(
+        mech.nv, mech.nr + system.nm) if system.brackets else 2 * (2 * mech.nv + 1)
+        * (mech.nr + system.nm + 1) * mech.nv)
     F, J = system.evaluate_batch(Z)
     R = system.residual_batch(Z)
     S = system.start_batch(Q)

@@ -75,6 +75,11 @@ class LoopType:
     configuration). Each pair has a default in terms of the other where that is possible
     (one formula per type).
 
+    A batched type may also give the derivatives of its H in q from its frames' Jacobians
+    (:meth:`weighted_derivative_batch` / :meth:`directional_derivative_batch`, with
+    :mod:`closedchain.brackets`; ``second_order = True``): the extended systems then take
+    their second derivatives in one kinematics pass instead of 2·nv + 1.
+
     Class attributes:
         name: The spec's ``type`` value.
         size: Number of scalar equations.
@@ -92,6 +97,11 @@ class LoopType:
     orientation: ClassVar[bool] = True
     #: The type implements the batched pair (set by :func:`register`).
     batched: ClassVar[bool] = False
+    #: The type implements the second-order pair :meth:`weighted_derivative_batch` /
+    #: :meth:`directional_derivative_batch` (set by :func:`register`); the extended
+    #: systems take central differences of H for a mechanism with a loop of a type that
+    #: does not.
+    second_order: ClassVar[bool] = False
 
     def residual_batch(self, A: FrameBatch, B: FrameBatch) -> np.ndarray:
         """The residuals at K configurations, shape ``(K, size)`` [m, rad].
@@ -109,6 +119,26 @@ class LoopType:
             A: Frame A's placements and Jacobians.
             B: Frame B's placements and Jacobians.
         """
+        raise NotImplementedError
+
+    def weighted_derivative_batch(self, A: FrameBatch, B: FrameBatch, u: np.ndarray,
+                                  order: np.ndarray) -> np.ndarray:
+        """∂(Hᵀu)/∂ε at K configurations with the row weights ``u`` ``(K, size)`` held fixed,
+        shape ``(K, nv, nv)`` (entry ``[k, b, a]``: column b of Hᵀu along tangent
+        coordinate a), by :mod:`closedchain.brackets`.
+
+        Args:
+            A: Frame A's placements and 6-row Jacobians.
+            B: Frame B's placements and 6-row Jacobians.
+            u: The weights.
+            order: :func:`closedchain.brackets.column_order` of the model.
+        """
+        raise NotImplementedError
+
+    def directional_derivative_batch(self, A: FrameBatch, B: FrameBatch, y: np.ndarray,
+                                     order: np.ndarray) -> np.ndarray:
+        """∂(H y)/∂ε at K configurations along ``y`` ``(K, nv)`` held fixed, shape
+        ``(K, size, nv)`` (arguments as :meth:`weighted_derivative_batch`)."""
         raise NotImplementedError
 
     def residual(self, model: pin.Model, data: pin.Data, a: int, b: int) -> np.ndarray:
@@ -157,6 +187,12 @@ _REGISTRY: dict[str, LoopType] = {}
 def register(cls: type[LoopType]) -> type[LoopType]:
     """Class decorator: make a loop type available under ``cls.name``."""
     cls.batched = cls.evaluate_batch is not LoopType.evaluate_batch
+    cls.second_order = cls.weighted_derivative_batch is not LoopType.weighted_derivative_batch
+    if cls.second_order != (cls.directional_derivative_batch
+                            is not LoopType.directional_derivative_batch) or (
+            cls.second_order and not cls.batched):
+        raise ValueError(f"loop type {cls.name!r}: implement weighted_derivative_batch and "
+                         "directional_derivative_batch together, on a batched type")
     if cls.batched != (cls.residual_batch is not LoopType.residual_batch) or (
             not cls.batched and (cls.residual is LoopType.residual
                                  or cls.evaluate is LoopType.evaluate)):
