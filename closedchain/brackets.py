@@ -35,6 +35,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .linalg import cross
+
 #: Pinocchio joints that move by the exponential of a constant motion subspace (above).
 #: Not here: mimic joints (a column shared by two joints in two places of the tree), the
 #: ZYX spherical, universal and helical joints (motion subspaces that depend on q).
@@ -66,26 +68,22 @@ def column_order(model: pin.Model) -> np.ndarray:
     return order
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products along axis 1 of ``(K, 3, n)`` stacks (``b`` may be ``(K, 3, 1)``)."""
-    return np.cross(a, b, axis=1)
-
-
-def weighted_derivative(J: np.ndarray, u: np.ndarray, order: np.ndarray) -> np.ndarray:
-    """∂(Jᵀu)/∂ε of frame Jacobians ``J`` ``(K, 6, nv)`` (LOCAL_WORLD_ALIGNED) with row
-    weights ``u`` ``(K, 6)`` held fixed, by (1).
+def weighted_derivative(J: np.ndarray, u: np.ndarray, order: np.ndarray,
+                        u_angular: np.ndarray | None = None) -> np.ndarray:
+    """∂(Jᵀw)/∂ε of frame Jacobians ``J`` ``(K, 6, nv)`` (LOCAL_WORLD_ALIGNED) with row
+    weights w = (``u``, ``u_angular``), ``(K, 3)`` each, held fixed, by (1); without
+    ``u_angular`` the angular rows weigh nothing (a position-only loop).
 
     Returns:
-        ``(K, nv, nv)``: entry ``[k, b, a]`` is ∂(J_bᵀ u)/∂ε_a at row k.
+        ``(K, nv, nv)``: entry ``[k, b, a]`` is ∂(J_bᵀ w)/∂ε_a at row k.
     """
-    Jl, W = J[:, :3], J[:, 3:]
-    ul, uw = u[:, :3, None], u[:, 3:, None]
-    # T[a, b] = ω_a · (J_b × u_l) = u_l · (ω_a × J_b); A[a, b] = u_w · (ω_a × ω_b)
-    T = np.swapaxes(W, 1, 2) @ _cross(Jl, ul)
-    A = np.swapaxes(W, 1, 2) @ _cross(W, uw)
-    # (1) weighted: [a ≼ b] u·(ω_a × J_b + ω_a × ω_b) + [not a ≼ b] u_l·(ω_b × J_a)
-    out = np.where(order, T + A, np.swapaxes(T, 1, 2))
-    return np.swapaxes(out, 1, 2)
+    Jl, Wt = J[:, :3], np.swapaxes(J[:, 3:], 1, 2)
+    # T[a, b] = ω_a · (J_b × u) = u · (ω_a × J_b)
+    T = Wt @ cross(Jl, u[:, :, None], axis=1)
+    # (1) weighted: [a ≼ b] w·(ω_a × J_b, ω_a × ω_b) + [not a ≼ b] u·(ω_b × J_a)
+    ordered = T if u_angular is None else T + Wt @ cross(J[:, 3:], u_angular[:, :, None],
+                                                        axis=1)
+    return np.swapaxes(np.where(order, ordered, np.swapaxes(T, 1, 2)), 1, 2)
 
 
 def directional_derivative(J: np.ndarray, y: np.ndarray, order: np.ndarray) -> np.ndarray:
@@ -99,5 +97,5 @@ def directional_derivative(J: np.ndarray, y: np.ndarray, order: np.ndarray) -> n
     Jy, Wy = Jl * y[:, None, :], W * y[:, None, :]
     below = Wy @ order.T  # Σ_{b: a ≼ b} y_b ω_b, column a
     # Σ_b y_b ∂J_b/∂ε_a = ω_a × Σ_{a ≼ b} y_b J_b + (Σ_{not a ≼ b} y_b ω_b) × J_a
-    lin = _cross(W, Jy @ order.T) + _cross(Wy @ (~order).T, Jl)
-    return np.concatenate([lin, _cross(W, below)], axis=1)
+    lin = cross(W, Jy @ order.T, axis=1) + cross(Wy @ (~order).T, Jl, axis=1)
+    return np.concatenate([lin, cross(W, below, axis=1)], axis=1)

@@ -485,7 +485,7 @@ def weighted_derivatives(mech: Mechanism, Q: np.ndarray, V: np.ndarray,
         assert k.end_effector is not None and k.end_effector.J is not None
         w = np.zeros((len(U), 6))
         w[:, plan.ee_rows] = U * c.out_scale
-        D += weighted_derivative(k.end_effector.J, w, order)
+        D += weighted_derivative(k.end_effector.J, w[:, :3], order, w[:, 3:])
     D /= c.v_scale[:, None] * c.v_scale[None, :]
     return k, D
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .linalg import cross
+
 #: Rotation angles [rad] below which the closed forms give way to their Taylor series.
 SMALL = 1e-4
 #: Below this angle [rad] log6's α, β, γ are their Taylor series (to θ⁸: round-off there).
@@ -28,14 +30,6 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      aw * by - ax * bz + ay * bw + az * bx,
                      aw * bz + ax * by - ay * bx + az * bw,
                      aw * bw - ax * bx - ay * by - az * bz], axis=-1)
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of 3-vector rows ``(..., 3)`` (``np.cross`` costs ~40 µs a call in
-    argument handling)."""
-    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:

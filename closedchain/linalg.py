@@ -12,6 +12,20 @@ from __future__ import annotations
 import numpy as np
 
 
+def cross(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Cross products of the 3-vectors along ``axis`` of ``a`` and ``b`` (broadcast): three
+    component products into one array (``np.cross`` costs ~40 µs a call in argument
+    handling, and 5x this on ``(K, 3, n)`` stacks)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = np.moveaxis(a, axis, 0)
+    b0, b1, b2 = np.moveaxis(b, axis, 0)
+    o = np.moveaxis(out, axis, 0)
+    np.subtract(a1 * b2, a2 * b1, out=o[0])
+    np.subtract(a2 * b0, a0 * b2, out=o[1])
+    np.subtract(a0 * b1, a1 * b0, out=o[2])
+    return out
+
+
 def selection(indices: np.ndarray, n: int) -> np.ndarray:
     """The selection matrix S (``len(indices)`` × n) with S v = v[indices]: S_a for the
     actuated tangent indices."""

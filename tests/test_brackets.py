@@ -76,7 +76,7 @@ def test_derivatives_match_central_differences_on_every_exponential_joint(seed):
     for f in frames:
         J = _jacobian(model, data, q, f)
         u, y = rng.normal(size=6), rng.normal(size=model.nv)
-        got = weighted_derivative(J[None], u[None], order)[0]
+        got = weighted_derivative(J[None], u[None, :3], order, u[None, 3:])[0]
         want = _central(model, q, f, lambda Jx, u=u: Jx.T @ u)
         assert np.abs(got - want).max() < 1e-7 * max(1.0, np.abs(want).max()), f
         got = directional_derivative(J[None], y[None], order)[0]
@@ -116,14 +116,14 @@ def test_a_serial_chain_of_one_dof_joints_gives_a_symmetric_hessian():
     f = model.addFrame(pin.Frame("tip", j, 0, _placement(rng), pin.FrameType.OP_FRAME))
     q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
     J = _jacobian(model, model.createData(), q, f)
-    u = np.concatenate([rng.normal(size=3), np.zeros(3)])
+    u = rng.normal(size=3)
     D = weighted_derivative(J[None], u[None], column_order(model))[0]
     assert np.allclose(D, D.T, atol=1e-12) and np.abs(D).max() > 0.1
 
     model, frames = tree(np.random.default_rng(0))
     q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
     J = _jacobian(model, model.createData(), q, frames[0])
-    D = weighted_derivative(J[None], u[None], column_order(model))[0]
+    D = weighted_derivative(J[None], u[None], column_order(model), np.zeros((1, 3)))[0]
     assert np.abs(D[:6, :6] - D[:6, :6].T).max() > 1e-3
 
 

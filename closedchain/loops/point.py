@@ -30,9 +30,7 @@ class Point(LoopType):
     def weighted_derivative_batch(self, A: FrameBatch, B: FrameBatch, u: np.ndarray,
                                   order: np.ndarray) -> np.ndarray:
         assert A.J is not None and B.J is not None
-        w = np.zeros((len(u), 6))
-        w[:, :3] = u
-        return weighted_derivative(A.J, w, order) - weighted_derivative(B.J, w, order)
+        return weighted_derivative(A.J, u, order) - weighted_derivative(B.J, u, order)
 
     def directional_derivative_batch(self, A: FrameBatch, B: FrameBatch, y: np.ndarray,
                                      order: np.ndarray) -> np.ndarray:

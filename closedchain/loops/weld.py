@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..liegroups import log6_coefficients
+from ..linalg import cross
 from .base import FrameBatch, LoopType, register
 
 #: Below this angle [rad] θ / (2 sin θ) is its Taylor series.
@@ -68,15 +69,6 @@ def _log3(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return theta, f[:, None] * vee
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b along axis 1 (rows ``(K, 3)``, or ``(K, 3, n)`` columns; broadcast)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
-
-
 def _log6(R: np.ndarray, p: np.ndarray
           ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
     """log6 rows ``(K, 6)``, and what :func:`_jlog6` needs (θ, ω, ω·p, α, β, γ); rows within
@@ -85,7 +77,7 @@ def _log6(R: np.ndarray, p: np.ndarray
     alpha, beta, gamma = log6_coefficients(theta)
     wp = np.einsum("ki,ki->k", w, p)
     out = np.empty((len(R), 6))
-    out[:, :3] = alpha[:, None] * p - 0.5 * _cross(w, p) + (beta * wp)[:, None] * w
+    out[:, :3] = alpha[:, None] * p - 0.5 * cross(w, p) + (beta * wp)[:, None] * w
     out[:, 3:] = w
     return out, (theta, w, wp, alpha, beta, gamma)
 
@@ -142,7 +134,7 @@ class Weld(LoopType):
         # of the world-aligned relative twist: ω_B − ω_A, and v_B − v_A − ω_A × (p_B − p_A)
         assert A.J is not None and B.J is not None and B.R is not None
         D = B.J - A.J
-        D[:, :3] += _cross((B.p - A.p)[:, :, None], A.J[:, 3:])  # (p_B − p_A) × ω_A
+        D[:, :3] += cross((B.p - A.p)[:, :, None], A.J[:, 3:], axis=1)  # (p_B − p_A) × ω_A
         RbT = np.swapaxes(B.R, 1, 2)
         G = np.empty_like(Jl)  # Jlog6 · blockdiag(R_Bᵀ, R_Bᵀ)
         G[:, :, :3] = Jl[:, :, :3] @ RbT
