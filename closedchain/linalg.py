@@ -17,9 +17,18 @@ def cross(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
     component products into one array (``np.cross`` costs ~40 µs a call in argument
     handling, and 5x this on ``(K, 3, n)`` stacks)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    a0, a1, a2 = np.moveaxis(a, axis, 0)
-    b0, b1, b2 = np.moveaxis(b, axis, 0)
-    o = np.moveaxis(out, axis, 0)
+    if axis == -1 or axis == a.ndim - 1 == b.ndim - 1:  # (plain indexing: no moveaxis calls)
+        a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+        b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+        o = [out[..., 0], out[..., 1], out[..., 2]]
+    elif axis == 1:
+        a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+        b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+        o = [out[:, 0], out[:, 1], out[:, 2]]
+    else:
+        a0, a1, a2 = np.moveaxis(a, axis, 0)
+        b0, b1, b2 = np.moveaxis(b, axis, 0)
+        o = list(np.moveaxis(out, axis, 0))
     np.subtract(a1 * b2, a2 * b1, out=o[0])
     np.subtract(a2 * b0, a0 * b2, out=o[1])
     np.subtract(a0 * b1, a1 * b0, out=o[2])

@@ -264,3 +264,13 @@ def test_null_bases_are_orthonormal_and_annihilated():
     assert np.abs(np.swapaxes(T, 1, 2) @ T - np.eye(3)).max() < 1e-12
     full = np.concatenate([np.swapaxes(H, 1, 2), T], axis=2)
     assert np.all(np.linalg.matrix_rank(full) == 6)
+
+
+@pytest.mark.parametrize("shape_a,shape_b,axis", [
+    ((7, 3), (7, 3), -1), ((7, 3, 5), (7, 3, 5), 1), ((7, 3, 5), (7, 3, 1), 1),
+    ((4, 2, 3), (4, 1, 3), -1), ((3, 4, 2), (3, 4, 2), 0)])
+def test_cross_is_numpys_along_any_axis(shape_a, shape_b, axis):
+    """linalg.cross against np.cross: rows, stacks of columns, broadcast, any axis."""
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=shape_a), rng.normal(size=shape_b)
+    assert np.allclose(linalg.cross(a, b, axis=axis), np.cross(a, b, axis=axis), rtol=0, atol=1e-14)
