@@ -145,6 +145,7 @@ class _Rows:
         self.cheap_jacobian = system.cheap_jacobian
         self.normal_equations = system.normal_equations
         self.distances = getattr(system, "distances", None)
+        self.distance_bounds = getattr(system, "distance_bounds", None)
 
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out = [self.system.evaluate(z) for z in Z]
@@ -1400,14 +1401,25 @@ def _rejoined(system: BatchSystem, hist: _History | None, curves: list[Curve],
     dist_fn = getattr(system, "distances", None)
     if dist_fn is None:
         return out
+    # (a lower bound of the distances, where the system has one -- ``distance_bounds``, as
+    # Mechanism.joint_part_distances: the full distances, a free flyer's SE(3) logarithms,
+    # only where it is below h/2; the nearest sample within h/2 is among those)
+    lower_fn = getattr(system, "distance_bounds", None)
     for r, i in enumerate(idx.tolist()):
         c = curves[i]
         n1 = len(c.points) - _RECENT
         if n1 <= 0:
             continue
-        d = dist_fn(system.config_batch(Zn[r:r + 1])[0], c.configs(system, n1))
-        j1 = int(np.argmin(d))
-        if d[j1] >= 0.5 * h:
+        q, Q1 = system.config_batch(Zn[r:r + 1])[0], c.configs(system, n1)
+        lower = None if lower_fn is None else lower_fn(q[None], Q1)
+        cand = np.arange(n1) if lower is None else \
+            np.flatnonzero(lower[0] < 0.5 * h * (1 + 1e-9))
+        if not len(cand):
+            continue
+        d = dist_fn(q, Q1[cand])
+        k = int(np.argmin(d))
+        j1 = int(cand[k])
+        if d[k] >= 0.5 * h:
             continue
         a, b1 = Tq[r], system.q_part_batch(c.tangents[j1][None])[0]
         if float(a @ b1) > 0.9 * float(np.linalg.norm(a) * np.linalg.norm(b1)):
@@ -1463,6 +1475,10 @@ class LoopSystem:
         #: of :meth:`Mechanism.distances`), where every joint has one degree of freedom.
         self.metric = (mech.coordinates, mech.coordinate_distances) \
             if mech.scalar_joints else None
+        #: Without the metric: lower bounds of the distances (a free flyer's joints' part,
+        #: no SE(3) logarithm), so that _rejoined takes the full ones only where they are
+        #: in doubt.
+        self.distance_bounds = mech.joint_part_distances
         #: For the linking hook: joint values of configurations and one joint's share of
         #: the distance between them (:func:`_maybe_within`)
         self.bound = joint_bound(mech)
@@ -1617,6 +1633,8 @@ class TaggedSystem:
         self.bound = getattr(base, "bound", None)
         if hasattr(base, "distances"):
             self.distances = base.distances
+        if hasattr(base, "distance_bounds"):
+            self.distance_bounds = base.distance_bounds
 
     @staticmethod
     def tagged(Zs: Sequence[np.ndarray]) -> np.ndarray:

@@ -142,6 +142,10 @@ class ExtendedSystem:
         #: metric``), where every joint has one degree of freedom.
         self.metric = (mech.coordinates, mech.coordinate_distances) \
             if mech.scalar_joints else None
+        #: Without the metric: lower bounds of the distances (a free flyer's joints' part,
+        #: no SE(3) logarithm), so that _rejoined takes the full ones only where they are
+        #: in doubt.
+        self.distance_bounds = mech.joint_part_distances
 
     def merge_key(self) -> Hashable | None:
         """See :meth:`closedchain.continuation.LoopSystem.merge_key` (the right forms only:

@@ -184,7 +184,7 @@ def test_tangent_cone_at_the_rhombus_crossings_is_its_two_branches(point, lines)
         assert max(abs(float(u @ f)) for f in found) > 1 - 1e-6, (d, found)
 
 
-@pytest.mark.parametrize("metric", [True, False])
+@pytest.mark.parametrize("metric", [True, False, None])
 def test_a_singular_curve_stops_after_one_lap_of_a_cycle_not_through_its_start(metric):
     """A singular-curve head that reaches a cycle its start is not on stops after going
     round it once (the rejoin check, by the system's joint-value metric), not at the sample
@@ -193,7 +193,8 @@ def test_a_singular_curve_stops_after_one_lap_of_a_cycle_not_through_its_start(m
     from one step h off it, across the curve (so that the closure test -- back within
     0.75 h of the start -- never fires); the metric measures what the tracer's own steps
     measure. Without the metric (a mechanism with a joint of several coordinates) the check
-    measures each head's samples by :meth:`ExtendedSystem.distances`."""
+    measures each head's samples by :meth:`ExtendedSystem.distances`, where their lower
+    bounds (``distance_bounds``) leave them in doubt (``None``: without bounds either)."""
     mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
     generic = generic_ranks(mech)
     result = cc.scan(mech, generic)
@@ -203,6 +204,8 @@ def test_a_singular_curve_stops_after_one_lap_of_a_cycle_not_through_its_start(m
     system = ExtendedSystem(mech, "actuator", generic, P)
     if not metric:
         system.metric = None
+    if metric is None:
+        system.distance_bounds = None
     Z, _, ok = newton_batch(system, system.start_batch(branch.q), tol=1e-13, max_iter=40)
     assert ok.all()
     h = 2 * math.pi / 48  # the scan's step
