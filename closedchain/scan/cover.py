@@ -677,7 +677,7 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
         # sheets of dimension 2 whose tangent planes span a null space of dimension k
         # (two crossing: 3): the cover passes there on k - 1 already
         most = N.shape[1] - 1
-        if _sheets_near(loops, C[mech.distances(q, C) < 2 * h], most) >= most:
+        if _sheets_near(loops, C[mech.within(q, C, 2 * h)[0]], most) >= most:
             continue
         dirs = sphere_spread(N.shape[1]) @ N.T
         G = loops.retract_batch(np.tile(q, (len(dirs), 1)), SHEET_SEED_RADIUS * h * dirs)
@@ -706,7 +706,7 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
         # (most such points are a detection refined along a covered curve, or a crossing
         # of covered curves: the cover passes there on every tangent line the slice has)
         in_k = np.flatnonzero(G_of == k)
-        near = in_k[mech.distances(Q[i], C[in_k]) < 2 * h] if len(in_k) else in_k
+        near = in_k[mech.within(Q[i], C[in_k], 2 * h)[0]] if len(in_k) else in_k
         if _lines_near(sysm, C, curve_of, near, Ns) >= Ns.shape[1]:
             continue
         guesses.append(Q[i])
@@ -829,7 +829,7 @@ def branches_through(cov: CoverBuilder, mech: Mechanism, q: np.ndarray, radius: 
     (directions up to sign) of the cover samples there (mobility 1)."""
     if not cov.q:
         return 0
-    near = np.nonzero(mech.distances(q, np.array(cov.q)) < radius)[0]
+    near = np.nonzero(mech.within(q, np.array(cov.q), radius)[0])[0]
     lines: list[np.ndarray] = []
     for i in near.tolist():
         t = cov.frames[i][:, 0]
