@@ -32,6 +32,16 @@ and whether the two give the same results:
   24`` (hundreds of detections and branches, limit boundaries): as ``scans``, 20-30 s a
   run.
 
+Profiles behind the held jobs' speed-ups (pyinstrument, wall-clock sampling; cProfile's
+per-call cost inflates the many small SE(3) calls), 2026-12-25, session 33::
+
+    delta, before 075f9d4 (21.4 s profiled)     refine_all 4.44 s, of which the extended
+      systems' central differences (_fd_batch) 2.70; boundary_detections' refinement 3.02,
+      _fd_batch 1.25 -- in all 4.8 s for 17,785 C-space rows, 37 kinematics each
+    delta, after (16.8 s)                       the brackets' derivatives 0.77 + 0.31 s
+    sololow, before 838f0d5 (54.1 s)            _rejoined's full SE(3) distances 3.65 s in
+      the cover, 0.92 s in the singular curves; cover_sheets_at's distances 2.12 s
+
 Why: this project's machine is a shared VM whose speed drifts by up to 2x within an hour,
 so two timings minutes apart compare hours, not code. Runs a few seconds apart, in one
 process, with the same inputs, compare code; the median of the pairs' ratios is what the
