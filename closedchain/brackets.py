@@ -4,9 +4,10 @@ A joint whose configuration moves by the exponential of a constant motion subspa
 own frame -- q ⊕ v = q · exp(S v): revolute, prismatic, continuous, free-flyer, spherical
 (quaternion), planar and translation joints, as Pinocchio's ``integrate`` moves them --
 turns the world twist S_b of every tangent column b below it. For columns a and b of
-such joints (Müller, *Screw and Lie group theory in multibody kinematics*, Multibody Syst.
-Dyn. 43, 2018, eq. 58 for 1-DoF joints; the same derivation holds within a multi-DoF
-joint, whose columns move with q · exp(ε e_a))::
+such joints (the derivative of the spatial Jacobian of a tree of 1-DoF joints, as in
+Müller, *Screw and Lie group theory in multibody kinematics*, Multibody Syst. Dyn. 43,
+2018; the same derivation holds within a multi-DoF joint, whose world twists are
+Ad(M · exp(ε e_a)) e_b)::
 
     ∂S_b/∂ε_a = [S_a, S_b]   where a's joint is b's or one of its ancestors (a ≼ b),
               = 0            otherwise.
