@@ -45,6 +45,7 @@ import numpy as np
 from . import linalg
 from .classify import GenericRanks
 from .constraints import (
+    Kinematics,
     directional_derivatives,
     kinematics_batch,
     scaled_single,
@@ -176,13 +177,17 @@ class ExtendedSystem:
         """Residuals, H and M (S_a, J_e or nothing), nondimensional, and the end-effector
         frame's placements and Jacobians [m, rad] at the rows of ``Q``."""
         k = kinematics_batch(self.mech, Q, scaled=True)
+        return k.residual, k.H, self._m(k), k.end_effector
+
+    def _m(self, k: Kinematics) -> np.ndarray:
+        """M at the rows of the scaled kinematics ``k``: S_a, J_e or nothing (``(K, 0,
+        nv)``), by the rank-loss condition's kind."""
+        K = len(k.H)
         if self.kind == "actuator":
-            M = np.broadcast_to(self._S, (Q.shape[0], *self._S.shape))
-        elif self.kind == "end_effector":
-            M = k.J_e
-        else:
-            M = np.zeros((Q.shape[0], 0, self.nv))
-        return k.residual, k.H, M, k.end_effector
+            return np.broadcast_to(self._S, (K, *self._S.shape))
+        if self.kind == "end_effector":
+            return k.J_e
+        return np.zeros((K, 0, self.nv))
 
     def _bracket(self, Jee: np.ndarray, Y: np.ndarray) -> np.ndarray:
         """The angular rows' correction to the directional derivative of J_e y: ω_i × (J_ω y)
@@ -319,9 +324,8 @@ class ExtendedSystem:
             else:  # c = HᵀPμ
                 u, V = None, Y @ self.P.T
             k, dc_dq = weighted_derivatives(self.mech, Q, V, u if ee_kind else None)
-        M = k.J_e if ee_kind else np.broadcast_to(self._S, (len(Z), *self._S.shape)) \
-            if self.kind == "actuator" else np.zeros((len(Z), 0, self.nv))
-        return self._assembled(Q, Y, k.residual, k.H, M, k.end_effector, dc_dq, holds)
+        return self._assembled(Q, Y, k.residual, k.H, self._m(k), k.end_effector, dc_dq,
+                               holds)
 
     def _assembled(self, Q: np.ndarray, Y: np.ndarray, r: np.ndarray, H: np.ndarray,
                    M: np.ndarray, ee: FrameBatch | None, dc_dq: np.ndarray,
@@ -382,7 +386,8 @@ class ExtendedSystem:
     # ------------------------------------------------------------------ batched
     def evaluate_batch(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`evaluate` on rows: one kinematics pass for every row and its two
-        directional neighbours (other forms: :meth:`_fd_batch`, its 2·nv)."""
+        directional neighbours (other forms: one for every row, :meth:`_bracket_batch`,
+        where the mechanism allows; else :meth:`_fd_batch`, every row and its 2·nv)."""
         if self.brackets:
             return self._bracket_batch(Z)
         if not self.directional:
@@ -394,8 +399,7 @@ class ExtendedSystem:
             Q, self.mech.integrate_batch(Q, E), self.mech.integrate_batch(Q, -E)]),
             scaled=True)
         H = k.H
-        M = (k.J_e if self.kind == "end_effector"
-             else np.broadcast_to(self._S, (3 * K, *self._S.shape)))
+        M = self._m(k)
         H0, M0 = H[:K], M[:K]
         nr = self.mech.nr
         nc = nr + self.nm
