@@ -45,10 +45,11 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + cross(u, t)
 
 
-def so3_exp(omega: np.ndarray) -> np.ndarray:
+def so3_exp(omega: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
     """Unit quaternions exp3(ω) of rotation vectors ``omega`` ``(..., 3)`` [rad]:
-    (sin(θ/2) ω/θ, cos(θ/2)), θ = |ω|."""
-    theta = np.linalg.norm(omega, axis=-1, keepdims=True)
+    (sin(θ/2) ω/θ, cos(θ/2)), θ = |ω| (``theta`` ``(..., 1)``, if the caller has it)."""
+    if theta is None:
+        theta = np.linalg.norm(omega, axis=-1, keepdims=True)
     small = theta < SMALL
     t2 = theta * theta
     half_sinc = np.where(small, 0.5 - t2 / 48.0,
@@ -82,38 +83,42 @@ def _v_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def _log6_series(t2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ by their Taylor series in θ² (α = (θ/2) cot(θ/2), β = (1 − α)/θ²,
+def _log6_series(t2: np.ndarray, gamma: bool) -> tuple[np.ndarray, ...]:
+    """α, β (and γ) by their Taylor series in θ² (α = (θ/2) cot(θ/2), β = (1 − α)/θ²,
     γ = β′/θ)."""
     alpha = 1.0 - t2 * (1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 / 1209600)))
     beta = 1 / 12 + t2 * (1 / 720 + t2 * (1 / 30240 + t2 * (1 / 1209600 + t2 / 47900160)))
-    gamma = 1 / 360 + t2 * (1 / 7560 + t2 * (1 / 201600 + t2 / 5987520))
-    return alpha, beta, gamma
+    if not gamma:
+        return alpha, beta
+    return alpha, beta, 1 / 360 + t2 * (1 / 7560 + t2 * (1 / 201600 + t2 / 5987520))
 
 
-def _log6_closed(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """α, β, γ by their closed forms (angles away from 0)."""
+def _log6_closed(t: np.ndarray, gamma: bool) -> tuple[np.ndarray, ...]:
+    """α, β (and γ) by their closed forms (angles away from 0)."""
     s, c = np.sin(t), np.cos(t)
     h = 1.0 / (2.0 * (1.0 - c))
     t2 = t * t
+    if not gamma:
+        return t * s * h, 1.0 / t2 - s * h / t
     return t * s * h, 1.0 / t2 - s * h / t, -2.0 / (t2 * t2) + (1.0 + s / t) * h / t2
 
 
-def log6_coefficients(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def log6_coefficients(theta: np.ndarray, gamma: bool = True) -> tuple[np.ndarray, ...]:
     """The coefficients of Pinocchio's log6 and Jlog6 (``pinocchio/spatial/log.hxx``) at
     rotation angles θ (any shape) [rad]: α = θ sin θ / (2 (1 − cos θ)),
     β = 1/θ² − sin θ / (2 θ (1 − cos θ)) and γ = −2/θ⁴ + (1 + sin θ / θ) / (2 θ² (1 − cos θ)),
     so that log6(R, p) = (α p − ½ ω × p + β (ω·p) ω, ω). Below :data:`LOG6_SERIES` by their
     Taylor series, which the closed forms lose to cancellation there (γ's −2/θ⁴ and
-    1 − cos θ: Pinocchio's Jlog6 is off by 2·10⁻⁷ at θ = 10⁻³)."""
+    1 − cos θ: Pinocchio's Jlog6 is off by 2·10⁻⁷ at θ = 10⁻³). (α, β, γ), or (α, β)
+    without ``gamma`` (log6 alone)."""
     series = theta < LOG6_SERIES
     if series.all():  # a closed loop: A⁻¹B near the identity
-        return _log6_series(theta * theta)
+        return _log6_series(theta * theta, gamma)
     if not series.any():
-        return _log6_closed(theta)
-    a, b, g = _log6_series(theta * theta)
-    ca, cb, cg = _log6_closed(np.where(series, 1.0, theta))
-    return np.where(series, a, ca), np.where(series, b, cb), np.where(series, g, cg)
+        return _log6_closed(theta, gamma)
+    near = _log6_series(theta * theta, gamma)
+    far = _log6_closed(np.where(series, 1.0, theta), gamma)
+    return tuple(np.where(series, a, b) for a, b in zip(near, far, strict=True))
 
 
 def se3_difference(p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarray
@@ -123,7 +128,8 @@ def se3_difference(p0: np.ndarray, q0: np.ndarray, p1: np.ndarray, q1: np.ndarra
     qc = quat_conjugate(q0)
     omega = so3_log(quat_multiply(qc, q1))
     p = quat_rotate(qc, p1 - p0)  # M0⁻¹ M1's translation
-    alpha, beta, _ = log6_coefficients(np.linalg.norm(omega, axis=-1, keepdims=True))
+    alpha, beta = log6_coefficients(np.linalg.norm(omega, axis=-1, keepdims=True),
+                                    gamma=False)
     v = alpha * p - 0.5 * cross(omega, p) \
         + beta * np.einsum("...i,...i->...", omega, p)[..., None] * omega
     return np.concatenate([v, omega], axis=-1)
@@ -139,7 +145,7 @@ def se3_integrate(p0: np.ndarray, q0: np.ndarray, v: np.ndarray
     a, b = _v_coefficients(theta)
     wxl = cross(omega, lin)
     t = lin + a * wxl + b * cross(omega, wxl)  # exp6(v)'s translation: V(ω) v_lin
-    q = quat_multiply(q0, so3_exp(omega))
+    q = quat_multiply(q0, so3_exp(omega, theta))
     q = np.where(np.einsum("...i,...i->...", q, q0)[..., None] < 0, -q, q)
     q = q * (0.5 * (3.0 - np.einsum("...i,...i->...", q, q)))[..., None]
     return p0 + quat_rotate(q0, t), q

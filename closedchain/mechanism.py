@@ -864,11 +864,14 @@ class Mechanism:
         step = max(1, PAIR_BLOCK // (len(B) * A.shape[1]))
         for a in range(0, len(A), step):
             lower = self.joint_part_distances(A[a:a + step], B)
-            for k in range(len(A[a:a + step])):
-                cand = np.arange(len(B)) if lower is None else \
-                    np.flatnonzero(lower[k] < radius * (1 + 1e-9))
-                if len(cand):
-                    out[a + k, cand] = self.distances(A[a + k], B[cand]) < radius
+            if lower is None:  # (no bound: every pair, row by row as row_distances has it)
+                for k in range(len(A[a:a + step])):
+                    out[a + k] = self.distances(A[a + k], B) < radius
+                continue
+            # the pairs the bound leaves in doubt, all of the block's in one call
+            ka, kb = np.nonzero(lower < radius * (1 + 1e-9))
+            if len(ka):
+                out[a + ka, kb] = self.row_distances(A[a + ka], B[kb]) < radius
         return out
 
     def row_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:

@@ -214,8 +214,8 @@ MUTANTS: list[Mutant] = [
       "the tracer's corrector stops at 1e-6"),
     # --- scan
     M("within-bound-too-tight", "closedchain/mechanism.py",
-      "np.flatnonzero(lower[k] < radius * (1 + 1e-9))",
-      "np.flatnonzero(lower[k] < 0.9 * radius)",
+      "ka, kb = np.nonzero(lower < radius * (1 + 1e-9))",
+      "ka, kb = np.nonzero(lower < 0.9 * radius)",
       "a free flyer's nearness test drops pairs its joints' bound should have kept"),
     M("joint-part-unwrapped", "closedchain/mechanism.py",
       "                d[..., rev] = wrap_difference(d[..., rev])\n",

@@ -55,6 +55,27 @@ def test_integrate_is_pinocchios(scale):
     np.testing.assert_allclose(np.hstack([p, q]), want, rtol=0, atol=1e-12)
 
 
+def test_mixed_batches_take_each_rows_branch():
+    """One batch of every rotation size (the Taylor series and the closed forms side by side,
+    which each function then picks row by row): Pinocchio's, and the same bits as each size
+    alone (the all-series and no-series batches take shortcuts)."""
+    model = free_flyer()
+    parts = [pairs(model, scale, n=20, seed=k) for k, scale in enumerate(SCALES)]
+    Q0, V, Q1 = (np.vstack(x) for x in zip(*parts, strict=True))
+    got = liegroups.se3_difference(Q0[:, :3], Q0[:, 3:], Q1[:, :3], Q1[:, 3:])
+    want = np.array([pin.difference(model, a, b) for a, b in zip(Q0, Q1, strict=True)])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    p, q = liegroups.se3_integrate(Q0[:, :3], Q0[:, 3:], V)
+    want = np.array([pin.integrate(model, a, v) for a, v in zip(Q0, V, strict=True)])
+    np.testing.assert_allclose(np.hstack([p, q]), want, rtol=0, atol=1e-12)
+    for k, (a, v, b) in enumerate(parts):
+        rows = slice(20 * k, 20 * (k + 1))
+        alone = liegroups.se3_difference(a[:, :3], a[:, 3:], b[:, :3], b[:, 3:])
+        assert np.array_equal(got[rows], alone)
+        assert np.array_equal(np.hstack([p, q])[rows],
+                              np.hstack(liegroups.se3_integrate(a[:, :3], a[:, 3:], v)))
+
+
 def test_log_undoes_exp_up_to_a_half_turn():
     rng = np.random.default_rng(2)
     W = rng.normal(size=(500, 3))
