@@ -3,6 +3,7 @@ along the cover, distances to curves, and the merging of singular points."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import replace
@@ -278,6 +279,13 @@ def _solo12_slice(z: float, resolution: int = 8
         circle
 
 
+@functools.cache
+def _solo12_level() -> tuple[cc.Mechanism, ScanResult, Callable[..., np.ndarray]]:
+    """:func:`_solo12_slice` at z = 0.172 m, ``--resolution 8``: scanned once a test
+    process (the tests that take it only read it)."""
+    return _solo12_slice(0.172)
+
+
 def _foot_over_haa(mech: cc.Mechanism, leg: str) -> np.ndarray:
     """The foot's position less its HAA joint's in the body frame, at the nominal [m]."""
     import pinocchio as pin
@@ -311,7 +319,7 @@ def test_solo12_slice_singular_curves_of_two_legs_at_once_are_traced_whole():
     solutions are a surface (the curve times a circle of y); traced along the tangent
     that leaves y still, every such curve comes out closed, each sample on its circle
     with the two knees straight, and no detection is left a point."""
-    mech, result, circle = _solo12_slice(0.172)
+    mech, result, circle = _solo12_level()
     assert result.counts()["end_effector"]["points"] == 0
     assert len(result.singular_branches) >= 20
     for b in result.singular_branches:
@@ -342,7 +350,7 @@ def test_solo12_slice_covers_every_leg_mode_and_each_singular_arc_once():
     leg are closer than 2h: nearest samples within 2h took the arcs of one sign for the
     other's, and detections on different curves of one slice were passed over as one
     crossing; that code traced 100 of the 128 arcs here."""
-    mech, result, circle = _solo12_slice(0.172, resolution=8)
+    mech, result, circle = _solo12_level()
     Q = np.asarray(result.cover.q)
     cols = [c for leg in ("FL", "FR", "HL", "HR") for c in G.solo_leg_sides(mech, Q, leg)]
     assert len(np.unique(np.column_stack(cols), axis=0)) == 256
@@ -386,6 +394,48 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
     assert all(p.untraced for p in back.singular_points)
 
 
+def test_a_degenerate_cycle_closed_the_other_way_is_traced_once(monkeypatch):
+    """Where the first way round a degenerate singular cycle fails short of its seed (here:
+    its last samples cut off) and the other way closes, the closed piece is the curve:
+    one lap, not the failed lap and the closed one joined (a branch of two laps, as at
+    Solo-12's lowest slice at ``--resolution 12``), closed, through the seed, on the
+    closed-form circles."""
+    from closedchain.holds import HoldEquations, parse_holds
+    from closedchain.singular import ExtendedSystem
+
+    mech, result, circle = _solo12_level()
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
+    system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
+                            HoldEquations(mech, hold))
+    b = result.singular_branches[0]
+    Q = np.array([mech.q_from_values(c) for c in b.configurations])
+    Z = detect.newton_batch(system, system.start_batch(Q[:1]), tol=1e-13, max_iter=40)[0]
+    T, ok = system.curve_tangents(Z)
+    assert ok.all()
+    h = 2 * math.pi / 8
+    real, forward = detect.trace_many, T[0]
+    calls: list[float] = []
+
+    def short_first_way(system, Z, T, **kw):
+        curves = real(system, Z, T, **kw)
+        calls.append(float(T[0] @ forward))
+        if calls[-1] > 0:  # the first way: a lap that fails short of the seed
+            for c in curves:
+                assert c.closed
+                c.points, c.closed, c.end = c.points[:-2], False, "failed"
+        return curves
+
+    monkeypatch.setattr(detect, "trace_many", short_first_way)
+    (curve, seeds), = detect._trace_degenerate(mech, system, Z, T, h, None)
+    assert len(calls) == 2 and calls[0] > 0 > calls[1]  # both ways were traced
+    assert seeds == [0] and curve.closed
+    C = system.config_batch(np.array(curve.points))
+    lap = real(system, Z, -T, h=h, max_points=5000, in_limits=None, tol=1e-12)[0]
+    assert lap.closed and len(curve.points) == len(lap.points)  # one lap, the other way's
+    assert min(mech.distances(Z[0, :mech.nq], C)) < 1e-12  # through the seed
+    _two_legs_straight(mech, C, circle)
+
+
 def test_a_degenerate_singular_curve_cut_by_a_limit_is_traced_both_ways_and_joined():
     """Solo-12's straight-leg curves of its level slice (above), cut by a bound on the
     body's x (a predicate in the joint limits' place): each seed's curve, traced one way
@@ -395,7 +445,7 @@ def test_a_degenerate_singular_curve_cut_by_a_limit_is_traced_both_ways_and_join
     from closedchain.holds import HoldEquations, parse_holds
     from closedchain.singular import ExtendedSystem
 
-    mech, result, circle = _solo12_slice(0.172)
+    mech, result, circle = _solo12_level()
     hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
     system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
                             HoldEquations(mech, hold))

@@ -634,8 +634,10 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
     tangents itself, and here the Jacobian's kernel holds the turn of y as well. So: in
     rounds, the seeds no curve has passed yet, at most :data:`DEGENERATE_BATCH` and more
     than 4h apart, are traced along their tangents (:func:`closedchain.continuation.
-    trace_many`), and those whose curve did not close the other way too, the two pieces
-    joined."""
+    trace_many`), and those whose curve did not close the other way too: a piece that
+    closed then is the cycle (the first, a lap that failed short of its seed, would only go
+    round it again: Solo-12's lowest slice at ``--resolution 12`` had a branch of two laps),
+    else the two pieces are joined."""
     def trace(rows: list[int], sign: float) -> list[Curve]:
         return trace_many(system, Z[rows], sign * T[rows], h=h, max_points=5000,
                           in_limits=on_rows(limits), tol=1e-12)
@@ -655,9 +657,14 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
         opened = [i for i, c in zip(pick, there, strict=True) if not c.closed]
         back = dict(zip(opened, trace(opened, -1.0), strict=True)) if opened else {}
         for a, i in enumerate(pick):
-            curve = there[a] if there[a].closed else Curve(
-                points=[*back[i].points[::-1], *there[a].points[1:]], closed=False,
-                end=f"{back[i].end}/{there[a].end}")
+            if there[a].closed:
+                curve = there[a]
+            elif back[i].closed:  # round the other way: the cycle, which the first way's
+                # samples (a lap that failed short of the seed) would only repeat
+                curve = Curve(points=back[i].points[::-1], closed=True, end=back[i].end)
+            else:
+                curve = Curve(points=[*back[i].points[::-1], *there[a].points[1:]],
+                              closed=False, end=f"{back[i].end}/{there[a].end}")
             C = system.config_batch(np.array(curve.points))
             on = curve_distances(mech, Q[left], C, curve.closed) < ON_CURVE * h
             near = [j for j, o in zip(left, on.tolist(), strict=True) if o or j == i]
