@@ -134,6 +134,30 @@ def test_newton_calls_of_several_slices_run_as_one_and_each_row_is_its_own():
         assert np.abs(s.residual_batch(Zm)).max() < 1e-11
 
 
+def test_newton_calls_merge_only_with_the_same_options():
+    """The merge key holds the options (tol, max_iter, reach, stall): calls that differ in
+    one run apart -- a ``stall`` or ``reach`` call merged into a plain one would stop the
+    plain call's rows early -- while equal calls merge; each job gets its lone call's
+    rows."""
+    mech = cc.load(SPEC)
+    systems = [LoopSystem(mech, extra=HoldEquations(mech, parse_holds([f"yaw={y}"], mech)))
+               for y in (0.1, 0.2, 0.3, 0.4)]
+    q0 = assemble_nominal(mech).q
+    rng = np.random.default_rng(3)
+    Zs = [q0 + 0.02 * rng.normal(size=(3, mech.nq)) for _ in systems]
+    options = [{}, {"stall": True}, {"reach": 0.5}, {}]
+    calls: list[tuple[str, int, float]] = []
+    together = lockstep.run([lambda s=s, Z=Z, o=o: newton_batch(s, Z, tol=1e-12, max_iter=30,
+                                                                **o)
+                             for s, Z, o in zip(systems, Zs, options, strict=True)],
+                            on_call=lambda *c: calls.append(c))
+    assert sorted(n for k, n, _ in calls if k == "_merged_newton_batch") == [1, 1, 2]
+    for s, Z, o, (Zm, nm, okm) in zip(systems, Zs, options, together, strict=True):
+        Za, na, oka = newton_batch(s, Z, tol=1e-12, max_iter=30, **o)
+        assert okm.tolist() == oka.tolist()
+        np.testing.assert_allclose(Zm, Za, atol=1e-10)
+
+
 def test_slices_advanced_in_lockstep_are_the_slices_scanned_alone():
     """Three yaw slices: the same counts, singular branches (configurations to round-off:
     a few-row batch alone takes Pinocchio's frame Jacobians where the merged one
