@@ -156,6 +156,7 @@ def test_newton_calls_merge_only_with_the_same_options():
         Za, na, oka = newton_batch(s, Z, tol=1e-12, max_iter=30, **o)
         assert okm.tolist() == oka.tolist()
         np.testing.assert_allclose(Zm, Za, atol=1e-10)
+        np.testing.assert_allclose(nm, na, rtol=0, atol=1e-12)
 
 
 def test_slices_advanced_in_lockstep_are_the_slices_scanned_alone():
