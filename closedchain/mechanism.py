@@ -312,6 +312,10 @@ class Mechanism:
         self._lin_v = np.array([j.idx_v for j in joints if j.nq == 1], dtype=int)
         self._cont_q = np.array([j.idx_q for j in joints if j.kind == "continuous"], dtype=int)
         self._cont_v = np.array([j.idx_v for j in joints if j.kind == "continuous"], dtype=int)
+        self._lin_rev = np.isin(self._lin_v, self._revolute_v)  # (which _lin_v are angles)
+        #: The tangent indices of :meth:`joint_part_differences`' components, in its order:
+        #: the one-degree-of-freedom joints' (one coordinate, then unit complex numbers).
+        self.joint_part_v = np.concatenate([self._lin_v, self._cont_v])
         # free-flyer joints (SE(3): position, then a unit quaternion): the columns of their
         # positions (J, 3), quaternions (J, 4) and tangents (J, 6: linear, angular)
         free_q = np.array([j.idx_q for j in joints if j.kind == "free"], dtype=int)
@@ -816,29 +820,39 @@ class Mechanism:
         one degree of freedom."""
         return self.row_distances(np.atleast_2d(q), Q)
 
-    def joint_part_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
-        """A lower bound of :meth:`distance` between every row of ``A`` and every row of
-        ``B``, shape ``(len(A), len(B))``: the norm of the one-degree-of-freedom joints'
-        components of the same scaled, wrapped difference, the free flyers' left out
-        (cheap: no SE(3) logarithm). ``None`` unless :attr:`vector_groups`. Within round-off
-        of the rounding of a sum: compare it with a hair of slack."""
+    def joint_part_differences(self, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
+        """The one-degree-of-freedom joints' components (tangent indices
+        :attr:`joint_part_v`) of the scaled, wrapped difference from every row of ``A`` to
+        every row of ``B``, shape ``(len(A), len(B), len(joint_part_v))``: the same numbers
+        as those components of :meth:`wrapped_difference_batch` times :attr:`v_scale`,
+        without the free flyers' SE(3) logarithms. ``None`` unless :attr:`vector_groups`."""
         if not self.vector_groups:
             return None
         A, B = np.atleast_2d(A), np.atleast_2d(B)
-        out = np.zeros((len(A), len(B)))
+        parts = []
         if len(self._lin_q):
             d = B[None, :, self._lin_q] - A[:, None, self._lin_q]
-            rev = np.isin(self._lin_v, self._revolute_v)
-            if rev.any():
-                d[..., rev] = wrap_difference(d[..., rev])
+            if self._lin_rev.any():
+                d[..., self._lin_rev] = wrap_difference(d[..., self._lin_rev])
             d *= self.v_scale[self._lin_v]
-            out += np.einsum("...c,...c->...", d, d)
+            parts.append(d)
         if len(self._cont_q):
             c0, s0 = A[:, None, self._cont_q], A[:, None, self._cont_q + 1]
             c1, s1 = B[None, :, self._cont_q], B[None, :, self._cont_q + 1]
-            a = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1) * self.v_scale[self._cont_v]
-            out += np.einsum("...c,...c->...", a, a)
-        return np.sqrt(out)
+            parts.append(np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+                         * self.v_scale[self._cont_v])
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate(parts, axis=-1) if parts else np.zeros((len(A), len(B), 0))
+
+    def joint_part_distances(self, A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
+        """A lower bound of :meth:`distance` between every row of ``A`` and every row of
+        ``B``, shape ``(len(A), len(B))``: the norm of :meth:`joint_part_differences`, the
+        free flyers' components left out (cheap: no SE(3) logarithm). ``None`` unless
+        :attr:`vector_groups`. Within round-off of the rounding of a sum: compare it with a
+        hair of slack."""
+        d = self.joint_part_differences(A, B)
+        return None if d is None else np.sqrt(np.einsum("...c,...c->...", d, d))
 
     def within(self, A: np.ndarray, B: np.ndarray, radius: float) -> np.ndarray:
         """Which rows of ``B`` lie within ``radius`` (:meth:`distance`, strictly below) of

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Paired speed comparison of this tree against another revision, in one process.
 
-    python scripts/bench_pair.py REV [--jobs scans,stack,classify,solo,solo8,sololow,delta]
+    python scripts/bench_pair.py REV [--jobs scans,stack,classify,solo,solo8,sololow,solo24,delta]
         [--pairs N]
     python scripts/bench_pair.py --base-path DIR [...]
 
@@ -28,6 +28,9 @@ and whether the two give the same results:
   128 arcs, a bent knee's two signs closer than 2h): as ``scans``, 15-25 s a run;
 * ``sololow``: Solo-12's lowest slice of its default stack, z = 0.0281 (its dearest: about
   half the 2-worker stack's time) at ``--resolution 16``: as ``scans``, 40-60 s a run;
+* ``solo24``: Solo-12's second slice of its default stack, z = 0.1001, at the stack's own
+  ``--resolution 24`` (degenerate straight-leg curves traced in rounds, detections
+  measured against their polylines): as ``scans``, 60-90 s a run;
 * ``delta``: the Delta's dearest slice of its default stack, z = -0.3309 at ``--resolution
   24`` (hundreds of detections and branches, limit boundaries): as ``scans``, 20-30 s a
   run.
@@ -82,15 +85,18 @@ SCANS = [("four_bar/crank_rocker.toml", []), ("four_bar/parallelogram.toml", [])
          ("slider_crank/slider_crank.toml", []), ("five_bar/five_bar_weld.toml", []),
          ("parallelogram_arm/parallelogram_arm.toml", []), ("five_bar/five_bar.toml", []),
          ("three_rpr/three_rpr.toml", ["yaw=0.5"])]
-JOBS = ("scans", "stack", "classify", "solo", "solo8", "sololow", "delta")
-#: ``solo``, ``solo8``, ``sololow`` and ``delta``: (spec under models/, holds, resolution).
+JOBS = ("scans", "stack", "classify", "solo", "solo8", "sololow", "solo24", "delta")
+#: ``solo``, ``solo8``, ``sololow``, ``solo24`` and ``delta``: (spec under models/, holds,
+#: resolution).
 HELD = {"delta": ("delta/delta.toml", ["z=-0.3309"], 24),
         "solo": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
                                                       "z=0.1721"], 16),
         "solo8": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
                                                        "z=0.172"], 8),
         "sololow": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
-                                                         "z=0.0281"], 16)}
+                                                         "z=0.0281"], 16),
+        "solo24": ("solo12_stance/solo12_stance.toml", ["roll=0", "pitch=0", "yaw=0",
+                                                        "z=0.1001"], 24)}
 
 
 def load_base(path: Path, name: str = "ccbase") -> ModuleType:

@@ -546,6 +546,58 @@ def test_polyline_distances_measure_to_each_polyline_apart(spec, along, across):
         assert (got[1] == pytest.approx(delta * s_a, abs=1e-9)) == closed
     assert np.all(np.isinf(detect.polyline_distances(mech, np.array([p, r]), [])))
 
+
+@pytest.mark.parametrize("spec", ["solo12_stance/solo12_stance.toml", "five_bar/five_bar.toml"])
+def test_polyline_distances_up_to_a_bound_are_the_same_below_it(spec):
+    """``upto``: on Solo-12 (a free flyer) the SE(3) logarithms only for the pairs its
+    joints' part of the difference leaves in doubt -- every distance below ``upto`` the
+    same number, every other one not below it either, so each comparison with ``upto``
+    comes out the same. Among the rows: points beside the middle of long segments (near
+    the segment, far from both its ends: only the segments' bound keeps them), points
+    round a polyline of one vertex (only the vertices' bound keeps them), the vertices
+    themselves, and points far off; polylines that move the body as well as the joints
+    (where the joints' part underestimates the most), open and closed."""
+    mech = cc.load(MODELS / spec)
+    rng = np.random.default_rng(8)
+    q0 = assemble_nominal(mech).q
+    curves = []
+    for k in range(4):
+        q, C = mech.integrate(q0, 0.3 * rng.normal(size=mech.nv)), []
+        for _ in range(12):
+            C.append(q)
+            q = mech.integrate(q, 0.6 * rng.normal(size=mech.nv) / np.sqrt(mech.nv))
+        curves.append((np.array(C), k % 2 == 1))
+    lone = mech.integrate(q0, rng.normal(size=mech.nv))
+    curves.append((lone[None], False))  # one vertex: only the vertices' bound keeps its rows
+    around = []  # joints moved only (the bound all but exact), at distances 0.01-2, 7 % apart
+    for r in np.geomspace(0.01, 2.0, 80):
+        v = np.zeros(mech.nv)
+        v[mech.joint_part_v] = rng.normal(size=len(mech.joint_part_v))
+        around.append(mech.integrate(lone, r * v / np.linalg.norm(v * mech.v_scale)))
+    beside = [mech.integrate(C[i], 0.5 * mech.wrapped_difference(C[i], C[i + 1])
+                             + 0.01 * rng.normal(size=mech.nv))
+              for C, _ in curves for i in range(0, len(C) - 1, 3)]
+    Q = np.array([*beside, *around, *curves[0][0][:4],
+                  *(mech.integrate(q0, rng.normal(size=mech.nv)) for _ in range(20))])
+    full = detect.polyline_distances(mech, Q, curves)
+    seg = [np.linalg.norm(mech.wrapped_difference(C[i], C[i + 1]) * mech.v_scale)
+           for C, _ in curves for i in range(len(C) - 1)]
+    for upto in (0.02, 0.25 * float(np.median(seg)), float(np.median(full)), 10.0):
+        got = detect.polyline_distances(mech, Q, curves, upto=upto)
+        below = full < upto * (1 + 1e-9)
+        assert 0 < below.sum() or upto < 0.05
+        assert np.array_equal(got[below], full[below])
+        assert (got[~below] >= upto).all()
+        one = detect.curve_distances(mech, Q, *curves[1], upto=upto)
+        alone = detect.curve_distances(mech, Q, *curves[1])
+        assert np.array_equal(one < upto, alone < upto) and np.array_equal(one > upto,
+                                                                           alone > upto)
+    if mech.vector_groups and not mech.scalar_joints:  # the middles: far from every vertex
+        near = full[:len(beside)] < 0.3 * np.min(seg)
+        vertex = np.array([mech.distances(q, np.vstack([C for C, _ in curves])).min()
+                           for q in Q[:len(beside)]])
+        assert (near & (vertex > 2 * full[:len(beside)])).sum() >= 3
+
 def test_merged_points_add_only_the_points_not_found_already():
     """scan() merges the limit boundaries' singular points into the cover pass's: one
     within SAME_POINT of a point found already is that point, a farther one is new, and

@@ -157,7 +157,7 @@ def _trace_boundary(mech: Mechanism, generic: GenericRanks, bcov: CoverBuilder, 
         if bcov.q and len(Q):
             C, curve = np.array(bcov.q), np.array(bcov.curve)
             d = polyline_distances(mech, Q, [(C[curve == c], bcov.closed.get(int(c), False))
-                                             for c in np.unique(curve)])
+                                             for c in np.unique(curve)], ON_CURVE * h)
             Q = Q[d > ON_CURVE * h]
         seeds += list(Q)
         groups += [b] * len(Q)
@@ -297,7 +297,7 @@ def new_arcs(mech: Mechanism, branches: Sequence[SingularBranch], first: int, h:
     bound (the boundary's repeat goes), or the whole arc (the cover's part goes)."""
     def repeats(b: SingularBranch, others: Sequence[SingularBranch]) -> bool:
         d = polyline_distances(mech, b.q, [(k.q, k.closed) for k in others
-                                           if k.traced == b.traced])
+                                           if k.traced == b.traced], ON_CURVE * h)
         return int((d > ON_CURVE * h).sum()) < 2
 
     kept = list(branches[:first])

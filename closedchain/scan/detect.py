@@ -252,8 +252,8 @@ def min_distance(mech: Mechanism, q: np.ndarray, Q: np.ndarray) -> float:
 ON_CURVE = 0.5
 
 
-def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool
-                    ) -> np.ndarray:
+def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool,
+                    upto: float | None = None) -> np.ndarray:
     """Nondimensional joint-space distance from each row of ``Q`` to the polyline through
     the rows of ``C`` (with the segment from the last row back to the first if
     ``closed``), each segment straight in the tangent space at its first end (angles modulo
@@ -261,15 +261,25 @@ def curve_distances(mech: Mechanism, Q: np.ndarray, C: np.ndarray, closed: bool
 
     Two singular curves closer than the step h (a Solo-12 leg's two knee signs near the
     straight leg, at a coarse ``--resolution``) are told apart by this, where the distance
-    to the nearest sample, up to h/2 on the curve itself, is not."""
-    return polyline_distances(mech, Q, [(C, closed)])
+    to the nearest sample, up to h/2 on the curve itself, is not. ``upto``: as
+    :func:`polyline_distances`'."""
+    return polyline_distances(mech, Q, [(C, closed)], upto)
 
 
 def polyline_distances(mech: Mechanism, Q: np.ndarray,
-                       curves: Sequence[tuple[np.ndarray, bool]]) -> np.ndarray:
+                       curves: Sequence[tuple[np.ndarray, bool]],
+                       upto: float | None = None) -> np.ndarray:
     """Nondimensional joint-space distance from each row of ``Q`` to the nearest of the
     polylines ``curves`` (each ``(C, closed)``, as :func:`curve_distances` measures to one),
     shape ``(n,)``; ``inf`` where there is none.
+
+    With ``upto`` (for callers that compare the distances with it), a free-flying robot's
+    SE(3) logarithms are taken only for the (row, vertex) pairs that its joints' part
+    (:meth:`~closedchain.mechanism.Mechanism.joint_part_differences`: the same
+    components, a lower bound of every vertex's and segment's distance) leaves below
+    ``upto``·(1 + 1e-9): the distances below that are the same, and a row whose distance
+    is not gets a number that is not either (``inf`` where no pair is in doubt). On
+    Solo-12's slices these distances took 11 of 75 s, every pair's logarithm.
 
     All of them in one batch: the vertices stacked, and each polyline's segments between
     its own vertices only. Each (row, vertex) and (row, segment) distance is formed as for
@@ -299,6 +309,8 @@ def polyline_distances(mech: Mechanism, Q: np.ndarray,
     else:
         S = mech.wrapped_difference_batch(V[starts], ends) * mech.v_scale if len(ends) \
             else np.zeros((0, len(mech.v_scale)))
+        if upto is not None and mech.vector_groups:
+            return _pruned_polyline(mech, Q, V, S, seg, upto)
 
         def diffs(rows: np.ndarray) -> np.ndarray:  # every (row, vertex) pair in one batch
             D = mech.wrapped_difference_batch(np.tile(V, (len(rows), 1)),
@@ -308,6 +320,49 @@ def polyline_distances(mech: Mechanism, Q: np.ndarray,
     step = max(1, PAIR_BLOCK // (m * S.shape[1]))  # bounded temporaries
     for a in range(0, len(Q), step):
         out[a:a + step] = _polyline_min(diffs(Q[a:a + step]), S, starts)
+    return out
+
+
+def _pruned_polyline(mech: Mechanism, Q: np.ndarray, V: np.ndarray, S: np.ndarray,
+                     seg: np.ndarray, upto: float) -> np.ndarray:
+    """:func:`polyline_distances` with ``upto`` on a free-flying robot: the vertices ``V``
+    ``(m, nq)``, the segments ``S`` ``(k, nv)`` (scaled differences) from the vertices
+    ``seg`` ``(k,)``. The joints' part of each (row, vertex) difference bounds that
+    vertex's distance and, projected the same way onto the segment's joints' part, the
+    segment's from below; the pairs either leaves in doubt get their full difference and
+    the distances :func:`_polyline_min` gives them."""
+    m, J = len(V), mech.joint_part_v
+    SJ = S[:, J]
+    SS, SSJ = np.einsum("kc,kc->k", S, S), np.einsum("kc,kc->k", SJ, SJ)
+    seg_of = np.full(m, -1)
+    seg_of[seg] = np.arange(len(seg))
+    cut = upto * (1 + 1e-9)
+    out = np.full(len(Q), np.inf)
+    step = max(1, PAIR_BLOCK // (m * max(1, len(J))))  # bounded temporaries
+    for a in range(0, len(Q), step):
+        rows = Q[a:a + step]
+        DJ = mech.joint_part_differences(V, rows)
+        assert DJ is not None  # (vector groups)
+        DJ = np.swapaxes(DJ, 0, 1)  # (rows, m, c): vertex to row, as the full differences
+        need = np.einsum("nmc,nmc->nm", DJ, DJ) < cut * cut
+        if len(seg):
+            Dk = DJ[:, seg]
+            t = np.clip(np.einsum("nkc,kc->nk", Dk, SJ) / np.maximum(SSJ, 1e-300), 0.0, 1.0)
+            R = Dk - t[..., None] * SJ
+            need[:, seg] |= np.einsum("nkc,nkc->nk", R, R) < cut * cut
+        i, v = np.nonzero(need)
+        if not len(i):
+            continue
+        D = mech.wrapped_difference_batch(V[v], rows[i]) * mech.v_scale
+        best = np.full(len(rows), np.inf)
+        np.minimum.at(best, i, np.sqrt(np.einsum("pc,pc->p", D, D)))
+        on = seg_of[v] >= 0
+        if on.any():
+            k, Dp = seg_of[v[on]], D[on]
+            t = np.clip(np.einsum("pc,pc->p", Dp, S[k]) / np.maximum(SS[k], 1e-300), 0.0, 1.0)
+            R = Dp - t[:, None] * S[k]
+            np.minimum.at(best, i[on], np.sqrt(np.einsum("pc,pc->p", R, R)))
+        out[a:a + step] = best
     return out
 
 
@@ -528,7 +583,8 @@ def _new_sets(mech: Mechanism, generic: GenericRanks, refined: list[tuple[str, n
     for kind in np.unique(traced[new]).tolist():
         rows = np.flatnonzero(new & (traced == kind))
         known = [(b.q, b.closed) for b in branches if b.traced == kind]
-        on = polyline_distances(mech, np.array([confirmed[i][1] for i in rows]), known)
+        on = polyline_distances(mech, np.array([confirmed[i][1] for i in rows]), known,
+                                ON_CURVE * h)
         new[rows] = ~(on < ON_CURVE * h)  # on a singular set found already
     for (_, q, c), trace_kind, ok in zip(confirmed, traced.tolist(), new.tolist(),
                                          strict=True):
@@ -608,7 +664,8 @@ def _traced_sets(mech: Mechanism, generic: GenericRanks,
                 continue  # the same curve, traced twice
             Bq = system.config_batch(np.array(curve.points))
             ends: tuple[str, ...] = () if curve.closed else tuple(curve.end.split("/"))
-            on[len(mine)] = curve_distances(mech, Qs, Bq, curve.closed) < ON_CURVE * h
+            on[len(mine)] = curve_distances(mech, Qs, Bq, curve.closed, ON_CURVE * h) \
+                < ON_CURVE * h
             mine.append(make_branch(mech, generic, kind, Bq, curve.closed, tol, ends=ends))
         branches += mine
         alone = [i for i in sorted(lone) if not on[:len(mine), i].any()]
@@ -666,7 +723,7 @@ def _trace_degenerate(mech: Mechanism, system: ExtendedSystem, Z: np.ndarray, T:
                 curve = Curve(points=[*back[i].points[::-1], *there[a].points[1:]],
                               closed=False, end=f"{back[i].end}/{there[a].end}")
             C = system.config_batch(np.array(curve.points))
-            on = curve_distances(mech, Q[left], C, curve.closed) < ON_CURVE * h
+            on = curve_distances(mech, Q[left], C, curve.closed, ON_CURVE * h) < ON_CURVE * h
             near = [j for j, o in zip(left, on.tolist(), strict=True) if o or j == i]
             out.append((curve, near))
         done = {j for _, seeds in out[-len(pick):] for j in seeds}
