@@ -356,3 +356,24 @@ def test_a_folded_sheet_is_covered_where_it_crosses():
     assert len(flat) == 6
     for a in flat:
         assert min(wrapped(c - np.array(a)).max() for c in cs) < 1e-6, a
+
+
+def test_cover_configs_are_its_samples_after_every_curve():
+    """CoverBuilder.configs(): every sample as one read-only array, in order -- the same as
+    the list of rows after each curve added (it is kept between curves, rebuilt after an
+    add), and what near_many measures against."""
+    from closedchain.scan.cover import CoverBuilder
+
+    mech = cc.load(MODELS / "five_bar" / "five_bar.toml")
+    rng = np.random.default_rng(5)
+    cov = CoverBuilder(mech)
+    assert cov.configs().shape == (0, mech.nq)
+    for n in (3, 1, 4):
+        Q = np.array([mech.random_configuration(rng) for _ in range(n)])
+        cov.add(Q, np.zeros((n, mech.nv, 2)), closed=False)
+        C = cov.configs()
+        assert np.array_equal(C, np.array(cov.q)) and cov.configs() is C
+        with pytest.raises(ValueError):
+            C[0, 0] = 0.0
+        assert cov.near_many(Q + 1e-6, 1e-3).all()
+        assert not cov.near_many(Q[:1] + 3.0, 1e-3).any()

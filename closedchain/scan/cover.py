@@ -129,6 +129,18 @@ class CoverBuilder:
         self._Je: list[np.ndarray] = []
         self._sH: list[np.ndarray] = []  # and the singular values of H
         self._P: list[np.ndarray] = []  # and the end-effector frame's origins [m]
+        self._Q: list[np.ndarray] = []  # per curve: its samples (n, nq), for configs()
+        self._configs: np.ndarray | None = None  # their concatenation (add() drops it)
+
+    def configs(self) -> np.ndarray:
+        """Every sample as one read-only array ``(n, nq)``, in order (``np.array(q)``, kept
+        between curves: the nearness tests read it every round, and rebuilding it from the list
+        of rows took 1.4 of a Solo-12 slice's 75 s)."""
+        if self._configs is None:
+            self._configs = np.concatenate(self._Q) if self._Q \
+                else np.zeros((0, self.mech.nq))
+            self._configs.flags.writeable = False  # (shared by every reader)
+        return self._configs
 
     def add(self, Q: np.ndarray, T: np.ndarray, closed: bool, end: str = "", group: int = 0,
             kin: Kinematics | None = None, sigma_h: np.ndarray | None = None,
@@ -141,6 +153,8 @@ class CoverBuilder:
         cid = self.n_curves
         self.n_curves += 1
         self.q += list(Q)
+        self._Q.append(np.array(Q, dtype=float).reshape(-1, self.mech.nq))
+        self._configs = None
         self.frames += list(T)
         self.curve += [cid] * len(Q)
         self._group += [group] * len(Q)
@@ -191,7 +205,7 @@ class CoverBuilder:
         out = np.zeros(len(Q), dtype=bool)
         if not self.q or not len(Q):
             return out
-        S, G = np.array(self.q), self.groups()
+        S, G = self.configs(), self.groups()
         # every seed of a group against that group's samples at once
         gq = np.zeros(len(Q), dtype=int) if groups is None else np.asarray(groups)
         gs = np.zeros(len(S), dtype=int) if groups is None else G
@@ -669,7 +683,7 @@ def cover_sheets_at(cov: CoverBuilder, mech: Mechanism, generic: GenericRanks,
     crossing = [i for i, N in enumerate(bases) if N.shape[1] > 2]
     # sheets cross along curves, a refined detection at every held value on one: a few
     # points of each suffice, the cover carries what they reach to the other held values
-    C = np.array(cov.q)
+    C = cov.configs()
     if crossing:
         crossing = [crossing[i] for i in _spaced(mech, Q[crossing], SHEET_SPACING * h)]
     for i in crossing:
@@ -829,7 +843,7 @@ def branches_through(cov: CoverBuilder, mech: Mechanism, q: np.ndarray, radius: 
     (directions up to sign) of the cover samples there (mobility 1)."""
     if not cov.q:
         return 0
-    near = np.nonzero(mech.within(q, np.array(cov.q), radius)[0])[0]
+    near = np.nonzero(mech.within(q, cov.configs(), radius)[0])[0]
     lines: list[np.ndarray] = []
     for i in near.tolist():
         t = cov.frames[i][:, 0]

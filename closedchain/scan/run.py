@@ -128,7 +128,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
     for _ in range(MAX_ROUNDS):
         # the detection's copies of the cover, its σ and Jacobians: a few nv² numbers a row
         check_budget(len(cov.q), rows_bytes(mech, len(cov.q)))
-        Q, curve_ids = np.array(cov.q), np.array(cov.curve)
+        Q, curve_ids = cov.configs(), np.array(cov.curve)
         frames = np.array(cov.frames) if method == "continuation" else None
         sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
                                       cov.sigma_h())
@@ -163,7 +163,7 @@ def scan(mech: Mechanism, generic: GenericRanks | None = None, *, resolution: in
         if not added:
             break
     if len(cov.q) != len(Q):  # MAX_ROUNDS reached: the cover keeps its last curves
-        Q = np.array(cov.q)
+        Q = cov.configs()
         frames = np.array(cov.frames)
         sig, H = sigmas_and_jacobians(mech, generic, Q, frames, cov.kinematics(),
                                       cov.sigma_h())
