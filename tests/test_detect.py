@@ -204,15 +204,25 @@ def test_within_equals_the_distances_row_by_row(spec, monkeypatch):
     """Mechanism.within: the same answer as ``distances(q, Q) < r`` row by row, on a free
     flyer (its SE(3) logarithms only where the one-degree-of-freedom joints' part, a lower
     bound, leaves a pair in doubt), on mimic joints (Pinocchio row by row) and on 1-DoF
-    joints; in blocks of a few rows too. And the joints' part never exceeds the
-    distance."""
+    joints; in blocks of a few rows too; with the pairs filtered first by one joint's gap
+    (at the small radii) and without. And the joints' part never exceeds the distance."""
     from closedchain import mechanism
 
     mech = cc.load(MODELS / spec)
     rng = np.random.default_rng(6)
-    Q = np.array([mech.random_configuration(rng) for _ in range(60)])
-    Q[30:] = Q[:30] + 0.02 * rng.normal(size=Q[:30].shape)  # near pairs, as on a cover
+    Q = np.array([mech.random_configuration(rng) for _ in range(200)])
+    Q[100:] = Q[:100] + 0.02 * rng.normal(size=Q[:100].shape)  # near pairs, as on a cover
     Q = mech.normalize_batch(Q)
+    gap = mechanism.Mechanism._gap_pairs
+    filtered: list[float] = []
+
+    def spy(*args):
+        pairs = gap(*args)
+        if pairs is not None:
+            filtered.append(args[-1])
+        return pairs
+
+    monkeypatch.setattr(mechanism.Mechanism, "_gap_pairs", staticmethod(spy))
     D = np.array([mech.distances(q, Q) for q in Q])
     lower = mech.joint_part_distances(Q, Q)
     if mech.vector_groups:
@@ -221,13 +231,46 @@ def test_within_equals_the_distances_row_by_row(spec, monkeypatch):
         assert (lower < 0.999 * D).any() == free  # the free flyer's part left out
     else:
         assert lower is None
-    for r in (0.05, float(np.quantile(D, 0.3)), 3.0):
+    for r in (0.05, float(np.quantile(D, 0.02)), float(np.quantile(D, 0.3)), 3.0):
         want = D < r
         assert 0 < want.sum()
         assert np.array_equal(mech.within(Q, Q[::-1], r), want[:, ::-1])
-        monkeypatch.setattr(mechanism, "PAIR_BLOCK", 5 * len(Q) * Q.shape[1])
-        assert np.array_equal(mech.within(Q, Q, r), want)
-        monkeypatch.undo()
+        with monkeypatch.context() as m:
+            m.setattr(mechanism, "PAIR_BLOCK", 5 * len(Q) * Q.shape[1])
+            assert np.array_equal(mech.within(Q, Q, r), want)
+    assert filtered  # the one-joint gap filter took part (at the small radii)
+
+
+@pytest.mark.parametrize("spec", ["solo12_stance/solo12_stance.toml", "delta/delta.toml",
+                                  "three_rpr/three_rpr.toml"])
+def test_within_at_the_radius_along_one_joint_and_across_the_half_turn(spec):
+    """Mechanism.within where its filters are tight: pairs that differ along one joint
+    alone by 0.97 and 1.03 times the radius (whichever joint the one-joint gap filter
+    takes, some pairs' whole distance lies in it, and on Solo-12 the joints' part is all
+    of it), and pairs on either side of a revolute joint's half turn, 0.6 radius apart
+    (2π less that unwrapped): the same answer as the distances row by row."""
+    mech = cc.load(MODELS / spec)
+    rng = np.random.default_rng(9)
+    r = 0.1
+    base = np.array([mech.random_configuration(rng) for _ in range(40)])
+    rows = [base]
+    for j in mech.joints:
+        if j.nq != 1:
+            continue
+        e = np.zeros(mech.nv)
+        e[j.idx_v] = r / mech.v_scale[j.idx_v]
+        for f in (0.97, 1.03):
+            rows.append(mech.integrate_batch(base[:6], np.tile(f * e, (6, 1))))
+        if j.kind == "revolute":  # ... and across the half turn
+            a, b = base[6:9].copy(), base[6:9].copy()
+            a[:, j.idx_q] = np.pi - 0.3 * e[j.idx_v]
+            b[:, j.idx_q] = -np.pi + 0.3 * e[j.idx_v]
+            rows += [a, b]
+    Q = np.vstack(rows)
+    D = np.array([mech.distances(q, Q) for q in Q])
+    want = D < r
+    assert len(Q) >= 64 and ((0.9 * r < D) & want).sum() >= 24  # pairs at the radius
+    assert np.array_equal(mech.within(Q, Q, r), want)
 
 
 @pytest.mark.parametrize("spec", ["delta/delta.toml", "three_rpr/three_rpr.toml"])
