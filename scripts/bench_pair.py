@@ -36,7 +36,7 @@ and whether the two give the same results:
   run.
 
 Profiles behind the held jobs' speed-ups (pyinstrument, wall-clock sampling; cProfile's
-per-call cost inflates the many small SE(3) calls), 2026-12-25, session 33::
+per-call cost inflates the many small SE(3) calls), 2026-12-25, sessions 33 and 34::
 
     delta, before 075f9d4 (21.4 s profiled)     refine_all 4.44 s, of which the extended
       systems' central differences (_fd_batch) 2.70; boundary_detections' refinement 3.02,
@@ -44,6 +44,12 @@ per-call cost inflates the many small SE(3) calls), 2026-12-25, session 33::
     delta, after (16.8 s)                       the brackets' derivatives 0.77 + 0.31 s
     sololow, before 838f0d5 (54.1 s)            _rejoined's full SE(3) distances 3.65 s in
       the cover, 0.92 s in the singular curves; cover_sheets_at's distances 2.12 s
+    sololow, session 34 (46.9 s, at 21592ec)    Mechanism.within's row_distances 10,484
+      calls of 1.3 rows (1.45 s, counted by a wrapper) in the nearness tests
+    solo24, session 34 (75.2 s, at 799e9a3)     polyline_distances 10.7 s (_trace_degenerate
+      5.1, _traced_sets 5.7: every (row, vertex) pair's SE(3) logarithm); within 7.9 s in
+      near_many and cover_sheets_at (the joints' bound of every pair 6.6 s); np.array of
+      the cover's row list 1.4 s
 
 Why: this project's machine is a shared VM whose speed drifts by up to 2x within an hour,
 so two timings minutes apart compare hours, not code. Runs a few seconds apart, in one

@@ -9,7 +9,8 @@ gets -- and pictures unless ``--no-plots``: what ``scripts/snapshot.py`` does no
 since it scans mobility ≥ 3 models at resolution 12 to stay quick. Prints each model's
 exit status, wall time [s] and the peak resident memory of its largest process [MiB];
 exits 1 if any exits non-zero or prints a traceback. Minutes, not seconds: the Delta's
-default stack takes 30-75 s, Solo-12's about 3 minutes (2 cores, 2026-12-25).
+default stack takes 30-75 s, Solo-12's about 2 minutes (107 s at e7b016c; 2 cores,
+2026-12-25).
 
 Why: on 2026-12-25 the Delta's default stack (``scan models/delta/delta.toml``) stopped
 with a traceback in its top slice (an empty batch of the kinematics pass), which neither
