@@ -875,7 +875,9 @@ class Mechanism:
         those logarithms row by row). Pairs are formed in blocks of
         :data:`~closedchain.arrays.PAIR_BLOCK` elements: a coarse ``--resolution`` gives a
         slice thousands of detections, and all their pairs at once took gigabytes (the
-        Delta's default stack at ``--resolution 8`` was killed for memory)."""
+        Delta's default stack at ``--resolution 8`` was killed for memory). Within a block
+        the pairs are first filtered by one joint's gap (:meth:`_gap_pairs`), on every
+        mechanism whose joints include one-coordinate ones."""
         A, B = np.atleast_2d(A), np.atleast_2d(B)
         out = np.zeros((len(A), len(B)), dtype=bool)
         if not len(A) or not len(B):
@@ -927,7 +929,8 @@ class Mechanism:
         where there is no column, ``XB`` has fewer than :data:`GAP_FILTER_MIN` rows, or
         more than :data:`GAP_KEEP_MAX` of the pairs are left (gathering them would cost
         more than the pairs it saves). On Solo-12's cover one joint leaves 4-17 % of the
-        pairs within h/2 to 2h, and :meth:`within` took 0.13-0.29x its time before."""
+        pairs within h/2 to 2h, and :meth:`within` takes 0.13-0.32x the time it took
+        without this filter."""
         if not XB.shape[1] or len(XB) < GAP_FILTER_MIN:
             return None
         spread = np.ptp(XB, axis=0) * scale

@@ -346,10 +346,7 @@ def _pruned_polyline(mech: Mechanism, Q: np.ndarray, V: np.ndarray, S: np.ndarra
         DJ = np.swapaxes(DJ, 0, 1)  # (rows, m, c): vertex to row, as the full differences
         need = np.einsum("nmc,nmc->nm", DJ, DJ) < cut * cut
         if len(seg):
-            Dk = DJ[:, seg]
-            t = np.clip(np.einsum("nkc,kc->nk", Dk, SJ) / np.maximum(SSJ, 1e-300), 0.0, 1.0)
-            R = Dk - t[..., None] * SJ
-            need[:, seg] |= np.einsum("nkc,nkc->nk", R, R) < cut * cut
+            need[:, seg] |= _to_segments(DJ[:, seg], SJ, SSJ) < cut
         i, v = np.nonzero(need)
         if not len(i):
             continue
@@ -358,10 +355,8 @@ def _pruned_polyline(mech: Mechanism, Q: np.ndarray, V: np.ndarray, S: np.ndarra
         np.minimum.at(best, i, np.sqrt(np.einsum("pc,pc->p", D, D)))
         on = seg_of[v] >= 0
         if on.any():
-            k, Dp = seg_of[v[on]], D[on]
-            t = np.clip(np.einsum("pc,pc->p", Dp, S[k]) / np.maximum(SS[k], 1e-300), 0.0, 1.0)
-            R = Dp - t[:, None] * S[k]
-            np.minimum.at(best, i[on], np.sqrt(np.einsum("pc,pc->p", R, R)))
+            k = seg_of[v[on]]
+            np.minimum.at(best, i[on], _to_segments(D[on], S[k], SS[k]))
         out[a:a + step] = best
     return out
 
@@ -373,11 +368,17 @@ def _polyline_min(D: np.ndarray, S: np.ndarray, starts: slice | np.ndarray) -> n
     vertex = np.sqrt(np.einsum("nmc,nmc->nm", D, D)).min(axis=1)
     if not len(S):
         return vertex
-    Dk = D[:, starts]
-    t = np.clip(np.einsum("nkc,kc->nk", Dk, S) / np.maximum(np.einsum("kc,kc->k", S, S),
-                                                            1e-300), 0.0, 1.0)
-    R = Dk - t[..., None] * S
-    return np.minimum(vertex, np.sqrt(np.einsum("nkc,nkc->nk", R, R)).min(axis=1))
+    return np.minimum(vertex, _to_segments(D[:, starts], S, np.einsum("kc,kc->k", S, S))
+                      .min(axis=1))
+
+
+def _to_segments(D: np.ndarray, S: np.ndarray, SS: np.ndarray) -> np.ndarray:
+    """|D − t S| at the t in [0, 1] nearest: the distances of points at differences ``D``
+    ``(..., c)`` from their segments' starts to the segments ``S`` (broadcast against
+    ``D``), ``SS`` = |S|²."""
+    t = np.clip(np.einsum("...c,...c->...", D, S) / np.maximum(SS, 1e-300), 0.0, 1.0)
+    R = D - t[..., None] * S
+    return np.sqrt(np.einsum("...c,...c->...", R, R))
 
 
 def singular_runs(sig: dict[str, np.ndarray], curve_ids: np.ndarray,
