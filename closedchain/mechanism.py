@@ -310,6 +310,7 @@ class Mechanism:
                                  for j in joints)
         self._revolute_v = np.array([j.idx_v for j in joints if j.kind == "revolute"], dtype=int)
         self._angle_cols = np.array([i for i, j in enumerate(joints) if j.is_angle], dtype=int)
+        self._angle_mask = np.isin(np.arange(len(joints)), self._angle_cols)  # (by column)
         #: Every joint one coordinate or a unit complex number, no mimic joints: abelian
         #: groups, on which ⊖ undoes ⊕ exactly, so a sum of steps is the difference (the
         #: tracer's ``additive`` systems).
@@ -886,9 +887,9 @@ class Mechanism:
         if self.scalar_joints:
             CA, CB = self.coordinates(A), self.coordinates(B)
             step = max(1, PAIR_BLOCK // (len(B) * CA.shape[1]))
-            angle = np.isin(np.arange(CA.shape[1]), self._angle_cols)
             for a in range(0, len(A), step):
-                pairs = self._gap_pairs(CA[a:a + step], CB, self.v_scale, angle, cut)
+                pairs = self._gap_pairs(CA[a:a + step], CB, self.v_scale, self._angle_mask,
+                                        cut)
                 if pairs is None:
                     out[a:a + step] = self.coordinate_distances(CA[a:a + step, None, :],
                                                                 CB[None, :, :]) < radius

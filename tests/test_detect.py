@@ -27,6 +27,7 @@ from closedchain.scan.detect import (
     values_of_rows,
 )
 from closedchain.scan.results import ScanResult, SingularPoint
+from closedchain.singular import ExtendedSystem
 
 
 @pytest.mark.parametrize("spec", ["five_bar/five_bar.toml", "three_rpr/three_rpr.toml",
@@ -329,6 +330,21 @@ def _solo12_level() -> tuple[cc.Mechanism, ScanResult, Callable[..., np.ndarray]
     return _solo12_slice(0.172)
 
 
+def _level_end_effector_system() -> tuple[cc.Mechanism, ExtendedSystem, np.ndarray,
+                                          Callable[..., np.ndarray]]:
+    """:func:`_solo12_level`'s mechanism, the end-effector extended system of its slice
+    (its holds' equations with it), its first branch's samples ``(n, nq)`` and the
+    straight-leg circles."""
+    from closedchain.holds import HoldEquations, parse_holds
+
+    mech, result, circle = _solo12_level()
+    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
+    system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
+                            HoldEquations(mech, hold))
+    b = result.singular_branches[0]
+    return mech, system, np.array([mech.q_from_values(c) for c in b.configurations]), circle
+
+
 def _foot_over_haa(mech: cc.Mechanism, leg: str) -> np.ndarray:
     """The foot's position less its HAA joint's in the body frame, at the nominal [m]."""
     import pinocchio as pin
@@ -420,7 +436,6 @@ def test_detections_on_a_degenerate_extended_system_not_traced_stay_flagged_poin
     through scan.json -- and still lie on the closed-form circles."""
     from closedchain.report import scan_text, stack_text
     from closedchain.scan.stack import SliceAxis, SliceStack
-    from closedchain.singular import ExtendedSystem
 
     monkeypatch.setattr(ExtendedSystem, "curve_tangents", lambda self, Z, J=None: (
         np.zeros((len(Z), self.n)), np.zeros(len(Z), dtype=bool)))
@@ -443,15 +458,7 @@ def test_a_degenerate_cycle_closed_the_other_way_is_traced_once(monkeypatch):
     one lap, not the failed lap and the closed one joined (a branch of two laps, as at
     Solo-12's lowest slice at ``--resolution 12``), closed, through the seed, on the
     closed-form circles."""
-    from closedchain.holds import HoldEquations, parse_holds
-    from closedchain.singular import ExtendedSystem
-
-    mech, result, circle = _solo12_level()
-    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
-    system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
-                            HoldEquations(mech, hold))
-    b = result.singular_branches[0]
-    Q = np.array([mech.q_from_values(c) for c in b.configurations])
+    mech, system, Q, circle = _level_end_effector_system()
     Z = detect.newton_batch(system, system.start_batch(Q[:1]), tol=1e-13, max_iter=40)[0]
     T, ok = system.curve_tangents(Z)
     assert ok.all()
@@ -485,15 +492,7 @@ def test_a_degenerate_singular_curve_cut_by_a_limit_is_traced_both_ways_and_join
     to the bound and then the other way, comes out open, its samples in order through the
     seed -- the two pieces joined end to end -- every sample inside the bound, ends at the
     bound both ways, and still on the closed-form circles."""
-    from closedchain.holds import HoldEquations, parse_holds
-    from closedchain.singular import ExtendedSystem
-
-    mech, result, circle = _solo12_level()
-    hold = parse_holds(["roll=0", "pitch=0", "yaw=0", "z=0.172"], mech)
-    system = ExtendedSystem(mech, "end_effector", result.generic, result.row_space,
-                            HoldEquations(mech, hold))
-    b = result.singular_branches[0]
-    Q = np.array([mech.q_from_values(c) for c in b.configurations])
+    mech, system, Q, circle = _level_end_effector_system()
     start = Q[np.argmin(np.abs(Q[:, 0]))][None]  # the sample nearest x = 0
     Z = detect.newton_batch(system, system.start_batch(start), tol=1e-13, max_iter=40)[0]
     T, ok = system.curve_tangents(Z)
